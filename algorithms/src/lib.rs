@@ -1,0 +1,1 @@
+//! Classic rasterisation and antialiasing algorithms, written to be traced by hand.

@@ -1,0 +1,621 @@
+//! The Vulkan context: instance, device choice, queue, command pool, allocator.
+//!
+//! Everything lives in one [`Shared`] value behind an `Arc`. Resources hold a clone of
+//! that `Arc`, so the device and instance can only be destroyed after the last buffer or
+//! image is gone: the validation layer has nothing left to report as leaked.
+
+use crate::error::{EngineError, Result};
+use crate::validation::{self, ValidationCounts, ValidationState};
+use ash::ext::debug_utils;
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use std::ffi::{c_char, CStr, CString};
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::Duration;
+
+/// Environment variable that selects a device by name substring in tests.
+pub const DEVICE_ENV: &str = "ENGINE_DEVICE";
+
+/// How long the engine waits on a fence before reporting a timeout.
+pub const FENCE_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// What to ask of the validation layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Validation {
+    /// No layer.
+    Off,
+    /// Use the layer (with synchronization validation) if installed; say so once if not.
+    IfAvailable,
+    /// Fail with [`EngineError::ValidationLayerMissing`] if the layer is not installed.
+    Required,
+}
+
+/// Options for [`Context::new`].
+#[derive(Debug, Clone)]
+pub struct ContextDesc {
+    /// Application name given to the driver.
+    pub app_name: String,
+    /// Validation layer policy.
+    pub validation: Validation,
+    /// Case-insensitive substring of the device name to pick; `None` picks by type.
+    pub device_name: Option<String>,
+}
+
+impl Default for ContextDesc {
+    fn default() -> Self {
+        Self {
+            app_name: "engine".into(),
+            validation: Validation::Off,
+            device_name: None,
+        }
+    }
+}
+
+impl ContextDesc {
+    /// The settings tests use: validation required, device from [`DEVICE_ENV`].
+    pub fn for_tests(app_name: &str) -> Self {
+        Self {
+            app_name: app_name.into(),
+            validation: Validation::Required,
+            device_name: std::env::var(DEVICE_ENV).ok().filter(|s| !s.is_empty()),
+        }
+    }
+}
+
+/// Facts about the chosen physical device.
+#[derive(Debug, Clone)]
+pub struct DeviceInfo {
+    /// `deviceName`.
+    pub name: String,
+    /// Discrete, integrated, virtual or CPU.
+    pub device_type: vk::PhysicalDeviceType,
+    /// Driver name and info, e.g. "llvmpipe" / "Mesa 22.3.6 (LLVM 15.0.6)".
+    pub driver: String,
+    /// Supported Vulkan version.
+    pub api_version: u32,
+    /// Device limits (sample counts, timestamp period, ...).
+    pub limits: vk::PhysicalDeviceLimits,
+    /// Whether `VK_EXT_line_rasterization` is enabled (bresenham / smooth lines).
+    pub line_rasterization: bool,
+    /// Whether the queue supports timestamps.
+    pub timestamps: bool,
+}
+
+/// The owned Vulkan objects shared by the context and every resource.
+pub struct Shared {
+    _entry: ash::Entry,
+    pub(crate) instance: ash::Instance,
+    messenger: Option<(debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    pub(crate) debug: Option<debug_utils::Device>,
+    pub(crate) physical: vk::PhysicalDevice,
+    pub(crate) device: ash::Device,
+    allocator: ManuallyDrop<Mutex<Allocator>>,
+    validation: Arc<ValidationState>,
+}
+
+impl Shared {
+    /// The logical device.
+    pub fn device(&self) -> &ash::Device {
+        &self.device
+    }
+
+    /// Locks the allocator. A poisoned lock still holds a consistent allocator (allocation
+    /// calls do not panic midway), so poisoning is ignored.
+    pub fn allocator(&self) -> MutexGuard<'_, Allocator> {
+        self.allocator.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Gives `handle` a debug name, shown by validation messages and RenderDoc.
+    pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        let Some(debug) = &self.debug else { return };
+        let Ok(name) = CString::new(name) else { return };
+        let info = vk::DebugUtilsObjectNameInfoEXT::default()
+            .object_handle(handle)
+            .object_name(&name);
+        // SAFETY: the handle belongs to this device; naming has no other effect.
+        let _ = unsafe { debug.set_debug_utils_object_name(&info) };
+    }
+
+    /// Opens a debug label region in `cmd`.
+    pub fn begin_label(&self, cmd: vk::CommandBuffer, name: &str) {
+        let Some(debug) = &self.debug else { return };
+        let Ok(name) = CString::new(name) else { return };
+        let label = vk::DebugUtilsLabelEXT::default().label_name(&name);
+        // SAFETY: cmd is in the recording state (caller contract of every record function).
+        unsafe { debug.cmd_begin_debug_utils_label(cmd, &label) };
+    }
+
+    /// Closes the innermost debug label region in `cmd`.
+    pub fn end_label(&self, cmd: vk::CommandBuffer) {
+        if let Some(debug) = &self.debug {
+            // SAFETY: paired with begin_label on the same recording command buffer.
+            unsafe { debug.cmd_end_debug_utils_label(cmd) };
+        }
+    }
+}
+
+impl Drop for Shared {
+    fn drop(&mut self) {
+        // SAFETY: this is the last reference: every resource and the context are gone, so
+        // nothing uses the allocator, device or instance any more. Order: allocator (frees
+        // its device memory), device, messenger, instance.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            ManuallyDrop::drop(&mut self.allocator);
+            self.device.destroy_device(None);
+            if let Some((loader, messenger)) = self.messenger.take() {
+                loader.destroy_debug_utils_messenger(messenger, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+        let _ = &self.validation; // the messenger is gone; the counters may now go too
+    }
+}
+
+/// The engine's Vulkan context. See the module docs for ownership.
+pub struct Context {
+    shared: Arc<Shared>,
+    info: DeviceInfo,
+    /// The graphics + compute + transfer queue.
+    pub queue: vk::Queue,
+    /// Family index of [`Context::queue`].
+    pub queue_family: u32,
+    command_pool: vk::CommandPool,
+    validation_enabled: bool,
+}
+
+fn cstr_array(bytes: &[c_char]) -> String {
+    // SAFETY: Vulkan fixed-size name arrays are NUL-terminated within their length.
+    unsafe { CStr::from_ptr(bytes.as_ptr()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn type_rank(t: vk::PhysicalDeviceType) -> u32 {
+    match t {
+        vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+        vk::PhysicalDeviceType::CPU => 3,
+        _ => 4,
+    }
+}
+
+impl Context {
+    /// Creates the instance, picks a device and creates everything the engine needs.
+    pub fn new(desc: &ContextDesc) -> Result<Self> {
+        // SAFETY: loading the system loader library; its initialisation has no preconditions.
+        let entry = unsafe { ash::Entry::load() }
+            .map_err(|e| EngineError::LoaderMissing(e.to_string()))?;
+        let validation = ValidationState::new();
+
+        // SAFETY: plain enumeration queries on a loaded entry.
+        let layers = unsafe { entry.enumerate_instance_layer_properties() }
+            .map_err(EngineError::vk("vkEnumerateInstanceLayerProperties"))?;
+        let have_layer = layers
+            .iter()
+            .any(|l| l.layer_name_as_c_str() == Ok(validation::LAYER_NAME));
+        let use_layer = match desc.validation {
+            Validation::Off => false,
+            Validation::IfAvailable if !have_layer => {
+                log::warn!(
+                    "validation requested but VK_LAYER_KHRONOS_validation is not installed \
+                     (Debian package `vulkan-validationlayers`); continuing without it"
+                );
+                eprintln!("note: validation layer not installed (package vulkan-validationlayers); running without it");
+                false
+            }
+            Validation::IfAvailable => true,
+            Validation::Required if !have_layer => return Err(EngineError::ValidationLayerMissing),
+            Validation::Required => true,
+        };
+
+        // SAFETY: enumeration query.
+        let inst_exts = unsafe { entry.enumerate_instance_extension_properties(None) }
+            .map_err(EngineError::vk("vkEnumerateInstanceExtensionProperties"))?;
+        let has_debug_utils = inst_exts
+            .iter()
+            .any(|e| e.extension_name_as_c_str() == Ok(debug_utils::NAME));
+        let mut extensions: Vec<*const c_char> = Vec::new();
+        if has_debug_utils {
+            extensions.push(debug_utils::NAME.as_ptr());
+        }
+        let mut layer_names: Vec<*const c_char> = Vec::new();
+        if use_layer {
+            layer_names.push(validation::LAYER_NAME.as_ptr());
+            extensions.push(ash::ext::validation_features::NAME.as_ptr());
+        }
+
+        let app_name = CString::new(desc.app_name.as_str())
+            .map_err(|_| EngineError::InvalidArgument("application name contains NUL".into()))?;
+        let app = vk::ApplicationInfo::default()
+            .application_name(&app_name)
+            .engine_name(c"engine")
+            .api_version(vk::API_VERSION_1_3);
+        let enabled_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled_features);
+        let user_data = Arc::as_ptr(&validation) as *mut std::ffi::c_void;
+        let messenger_info = || {
+            vk::DebugUtilsMessengerCreateInfoEXT::default()
+                .message_severity(
+                    vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
+                        | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                        | vk::DebugUtilsMessageSeverityFlagsEXT::INFO,
+                )
+                .message_type(
+                    vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                        | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                        | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+                )
+                .pfn_user_callback(Some(validation::debug_callback))
+                .user_data(user_data)
+        };
+        // A second copy chained into instance creation, so messages from vkCreateInstance
+        // and vkDestroyInstance are counted too (the chain gives it a pNext).
+        let mut instance_messenger_info = messenger_info();
+        let mut create = vk::InstanceCreateInfo::default()
+            .application_info(&app)
+            .enabled_layer_names(&layer_names)
+            .enabled_extension_names(&extensions);
+        if use_layer {
+            create = create.push_next(&mut features).push_next(&mut instance_messenger_info);
+        }
+        // SAFETY: every pointer in `create` refers to locals alive for this call.
+        let instance = unsafe { entry.create_instance(&create, None) }
+            .map_err(EngineError::vk("vkCreateInstance"))?;
+
+        let messenger = if has_debug_utils && use_layer {
+            let loader = debug_utils::Instance::new(&entry, &instance);
+            // SAFETY: valid create info; user_data outlives the messenger (held by Shared).
+            match unsafe { loader.create_debug_utils_messenger(&messenger_info(), None) } {
+                Ok(m) => Some((loader, m)),
+                Err(e) => {
+                    // SAFETY: nothing else was created from this instance yet.
+                    unsafe { instance.destroy_instance(None) };
+                    return Err(EngineError::vk("vkCreateDebugUtilsMessengerEXT")(e));
+                }
+            }
+        } else {
+            None
+        };
+
+        // From here on, clean up the instance (and messenger) on any error.
+        let destroy_instance = |instance: &ash::Instance,
+                                messenger: Option<(debug_utils::Instance, vk::DebugUtilsMessengerEXT)>| {
+            // SAFETY: no device was created; these are the only children of the instance.
+            unsafe {
+                if let Some((loader, m)) = messenger {
+                    loader.destroy_debug_utils_messenger(m, None);
+                }
+                instance.destroy_instance(None);
+            }
+        };
+
+        let picked = match Self::pick_device(&instance, desc.device_name.as_deref()) {
+            Ok(p) => p,
+            Err(e) => {
+                destroy_instance(&instance, messenger);
+                return Err(e);
+            }
+        };
+        let (physical, queue_family, line_raster) = picked;
+
+        match Self::create_device(&instance, physical, queue_family, line_raster) {
+            Ok(device) => {
+                let debug = has_debug_utils.then(|| debug_utils::Device::new(&instance, &device));
+                let allocator = Allocator::new(&AllocatorCreateDesc {
+                    instance: instance.clone(),
+                    device: device.clone(),
+                    physical_device: physical,
+                    debug_settings: Default::default(),
+                    buffer_device_address: false,
+                    allocation_sizes: Default::default(),
+                });
+                let allocator = match allocator {
+                    Ok(a) => a,
+                    Err(source) => {
+                        // SAFETY: the device has no children yet.
+                        unsafe { device.destroy_device(None) };
+                        destroy_instance(&instance, messenger);
+                        return Err(EngineError::Allocation { name: "allocator".into(), source });
+                    }
+                };
+                let shared = Arc::new(Shared {
+                    _entry: entry,
+                    instance,
+                    messenger,
+                    debug,
+                    physical,
+                    device,
+                    allocator: ManuallyDrop::new(Mutex::new(allocator)),
+                    validation,
+                });
+                Self::finish(shared, queue_family, line_raster, use_layer)
+            }
+            Err(e) => {
+                destroy_instance(&instance, messenger);
+                Err(e)
+            }
+        }
+    }
+
+    fn finish(shared: Arc<Shared>, queue_family: u32, line_raster: bool, validation_enabled: bool) -> Result<Self> {
+        let device = &shared.device;
+        // SAFETY: queue 0 of a family we created the device with.
+        let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER | vk::CommandPoolCreateFlags::TRANSIENT);
+        // SAFETY: valid create info for this device. On error `shared` drops and cleans up.
+        let command_pool = unsafe { device.create_command_pool(&pool_info, None) }
+            .map_err(EngineError::vk("vkCreateCommandPool"))?;
+        let instance = &shared.instance;
+        // SAFETY: property queries on a valid physical device.
+        let (props, driver, timestamps) = unsafe {
+            let mut driver = vk::PhysicalDeviceDriverProperties::default();
+            let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+            instance.get_physical_device_properties2(shared.physical, &mut props2);
+            let props = props2.properties;
+            let families = instance.get_physical_device_queue_family_properties(shared.physical);
+            let ts = families[queue_family as usize].timestamp_valid_bits > 0;
+            let name = driver.driver_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let dinfo = driver.driver_info_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            (props, format!("{name} ({dinfo})"), ts)
+        };
+        let info = DeviceInfo {
+            name: cstr_array(&props.device_name),
+            device_type: props.device_type,
+            driver,
+            api_version: props.api_version,
+            limits: props.limits,
+            line_rasterization: line_raster,
+            timestamps,
+        };
+        shared.set_name(queue, "main queue");
+        shared.set_name(command_pool, "main command pool");
+        Ok(Self { shared, info, queue, queue_family, command_pool, validation_enabled })
+    }
+
+    /// Lists devices, filters by name, ranks discrete > integrated > virtual > CPU.
+    fn pick_device(instance: &ash::Instance, wanted: Option<&str>) -> Result<(vk::PhysicalDevice, u32, bool)> {
+        // SAFETY: enumeration on a valid instance.
+        let devices = unsafe { instance.enumerate_physical_devices() }
+            .map_err(EngineError::vk("vkEnumeratePhysicalDevices"))?;
+        let mut rejected = Vec::new();
+        let mut names = Vec::new();
+        let mut candidates = Vec::new();
+        for pd in devices {
+            // SAFETY: queries on a physical device enumerated above.
+            let props = unsafe { instance.get_physical_device_properties(pd) };
+            let name = cstr_array(&props.device_name);
+            names.push(name.clone());
+            if let Some(w) = wanted {
+                if !name.to_lowercase().contains(&w.to_lowercase()) {
+                    continue;
+                }
+            }
+            if props.api_version < vk::API_VERSION_1_3 {
+                rejected.push(format!("{name}: Vulkan {}.{} < 1.3", vk::api_version_major(props.api_version), vk::api_version_minor(props.api_version)));
+                continue;
+            }
+            let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+            let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+            // SAFETY: feature query with a correctly chained struct.
+            unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+            if f13.dynamic_rendering == vk::FALSE || f13.synchronization2 == vk::FALSE {
+                rejected.push(format!("{name}: no dynamic rendering or synchronization2"));
+                continue;
+            }
+            // SAFETY: query on a valid physical device.
+            let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+            let Some(family) = families.iter().position(|f| {
+                f.queue_flags.contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
+            }) else {
+                rejected.push(format!("{name}: no graphics+compute queue"));
+                continue;
+            };
+            // SAFETY: enumeration query.
+            let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
+            let line = exts.iter().any(|e| e.extension_name_as_c_str() == Ok(ash::ext::line_rasterization::NAME));
+            candidates.push((type_rank(props.device_type), pd, family as u32, line));
+        }
+        // Stable sort keeps enumeration order among equals.
+        candidates.sort_by_key(|c| c.0);
+        match (candidates.first(), wanted) {
+            (Some(&(_, pd, fam, line)), _) => Ok((pd, fam, line)),
+            (None, Some(w)) if rejected.is_empty() => Err(EngineError::DeviceNotFound {
+                requested: w.to_owned(),
+                available: if names.is_empty() { "none".into() } else { names.join(", ") },
+            }),
+            (None, _) => Err(EngineError::NoUsableDevice {
+                reason: if rejected.is_empty() { "no Vulkan devices present".into() } else { rejected.join("; ") },
+            }),
+        }
+    }
+
+    fn create_device(instance: &ash::Instance, pd: vk::PhysicalDevice, family: u32, line_raster: bool) -> Result<ash::Device> {
+        let priorities = [1.0f32];
+        let queues = [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
+        // SAFETY: feature query.
+        let supported = unsafe { instance.get_physical_device_features(pd) };
+        // Enable the optional core features the samples use when the device has them.
+        let core = vk::PhysicalDeviceFeatures::default()
+            .sample_rate_shading(supported.sample_rate_shading == vk::TRUE)
+            .fill_mode_non_solid(supported.fill_mode_non_solid == vk::TRUE)
+            .depth_clamp(supported.depth_clamp == vk::TRUE)
+            .depth_bias_clamp(supported.depth_bias_clamp == vk::TRUE)
+            .wide_lines(supported.wide_lines == vk::TRUE)
+            .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE)
+            .image_cube_array(supported.image_cube_array == vk::TRUE);
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
+        let mut f12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true);
+        let mut line_supported = vk::PhysicalDeviceLineRasterizationFeaturesEXT::default();
+        if line_raster {
+            let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut line_supported);
+            // SAFETY: feature query with a correctly chained struct.
+            unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+        }
+        let mut line_features = vk::PhysicalDeviceLineRasterizationFeaturesEXT::default()
+            .rectangular_lines(line_supported.rectangular_lines == vk::TRUE)
+            .bresenham_lines(line_supported.bresenham_lines == vk::TRUE)
+            .smooth_lines(line_supported.smooth_lines == vk::TRUE);
+        let mut exts: Vec<*const c_char> = Vec::new();
+        if line_raster {
+            exts.push(ash::ext::line_rasterization::NAME.as_ptr());
+        }
+        let mut f2 = vk::PhysicalDeviceFeatures2::default().features(core).push_next(&mut f13).push_next(&mut f12);
+        if line_raster {
+            f2 = f2.push_next(&mut line_features);
+        }
+        let create = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queues)
+            .enabled_extension_names(&exts)
+            .push_next(&mut f2);
+        // SAFETY: all chained structs are locals alive for this call.
+        unsafe { instance.create_device(pd, &create, None) }.map_err(EngineError::vk("vkCreateDevice"))
+    }
+
+    /// The shared owner of the device, for resources.
+    pub fn shared(&self) -> &Arc<Shared> {
+        &self.shared
+    }
+
+    /// The logical device.
+    pub fn device(&self) -> &ash::Device {
+        &self.shared.device
+    }
+
+    /// The instance.
+    pub fn instance(&self) -> &ash::Instance {
+        &self.shared.instance
+    }
+
+    /// The chosen physical device.
+    pub fn physical_device(&self) -> vk::PhysicalDevice {
+        self.shared.physical
+    }
+
+    /// Facts about the chosen device.
+    pub fn info(&self) -> &DeviceInfo {
+        &self.info
+    }
+
+    /// Whether the validation layer is active.
+    pub fn validation_enabled(&self) -> bool {
+        self.validation_enabled
+    }
+
+    /// The validation counters; keep a clone to read them after the context is dropped
+    /// (leak reports arrive during destruction).
+    pub fn validation(&self) -> Arc<ValidationState> {
+        self.shared.validation.clone()
+    }
+
+    /// Current validation counts.
+    pub fn validation_counts(&self) -> ValidationCounts {
+        self.shared.validation.counts()
+    }
+
+    /// Gives `handle` a debug name.
+    pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        self.shared.set_name(handle, name)
+    }
+
+    /// Allocates a primary command buffer from the context's pool.
+    pub fn allocate_command_buffer(&self, name: &str) -> Result<vk::CommandBuffer> {
+        let info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.command_pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool belongs to this device and is only used from this thread (&self
+        // methods of Context are not called concurrently: Context is not Sync-shared).
+        let cmd = unsafe { self.device().allocate_command_buffers(&info) }
+            .map_err(EngineError::vk("vkAllocateCommandBuffers"))?[0];
+        self.set_name(cmd, name);
+        Ok(cmd)
+    }
+
+    /// Frees a command buffer allocated by [`Context::allocate_command_buffer`].
+    pub fn free_command_buffer(&self, cmd: vk::CommandBuffer) {
+        // SAFETY: cmd came from this pool and is not pending (callers wait on its fence).
+        unsafe { self.device().free_command_buffers(self.command_pool, &[cmd]) };
+    }
+
+    /// Records commands with `record`, submits them and waits (with [`FENCE_TIMEOUT`]).
+    /// The region is wrapped in a debug label named `name`.
+    pub fn submit_and_wait<T>(&self, name: &str, record: impl FnOnce(vk::CommandBuffer) -> Result<T>) -> Result<T> {
+        let device = self.device();
+        let cmd = self.allocate_command_buffer(name)?;
+        let result = (|| {
+            let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            // SAFETY: freshly allocated command buffer in the initial state.
+            unsafe { device.begin_command_buffer(cmd, &begin) }.map_err(EngineError::vk("vkBeginCommandBuffer"))?;
+            self.shared.begin_label(cmd, name);
+            let value = record(cmd);
+            self.shared.end_label(cmd);
+            // SAFETY: ending the recording we began above.
+            unsafe { device.end_command_buffer(cmd) }.map_err(EngineError::vk("vkEndCommandBuffer"))?;
+            let value = value?;
+            let fence = Fence::new(self, name)?;
+            let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+            let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmd_infos)];
+            // SAFETY: the command buffer is executable; the fence is unsignalled.
+            unsafe { device.queue_submit2(self.queue, &submit, fence.raw) }.map_err(EngineError::vk("vkQueueSubmit2"))?;
+            if let Err(e) = fence.wait(name) {
+                // SAFETY: the fence and command buffer must not be destroyed while pending.
+                let _ = unsafe { device.queue_wait_idle(self.queue) };
+                return Err(e);
+            }
+            Ok(value)
+        })();
+        self.free_command_buffer(cmd);
+        result
+    }
+}
+
+impl Drop for Context {
+    fn drop(&mut self) {
+        // SAFETY: wait for all work, then destroy the pool (which frees its command buffers).
+        unsafe {
+            let _ = self.shared.device.device_wait_idle();
+            self.shared.device.destroy_command_pool(self.command_pool, None);
+        }
+    }
+}
+
+/// An owned fence.
+pub struct Fence<'a> {
+    ctx: &'a Context,
+    /// The raw handle.
+    pub raw: vk::Fence,
+}
+
+impl<'a> Fence<'a> {
+    /// Creates an unsignalled fence.
+    pub fn new(ctx: &'a Context, name: &str) -> Result<Self> {
+        // SAFETY: default create info.
+        let raw = unsafe { ctx.device().create_fence(&vk::FenceCreateInfo::default(), None) }
+            .map_err(EngineError::vk("vkCreateFence"))?;
+        ctx.set_name(raw, name);
+        Ok(Self { ctx, raw })
+    }
+
+    /// Waits with [`FENCE_TIMEOUT`].
+    pub fn wait(&self, what: &str) -> Result<()> {
+        let ns = FENCE_TIMEOUT.as_nanos() as u64;
+        // SAFETY: waiting on our own fence.
+        match unsafe { self.ctx.device().wait_for_fences(&[self.raw], true, ns) } {
+            Ok(()) => Ok(()),
+            Err(vk::Result::TIMEOUT) => Err(EngineError::Timeout { what: what.into(), timeout_ms: FENCE_TIMEOUT.as_millis() as u64 }),
+            Err(e) => Err(EngineError::vk("vkWaitForFences")(e)),
+        }
+    }
+}
+
+impl Drop for Fence<'_> {
+    fn drop(&mut self) {
+        // SAFETY: callers wait (or idle the queue) before dropping a submitted fence.
+        unsafe { self.ctx.device().destroy_fence(self.raw, None) };
+    }
+}

@@ -1,0 +1,1 @@
+//! The render graph: declared passes, derived barriers and layouts, culling, aliasing.

@@ -1,0 +1,28 @@
+//! `engine`: an explicit Vulkan 1.3 rendering engine on `ash`.
+//!
+//! The pieces, bottom up:
+//! - [`context::Context`] owns the instance, the chosen device, its queue, a command pool
+//!   and the `gpu-allocator` allocator, and destroys them in the right order.
+//! - [`validation`] routes the Khronos validation layer (with synchronization validation)
+//!   through the `log` facade and counts errors and warnings.
+//! - [`resources`] holds owning buffer and image wrappers with debug names.
+//! - [`shaders`] gives the SPIR-V compiled from `shaders/` at build time, and a runtime
+//!   compiler with the same options.
+//! - [`pipeline`] builds graphics pipelines for dynamic rendering.
+//! - [`readback`] copies images to the host and writes PNG files atomically.
+//! - [`graph`] is the render graph: declared passes, derived barriers and layouts.
+
+pub mod context;
+pub mod error;
+pub mod graph;
+pub mod pipeline;
+pub mod readback;
+pub mod resources;
+pub mod shaders;
+pub mod validation;
+
+pub use ash;
+pub use ash::vk;
+pub use context::{Context, ContextDesc, DeviceInfo};
+pub use error::{EngineError, Result};
+pub use glam;

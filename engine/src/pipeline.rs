@@ -1,0 +1,254 @@
+//! Graphics pipelines for dynamic rendering (no render pass objects).
+
+use crate::context::{Context, Shared};
+use crate::error::{EngineError, Result};
+use ash::vk;
+use std::sync::Arc;
+
+/// Colour blending of the (single) colour attachment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Blend {
+    /// Write the fragment colour.
+    #[default]
+    Off,
+    /// `src * a + dst * (1 - a)`.
+    Alpha,
+    /// `src + dst` (one, one).
+    Additive,
+}
+
+/// Depth test settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DepthState {
+    /// Compare operation.
+    pub compare: vk::CompareOp,
+    /// Whether passing fragments write depth.
+    pub write: bool,
+    /// Constant and slope depth bias (shadow maps), `None` for off.
+    pub bias: Option<(f32, f32)>,
+    /// Clamp instead of clip against near/far (needs the `depthClamp` feature).
+    pub clamp: bool,
+}
+
+impl Default for DepthState {
+    fn default() -> Self {
+        Self { compare: vk::CompareOp::LESS, write: true, bias: None, clamp: false }
+    }
+}
+
+/// Everything that defines a graphics pipeline. Viewport and scissor are dynamic state.
+#[derive(Debug, Clone)]
+pub struct GraphicsPipelineDesc<'a> {
+    /// Debug name.
+    pub name: &'a str,
+    /// Vertex shader SPIR-V.
+    pub vertex: &'a [u32],
+    /// Fragment shader SPIR-V; `None` for depth-only passes.
+    pub fragment: Option<&'a [u32]>,
+    /// Vertex buffer bindings.
+    pub vertex_bindings: Vec<vk::VertexInputBindingDescription>,
+    /// Vertex attributes.
+    pub vertex_attributes: Vec<vk::VertexInputAttributeDescription>,
+    /// Primitive topology.
+    pub topology: vk::PrimitiveTopology,
+    /// Fill, line or point polygons.
+    pub polygon_mode: vk::PolygonMode,
+    /// Cull mode.
+    pub cull: vk::CullModeFlags,
+    /// Which winding is front facing.
+    pub front_face: vk::FrontFace,
+    /// Line rasterization mode (`VK_EXT_line_rasterization`), `None` for default.
+    pub line_mode: Option<vk::LineRasterizationModeEXT>,
+    /// Line width.
+    pub line_width: f32,
+    /// Colour attachment formats (dynamic rendering).
+    pub color_formats: Vec<vk::Format>,
+    /// Depth attachment format, if any.
+    pub depth_format: Option<vk::Format>,
+    /// Depth test, if any.
+    pub depth: Option<DepthState>,
+    /// Blending of every colour attachment.
+    pub blend: Blend,
+    /// Colour write mask; empty disables colour writes.
+    pub color_write_mask: vk::ColorComponentFlags,
+    /// Samples per pixel.
+    pub samples: vk::SampleCountFlags,
+    /// Minimum sample shading fraction (`None`: per-pixel shading).
+    pub sample_shading: Option<f32>,
+    /// Descriptor set layouts.
+    pub set_layouts: Vec<vk::DescriptorSetLayout>,
+    /// Push constant ranges.
+    pub push_constants: Vec<vk::PushConstantRange>,
+}
+
+impl<'a> GraphicsPipelineDesc<'a> {
+    /// A triangle-list pipeline with no vertex input, no culling, one colour attachment.
+    pub fn new(name: &'a str, vertex: &'a [u32], fragment: Option<&'a [u32]>, color_format: vk::Format) -> Self {
+        Self {
+            name,
+            vertex,
+            fragment,
+            vertex_bindings: Vec::new(),
+            vertex_attributes: Vec::new(),
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            polygon_mode: vk::PolygonMode::FILL,
+            cull: vk::CullModeFlags::NONE,
+            front_face: vk::FrontFace::COUNTER_CLOCKWISE,
+            line_mode: None,
+            line_width: 1.0,
+            color_formats: if color_format == vk::Format::UNDEFINED { vec![] } else { vec![color_format] },
+            depth_format: None,
+            depth: None,
+            blend: Blend::Off,
+            color_write_mask: vk::ColorComponentFlags::RGBA,
+            samples: vk::SampleCountFlags::TYPE_1,
+            sample_shading: None,
+            set_layouts: Vec::new(),
+            push_constants: Vec::new(),
+        }
+    }
+}
+
+/// An owned pipeline and its layout.
+pub struct Pipeline {
+    shared: Arc<Shared>,
+    /// The pipeline.
+    pub raw: vk::Pipeline,
+    /// Its layout.
+    pub layout: vk::PipelineLayout,
+}
+
+struct ShaderModule<'a> {
+    device: &'a ash::Device,
+    raw: vk::ShaderModule,
+}
+
+impl Drop for ShaderModule<'_> {
+    fn drop(&mut self) {
+        // SAFETY: modules are only needed during pipeline creation.
+        unsafe { self.device.destroy_shader_module(self.raw, None) };
+    }
+}
+
+fn module<'a>(ctx: &'a Context, code: &[u32], name: &str) -> Result<ShaderModule<'a>> {
+    let info = vk::ShaderModuleCreateInfo::default().code(code);
+    // SAFETY: code is SPIR-V words (checked by the compiler or `shaders::spirv`).
+    let raw = unsafe { ctx.device().create_shader_module(&info, None) }.map_err(EngineError::vk("vkCreateShaderModule"))?;
+    ctx.set_name(raw, name);
+    Ok(ShaderModule { device: ctx.device(), raw })
+}
+
+impl Pipeline {
+    /// Creates a graphics pipeline for dynamic rendering.
+    pub fn graphics(ctx: &Context, desc: &GraphicsPipelineDesc<'_>) -> Result<Self> {
+        let device = ctx.device();
+        let layout_info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&desc.set_layouts)
+            .push_constant_ranges(&desc.push_constants);
+        // SAFETY: valid create info; destroyed in Drop (or below on error).
+        let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }.map_err(EngineError::vk("vkCreatePipelineLayout"))?;
+        ctx.set_name(layout, &format!("{} layout", desc.name));
+        let mut pipeline = Self { shared: ctx.shared().clone(), raw: vk::Pipeline::null(), layout };
+
+        let vs = module(ctx, desc.vertex, &format!("{} vs", desc.name))?;
+        let fs = desc.fragment.map(|f| module(ctx, f, &format!("{} fs", desc.name))).transpose()?;
+        let mut stages = vec![vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs.raw).name(c"main")];
+        if let Some(fs) = &fs {
+            stages.push(vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs.raw).name(c"main"));
+        }
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(&desc.vertex_bindings)
+            .vertex_attribute_descriptions(&desc.vertex_attributes);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(desc.topology);
+        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+        let mut line_state = vk::PipelineRasterizationLineStateCreateInfoEXT::default();
+        let mut raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(desc.polygon_mode)
+            .cull_mode(desc.cull)
+            .front_face(desc.front_face)
+            .line_width(desc.line_width);
+        if let Some(d) = desc.depth {
+            raster = raster.depth_clamp_enable(d.clamp);
+            if let Some((constant, slope)) = d.bias {
+                raster = raster.depth_bias_enable(true).depth_bias_constant_factor(constant).depth_bias_slope_factor(slope);
+            }
+        }
+        if let Some(mode) = desc.line_mode {
+            if !ctx.info().line_rasterization {
+                return Err(EngineError::InvalidArgument(format!(
+                    "pipeline '{}' asks for line mode {mode:?} but VK_EXT_line_rasterization is not enabled on {}",
+                    desc.name,
+                    ctx.info().name
+                )));
+            }
+            line_state = line_state.line_rasterization_mode(mode);
+            raster = raster.push_next(&mut line_state);
+        }
+        let mut multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
+        if let Some(min) = desc.sample_shading {
+            multisample = multisample.sample_shading_enable(true).min_sample_shading(min);
+        }
+        let depth = desc.depth.unwrap_or(DepthState { compare: vk::CompareOp::ALWAYS, write: false, bias: None, clamp: false });
+        let depth_stencil = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(desc.depth.is_some())
+            .depth_write_enable(desc.depth.is_some() && depth.write)
+            .depth_compare_op(depth.compare);
+        let attachment = match desc.blend {
+            Blend::Off => vk::PipelineColorBlendAttachmentState::default(),
+            Blend::Alpha => vk::PipelineColorBlendAttachmentState::default()
+                .blend_enable(true)
+                .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+                .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+                .color_blend_op(vk::BlendOp::ADD)
+                .src_alpha_blend_factor(vk::BlendFactor::ONE)
+                .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+                .alpha_blend_op(vk::BlendOp::ADD),
+            Blend::Additive => vk::PipelineColorBlendAttachmentState::default()
+                .blend_enable(true)
+                .src_color_blend_factor(vk::BlendFactor::ONE)
+                .dst_color_blend_factor(vk::BlendFactor::ONE)
+                .color_blend_op(vk::BlendOp::ADD)
+                .src_alpha_blend_factor(vk::BlendFactor::ONE)
+                .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+                .alpha_blend_op(vk::BlendOp::ADD),
+        }
+        .color_write_mask(desc.color_write_mask);
+        let attachments = vec![attachment; desc.color_formats.len()];
+        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachments);
+        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(&desc.color_formats)
+            .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED));
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .depth_stencil_state(&depth_stencil)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(layout)
+            .push_next(&mut rendering);
+        // SAFETY: all referenced state lives until this call returns.
+        let raw = unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
+            .map_err(|(_, e)| EngineError::vk("vkCreateGraphicsPipelines")(e))?[0];
+        ctx.set_name(raw, desc.name);
+        pipeline.raw = raw;
+        Ok(pipeline)
+    }
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        // SAFETY: callers wait for GPU work using the pipeline before dropping it.
+        unsafe {
+            if self.raw != vk::Pipeline::null() {
+                self.shared.device.destroy_pipeline(self.raw, None);
+            }
+            self.shared.device.destroy_pipeline_layout(self.layout, None);
+        }
+    }
+}

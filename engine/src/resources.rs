@@ -1,0 +1,345 @@
+//! Owning buffer and image wrappers, allocated with `gpu-allocator`.
+//!
+//! Each holds an `Arc` of the device owner, so it can be dropped at any time before or
+//! after the [`Context`](crate::Context): destruction order is correct by construction.
+
+use crate::context::{Context, Shared};
+use crate::error::{EngineError, Result};
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+/// A buffer with its memory.
+pub struct Buffer {
+    shared: Arc<Shared>,
+    /// The raw handle.
+    pub raw: vk::Buffer,
+    /// Size in bytes.
+    pub size: u64,
+    allocation: Option<Allocation>,
+    name: String,
+}
+
+impl Buffer {
+    /// Creates a buffer of `size` bytes in `location` (GPU-only, CPU-to-GPU, GPU-to-CPU).
+    pub fn new(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags, location: MemoryLocation) -> Result<Self> {
+        if size == 0 {
+            return Err(EngineError::InvalidArgument(format!("buffer '{name}' has size 0")));
+        }
+        let shared = ctx.shared().clone();
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid create info; the buffer is destroyed in Drop.
+        let raw = unsafe { shared.device.create_buffer(&info, None) }.map_err(EngineError::vk("vkCreateBuffer"))?;
+        // SAFETY: raw was just created on this device.
+        let requirements = unsafe { shared.device.get_buffer_memory_requirements(raw) };
+        let mut buffer = Self { shared, raw, size, allocation: None, name: name.to_owned() };
+        let allocation = buffer
+            .shared
+            .allocator()
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location,
+                linear: true,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|source| EngineError::Allocation { name: name.to_owned(), source })?;
+        // SAFETY: memory comes from an allocation satisfying `requirements`.
+        unsafe {
+            buffer
+                .shared
+                .device
+                .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
+        }
+        .map_err(EngineError::vk("vkBindBufferMemory"))?;
+        buffer.allocation = Some(allocation);
+        buffer.shared.set_name(raw, name);
+        Ok(buffer)
+    }
+
+    /// Creates a host-visible buffer holding `data`.
+    pub fn with_data(ctx: &Context, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Self> {
+        let mut buffer = Self::new(ctx, name, data.len() as u64, usage, MemoryLocation::CpuToGpu)?;
+        buffer.write(0, data)?;
+        Ok(buffer)
+    }
+
+    /// Creates a GPU-only buffer and fills it from a staging buffer.
+    pub fn upload(ctx: &Context, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Self> {
+        let staging = Self::with_data(ctx, &format!("{name} (staging)"), data, vk::BufferUsageFlags::TRANSFER_SRC)?;
+        let buffer = Self::new(ctx, name, data.len() as u64, usage | vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
+        ctx.submit_and_wait(&format!("upload {name}"), |cmd| {
+            let region = [vk::BufferCopy::default().size(data.len() as u64)];
+            // SAFETY: both buffers are alive and large enough; the submit waits before they drop.
+            unsafe { ctx.device().cmd_copy_buffer(cmd, staging.raw, buffer.raw, &region) };
+            Ok(())
+        })?;
+        Ok(buffer)
+    }
+
+    /// Host-mapped contents, if the buffer is host visible.
+    pub fn mapped(&self) -> Option<&[u8]> {
+        self.allocation.as_ref()?.mapped_slice()
+    }
+
+    /// Copies `data` into the buffer at `offset` (host-visible buffers only).
+    pub fn write(&mut self, offset: usize, data: &[u8]) -> Result<()> {
+        let name = self.name.clone();
+        let slice = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .ok_or_else(|| EngineError::InvalidArgument(format!("buffer '{name}' is not host visible")))?;
+        let end = offset.checked_add(data.len()).filter(|&e| e <= slice.len()).ok_or_else(|| {
+            EngineError::InvalidArgument(format!("write of {} bytes at {offset} overflows buffer '{name}'", data.len()))
+        })?;
+        slice[offset..end].copy_from_slice(data);
+        Ok(())
+    }
+
+    /// The debug name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: callers wait for GPU work that uses the buffer before dropping it.
+        unsafe { self.shared.device.destroy_buffer(self.raw, None) };
+        if let Some(a) = self.allocation.take() {
+            let _ = self.shared.allocator().free(a);
+        }
+    }
+}
+
+/// Description of a 2D (array / cube) image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ImageDesc {
+    /// Texel format.
+    pub format: vk::Format,
+    /// Width and height.
+    pub extent: vk::Extent2D,
+    /// Mip levels (>= 1).
+    pub mip_levels: u32,
+    /// Array layers (6 for a cube map).
+    pub array_layers: u32,
+    /// Samples per texel.
+    pub samples: vk::SampleCountFlags,
+    /// Usage flags.
+    pub usage: vk::ImageUsageFlags,
+    /// Create the image cube-compatible (array_layers must be a multiple of 6).
+    pub cube: bool,
+}
+
+impl ImageDesc {
+    /// A single-sample, single-mip 2D image.
+    pub fn new_2d(format: vk::Format, width: u32, height: u32, usage: vk::ImageUsageFlags) -> Self {
+        Self {
+            format,
+            extent: vk::Extent2D { width, height },
+            mip_levels: 1,
+            array_layers: 1,
+            samples: vk::SampleCountFlags::TYPE_1,
+            usage,
+            cube: false,
+        }
+    }
+
+    /// The aspect a view of this format covers.
+    pub fn aspect(&self) -> vk::ImageAspectFlags {
+        format_aspect(self.format)
+    }
+}
+
+/// Depth, stencil or colour aspect of a format.
+pub fn format_aspect(format: vk::Format) -> vk::ImageAspectFlags {
+    match format {
+        vk::Format::D16_UNORM | vk::Format::D32_SFLOAT | vk::Format::X8_D24_UNORM_PACK32 => vk::ImageAspectFlags::DEPTH,
+        vk::Format::D16_UNORM_S8_UINT | vk::Format::D24_UNORM_S8_UINT | vk::Format::D32_SFLOAT_S8_UINT => {
+            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+        }
+        vk::Format::S8_UINT => vk::ImageAspectFlags::STENCIL,
+        _ => vk::ImageAspectFlags::COLOR,
+    }
+}
+
+/// An image, its default view (all mips and layers) and its memory.
+///
+/// Memory is either owned (a dedicated gpu-allocator allocation) or provided by the
+/// caller (the render graph binds aliased transients into one shared allocation).
+pub struct Image {
+    shared: Arc<Shared>,
+    /// The raw handle.
+    pub raw: vk::Image,
+    /// View of the whole image (2D, 2D array or cube).
+    pub view: vk::ImageView,
+    /// How it was created.
+    pub desc: ImageDesc,
+    allocation: Option<Allocation>,
+    name: String,
+}
+
+impl Image {
+    /// Creates an image with its own memory in `location`.
+    pub fn new(ctx: &Context, name: &str, desc: ImageDesc) -> Result<Self> {
+        let (shared, raw) = Self::create_raw(ctx, name, &desc)?;
+        // SAFETY: raw was just created on this device.
+        let requirements = unsafe { shared.device.get_image_memory_requirements(raw) };
+        let mut image = Self { shared, raw, view: vk::ImageView::null(), desc, allocation: None, name: name.to_owned() };
+        let allocation = image
+            .shared
+            .allocator()
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location: MemoryLocation::GpuOnly,
+                linear: false,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|source| EngineError::Allocation { name: name.to_owned(), source })?;
+        // SAFETY: the allocation satisfies the image's requirements.
+        unsafe { image.shared.device.bind_image_memory(raw, allocation.memory(), allocation.offset()) }
+            .map_err(EngineError::vk("vkBindImageMemory"))?;
+        image.allocation = Some(allocation);
+        image.create_view()?;
+        Ok(image)
+    }
+
+    /// Creates an image bound at `offset` into `memory` owned by someone else (aliasing).
+    ///
+    /// # Safety
+    /// `memory` must outlive the image, and `offset` must satisfy the image's memory
+    /// requirements (size, alignment, memory type), as queried with
+    /// [`Image::memory_requirements`].
+    pub unsafe fn new_bound(ctx: &Context, name: &str, desc: ImageDesc, memory: vk::DeviceMemory, offset: u64) -> Result<Self> {
+        let (shared, raw) = Self::create_raw(ctx, name, &desc)?;
+        let mut image = Self { shared, raw, view: vk::ImageView::null(), desc, allocation: None, name: name.to_owned() };
+        // SAFETY: the caller guarantees memory/offset validity (see the function contract).
+        unsafe { image.shared.device.bind_image_memory(raw, memory, offset) }.map_err(EngineError::vk("vkBindImageMemory"))?;
+        image.create_view()?;
+        Ok(image)
+    }
+
+    /// Memory requirements of an image with `desc`, without creating it.
+    pub fn memory_requirements(ctx: &Context, desc: &ImageDesc) -> vk::MemoryRequirements {
+        let info = Self::create_info(desc);
+        let query = vk::DeviceImageMemoryRequirements::default().create_info(&info);
+        let mut out = vk::MemoryRequirements2::default();
+        // SAFETY: a pure query (Vulkan 1.3 core) with a valid create info.
+        unsafe { ctx.device().get_device_image_memory_requirements(&query, &mut out) };
+        out.memory_requirements
+    }
+
+    fn create_info(desc: &ImageDesc) -> vk::ImageCreateInfo<'static> {
+        vk::ImageCreateInfo::default()
+            .flags(if desc.cube { vk::ImageCreateFlags::CUBE_COMPATIBLE } else { vk::ImageCreateFlags::empty() })
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D { width: desc.extent.width, height: desc.extent.height, depth: 1 })
+            .mip_levels(desc.mip_levels)
+            .array_layers(desc.array_layers)
+            .samples(desc.samples)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+    }
+
+    fn create_raw(ctx: &Context, name: &str, desc: &ImageDesc) -> Result<(Arc<Shared>, vk::Image)> {
+        let limit = ctx.info().limits.max_image_dimension2_d;
+        if desc.extent.width == 0 || desc.extent.height == 0 || desc.extent.width > limit || desc.extent.height > limit {
+            return Err(EngineError::InvalidArgument(format!(
+                "image '{name}': extent {}x{} outside 1..={limit}",
+                desc.extent.width, desc.extent.height
+            )));
+        }
+        if desc.mip_levels == 0 || desc.array_layers == 0 || (desc.cube && desc.array_layers % 6 != 0) {
+            return Err(EngineError::InvalidArgument(format!(
+                "image '{name}': {} mips, {} layers (cube: {}) is not a valid shape",
+                desc.mip_levels, desc.array_layers, desc.cube
+            )));
+        }
+        let shared = ctx.shared().clone();
+        // SAFETY: create info validated above; destroyed in Drop.
+        let raw = unsafe { shared.device.create_image(&Self::create_info(desc), None) }.map_err(EngineError::vk("vkCreateImage"))?;
+        shared.set_name(raw, name);
+        Ok((shared, raw))
+    }
+
+    fn create_view(&mut self) -> Result<()> {
+        let d = &self.desc;
+        let view_type = if d.cube && d.array_layers == 6 {
+            vk::ImageViewType::CUBE
+        } else if d.cube {
+            vk::ImageViewType::CUBE_ARRAY
+        } else if d.array_layers > 1 {
+            vk::ImageViewType::TYPE_2D_ARRAY
+        } else {
+            vk::ImageViewType::TYPE_2D
+        };
+        self.view = self.create_subview(view_type, 0, d.mip_levels, 0, d.array_layers, &format!("{} view", self.name))?;
+        Ok(())
+    }
+
+    /// Creates an extra view (e.g. one cube face as a 2D attachment). The caller destroys
+    /// it with [`Image::destroy_view`] before the image drops.
+    pub fn create_subview(&self, view_type: vk::ImageViewType, base_mip: u32, mips: u32, base_layer: u32, layers: u32, name: &str) -> Result<vk::ImageView> {
+        let info = vk::ImageViewCreateInfo::default()
+            .image(self.raw)
+            .view_type(view_type)
+            .format(self.desc.format)
+            .subresource_range(vk::ImageSubresourceRange {
+                aspect_mask: self.desc.aspect(),
+                base_mip_level: base_mip,
+                level_count: mips,
+                base_array_layer: base_layer,
+                layer_count: layers,
+            });
+        // SAFETY: the image is alive and the range lies within it (Vulkan validates the rest).
+        let view = unsafe { self.shared.device.create_image_view(&info, None) }.map_err(EngineError::vk("vkCreateImageView"))?;
+        self.shared.set_name(view, name);
+        Ok(view)
+    }
+
+    /// Destroys a view made by [`Image::create_subview`].
+    pub fn destroy_view(&self, view: vk::ImageView) {
+        // SAFETY: the caller owns the view and no pending work uses it.
+        unsafe { self.shared.device.destroy_image_view(view, None) };
+    }
+
+    /// The full subresource range.
+    pub fn full_range(&self) -> vk::ImageSubresourceRange {
+        vk::ImageSubresourceRange {
+            aspect_mask: self.desc.aspect(),
+            base_mip_level: 0,
+            level_count: self.desc.mip_levels,
+            base_array_layer: 0,
+            layer_count: self.desc.array_layers,
+        }
+    }
+
+    /// The debug name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        // SAFETY: callers wait for GPU work that uses the image before dropping it.
+        unsafe {
+            if self.view != vk::ImageView::null() {
+                self.shared.device.destroy_image_view(self.view, None);
+            }
+            self.shared.device.destroy_image(self.raw, None);
+        }
+        if let Some(a) = self.allocation.take() {
+            let _ = self.shared.allocator().free(a);
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! Software reference rasteriser following lavapipe's rules.

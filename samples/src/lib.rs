@@ -1,0 +1,185 @@
+//! What every sample shares: the command line contract, context creation, the validation
+//! line and exit statuses.
+//!
+//! Exit statuses: 0 success; 1 a runtime failure; 2 bad input (command line, unknown
+//! device, no Vulkan); 3 the run finished and wrote its output but the validation layer
+//! reported errors or warnings.
+
+use anyhow::Context as _;
+use clap::Args;
+use engine::context::Validation;
+use engine::{Context, ContextDesc, EngineError};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Largest accepted `--width` / `--height`; devices may allow less (checked at image creation).
+pub const MAX_DIMENSION: u32 = 16384;
+
+/// Which rasteriser draws the image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// Vulkan if a device exists, otherwise the software reference (where the sample has one).
+    Auto,
+    /// Vulkan only.
+    Vulkan,
+    /// The software reference rasteriser.
+    Soft,
+}
+
+/// Options every sample accepts.
+#[derive(Debug, Clone, Args)]
+pub struct CommonArgs {
+    /// Where to write the PNG (default: `<sample>.png`).
+    #[arg(long, value_name = "PATH")]
+    pub out: Option<PathBuf>,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=MAX_DIMENSION as i64))]
+    pub width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=MAX_DIMENSION as i64))]
+    pub height: u32,
+    /// Pick the Vulkan device whose name contains NAME (case-insensitive), e.g. llvmpipe.
+    #[arg(long, value_name = "NAME")]
+    pub device: Option<String>,
+    /// Enable the Khronos validation layer with synchronization validation; prints
+    /// `validation: E errors, W warnings` last and exits 3 if E + W > 0.
+    #[arg(long)]
+    pub validation: bool,
+    /// Write the compiled render graph as Graphviz DOT to PATH.
+    #[arg(long, value_name = "PATH")]
+    pub dot: Option<PathBuf>,
+    /// Print the per-pass GPU and CPU timing table.
+    #[arg(long)]
+    pub timings: bool,
+    /// Rasteriser to use.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+}
+
+impl CommonArgs {
+    /// The output path, defaulting to `<sample>.png`.
+    pub fn out_path(&self, sample: &str) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| PathBuf::from(format!("{sample}.png")))
+    }
+
+    /// Context options from the command line.
+    pub fn context_desc(&self, sample: &str) -> ContextDesc {
+        ContextDesc {
+            app_name: sample.to_owned(),
+            validation: if self.validation { Validation::IfAvailable } else { Validation::Off },
+            device_name: self.device.clone(),
+        }
+    }
+}
+
+/// Parses the command line. Usage errors print one line and exit with status 2;
+/// `--help` and `--version` print and exit 0.
+pub fn parse<T: clap::Parser>() -> T {
+    match T::try_parse() {
+        Ok(t) => t,
+        Err(e) => match e.kind() {
+            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => e.exit(),
+            _ => {
+                let text = e.render().to_string();
+                eprintln!("{}", text.lines().next().unwrap_or("error: invalid command line"));
+                std::process::exit(2);
+            }
+        },
+    }
+}
+
+/// Sets up logging: warnings and errors (including validation messages) to stderr;
+/// `RUST_LOG` overrides.
+pub fn init_logging() {
+    let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
+        .format_timestamp(None)
+        .try_init();
+}
+
+/// Whether an error is the user's input (status 2) rather than a runtime failure.
+fn is_input_error(err: &anyhow::Error) -> bool {
+    err.chain().any(|e| {
+        matches!(
+            e.downcast_ref::<EngineError>(),
+            Some(
+                EngineError::DeviceNotFound { .. }
+                    | EngineError::LoaderMissing(_)
+                    | EngineError::NoUsableDevice { .. }
+                    | EngineError::InvalidArgument(_)
+                    //TEMP | EngineError::Graph(_)
+            )
+        ) || e.downcast_ref::<InputError>().is_some()
+    })
+}
+
+/// An error in the sample's own inputs (files, option values); maps to status 2.
+#[derive(Debug)]
+pub struct InputError(pub String);
+
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for InputError {}
+
+/// Opens the Vulkan context and prints the device it runs on.
+pub fn open_context(args: &CommonArgs, sample: &str) -> anyhow::Result<Context> {
+    let ctx = Context::new(&args.context_desc(sample))?;
+    let info = ctx.info();
+    println!("device: {} ({:?}, driver {})", info.name, info.device_type, info.driver);
+    Ok(ctx)
+}
+
+/// Runs a Vulkan sample body with the shared contract: opens the context, runs `body`,
+/// destroys everything, then prints the validation line (when `--validation`) and maps
+/// the outcome to an exit status.
+pub fn run_vulkan(sample: &str, args: &CommonArgs, body: impl FnOnce(&Context) -> anyhow::Result<()>) -> ExitCode {
+    let outcome = (|| {
+        let ctx = open_context(args, sample)?;
+        let counter = ctx.validation();
+        let enabled = ctx.validation_enabled();
+        let result = body(&ctx);
+        drop(ctx); // leak reports arrive while the device and instance are destroyed
+        Ok::<_, anyhow::Error>((result, enabled.then(|| counter.counts())))
+    })();
+    finish(outcome)
+}
+
+/// Maps a sample's result plus validation counts to the exit status, printing the
+/// validation line last.
+pub fn finish(outcome: anyhow::Result<(anyhow::Result<()>, Option<engine::validation::ValidationCounts>)>) -> ExitCode {
+    match outcome {
+        Err(e) => report_error(&e),
+        Ok((result, counts)) => {
+            let status = match &result {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => report_error(e),
+            };
+            if let Some(c) = counts {
+                println!("{c}");
+                if c.total() > 0 && result.is_ok() {
+                    return ExitCode::from(3);
+                }
+            }
+            status
+        }
+    }
+}
+
+fn report_error(e: &anyhow::Error) -> ExitCode {
+    // One line: the error and its causes joined.
+    eprintln!("error: {e:#}");
+    if is_input_error(e) {
+        ExitCode::from(2)
+    } else {
+        ExitCode::FAILURE
+    }
+}
+
+/// Writes RGBA8 pixels to `path` atomically and says so.
+pub fn save_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> anyhow::Result<()> {
+    engine::readback::write_png(path, width, height, rgba).with_context(|| format!("writing {}", path.display()))?;
+    println!("wrote {} ({width}x{height})", path.display());
+    Ok(())
+}
