@@ -1,0 +1,54 @@
+//! The validation counter is real: a deliberately invalid Vulkan call raises it.
+
+use engine::context::{ContextDesc, Validation};
+use engine::{vk, Context};
+
+#[test]
+fn invalid_call_raises_the_error_count() {
+    let ctx = Context::new(&ContextDesc::for_tests("validation-counter")).expect(
+        "Vulkan with VK_LAYER_KHRONOS_validation is required for tests (Debian packages mesa-vulkan-drivers, vulkan-validationlayers)",
+    );
+    assert!(ctx.validation_enabled());
+    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation().messages());
+
+    // Invalid: a draw recorded with no bound pipeline and outside any rendering scope.
+    // The command buffer is never submitted, so the driver never executes it.
+    let cmd = ctx.allocate_command_buffer("deliberately invalid").unwrap();
+    // SAFETY: recording only; the buffer is freed without submission.
+    unsafe {
+        ctx.device().begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default()).unwrap();
+        ctx.device().cmd_draw(cmd, 3, 1, 0, 0);
+        let _ = ctx.device().end_command_buffer(cmd);
+    }
+    ctx.free_command_buffer(cmd);
+
+    let counts = ctx.validation_counts();
+    assert!(counts.errors >= 1, "the invalid draw must be reported, got {counts}");
+    let messages = ctx.validation().messages().join("\n");
+    assert!(messages.contains("vkCmdDraw"), "the message names the call: {messages}");
+}
+
+#[test]
+fn clean_context_reports_nothing_including_at_destruction() {
+    let ctx = Context::new(&ContextDesc::for_tests("validation-clean")).unwrap();
+    let counter = ctx.validation();
+    drop(ctx);
+    assert_eq!(counter.counts().total(), 0, "{:?}", counter.messages());
+}
+
+#[test]
+fn unknown_device_is_a_typed_error() {
+    let desc = ContextDesc {
+        device_name: Some("does-not-exist".into()),
+        validation: Validation::Off,
+        ..ContextDesc::default()
+    };
+    match Context::new(&desc) {
+        Err(engine::EngineError::DeviceNotFound { requested, available }) => {
+            assert_eq!(requested, "does-not-exist");
+            assert!(!available.is_empty());
+        }
+        Err(e) => panic!("expected DeviceNotFound, got {e}"),
+        Ok(_) => panic!("expected DeviceNotFound, got a context"),
+    }
+}
