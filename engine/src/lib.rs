@@ -8,11 +8,13 @@
 //! - [`resources`] holds owning buffer and image wrappers with debug names.
 //! - [`shaders`] gives the SPIR-V compiled from `shaders/` at build time, and a runtime
 //!   compiler with the same options.
-//! - [`pipeline`] builds graphics pipelines for dynamic rendering.
+//! - [`pipeline`] builds graphics pipelines for dynamic rendering, and compute pipelines.
+//! - [`descriptors`] owns descriptor sets (all bindings written up front) and samplers.
 //! - [`readback`] copies images to the host and writes PNG files atomically.
 //! - [`graph`] is the render graph: declared passes, derived barriers and layouts.
 
 pub mod context;
+pub mod descriptors;
 pub mod error;
 pub mod graph;
 pub mod pipeline;

@@ -252,3 +252,29 @@ impl Drop for Pipeline {
         }
     }
 }
+
+impl Pipeline {
+    /// Creates a compute pipeline.
+    pub fn compute(
+        ctx: &Context,
+        name: &str,
+        code: &[u32],
+        set_layouts: &[vk::DescriptorSetLayout],
+        push_constants: &[vk::PushConstantRange],
+    ) -> Result<Self> {
+        let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(set_layouts).push_constant_ranges(push_constants);
+        // SAFETY: valid create info; destroyed in Drop.
+        let layout = unsafe { ctx.device().create_pipeline_layout(&layout_info, None) }.map_err(EngineError::vk("vkCreatePipelineLayout"))?;
+        ctx.set_name(layout, &format!("{name} layout"));
+        let mut pipeline = Self { shared: ctx.shared().clone(), raw: vk::Pipeline::null(), layout };
+        let cs = module(ctx, code, &format!("{name} cs"))?;
+        let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(cs.raw).name(c"main");
+        let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout);
+        // SAFETY: the module and layout are alive for this call.
+        let raw = unsafe { ctx.device().create_compute_pipelines(vk::PipelineCache::null(), &[info], None) }
+            .map_err(|(_, e)| EngineError::vk("vkCreateComputePipelines")(e))?[0];
+        ctx.set_name(raw, name);
+        pipeline.raw = raw;
+        Ok(pipeline)
+    }
+}

@@ -343,3 +343,61 @@ impl Drop for Image {
         }
     }
 }
+
+/// A block of device memory that several resources are bound into (the render graph's
+/// aliased transients). Resources bound into it must be destroyed before it is.
+pub struct MemoryBlock {
+    shared: Arc<Shared>,
+    allocation: Option<Allocation>,
+}
+
+impl MemoryBlock {
+    /// Allocates `size` bytes aligned to `alignment` from a device-local memory type in
+    /// `memory_type_bits`.
+    pub fn new(ctx: &Context, name: &str, size: u64, alignment: u64, memory_type_bits: u32) -> Result<Self> {
+        if size == 0 || memory_type_bits == 0 {
+            return Err(EngineError::InvalidArgument(format!(
+                "memory block '{name}': size {size}, memory types {memory_type_bits:#x}"
+            )));
+        }
+        let shared = ctx.shared().clone();
+        let requirements = vk::MemoryRequirements { size, alignment: alignment.max(1), memory_type_bits };
+        let allocation = shared
+            .allocator()
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location: MemoryLocation::GpuOnly,
+                linear: false,
+                // The block's offset is aligned to `alignment`, so offsets planned relative
+                // to the block (multiples of each resource's alignment) stay aligned.
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|source| EngineError::Allocation { name: name.to_owned(), source })?;
+        Ok(Self { shared, allocation: Some(allocation) })
+    }
+
+    /// The device memory object.
+    pub fn memory(&self) -> vk::DeviceMemory {
+        // SAFETY: the allocation is alive until Drop; the handle is only used for binding.
+        self.allocation.as_ref().map(|a| unsafe { a.memory() }).unwrap_or_default()
+    }
+
+    /// Offset of this block inside [`MemoryBlock::memory`].
+    pub fn offset(&self) -> u64 {
+        self.allocation.as_ref().map(|a| a.offset()).unwrap_or(0)
+    }
+
+    /// Size in bytes.
+    pub fn size(&self) -> u64 {
+        self.allocation.as_ref().map(|a| a.size()).unwrap_or(0)
+    }
+}
+
+impl Drop for MemoryBlock {
+    fn drop(&mut self) {
+        if let Some(a) = self.allocation.take() {
+            let _ = self.shared.allocator().free(a);
+        }
+    }
+}

@@ -1,0 +1,189 @@
+//! Descriptor sets and samplers, in small owning wrappers.
+//!
+//! [`DescriptorSet`] owns its layout, a pool sized for exactly one set, and the set, so a
+//! pass can build what it binds in one call. Every binding must be written before the
+//! set is bound: lavapipe 22.3.6 crashes on an unwritten sampler binding, so
+//! [`DescriptorSet::new`] takes the resources up front and writes all of them.
+
+use crate::context::{Context, Shared};
+use crate::error::{EngineError, Result};
+use crate::resources::{Buffer, Image};
+use ash::vk;
+use std::sync::Arc;
+
+/// One binding's resource.
+#[derive(Clone, Copy)]
+pub enum Binding<'a> {
+    /// A combined image sampler: image view in `layout`, sampled with `sampler`.
+    SampledImage {
+        /// The view to sample.
+        view: vk::ImageView,
+        /// Its layout while sampled (usually SHADER_READ_ONLY_OPTIMAL).
+        layout: vk::ImageLayout,
+        /// The sampler.
+        sampler: &'a Sampler,
+    },
+    /// A storage image in GENERAL layout.
+    StorageImage {
+        /// The view.
+        view: vk::ImageView,
+    },
+    /// A uniform buffer, whole.
+    Uniform(&'a Buffer),
+    /// A storage buffer, whole.
+    Storage(&'a Buffer),
+}
+
+impl Binding<'_> {
+    fn kind(&self) -> vk::DescriptorType {
+        match self {
+            Binding::SampledImage { .. } => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            Binding::StorageImage { .. } => vk::DescriptorType::STORAGE_IMAGE,
+            Binding::Uniform(_) => vk::DescriptorType::UNIFORM_BUFFER,
+            Binding::Storage(_) => vk::DescriptorType::STORAGE_BUFFER,
+        }
+    }
+
+    /// A sampled image in SHADER_READ_ONLY_OPTIMAL (its default view).
+    pub fn sampled<'a>(image: &Image, sampler: &'a Sampler) -> Binding<'a> {
+        Binding::SampledImage { view: image.view, layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler }
+    }
+}
+
+/// A descriptor set with its own layout and pool; bindings are numbered 0.. in order.
+pub struct DescriptorSet {
+    shared: Arc<Shared>,
+    /// The layout (for pipeline layouts).
+    pub layout: vk::DescriptorSetLayout,
+    pool: vk::DescriptorPool,
+    /// The set.
+    pub set: vk::DescriptorSet,
+}
+
+impl DescriptorSet {
+    /// Creates a set whose binding `i` is `bindings[i]`, visible to `stages`, and writes them all.
+    pub fn new(ctx: &Context, name: &str, stages: vk::ShaderStageFlags, bindings: &[Binding<'_>]) -> Result<Self> {
+        let device = ctx.device();
+        let layout_bindings: Vec<_> = bindings
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(i as u32)
+                    .descriptor_type(b.kind())
+                    .descriptor_count(1)
+                    .stage_flags(stages)
+            })
+            .collect();
+        // SAFETY: valid create info; destroyed in Drop.
+        let layout = unsafe {
+            device.create_descriptor_set_layout(&vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings), None)
+        }
+        .map_err(EngineError::vk("vkCreateDescriptorSetLayout"))?;
+        let mut this = Self { shared: ctx.shared().clone(), layout, pool: vk::DescriptorPool::null(), set: vk::DescriptorSet::null() };
+        ctx.set_name(layout, &format!("{name} layout"));
+        let sizes: Vec<_> = bindings.iter().map(|b| vk::DescriptorPoolSize { ty: b.kind(), descriptor_count: 1 }).collect();
+        if !sizes.is_empty() {
+            // SAFETY: valid create info; destroyed in Drop.
+            this.pool = unsafe { device.create_descriptor_pool(&vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes), None) }
+                .map_err(EngineError::vk("vkCreateDescriptorPool"))?;
+        } else {
+            // SAFETY: a pool needs at least one size; an empty set still needs a pool to come from.
+            let one = [vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 }];
+            this.pool = unsafe { device.create_descriptor_pool(&vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&one), None) }
+                .map_err(EngineError::vk("vkCreateDescriptorPool"))?;
+        }
+        let layouts = [layout];
+        // SAFETY: the pool has room for exactly this set.
+        this.set = unsafe {
+            device.allocate_descriptor_sets(&vk::DescriptorSetAllocateInfo::default().descriptor_pool(this.pool).set_layouts(&layouts))
+        }
+        .map_err(EngineError::vk("vkAllocateDescriptorSets"))?[0];
+        ctx.set_name(this.set, name);
+
+        let image_infos: Vec<[vk::DescriptorImageInfo; 1]> = bindings
+            .iter()
+            .map(|b| match *b {
+                Binding::SampledImage { view, layout, sampler } => {
+                    [vk::DescriptorImageInfo { sampler: sampler.raw, image_view: view, image_layout: layout }]
+                }
+                Binding::StorageImage { view } => {
+                    [vk::DescriptorImageInfo { sampler: vk::Sampler::null(), image_view: view, image_layout: vk::ImageLayout::GENERAL }]
+                }
+                _ => [vk::DescriptorImageInfo::default()],
+            })
+            .collect();
+        let buffer_infos: Vec<[vk::DescriptorBufferInfo; 1]> = bindings
+            .iter()
+            .map(|b| match b {
+                Binding::Uniform(buf) | Binding::Storage(buf) => [vk::DescriptorBufferInfo { buffer: buf.raw, offset: 0, range: vk::WHOLE_SIZE }],
+                _ => [vk::DescriptorBufferInfo::default()],
+            })
+            .collect();
+        let writes: Vec<_> = bindings
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                let w = vk::WriteDescriptorSet::default().dst_set(this.set).dst_binding(i as u32).descriptor_type(b.kind());
+                match b {
+                    Binding::SampledImage { .. } | Binding::StorageImage { .. } => w.image_info(&image_infos[i]),
+                    Binding::Uniform(_) | Binding::Storage(_) => w.buffer_info(&buffer_infos[i]),
+                }
+            })
+            .collect();
+        // SAFETY: every referenced view, sampler and buffer is alive; infos outlive the call.
+        unsafe { device.update_descriptor_sets(&writes, &[]) };
+        Ok(this)
+    }
+}
+
+impl Drop for DescriptorSet {
+    fn drop(&mut self) {
+        // SAFETY: callers wait for GPU work that uses the set; destroying the pool frees it.
+        unsafe {
+            self.shared.device.destroy_descriptor_pool(self.pool, None);
+            self.shared.device.destroy_descriptor_set_layout(self.layout, None);
+        }
+    }
+}
+
+/// An owned sampler.
+pub struct Sampler {
+    shared: Arc<Shared>,
+    /// The raw handle.
+    pub raw: vk::Sampler,
+}
+
+impl Sampler {
+    /// A sampler with `filter` for min/mag/mip and `address` on all axes.
+    pub fn new(ctx: &Context, name: &str, filter: vk::Filter, address: vk::SamplerAddressMode) -> Result<Self> {
+        let mip = if filter == vk::Filter::LINEAR { vk::SamplerMipmapMode::LINEAR } else { vk::SamplerMipmapMode::NEAREST };
+        Self::with_info(
+            ctx,
+            name,
+            &vk::SamplerCreateInfo::default()
+                .min_filter(filter)
+                .mag_filter(filter)
+                .mipmap_mode(mip)
+                .address_mode_u(address)
+                .address_mode_v(address)
+                .address_mode_w(address)
+                .max_lod(vk::LOD_CLAMP_NONE),
+        )
+    }
+
+    /// A sampler from a full create info (e.g. depth compare for shadow maps).
+    pub fn with_info(ctx: &Context, name: &str, info: &vk::SamplerCreateInfo<'_>) -> Result<Self> {
+        // SAFETY: valid create info; destroyed in Drop.
+        let raw = unsafe { ctx.device().create_sampler(info, None) }.map_err(EngineError::vk("vkCreateSampler"))?;
+        ctx.set_name(raw, name);
+        Ok(Self { shared: ctx.shared().clone(), raw })
+    }
+}
+
+impl Drop for Sampler {
+    fn drop(&mut self) {
+        // SAFETY: callers wait for GPU work using the sampler before dropping it.
+        unsafe { self.shared.device.destroy_sampler(self.raw, None) };
+    }
+}
