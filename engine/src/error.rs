@@ -91,9 +91,9 @@ pub enum EngineError {
     /// An argument given to the engine was out of range or inconsistent.
     #[error("invalid argument: {0}")]
     InvalidArgument(String),
-    // TEMP /// The render graph rejected a declaration or failed to compile.
-    // TEMP #[error("render graph: {0}")]
-    // TEMP Graph(#[from] crate::graph::GraphError),
+    /// The render graph rejected a declaration or failed to compile.
+    #[error("render graph: {0}")]
+    Graph(#[from] crate::graph::GraphError),
 }
 
 impl EngineError {

@@ -11,11 +11,13 @@
 //! - [`pipeline`] builds graphics pipelines for dynamic rendering, and compute pipelines.
 //! - [`descriptors`] owns descriptor sets (all bindings written up front) and samplers.
 //! - [`readback`] copies images to the host and writes PNG files atomically.
-//! - [`graph`] is the render graph: declared passes, derived barriers and layouts.
+//! - [`graph`] is the render graph: declared passes, derived barriers and layouts;
+//!   [`executor`] runs it on the device.
 
 pub mod context;
 pub mod descriptors;
 pub mod error;
+pub mod executor;
 pub mod graph;
 pub mod pipeline;
 pub mod readback;

@@ -106,7 +106,7 @@ fn is_input_error(err: &anyhow::Error) -> bool {
                     | EngineError::LoaderMissing(_)
                     | EngineError::NoUsableDevice { .. }
                     | EngineError::InvalidArgument(_)
-                    //TEMP | EngineError::Graph(_)
+                    | EngineError::Graph(_)
             )
         ) || e.downcast_ref::<InputError>().is_some()
     })
@@ -181,5 +181,21 @@ fn report_error(e: &anyhow::Error) -> ExitCode {
 pub fn save_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> anyhow::Result<()> {
     engine::readback::write_png(path, width, height, rgba).with_context(|| format!("writing {}", path.display()))?;
     println!("wrote {} ({width}x{height})", path.display());
+    Ok(())
+}
+
+/// Handles `--dot` (writes the compiled graph, atomically) and `--timings` (prints the
+/// per-pass table) for a graph execution.
+pub fn report_graph(args: &CommonArgs, report: &engine::executor::FrameReport) -> anyhow::Result<()> {
+    if let Some(path) = &args.dot {
+        let tmp = path.with_extension("dot.tmp");
+        std::fs::write(&tmp, report.compiled.to_dot())
+            .and_then(|()| std::fs::rename(&tmp, path))
+            .with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    if args.timings {
+        println!("{}", report.timings_table());
+    }
     Ok(())
 }

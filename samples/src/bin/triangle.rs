@@ -1,11 +1,16 @@
 //! `triangle`: a colour-interpolated triangle on a clear background, rendered headless
-//! with dynamic rendering and written to a PNG. See samples/triangle/README.md.
+//! through the render graph with dynamic rendering and written to a PNG.
+//! See samples/triangle/README.md.
 
 use anyhow::Result;
 use clap::Parser;
+use engine::executor::{self, Graph, ImportRef};
+use engine::graph::{
+    AccessType, ClearValue, CompileOptions, ExternalId, ImageDesc as GraphImageDesc, ImportedImage, ResourceState,
+};
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::resources::{Image, ImageDesc};
-use engine::{shaders, vk, Context};
+use engine::{readback, shaders, vk, Context};
 use samples::CommonArgs;
 use std::process::ExitCode;
 
@@ -18,7 +23,7 @@ struct Cli {
 }
 
 /// The clear colour (linear), a dark blue-grey.
-pub const CLEAR: [f32; 4] = [0.02, 0.02, 0.04, 1.0];
+const CLEAR: [f32; 4] = [0.02, 0.02, 0.04, 1.0];
 
 /// Push constants: three clip-space positions and three linear colours (std430 vec4s).
 #[repr(C)]
@@ -35,12 +40,12 @@ const PUSH: Push = Push {
 
 fn render(ctx: &Context, args: &CommonArgs) -> Result<()> {
     let (w, h) = (args.width, args.height);
+    // sRGB target: the shader's linear colours are encoded on store (see README).
     let format = vk::Format::R8G8B8A8_SRGB;
-    let target = Image::new(
-        ctx,
-        "triangle colour",
-        ImageDesc::new_2d(format, w, h, vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC),
-    )?;
+    let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+    let target = Image::new(ctx, "triangle target", ImageDesc::new_2d(format, w, h, usage))?;
+    let readback = readback::readback_buffer(ctx, &target)?;
+
     let vs = shaders::spirv("triangle.vert")?;
     let fs = shaders::spirv("triangle.frag")?;
     let mut desc = GraphicsPipelineDesc::new("triangle", &vs, Some(&fs), format);
@@ -49,52 +54,36 @@ fn render(ctx: &Context, args: &CommonArgs) -> Result<()> {
         .size(std::mem::size_of::<Push>() as u32)];
     let pipeline = Pipeline::graphics(ctx, &desc)?;
 
-    let device = ctx.device();
-    let readback = engine::readback::readback_buffer(ctx, &target)?;
-    ctx.submit_and_wait("triangle frame", |cmd| {
-        let range = target.full_range();
-        let to_color = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::NONE)
-            .dst_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
-            .dst_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .image(target.raw)
-            .subresource_range(range)];
-        let attachments = [vk::RenderingAttachmentInfo::default()
-            .image_view(target.view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: CLEAR } })];
-        let area = vk::Rect2D { offset: vk::Offset2D::default(), extent: vk::Extent2D { width: w, height: h } };
-        let rendering = vk::RenderingInfo::default().render_area(area).layer_count(1).color_attachments(&attachments);
-        let viewport = vk::Viewport { x: 0.0, y: 0.0, width: w as f32, height: h as f32, min_depth: 0.0, max_depth: 1.0 };
-        let to_src = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
-            .src_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-            .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-            .image(target.raw)
-            .subresource_range(range)];
-        // SAFETY: all handles are alive until submit_and_wait returns.
-        unsafe {
-            device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&to_color));
-            device.cmd_begin_rendering(cmd, &rendering);
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
-            device.cmd_set_viewport(cmd, 0, &[viewport]);
-            device.cmd_set_scissor(cmd, 0, &[area]);
-            let bytes = std::slice::from_raw_parts((&PUSH as *const Push).cast::<u8>(), std::mem::size_of::<Push>());
-            device.cmd_push_constants(cmd, pipeline.layout, vk::ShaderStageFlags::VERTEX, 0, bytes);
-            device.cmd_draw(cmd, 3, 1, 0, 0);
-            device.cmd_end_rendering(cmd);
-            device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&to_src));
-        }
-        engine::readback::record_copy_to_buffer(ctx, cmd, &target, 0, &readback);
-        Ok(())
-    })?;
+    // The frame: one pass draws into the imported target, one copies it to the host.
+    const TARGET: ExternalId = ExternalId(1);
+    let mut graph = Graph::new();
+    let color = graph.import_image(
+        "target",
+        ImportedImage::new(TARGET, GraphImageDesc::new(format, w, h), ResourceState::UNDEFINED),
+    );
+    let color = {
+        let mut pass = graph.add_pass("triangle");
+        let color = pass.color_attachment(color, Some(ClearValue::Color(CLEAR)))?;
+        pass.record(|pc| {
+            // SAFETY: inside the pass's rendering scope; the pipeline outlives the frame.
+            unsafe {
+                pc.device.cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
+                let bytes = std::slice::from_raw_parts((&PUSH as *const Push).cast::<u8>(), std::mem::size_of::<Push>());
+                pc.device.cmd_push_constants(pc.cmd, pipeline.layout, vk::ShaderStageFlags::VERTEX, 0, bytes);
+                pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
+            }
+        });
+        color
+    };
+    {
+        let mut pass = graph.add_pass("readback");
+        pass.read(color, AccessType::TransferSrc)?;
+        pass.side_effect();
+        pass.record(|pc| readback::record_copy_to_buffer(ctx, pc.cmd, &target, 0, &readback));
+    }
+    let report = executor::execute(ctx, graph, &[(TARGET, ImportRef::Image(&target))], CompileOptions::default())?;
+    samples::report_graph(args, &report)?;
+
     let pixels = readback.mapped().ok_or_else(|| anyhow::anyhow!("readback buffer not mapped"))?;
     samples::save_png(&args.out_path("triangle"), w, h, pixels)
 }
