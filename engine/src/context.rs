@@ -448,7 +448,16 @@ impl Context {
             .wide_lines(supported.wide_lines == vk::TRUE)
             .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE)
             .image_cube_array(supported.image_cube_array == vk::TRUE);
-        let mut f13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
+        let mut f13_supported = vk::PhysicalDeviceVulkan13Features::default();
+        let mut q = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13_supported);
+        // SAFETY: feature query with a correctly chained struct.
+        unsafe { instance.get_physical_device_features2(pd, &mut q) };
+        // maintenance4: SPIR-V 1.6 from shaderc uses LocalSizeId, and it relaxes interface
+        // matching (a vertex output a fragment shader does not read).
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
+            .dynamic_rendering(true)
+            .synchronization2(true)
+            .maintenance4(f13_supported.maintenance4 == vk::TRUE);
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true);
         let mut line_supported = vk::PhysicalDeviceLineRasterizationFeaturesEXT::default();
         if line_raster {

@@ -63,16 +63,24 @@ pub struct DescriptorSet {
 impl DescriptorSet {
     /// Creates a set whose binding `i` is `bindings[i]`, visible to `stages`, and writes them all.
     pub fn new(ctx: &Context, name: &str, stages: vk::ShaderStageFlags, bindings: &[Binding<'_>]) -> Result<Self> {
+        let kinds: Vec<_> = bindings.iter().map(Binding::kind).collect();
+        let set = Self::with_kinds(ctx, name, stages, &kinds)?;
+        for (i, b) in bindings.iter().enumerate() {
+            set.write(i as u32, *b);
+        }
+        Ok(set)
+    }
+
+    /// Creates a set with bindings of `kinds`, unwritten: the caller must [`write`](Self::write)
+    /// every binding before binding the set (e.g. inside a render-graph pass, once the
+    /// graph has created the transient image to sample).
+    pub fn with_kinds(ctx: &Context, name: &str, stages: vk::ShaderStageFlags, kinds: &[vk::DescriptorType]) -> Result<Self> {
         let device = ctx.device();
-        let layout_bindings: Vec<_> = bindings
+        let layout_bindings: Vec<_> = kinds
             .iter()
             .enumerate()
-            .map(|(i, b)| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(i as u32)
-                    .descriptor_type(b.kind())
-                    .descriptor_count(1)
-                    .stage_flags(stages)
+            .map(|(i, k)| {
+                vk::DescriptorSetLayoutBinding::default().binding(i as u32).descriptor_type(*k).descriptor_count(1).stage_flags(stages)
             })
             .collect();
         // SAFETY: valid create info; destroyed in Drop.
@@ -82,17 +90,14 @@ impl DescriptorSet {
         .map_err(EngineError::vk("vkCreateDescriptorSetLayout"))?;
         let mut this = Self { shared: ctx.shared().clone(), layout, pool: vk::DescriptorPool::null(), set: vk::DescriptorSet::null() };
         ctx.set_name(layout, &format!("{name} layout"));
-        let sizes: Vec<_> = bindings.iter().map(|b| vk::DescriptorPoolSize { ty: b.kind(), descriptor_count: 1 }).collect();
-        if !sizes.is_empty() {
-            // SAFETY: valid create info; destroyed in Drop.
-            this.pool = unsafe { device.create_descriptor_pool(&vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes), None) }
-                .map_err(EngineError::vk("vkCreateDescriptorPool"))?;
-        } else {
-            // SAFETY: a pool needs at least one size; an empty set still needs a pool to come from.
-            let one = [vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 }];
-            this.pool = unsafe { device.create_descriptor_pool(&vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&one), None) }
-                .map_err(EngineError::vk("vkCreateDescriptorPool"))?;
+        // A pool needs at least one size, even for a set without bindings.
+        let mut sizes: Vec<_> = kinds.iter().map(|k| vk::DescriptorPoolSize { ty: *k, descriptor_count: 1 }).collect();
+        if sizes.is_empty() {
+            sizes.push(vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 });
         }
+        // SAFETY: valid create info; destroyed in Drop.
+        this.pool = unsafe { device.create_descriptor_pool(&vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes), None) }
+            .map_err(EngineError::vk("vkCreateDescriptorPool"))?;
         let layouts = [layout];
         // SAFETY: the pool has room for exactly this set.
         this.set = unsafe {
@@ -100,40 +105,44 @@ impl DescriptorSet {
         }
         .map_err(EngineError::vk("vkAllocateDescriptorSets"))?[0];
         ctx.set_name(this.set, name);
-
-        let image_infos: Vec<[vk::DescriptorImageInfo; 1]> = bindings
-            .iter()
-            .map(|b| match *b {
-                Binding::SampledImage { view, layout, sampler } => {
-                    [vk::DescriptorImageInfo { sampler: sampler.raw, image_view: view, image_layout: layout }]
-                }
-                Binding::StorageImage { view } => {
-                    [vk::DescriptorImageInfo { sampler: vk::Sampler::null(), image_view: view, image_layout: vk::ImageLayout::GENERAL }]
-                }
-                _ => [vk::DescriptorImageInfo::default()],
-            })
-            .collect();
-        let buffer_infos: Vec<[vk::DescriptorBufferInfo; 1]> = bindings
-            .iter()
-            .map(|b| match b {
-                Binding::Uniform(buf) | Binding::Storage(buf) => [vk::DescriptorBufferInfo { buffer: buf.raw, offset: 0, range: vk::WHOLE_SIZE }],
-                _ => [vk::DescriptorBufferInfo::default()],
-            })
-            .collect();
-        let writes: Vec<_> = bindings
-            .iter()
-            .enumerate()
-            .map(|(i, b)| {
-                let w = vk::WriteDescriptorSet::default().dst_set(this.set).dst_binding(i as u32).descriptor_type(b.kind());
-                match b {
-                    Binding::SampledImage { .. } | Binding::StorageImage { .. } => w.image_info(&image_infos[i]),
-                    Binding::Uniform(_) | Binding::Storage(_) => w.buffer_info(&buffer_infos[i]),
-                }
-            })
-            .collect();
-        // SAFETY: every referenced view, sampler and buffer is alive; infos outlive the call.
-        unsafe { device.update_descriptor_sets(&writes, &[]) };
         Ok(this)
+    }
+
+    /// Writes one binding. Must not be called while a submitted command buffer uses the set.
+    pub fn write(&self, binding: u32, b: Binding<'_>) {
+        let image = match b {
+            Binding::SampledImage { view, layout, sampler } => {
+                [vk::DescriptorImageInfo { sampler: sampler.raw, image_view: view, image_layout: layout }]
+            }
+            Binding::StorageImage { view } => {
+                [vk::DescriptorImageInfo { sampler: vk::Sampler::null(), image_view: view, image_layout: vk::ImageLayout::GENERAL }]
+            }
+            _ => [vk::DescriptorImageInfo::default()],
+        };
+        let buffer = match b {
+            Binding::Uniform(buf) | Binding::Storage(buf) => [vk::DescriptorBufferInfo { buffer: buf.raw, offset: 0, range: vk::WHOLE_SIZE }],
+            _ => [vk::DescriptorBufferInfo::default()],
+        };
+        let w = vk::WriteDescriptorSet::default().dst_set(self.set).dst_binding(binding).descriptor_type(b.kind());
+        let w = match b {
+            Binding::SampledImage { .. } | Binding::StorageImage { .. } => w.image_info(&image),
+            Binding::Uniform(_) | Binding::Storage(_) => w.buffer_info(&buffer),
+        };
+        // SAFETY: the referenced view, sampler or buffer is alive; the infos outlive the call;
+        // callers do not update a set in use by pending work.
+        unsafe { self.shared.device.update_descriptor_sets(&[w], &[]) };
+    }
+
+    /// Writes a storage buffer binding from a raw handle (e.g. a render-graph transient).
+    pub fn write_storage_buffer(&self, binding: u32, buffer: vk::Buffer) {
+        let info = [vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }];
+        let w = vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(binding)
+            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .buffer_info(&info);
+        // SAFETY: as in `write`.
+        unsafe { self.shared.device.update_descriptor_sets(&[w], &[]) };
     }
 }
 

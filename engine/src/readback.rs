@@ -46,6 +46,11 @@ pub fn record_copy_to_buffer(ctx: &Context, cmd: vk::CommandBuffer, image: &Imag
     }
 }
 
+/// A host-readable buffer of `size` bytes (GPU to CPU memory).
+pub fn host_buffer(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags) -> Result<Buffer> {
+    Buffer::new(ctx, name, size, usage, MemoryLocation::GpuToCpu)
+}
+
 /// A host-visible buffer big enough for one layer of `image`.
 pub fn readback_buffer(ctx: &Context, image: &Image) -> Result<Buffer> {
     let texel = texel_size(image.desc.format)
