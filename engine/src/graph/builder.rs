@@ -162,7 +162,12 @@ impl<'cb, C> RenderGraph<'cb, C> {
         self.error.as_ref()
     }
 
-    fn add_resource(&mut self, name: &str, kind: ResourceKind, import: Option<Import>) -> ResourceId {
+    fn add_resource(
+        &mut self,
+        name: &str,
+        kind: ResourceKind,
+        import: Option<Import>,
+    ) -> ResourceId {
         let id = ResourceId(self.decl.resources.len() as u32);
         self.decl.resources.push(ResourceDecl {
             name: name.to_owned(),
@@ -272,12 +277,21 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         access: AccessType,
         range: SubresourceRange,
     ) -> Result<(), GraphError> {
-        let args = AccessArgs { range, clear: None, resolve_src: None };
-        self.declare(image.id, image.version, access, false, true, args).map(|_| ())
+        let args = AccessArgs {
+            range,
+            clear: None,
+            resolve_src: None,
+        };
+        self.declare(image.id, image.version, access, false, true, args)
+            .map(|_| ())
     }
 
     /// Writes every subresource of an image; returns the new version.
-    pub fn write(&mut self, image: ImageHandle, access: AccessType) -> Result<ImageHandle, GraphError> {
+    pub fn write(
+        &mut self,
+        image: ImageHandle,
+        access: AccessType,
+    ) -> Result<ImageHandle, GraphError> {
         self.write_range(image, access, SubresourceRange::ALL)
     }
 
@@ -288,9 +302,16 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         access: AccessType,
         range: SubresourceRange,
     ) -> Result<ImageHandle, GraphError> {
-        let args = AccessArgs { range, clear: None, resolve_src: None };
+        let args = AccessArgs {
+            range,
+            clear: None,
+            resolve_src: None,
+        };
         let version = self.declare(image.id, image.version, access, true, true, args)?;
-        Ok(ImageHandle { id: image.id, version })
+        Ok(ImageHandle {
+            id: image.id,
+            version,
+        })
     }
 
     /// Renders into mip 0 / all layers of `image` as colour attachment, clearing it first if
@@ -310,10 +331,17 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         range: SubresourceRange,
         clear: Option<ClearValue>,
     ) -> Result<ImageHandle, GraphError> {
-        let args = AccessArgs { range, clear, resolve_src: None };
+        let args = AccessArgs {
+            range,
+            clear,
+            resolve_src: None,
+        };
         let access = AccessType::ColorAttachmentWrite;
         let version = self.declare(image.id, image.version, access, true, true, args)?;
-        Ok(ImageHandle { id: image.id, version })
+        Ok(ImageHandle {
+            id: image.id,
+            version,
+        })
     }
 
     /// Uses `image` (mip 0) as depth attachment with depth writes, clearing it first if
@@ -323,23 +351,39 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         image: ImageHandle,
         clear: Option<ClearValue>,
     ) -> Result<ImageHandle, GraphError> {
-        let args = AccessArgs { range: SubresourceRange::mip(0), clear, resolve_src: None };
+        let args = AccessArgs {
+            range: SubresourceRange::mip(0),
+            clear,
+            resolve_src: None,
+        };
         let access = AccessType::DepthAttachmentWrite;
         let version = self.declare(image.id, image.version, access, true, true, args)?;
-        Ok(ImageHandle { id: image.id, version })
+        Ok(ImageHandle {
+            id: image.id,
+            version,
+        })
     }
 
     /// Uses `image` (mip 0) as read-only depth attachment (depth test, no writes).
     pub fn depth_read(&mut self, image: ImageHandle) -> Result<(), GraphError> {
-        let args = AccessArgs { range: SubresourceRange::mip(0), clear: None, resolve_src: None };
+        let args = AccessArgs {
+            range: SubresourceRange::mip(0),
+            clear: None,
+            resolve_src: None,
+        };
         let access = AccessType::DepthAttachmentRead;
-        self.declare(image.id, image.version, access, false, true, args).map(|_| ())
+        self.declare(image.id, image.version, access, false, true, args)
+            .map(|_| ())
     }
 
     /// Resolves (`AVERAGE`) the multisampled colour attachment `msaa` — the handle this pass
     /// got back from [`color_attachment`](Self::color_attachment) — into mip 0 of the
     /// single-sample `dst`. Returns `dst`'s new version.
-    pub fn resolve(&mut self, msaa: ImageHandle, dst: ImageHandle) -> Result<ImageHandle, GraphError> {
+    pub fn resolve(
+        &mut self,
+        msaa: ImageHandle,
+        dst: ImageHandle,
+    ) -> Result<ImageHandle, GraphError> {
         let pass = &self.graph.decl.passes[self.pass.0 as usize];
         let src_index = pass.accesses.iter().position(|a| {
             a.resource == msaa.id
@@ -354,7 +398,9 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
             };
             return Err(self.fail(err));
         };
-        let src_desc = self.graph.decl.resources[msaa.id.0 as usize].image_desc().copied();
+        let src_desc = self.graph.decl.resources[msaa.id.0 as usize]
+            .image_desc()
+            .copied();
         let dst_desc = self
             .graph
             .decl
@@ -387,13 +433,25 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         };
         let access = AccessType::ResolveDestination;
         let version = self.declare(dst.id, dst.version, access, true, true, args)?;
-        Ok(ImageHandle { id: dst.id, version })
+        Ok(ImageHandle {
+            id: dst.id,
+            version,
+        })
     }
 
     /// Reads a buffer.
-    pub fn read_buffer(&mut self, buffer: BufferHandle, access: AccessType) -> Result<(), GraphError> {
-        let args = AccessArgs { range: SubresourceRange::single(0, 0), clear: None, resolve_src: None };
-        self.declare(buffer.id, buffer.version, access, false, false, args).map(|_| ())
+    pub fn read_buffer(
+        &mut self,
+        buffer: BufferHandle,
+        access: AccessType,
+    ) -> Result<(), GraphError> {
+        let args = AccessArgs {
+            range: SubresourceRange::single(0, 0),
+            clear: None,
+            resolve_src: None,
+        };
+        self.declare(buffer.id, buffer.version, access, false, false, args)
+            .map(|_| ())
     }
 
     /// Writes a buffer; returns the new version.
@@ -402,9 +460,16 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         buffer: BufferHandle,
         access: AccessType,
     ) -> Result<BufferHandle, GraphError> {
-        let args = AccessArgs { range: SubresourceRange::single(0, 0), clear: None, resolve_src: None };
+        let args = AccessArgs {
+            range: SubresourceRange::single(0, 0),
+            clear: None,
+            resolve_src: None,
+        };
         let version = self.declare(buffer.id, buffer.version, access, true, false, args)?;
-        Ok(BufferHandle { id: buffer.id, version })
+        Ok(BufferHandle {
+            id: buffer.id,
+            version,
+        })
     }
 
     fn pass_decl_mut(&mut self) -> &mut PassDecl {
@@ -486,7 +551,9 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         };
         let is_image = matches!(res.kind, ResourceKind::Image(_));
         if is_image != image_handle {
-            return Err(invalid("the handle's kind (image/buffer) does not match the resource"));
+            return Err(invalid(
+                "the handle's kind (image/buffer) does not match the resource",
+            ));
         }
         match (access.applies_to(), is_image) {
             (Applies::Image, false) => return Err(invalid("this access applies to images only")),
@@ -520,7 +587,10 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
             let ok = matches!(
                 (access, clear),
                 (AccessType::ColorAttachmentWrite, ClearValue::Color(_))
-                    | (AccessType::DepthAttachmentWrite, ClearValue::DepthStencil { .. })
+                    | (
+                        AccessType::DepthAttachmentWrite,
+                        ClearValue::DepthStencil { .. }
+                    )
             );
             if !ok {
                 return Err(invalid("clear value does not match the attachment kind"));

@@ -88,8 +88,16 @@ impl DeviceCaps {
         for f in [F::R8G8B8A8_SRGB, F::B8G8R8A8_SRGB] {
             caps = caps.with_format(f, color | transfer);
         }
-        for f in [F::D32_SFLOAT, F::D16_UNORM, F::D24_UNORM_S8_UINT, F::D32_SFLOAT_S8_UINT] {
-            caps = caps.with_format(f, FF::DEPTH_STENCIL_ATTACHMENT | FF::SAMPLED_IMAGE | transfer);
+        for f in [
+            F::D32_SFLOAT,
+            F::D16_UNORM,
+            F::D24_UNORM_S8_UINT,
+            F::D32_SFLOAT_S8_UINT,
+        ] {
+            caps = caps.with_format(
+                f,
+                FF::DEPTH_STENCIL_ATTACHMENT | FF::SAMPLED_IMAGE | transfer,
+            );
         }
         caps
     }
@@ -111,8 +119,11 @@ pub struct MemoryRequirements {
 /// objects needed); tests use [`SimpleMemoryModel`].
 pub trait MemoryModel {
     /// Requirements of an image created from `desc` with `usage`.
-    fn image_requirements(&self, desc: &ImageDesc, usage: vk::ImageUsageFlags)
-        -> MemoryRequirements;
+    fn image_requirements(
+        &self,
+        desc: &ImageDesc,
+        usage: vk::ImageUsageFlags,
+    ) -> MemoryRequirements;
     /// Requirements of a buffer created from `desc` with `usage`.
     fn buffer_requirements(
         &self,

@@ -269,6 +269,7 @@ pub fn compile(
     let np = passes.len();
     let nr = resources.len();
 
+    validate_structure(decl)?;
     validate_descriptions(decl)?;
 
     // --- Dependency edges. `deps` (producers) drive culling; `succ` drives ordering.
@@ -326,8 +327,12 @@ pub fn compile(
 
     // --- Topological order over live passes (Kahn, min-heap on declaration index).
     let order = topo_sort(np, &live, &succ).map_err(|(p, r)| GraphError::Cycle {
-        pass: passes[p as usize].name.clone(),
-        resource: resources[r.0 as usize].name.clone(),
+        pass: passes
+            .get(p as usize)
+            .map_or_else(String::new, |p| p.name.clone()),
+        resource: resources
+            .get(r.0 as usize)
+            .map_or_else(String::new, |r| r.name.clone()),
     })?;
     let mut position = vec![None; np];
     for (i, &p) in order.iter().enumerate() {
@@ -410,7 +415,9 @@ pub fn compile(
                 ResourceKind::Buffer(_) => 1,
             };
             let init = match r.import {
-                Some(imp) => SubState::initial(imp.initial.layout, imp.initial.stage, imp.initial.access),
+                Some(imp) => {
+                    SubState::initial(imp.initial.layout, imp.initial.stage, imp.initial.access)
+                }
                 None => {
                     let (stage, access) = planned.alias_wait[ri];
                     SubState::initial(vk::ImageLayout::UNDEFINED, stage, access)
@@ -446,7 +453,11 @@ pub fn compile(
                 let sub = range.base_mip * layers_of(res) + range.base_layer;
                 states[res.0 as usize][sub as usize].layout
             };
-            for a in r.color_attachments.iter_mut().chain(r.depth_attachment.iter_mut()) {
+            for a in r
+                .color_attachments
+                .iter_mut()
+                .chain(r.depth_attachment.iter_mut())
+            {
                 a.layout = layout_at(a.resource, &a.range);
                 if let Some(t) = a.resolve.as_mut() {
                     t.layout = layout_at(t.resource, &t.range);
@@ -479,7 +490,13 @@ pub fn compile(
             uses.push((ri as u32, sub, u));
         }
     }
-    apply_uses(decl, &uses, &mut states, &mut final_barriers, "<end of graph>")?;
+    apply_uses(
+        decl,
+        &uses,
+        &mut states,
+        &mut final_barriers,
+        "<end of graph>",
+    )?;
 
     if options.full_barriers {
         for (i, sp) in schedule.iter_mut().enumerate() {
@@ -488,7 +505,10 @@ pub fn compile(
         make_full(&mut final_barriers, !schedule.is_empty());
     }
 
-    let culled = (0..np as u32).filter(|&p| !live[p as usize]).map(PassId).collect();
+    let culled = (0..np as u32)
+        .filter(|&p| !live[p as usize])
+        .map(PassId)
+        .collect();
     let pass_infos = passes
         .iter()
         .enumerate()
@@ -553,7 +573,10 @@ pub(crate) fn topo_sort(
             if !live[p] || indeg[p] == 0 {
                 continue;
             }
-            if let Some(&(q, r)) = s.iter().find(|(q, _)| live[*q as usize] && indeg[*q as usize] > 0) {
+            if let Some(&(q, r)) = s
+                .iter()
+                .find(|(q, _)| live[*q as usize] && indeg[*q as usize] > 0)
+            {
                 return Err((q, r));
             }
         }
@@ -561,6 +584,58 @@ pub(crate) fn topo_sort(
     }
     Ok(order)
 }
+
+/// Checks the indices a hand-built [`GraphDecl`] could get wrong (the builder always gets
+/// them right), so that the rest of compile can index without panicking.
+fn validate_structure(decl: &GraphDecl) -> Result<(), GraphError> {
+    let np = decl.passes.len();
+    for r in &decl.resources {
+        if let Some(w) = r.writers.iter().find(|w| w.0 as usize >= np) {
+            return Err(GraphError::InvalidDescription {
+                pass: format!("#{}", w.0),
+                resource: r.name.clone(),
+                reason: "a version's writer is not a pass of this graph",
+            });
+        }
+    }
+    for p in &decl.passes {
+        for a in &p.accesses {
+            let Some(r) = decl.resources.get(a.resource.0 as usize) else {
+                return Err(GraphError::UnknownResource {
+                    pass: p.name.clone(),
+                    id: a.resource.0,
+                });
+            };
+            let current = r.current_version();
+            if a.version > current || a.new_version.is_some_and(|v| v == 0 || v > current) {
+                return Err(GraphError::StaleVersion {
+                    pass: p.name.clone(),
+                    resource: r.name.clone(),
+                    used: a.version,
+                    current,
+                });
+            }
+            let range_ok = match &r.kind {
+                ResourceKind::Image(d) => a.range.resolve(d) == Some(a.range),
+                ResourceKind::Buffer(_) => true,
+            };
+            let resolve_ok = a.resolve_src.is_none_or(|i| i < p.accesses.len());
+            if !range_ok || !resolve_ok {
+                return Err(GraphError::InvalidRange {
+                    pass: p.name.clone(),
+                    resource: r.name.clone(),
+                    range: a.range.to_string(),
+                    reason: "outside the image (or a bad resolve source index)",
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// More layers than this is a malformed description, not a real image (devices report
+/// `maxImageArrayLayers` of 2048 or so); it also bounds the per-subresource state.
+const MAX_ARRAY_LAYERS: u32 = 65_536;
 
 fn validate_descriptions(decl: &GraphDecl) -> Result<(), GraphError> {
     for (ri, r) in decl.resources.iter().enumerate() {
@@ -571,8 +646,8 @@ fn validate_descriptions(decl: &GraphDecl) -> Result<(), GraphError> {
                     Some("zero extent")
                 } else if d.mip_levels == 0 || d.mip_levels > max_mips {
                     Some("mip level count is zero or exceeds the full mip chain")
-                } else if d.array_layers == 0 {
-                    Some("zero array layers")
+                } else if d.array_layers == 0 || d.array_layers > MAX_ARRAY_LAYERS {
+                    Some("array layer count is zero or absurdly large")
                 } else if d.samples.as_raw().count_ones() != 1 {
                     Some("sample count must be exactly one SampleCountFlags bit")
                 } else if d.samples != vk::SampleCountFlags::TYPE_1 && d.mip_levels != 1 {
@@ -725,7 +800,11 @@ fn collect_uses(decl: &GraphDecl, pass: &PassDecl, out: &mut Vec<(u32, u32, Use)
             let (a, b) = (out[w].2, out[i].2);
             let layout = if a.layout == b.layout {
                 a.layout
-            } else if !a.write && !b.write && read_only_compatible(a.layout) && read_only_compatible(b.layout) {
+            } else if !a.write
+                && !b.write
+                && read_only_compatible(a.layout)
+                && read_only_compatible(b.layout)
+            {
                 vk::ImageLayout::READ_ONLY_OPTIMAL
             } else {
                 vk::ImageLayout::GENERAL

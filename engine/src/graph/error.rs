@@ -75,7 +75,9 @@ pub enum GraphError {
         needed: vk::FormatFeatureFlags2,
     },
     /// The device does not support the sample count for this use.
-    #[error("pass `{pass}`: `{resource}` uses {samples:?}, which the device does not support here")]
+    #[error(
+        "pass `{pass}`: `{resource}` uses {samples:?}, which the device does not support here"
+    )]
     UnsupportedSampleCount {
         /// Pass declaring the access.
         pass: String,

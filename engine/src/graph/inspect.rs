@@ -33,7 +33,11 @@ fn layout_name(l: vk::ImageLayout) -> String {
 
 fn image_barrier_label(b: &ImageBarrier) -> String {
     if b.old_layout != b.new_layout {
-        format!("{} → {}", layout_name(b.old_layout), layout_name(b.new_layout))
+        format!(
+            "{} → {}",
+            layout_name(b.old_layout),
+            layout_name(b.new_layout)
+        )
     } else {
         format!("sync {:?} → {:?}", b.src_stage, b.dst_stage)
     }
@@ -47,19 +51,29 @@ impl CompiledGraph {
         let mut s = String::from("digraph render_graph {\n  rankdir=LR;\n  node [fontname=\"Helvetica\", fontsize=10];\n  edge [fontname=\"Helvetica\", fontsize=8];\n");
         for (pi, p) in self.passes.iter().enumerate() {
             let (label, style) = match p.position {
-                Some(pos) => (format!("#{pos} {}", p.name), "style=filled, fillcolor=\"#dbe8ff\""),
+                Some(pos) => (
+                    format!("#{pos} {}", p.name),
+                    "style=filled, fillcolor=\"#dbe8ff\"",
+                ),
                 None => (
                     format!("{} (culled)", p.name),
                     "style=\"filled,dashed\", fillcolor=\"#eeeeee\", color=grey, fontcolor=grey40",
                 ),
             };
-            let _ = writeln!(s, "  p{pi} [shape=box, label=\"{}\", {style}];", esc(&label));
+            let _ = writeln!(
+                s,
+                "  p{pi} [shape=box, label=\"{}\", {style}];",
+                esc(&label)
+            );
         }
         // Resource-version nodes that any pass mentions.
         let mut nodes: Vec<(ResourceId, u32)> = Vec::new();
         for p in &self.passes {
             for a in &p.accesses {
-                if a.version > 0 || self.resources[a.resource.0 as usize].imported.is_some() || a.new_version.is_none() {
+                if a.version > 0
+                    || self.resources[a.resource.0 as usize].imported.is_some()
+                    || a.new_version.is_none()
+                {
                     nodes.push((a.resource, a.version));
                 }
                 if let Some(v) = a.new_version {
@@ -75,7 +89,11 @@ impl CompiledGraph {
                 ResourceKind::Image(_) => "",
                 ResourceKind::Buffer(_) => " (buffer)",
             };
-            let extra = if info.imported.is_some() { ", peripheries=2" } else { "" };
+            let extra = if info.imported.is_some() {
+                ", peripheries=2"
+            } else {
+                ""
+            };
             let _ = writeln!(
                 s,
                 "  r{}_v{v} [shape=ellipse, label=\"{} v{v}{kind}\"{extra}];",
@@ -91,7 +109,10 @@ impl CompiledGraph {
             let mut labels: HashMap<u32, Vec<String>> = HashMap::new();
             if let Some(b) = barriers {
                 for ib in &b.images {
-                    labels.entry(ib.resource.0).or_default().push(image_barrier_label(ib));
+                    labels
+                        .entry(ib.resource.0)
+                        .or_default()
+                        .push(image_barrier_label(ib));
                 }
                 for bb in &b.buffers {
                     labels
@@ -100,22 +121,41 @@ impl CompiledGraph {
                         .push(format!("sync {:?} → {:?}", bb.src_stage, bb.dst_stage));
                 }
             }
-            let culled = if p.position.is_none() { ", color=grey" } else { "" };
+            let culled = if p.position.is_none() {
+                ", color=grey"
+            } else {
+                ""
+            };
             for a in &p.accesses {
                 let r = a.resource.0;
                 // Each barrier is printed once, on the first edge of its resource.
                 let label = labels.remove(&r).map(|l| l.join("\\n")).unwrap_or_default();
-                let label = format!("{:?}{}{}", a.access, if label.is_empty() { "" } else { "\\n" }, esc_keep_newlines(&label));
-                let input = a.version > 0 || self.resources[r as usize].imported.is_some() || a.new_version.is_none();
+                let label = format!(
+                    "{:?}{}{}",
+                    a.access,
+                    if label.is_empty() { "" } else { "\\n" },
+                    esc_keep_newlines(&label)
+                );
+                let input = a.version > 0
+                    || self.resources[r as usize].imported.is_some()
+                    || a.new_version.is_none();
                 match a.new_version {
                     Some(v) => {
                         if input {
-                            let _ = writeln!(s, "  r{r}_v{} -> p{pi} [style=dotted{culled}];", a.version);
+                            let _ = writeln!(
+                                s,
+                                "  r{r}_v{} -> p{pi} [style=dotted{culled}];",
+                                a.version
+                            );
                         }
                         let _ = writeln!(s, "  p{pi} -> r{r}_v{v} [label=\"{label}\"{culled}];");
                     }
                     None => {
-                        let _ = writeln!(s, "  r{r}_v{} -> p{pi} [label=\"{label}\"{culled}];", a.version);
+                        let _ = writeln!(
+                            s,
+                            "  r{r}_v{} -> p{pi} [label=\"{label}\"{culled}];",
+                            a.version
+                        );
                     }
                 }
             }

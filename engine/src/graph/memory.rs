@@ -174,7 +174,8 @@ pub(crate) fn plan(mut items: Vec<Item>, resource_count: usize) -> Planned {
     items.sort_by_key(|it| (it.first, Reverse(it.req.size), it.resource));
     let mut heaps: Vec<Heap> = Vec::new();
     let mut allocations = vec![None; resource_count];
-    let mut alias_wait = vec![(vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE); resource_count];
+    let mut alias_wait =
+        vec![(vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE); resource_count];
     // Live allocations by last use: (last, item index, heap, offset).
     let mut active: BinaryHeap<Reverse<(u32, usize, usize, u64)>> = BinaryHeap::new();
     let mut unaliased = 0u64;
@@ -187,7 +188,7 @@ pub(crate) fn plan(mut items: Vec<Item>, resource_count: usize) -> Planned {
             let done = &items[j];
             heaps[h].give_back(Free {
                 offset: off,
-                end: off + done.req.size,
+                end: off.saturating_add(done.req.size),
                 used: true,
                 stage: done.stage,
                 access: done.access,

@@ -35,13 +35,12 @@ pub use builder::{
 };
 pub use caps::{DeviceCaps, MemoryModel, MemoryRequirements, SimpleMemoryModel};
 pub use compile::{
-    compile, AttachmentInfo, CompileOptions, CompiledGraph, PassInfo, RenderingInfo,
-    ResolveTarget, ResourceInfo, ScheduledPass,
+    compile, AttachmentInfo, CompileOptions, CompiledGraph, PassInfo, RenderingInfo, ResolveTarget,
+    ResourceInfo, ScheduledPass,
 };
 pub use error::GraphError;
 pub use memory::{Allocation, HeapKind, HeapPlan, MemoryPlan};
 pub use resource::{
-    format_aspect, format_texel_size, BufferDesc, BufferHandle, ClearValue, ExternalId,
-    ImageDesc, ImageHandle, ImportedBuffer, ImportedImage, PassId, ResourceId,
-    SubresourceRange,
+    format_aspect, format_texel_size, BufferDesc, BufferHandle, ClearValue, ExternalId, ImageDesc,
+    ImageHandle, ImportedBuffer, ImportedImage, PassId, ResourceId, SubresourceRange,
 };

@@ -282,8 +282,7 @@ impl SubresourceRange {
         };
         let mip_end = self.base_mip.checked_add(mips)?;
         let layer_end = self.base_layer.checked_add(layers)?;
-        if mips == 0 || layers == 0 || mip_end > desc.mip_levels || layer_end > desc.array_layers
-        {
+        if mips == 0 || layers == 0 || mip_end > desc.mip_levels || layer_end > desc.array_layers {
             return None;
         }
         Some(SubresourceRange {
@@ -377,7 +376,11 @@ pub fn format_texel_size(format: vk::Format) -> Option<u64> {
     use vk::Format as F;
     Some(match format {
         F::R8_UNORM | F::R8_SNORM | F::R8_UINT | F::R8_SINT | F::R8_SRGB | F::S8_UINT => 1,
-        F::R8G8_UNORM | F::R8G8_UINT | F::R16_SFLOAT | F::R16_UNORM | F::R16_UINT
+        F::R8G8_UNORM
+        | F::R8G8_UINT
+        | F::R16_SFLOAT
+        | F::R16_UNORM
+        | F::R16_UINT
         | F::D16_UNORM => 2,
         F::D16_UNORM_S8_UINT => 3,
         F::R8G8B8A8_UNORM
@@ -398,10 +401,7 @@ pub fn format_texel_size(format: vk::Format) -> Option<u64> {
         | F::D24_UNORM_S8_UINT
         | F::X8_D24_UNORM_PACK32 => 4,
         F::D32_SFLOAT_S8_UINT => 5,
-        F::R16G16B16A16_SFLOAT
-        | F::R16G16B16A16_UNORM
-        | F::R32G32_SFLOAT
-        | F::R32G32_UINT => 8,
+        F::R16G16B16A16_SFLOAT | F::R16G16B16A16_UNORM | F::R32G32_SFLOAT | F::R32G32_UINT => 8,
         F::R32G32B32A32_SFLOAT | F::R32G32B32A32_UINT => 16,
         _ => return None,
     })
