@@ -14,7 +14,6 @@ use crate::graph::{
 };
 use crate::resources::{format_aspect, Buffer, Image, ImageDesc, MemoryBlock};
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::sync::Arc;
@@ -238,9 +237,8 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
                 transients.images[i] = Some(image);
             }
             ResourceKind::Buffer(d) => {
-                // Buffers get their own memory (host-visible buffers are the common case for
-                // graph buffers here); the plan's buffer heap is still allocated for accounting.
-                let buffer = Buffer::new(ctx, &res.name, d.size.max(1), res.buffer_usage, MemoryLocation::GpuOnly)?;
+                // SAFETY: as for images: an aligned offset inside a block planned for it.
+                let buffer = unsafe { Buffer::new_bound(ctx, &res.name, d.size.max(1), res.buffer_usage, block.memory(), block.offset() + alloc.offset) }?;
                 bound[i] = BoundResource { buffer: buffer.raw, ..Default::default() };
                 transients.buffers[i] = Some(buffer);
             }

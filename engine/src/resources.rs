@@ -61,6 +61,26 @@ impl Buffer {
         Ok(buffer)
     }
 
+    /// Creates a buffer bound at `offset` into `memory` owned by someone else (aliasing).
+    ///
+    /// # Safety
+    /// `memory` must outlive the buffer, and `offset` must satisfy the buffer's memory
+    /// requirements (size, alignment, memory type).
+    pub unsafe fn new_bound(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags, memory: vk::DeviceMemory, offset: u64) -> Result<Self> {
+        if size == 0 {
+            return Err(EngineError::InvalidArgument(format!("buffer '{name}' has size 0")));
+        }
+        let shared = ctx.shared().clone();
+        let info = vk::BufferCreateInfo::default().size(size).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid create info; the buffer is destroyed in Drop.
+        let raw = unsafe { shared.device.create_buffer(&info, None) }.map_err(EngineError::vk("vkCreateBuffer"))?;
+        let buffer = Self { shared, raw, size, allocation: None, name: name.to_owned() };
+        // SAFETY: the caller guarantees memory/offset validity (see the function contract).
+        unsafe { buffer.shared.device.bind_buffer_memory(raw, memory, offset) }.map_err(EngineError::vk("vkBindBufferMemory"))?;
+        buffer.shared.set_name(raw, name);
+        Ok(buffer)
+    }
+
     /// Creates a host-visible buffer holding `data`.
     pub fn with_data(ctx: &Context, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Self> {
         let mut buffer = Self::new(ctx, name, data.len() as u64, usage, MemoryLocation::CpuToGpu)?;

@@ -11,7 +11,9 @@ use std::process::ExitCode;
 
 /// Compares antialiasing methods on one pattern.
 #[derive(Parser, Debug)]
-#[command(about = "Compares exact coverage, supersampling, weighted, jittered and adaptive sampling on one pattern")]
+#[command(
+    about = "Compares exact coverage, supersampling, weighted, jittered and adaptive sampling on one pattern"
+)]
 struct Cli {
     #[command(flatten)]
     common: CommonArgs,
@@ -24,7 +26,12 @@ struct Cli {
 }
 
 fn inputs(cli: &Cli) -> Result<(u32, u32), InputError> {
-    let bad = || InputError(format!("--pattern: '{}' is not WxH with 8..=1024 each", cli.pattern));
+    let bad = || {
+        InputError(format!(
+            "--pattern: '{}' is not WxH with 8..=1024 each",
+            cli.pattern
+        ))
+    };
     let (w, h) = cli.pattern.split_once('x').ok_or_else(bad)?;
     let (w, h): (u32, u32) = (w.parse().map_err(|_| bad())?, h.parse().map_err(|_| bad())?);
     if !(8..=1024).contains(&w) || !(8..=1024).contains(&h) {
@@ -50,9 +57,20 @@ fn run(cli: &Cli, w: u32, h: u32) -> Result<()> {
     );
     let names: Vec<&str> = reports.iter().map(|r| r.name.as_str()).collect();
     println!("tiles (left to right, top to bottom): {}", names.join(", "));
-    let (zoom, columns) = aa::comparison_layout(w, h, reports.len() as u32, cli.common.width, cli.common.height);
+    let (zoom, columns) = aa::comparison_layout(
+        w,
+        h,
+        reports.len() as u32,
+        cli.common.width,
+        cli.common.height,
+    );
     let img = aa::render_comparison(&reports, zoom, columns);
-    samples::save_png(&cli.common.out_path("antialiasing"), img.width, img.height, &img.data)
+    samples::save_png(
+        &cli.common.out_path("antialiasing"),
+        img.width,
+        img.height,
+        &img.data,
+    )
 }
 
 fn main() -> ExitCode {

@@ -12,15 +12,27 @@ use std::process::ExitCode;
 
 /// Draws a line the textbook way and shows which pixels it sets.
 #[derive(Parser, Debug)]
-#[command(about = "Rasterises a line (naive, incremental or Bresenham) and writes a zoomed PNG of the pixel grid")]
+#[command(
+    about = "Rasterises a line (naive, incremental or Bresenham) and writes a zoomed PNG of the pixel grid"
+)]
 struct Cli {
     #[command(flatten)]
     common: CommonArgs,
     /// First endpoint, integer pixel coordinates `X,Y` (y grows downwards).
-    #[arg(long, value_name = "X0,Y0", default_value = "0,0", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "X0,Y0",
+        default_value = "0,0",
+        allow_hyphen_values = true
+    )]
     from: String,
     /// Second endpoint, `X,Y`.
-    #[arg(long, value_name = "X1,Y1", default_value = "5,2", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "X1,Y1",
+        default_value = "5,2",
+        allow_hyphen_values = true
+    )]
     to: String,
     /// Print Bresenham's trace: a header `x y F`, then `x y F` for every pixel set.
     #[arg(long)]
@@ -36,13 +48,22 @@ const MAX_CELLS: i64 = 4096;
 fn inputs(cli: &Cli) -> Result<(Pixel, Pixel, Method), InputError> {
     let p0 = parse_point(&cli.from).map_err(|e| InputError(format!("--from: {e}")))?;
     let p1 = parse_point(&cli.to).map_err(|e| InputError(format!("--to: {e}")))?;
-    let method: Method = cli.method.parse().map_err(|e| InputError(format!("--method: {e}")))?;
+    let method: Method = cli
+        .method
+        .parse()
+        .map_err(|e| InputError(format!("--method: {e}")))?;
     if cli.trace && method != Method::Bresenham {
-        return Err(InputError("--trace prints Bresenham's decision variable; use it with --method bresenham".into()));
+        return Err(InputError(
+            "--trace prints Bresenham's decision variable; use it with --method bresenham".into(),
+        ));
     }
-    let span = (i64::from(p0.0) - i64::from(p1.0)).abs().max((i64::from(p0.1) - i64::from(p1.1)).abs());
+    let span = (i64::from(p0.0) - i64::from(p1.0))
+        .abs()
+        .max((i64::from(p0.1) - i64::from(p1.1)).abs());
     if span > MAX_CELLS {
-        return Err(InputError(format!("the line spans {span} pixels; at most {MAX_CELLS} can be drawn zoomed")));
+        return Err(InputError(format!(
+            "the line spans {span} pixels; at most {MAX_CELLS} can be drawn zoomed"
+        )));
     }
     Ok((p0, p1, method))
 }
@@ -66,12 +87,21 @@ fn run(cli: &Cli, p0: Pixel, p1: Pixel, method: Method) -> Result<()> {
         p1.0,
         p1.1,
         pixels.len(),
-        if lines::is_8_connected(&pixels) && !pixels.is_empty() { "" } else { "not " }
+        if lines::is_8_connected(&pixels) && !pixels.is_empty() {
+            ""
+        } else {
+            "not "
+        }
     );
     let (cols, rows) = lines::grid_dims(p0, p1);
     let zoom = fit_zoom(cols, rows, cli.common.width, cli.common.height);
     let img = lines::render_zoomed(p0, p1, &pixels, zoom);
-    samples::save_png(&cli.common.out_path("lines"), img.width, img.height, &img.data)
+    samples::save_png(
+        &cli.common.out_path("lines"),
+        img.width,
+        img.height,
+        &img.data,
+    )
 }
 
 fn main() -> ExitCode {

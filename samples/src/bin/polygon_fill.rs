@@ -13,12 +13,19 @@ use std::process::ExitCode;
 
 /// Fills a polygon the textbook way and shows which pixels it sets.
 #[derive(Parser, Debug)]
-#[command(about = "Fills a polygon by the scanline algorithm and writes a zoomed PNG of the pixel grid")]
+#[command(
+    about = "Fills a polygon by the scanline algorithm and writes a zoomed PNG of the pixel grid"
+)]
 struct Cli {
     #[command(flatten)]
     common: CommonArgs,
     /// Vertices in order, `"x0,y0 x1,y1 ..."` (integers, at least 3; y grows downwards).
-    #[arg(long, value_name = "VERTICES", default_value = "2,1 14,4 9,8 15,14 3,12 6,7", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "VERTICES",
+        default_value = "2,1 14,4 9,8 15,14 3,12 6,7",
+        allow_hyphen_values = true
+    )]
     polygon: String,
     /// Print the edge table, then for every scanline the active edge list and the spans.
     #[arg(long)]
@@ -32,12 +39,17 @@ const MAX_CELLS: i64 = 4096;
 fn inputs(cli: &Cli) -> Result<Vec<Pixel>, InputError> {
     let poly = parse_polygon(&cli.polygon).map_err(|e| InputError(format!("--polygon: {e}")))?;
     let extent = |f: fn(&Pixel) -> i32| {
-        let (lo, hi) = (poly.iter().map(f).min().unwrap_or(0), poly.iter().map(f).max().unwrap_or(0));
+        let (lo, hi) = (
+            poly.iter().map(f).min().unwrap_or(0),
+            poly.iter().map(f).max().unwrap_or(0),
+        );
         i64::from(hi) - i64::from(lo)
     };
     let span = extent(|p| p.0).max(extent(|p| p.1));
     if span > MAX_CELLS {
-        return Err(InputError(format!("--polygon spans {span} pixels; at most {MAX_CELLS}")));
+        return Err(InputError(format!(
+            "--polygon spans {span} pixels; at most {MAX_CELLS}"
+        )));
     }
     Ok(poly)
 }
@@ -47,12 +59,20 @@ fn run(cli: &Cli, poly: &[Pixel]) -> Result<()> {
     if cli.trace {
         print!("{}", polygon::format_trace(&trace));
     }
-    let spans: Vec<_> = trace.scanlines.iter().flat_map(|s| s.spans.iter().copied()).collect();
+    let spans: Vec<_> = trace
+        .scanlines
+        .iter()
+        .flat_map(|s| s.spans.iter().copied())
+        .collect();
     let pixels = polygon::spans_to_pixels(&spans);
     // The slow reference must agree exactly; if not, that is a bug worth failing on.
     let diff = algorithms::diff_pixels(&pixels, &polygon::crossing_fill(poly));
     if !diff.is_empty() {
-        bail!("scanline fill and crossing test disagree: {} vs {} pixels differ", diff.only_a.len(), diff.only_b.len());
+        bail!(
+            "scanline fill and crossing test disagree: {} vs {} pixels differ",
+            diff.only_a.len(),
+            diff.only_b.len()
+        );
     }
     println!(
         "{} edges, {} scanlines, {} spans, {} pixels (crossing test agrees)",
@@ -64,7 +84,12 @@ fn run(cli: &Cli, poly: &[Pixel]) -> Result<()> {
     let (cols, rows) = polygon::grid_dims(poly);
     let zoom = fit_zoom(cols, rows, cli.common.width, cli.common.height);
     let img = polygon::render_zoomed(poly, &pixels, zoom);
-    samples::save_png(&cli.common.out_path("polygon_fill"), img.width, img.height, &img.data)
+    samples::save_png(
+        &cli.common.out_path("polygon_fill"),
+        img.width,
+        img.height,
+        &img.data,
+    )
 }
 
 fn main() -> ExitCode {
