@@ -22,21 +22,43 @@ fn main() {
     let mut failed = false;
     for path in &entries {
         println!("cargo:rerun-if-changed={}", path.display());
-        let Some(kind) = shader_options::shader_kind(path) else { continue };
+        let Some(kind) = shader_options::shader_kind(path) else {
+            continue;
+        };
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        let source = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let source =
+            std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let options = shader_options::compile_options(shader_dir.clone()).expect("shaderc options");
-        match compiler.compile_into_spirv(&source, kind, &path.display().to_string(), "main", Some(&options)) {
+        match compiler.compile_into_spirv(
+            &source,
+            kind,
+            &path.display().to_string(),
+            "main",
+            Some(&options),
+        ) {
             Ok(artifact) => {
                 let spv = out_dir.join(format!("{name}.spv"));
                 std::fs::write(&spv, artifact.as_binary_u8()).unwrap();
-                writeln!(table, "    ({name:?}, include_bytes!({:?})),", spv.display().to_string()).unwrap();
+                writeln!(
+                    table,
+                    "    ({name:?}, include_bytes!({:?})),",
+                    spv.display().to_string()
+                )
+                .unwrap();
             }
             Err(e) => {
                 failed = true;
                 // The message already carries file:line: prefixes from glslang.
-                eprintln!("error: shader {} failed to compile (line {}):\n{e}", path.display(), shader_options::first_error_line(&e.to_string()));
-                println!("cargo:warning=shader {}: {}", path.display(), e.to_string().lines().next().unwrap_or(""));
+                eprintln!(
+                    "error: shader {} failed to compile (line {}):\n{e}",
+                    path.display(),
+                    shader_options::first_error_line(&e.to_string())
+                );
+                println!(
+                    "cargo:warning=shader {}: {}",
+                    path.display(),
+                    e.to_string().lines().next().unwrap_or("")
+                );
             }
         }
     }

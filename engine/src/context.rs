@@ -186,8 +186,8 @@ impl Context {
     /// Creates the instance, picks a device and creates everything the engine needs.
     pub fn new(desc: &ContextDesc) -> Result<Self> {
         // SAFETY: loading the system loader library; its initialisation has no preconditions.
-        let entry = unsafe { ash::Entry::load() }
-            .map_err(|e| EngineError::LoaderMissing(e.to_string()))?;
+        let entry =
+            unsafe { ash::Entry::load() }.map_err(|e| EngineError::LoaderMissing(e.to_string()))?;
         let validation = ValidationState::new();
 
         // SAFETY: plain enumeration queries on a loaded entry.
@@ -234,7 +234,8 @@ impl Context {
             .engine_name(c"engine")
             .api_version(vk::API_VERSION_1_3);
         let enabled_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
-        let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled_features);
+        let mut features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled_features);
         let user_data = Arc::as_ptr(&validation) as *mut std::ffi::c_void;
         let messenger_info = || {
             vk::DebugUtilsMessengerCreateInfoEXT::default()
@@ -259,11 +260,18 @@ impl Context {
             .enabled_layer_names(&layer_names)
             .enabled_extension_names(&extensions);
         if use_layer {
-            create = create.push_next(&mut features).push_next(&mut instance_messenger_info);
+            create = create
+                .push_next(&mut features)
+                .push_next(&mut instance_messenger_info);
         }
         // SAFETY: every pointer in `create` refers to locals alive for this call.
-        let instance = unsafe { entry.create_instance(&create, None) }
-            .map_err(EngineError::vk("vkCreateInstance"))?;
+        let instance = unsafe { entry.create_instance(&create, None) }.map_err(|e| match e {
+            // The loader found no driver (ICD) at all.
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => EngineError::NoUsableDevice {
+                reason: "the Vulkan loader found no driver supporting Vulkan 1.3".into(),
+            },
+            e => EngineError::vk("vkCreateInstance")(e),
+        })?;
 
         let messenger = if has_debug_utils && use_layer {
             let loader = debug_utils::Instance::new(&entry, &instance);
@@ -281,16 +289,17 @@ impl Context {
         };
 
         // From here on, clean up the instance (and messenger) on any error.
-        let destroy_instance = |instance: &ash::Instance,
-                                messenger: Option<(debug_utils::Instance, vk::DebugUtilsMessengerEXT)>| {
-            // SAFETY: no device was created; these are the only children of the instance.
-            unsafe {
-                if let Some((loader, m)) = messenger {
-                    loader.destroy_debug_utils_messenger(m, None);
+        let destroy_instance =
+            |instance: &ash::Instance,
+             messenger: Option<(debug_utils::Instance, vk::DebugUtilsMessengerEXT)>| {
+                // SAFETY: no device was created; these are the only children of the instance.
+                unsafe {
+                    if let Some((loader, m)) = messenger {
+                        loader.destroy_debug_utils_messenger(m, None);
+                    }
+                    instance.destroy_instance(None);
                 }
-                instance.destroy_instance(None);
-            }
-        };
+            };
 
         let picked = match Self::pick_device(&instance, desc.device_name.as_deref()) {
             Ok(p) => p,
@@ -318,7 +327,10 @@ impl Context {
                         // SAFETY: the device has no children yet.
                         unsafe { device.destroy_device(None) };
                         destroy_instance(&instance, messenger);
-                        return Err(EngineError::Allocation { name: "allocator".into(), source });
+                        return Err(EngineError::Allocation {
+                            name: "allocator".into(),
+                            source,
+                        });
                     }
                 };
                 let shared = Arc::new(Shared {
@@ -340,13 +352,21 @@ impl Context {
         }
     }
 
-    fn finish(shared: Arc<Shared>, queue_family: u32, line_raster: bool, validation_enabled: bool) -> Result<Self> {
+    fn finish(
+        shared: Arc<Shared>,
+        queue_family: u32,
+        line_raster: bool,
+        validation_enabled: bool,
+    ) -> Result<Self> {
         let device = &shared.device;
         // SAFETY: queue 0 of a family we created the device with.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(queue_family)
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER | vk::CommandPoolCreateFlags::TRANSIENT);
+            .flags(
+                vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER
+                    | vk::CommandPoolCreateFlags::TRANSIENT,
+            );
         // SAFETY: valid create info for this device. On error `shared` drops and cleans up.
         let command_pool = unsafe { device.create_command_pool(&pool_info, None) }
             .map_err(EngineError::vk("vkCreateCommandPool"))?;
@@ -359,8 +379,14 @@ impl Context {
             let props = props2.properties;
             let families = instance.get_physical_device_queue_family_properties(shared.physical);
             let ts = families[queue_family as usize].timestamp_valid_bits > 0;
-            let name = driver.driver_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-            let dinfo = driver.driver_info_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let name = driver
+                .driver_name_as_c_str()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let dinfo = driver
+                .driver_info_as_c_str()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
             (props, format!("{name} ({dinfo})"), ts)
         };
         let info = DeviceInfo {
@@ -374,11 +400,21 @@ impl Context {
         };
         shared.set_name(queue, "main queue");
         shared.set_name(command_pool, "main command pool");
-        Ok(Self { shared, info, queue, queue_family, command_pool, validation_enabled })
+        Ok(Self {
+            shared,
+            info,
+            queue,
+            queue_family,
+            command_pool,
+            validation_enabled,
+        })
     }
 
     /// Lists devices, filters by name, ranks discrete > integrated > virtual > CPU.
-    fn pick_device(instance: &ash::Instance, wanted: Option<&str>) -> Result<(vk::PhysicalDevice, u32, bool)> {
+    fn pick_device(
+        instance: &ash::Instance,
+        wanted: Option<&str>,
+    ) -> Result<(vk::PhysicalDevice, u32, bool)> {
         // SAFETY: enumeration on a valid instance.
         let devices = unsafe { instance.enumerate_physical_devices() }
             .map_err(EngineError::vk("vkEnumeratePhysicalDevices"))?;
@@ -396,7 +432,11 @@ impl Context {
                 }
             }
             if props.api_version < vk::API_VERSION_1_3 {
-                rejected.push(format!("{name}: Vulkan {}.{} < 1.3", vk::api_version_major(props.api_version), vk::api_version_minor(props.api_version)));
+                rejected.push(format!(
+                    "{name}: Vulkan {}.{} < 1.3",
+                    vk::api_version_major(props.api_version),
+                    vk::api_version_minor(props.api_version)
+                ));
                 continue;
             }
             let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
@@ -410,14 +450,18 @@ impl Context {
             // SAFETY: query on a valid physical device.
             let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
             let Some(family) = families.iter().position(|f| {
-                f.queue_flags.contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
+                f.queue_flags
+                    .contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
             }) else {
                 rejected.push(format!("{name}: no graphics+compute queue"));
                 continue;
             };
             // SAFETY: enumeration query.
-            let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
-            let line = exts.iter().any(|e| e.extension_name_as_c_str() == Ok(ash::ext::line_rasterization::NAME));
+            let exts =
+                unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
+            let line = exts
+                .iter()
+                .any(|e| e.extension_name_as_c_str() == Ok(ash::ext::line_rasterization::NAME));
             candidates.push((type_rank(props.device_type), pd, family as u32, line));
         }
         // Stable sort keeps enumeration order among equals.
@@ -426,17 +470,32 @@ impl Context {
             (Some(&(_, pd, fam, line)), _) => Ok((pd, fam, line)),
             (None, Some(w)) if rejected.is_empty() => Err(EngineError::DeviceNotFound {
                 requested: w.to_owned(),
-                available: if names.is_empty() { "none".into() } else { names.join(", ") },
+                available: if names.is_empty() {
+                    "none".into()
+                } else {
+                    names.join(", ")
+                },
             }),
             (None, _) => Err(EngineError::NoUsableDevice {
-                reason: if rejected.is_empty() { "no Vulkan devices present".into() } else { rejected.join("; ") },
+                reason: if rejected.is_empty() {
+                    "no Vulkan devices present".into()
+                } else {
+                    rejected.join("; ")
+                },
             }),
         }
     }
 
-    fn create_device(instance: &ash::Instance, pd: vk::PhysicalDevice, family: u32, line_raster: bool) -> Result<ash::Device> {
+    fn create_device(
+        instance: &ash::Instance,
+        pd: vk::PhysicalDevice,
+        family: u32,
+        line_raster: bool,
+    ) -> Result<ash::Device> {
         let priorities = [1.0f32];
-        let queues = [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
+        let queues = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(family)
+            .queue_priorities(&priorities)];
         // SAFETY: feature query.
         let supported = unsafe { instance.get_physical_device_features(pd) };
         // Enable the optional core features the samples use when the device has them.
@@ -473,7 +532,10 @@ impl Context {
         if line_raster {
             exts.push(ash::ext::line_rasterization::NAME.as_ptr());
         }
-        let mut f2 = vk::PhysicalDeviceFeatures2::default().features(core).push_next(&mut f13).push_next(&mut f12);
+        let mut f2 = vk::PhysicalDeviceFeatures2::default()
+            .features(core)
+            .push_next(&mut f13)
+            .push_next(&mut f12);
         if line_raster {
             f2 = f2.push_next(&mut line_features);
         }
@@ -482,7 +544,8 @@ impl Context {
             .enabled_extension_names(&exts)
             .push_next(&mut f2);
         // SAFETY: all chained structs are locals alive for this call.
-        unsafe { instance.create_device(pd, &create, None) }.map_err(EngineError::vk("vkCreateDevice"))
+        unsafe { instance.create_device(pd, &create, None) }
+            .map_err(EngineError::vk("vkCreateDevice"))
     }
 
     /// The shared owner of the device, for resources.
@@ -548,29 +611,40 @@ impl Context {
     /// Frees a command buffer allocated by [`Context::allocate_command_buffer`].
     pub fn free_command_buffer(&self, cmd: vk::CommandBuffer) {
         // SAFETY: cmd came from this pool and is not pending (callers wait on its fence).
-        unsafe { self.device().free_command_buffers(self.command_pool, &[cmd]) };
+        unsafe {
+            self.device()
+                .free_command_buffers(self.command_pool, &[cmd])
+        };
     }
 
     /// Records commands with `record`, submits them and waits (with [`FENCE_TIMEOUT`]).
     /// The region is wrapped in a debug label named `name`.
-    pub fn submit_and_wait<T>(&self, name: &str, record: impl FnOnce(vk::CommandBuffer) -> Result<T>) -> Result<T> {
+    pub fn submit_and_wait<T>(
+        &self,
+        name: &str,
+        record: impl FnOnce(vk::CommandBuffer) -> Result<T>,
+    ) -> Result<T> {
         let device = self.device();
         let cmd = self.allocate_command_buffer(name)?;
         let result = (|| {
-            let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            let begin = vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
             // SAFETY: freshly allocated command buffer in the initial state.
-            unsafe { device.begin_command_buffer(cmd, &begin) }.map_err(EngineError::vk("vkBeginCommandBuffer"))?;
+            unsafe { device.begin_command_buffer(cmd, &begin) }
+                .map_err(EngineError::vk("vkBeginCommandBuffer"))?;
             self.shared.begin_label(cmd, name);
             let value = record(cmd);
             self.shared.end_label(cmd);
             // SAFETY: ending the recording we began above.
-            unsafe { device.end_command_buffer(cmd) }.map_err(EngineError::vk("vkEndCommandBuffer"))?;
+            unsafe { device.end_command_buffer(cmd) }
+                .map_err(EngineError::vk("vkEndCommandBuffer"))?;
             let value = value?;
             let fence = Fence::new(self, name)?;
             let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
             let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmd_infos)];
             // SAFETY: the command buffer is executable; the fence is unsignalled.
-            unsafe { device.queue_submit2(self.queue, &submit, fence.raw) }.map_err(EngineError::vk("vkQueueSubmit2"))?;
+            unsafe { device.queue_submit2(self.queue, &submit, fence.raw) }
+                .map_err(EngineError::vk("vkQueueSubmit2"))?;
             if let Err(e) = fence.wait(name) {
                 // SAFETY: the fence and command buffer must not be destroyed while pending.
                 let _ = unsafe { device.queue_wait_idle(self.queue) };
@@ -588,7 +662,9 @@ impl Drop for Context {
         // SAFETY: wait for all work, then destroy the pool (which frees its command buffers).
         unsafe {
             let _ = self.shared.device.device_wait_idle();
-            self.shared.device.destroy_command_pool(self.command_pool, None);
+            self.shared
+                .device
+                .destroy_command_pool(self.command_pool, None);
         }
     }
 }
@@ -604,8 +680,11 @@ impl<'a> Fence<'a> {
     /// Creates an unsignalled fence.
     pub fn new(ctx: &'a Context, name: &str) -> Result<Self> {
         // SAFETY: default create info.
-        let raw = unsafe { ctx.device().create_fence(&vk::FenceCreateInfo::default(), None) }
-            .map_err(EngineError::vk("vkCreateFence"))?;
+        let raw = unsafe {
+            ctx.device()
+                .create_fence(&vk::FenceCreateInfo::default(), None)
+        }
+        .map_err(EngineError::vk("vkCreateFence"))?;
         ctx.set_name(raw, name);
         Ok(Self { ctx, raw })
     }
@@ -616,7 +695,10 @@ impl<'a> Fence<'a> {
         // SAFETY: waiting on our own fence.
         match unsafe { self.ctx.device().wait_for_fences(&[self.raw], true, ns) } {
             Ok(()) => Ok(()),
-            Err(vk::Result::TIMEOUT) => Err(EngineError::Timeout { what: what.into(), timeout_ms: FENCE_TIMEOUT.as_millis() as u64 }),
+            Err(vk::Result::TIMEOUT) => Err(EngineError::Timeout {
+                what: what.into(),
+                timeout_ms: FENCE_TIMEOUT.as_millis() as u64,
+            }),
             Err(e) => Err(EngineError::vk("vkWaitForFences")(e)),
         }
     }

@@ -46,7 +46,11 @@ impl Binding<'_> {
 
     /// A sampled image in SHADER_READ_ONLY_OPTIMAL (its default view).
     pub fn sampled<'a>(image: &Image, sampler: &'a Sampler) -> Binding<'a> {
-        Binding::SampledImage { view: image.view, layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler }
+        Binding::SampledImage {
+            view: image.view,
+            layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            sampler,
+        }
     }
 }
 
@@ -62,7 +66,12 @@ pub struct DescriptorSet {
 
 impl DescriptorSet {
     /// Creates a set whose binding `i` is `bindings[i]`, visible to `stages`, and writes them all.
-    pub fn new(ctx: &Context, name: &str, stages: vk::ShaderStageFlags, bindings: &[Binding<'_>]) -> Result<Self> {
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        stages: vk::ShaderStageFlags,
+        bindings: &[Binding<'_>],
+    ) -> Result<Self> {
         let kinds: Vec<_> = bindings.iter().map(Binding::kind).collect();
         let set = Self::with_kinds(ctx, name, stages, &kinds)?;
         for (i, b) in bindings.iter().enumerate() {
@@ -74,34 +83,71 @@ impl DescriptorSet {
     /// Creates a set with bindings of `kinds`, unwritten: the caller must [`write`](Self::write)
     /// every binding before binding the set (e.g. inside a render-graph pass, once the
     /// graph has created the transient image to sample).
-    pub fn with_kinds(ctx: &Context, name: &str, stages: vk::ShaderStageFlags, kinds: &[vk::DescriptorType]) -> Result<Self> {
+    pub fn with_kinds(
+        ctx: &Context,
+        name: &str,
+        stages: vk::ShaderStageFlags,
+        kinds: &[vk::DescriptorType],
+    ) -> Result<Self> {
         let device = ctx.device();
         let layout_bindings: Vec<_> = kinds
             .iter()
             .enumerate()
             .map(|(i, k)| {
-                vk::DescriptorSetLayoutBinding::default().binding(i as u32).descriptor_type(*k).descriptor_count(1).stage_flags(stages)
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(i as u32)
+                    .descriptor_type(*k)
+                    .descriptor_count(1)
+                    .stage_flags(stages)
             })
             .collect();
         // SAFETY: valid create info; destroyed in Drop.
         let layout = unsafe {
-            device.create_descriptor_set_layout(&vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings), None)
+            device.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings),
+                None,
+            )
         }
         .map_err(EngineError::vk("vkCreateDescriptorSetLayout"))?;
-        let mut this = Self { shared: ctx.shared().clone(), layout, pool: vk::DescriptorPool::null(), set: vk::DescriptorSet::null() };
+        let mut this = Self {
+            shared: ctx.shared().clone(),
+            layout,
+            pool: vk::DescriptorPool::null(),
+            set: vk::DescriptorSet::null(),
+        };
         ctx.set_name(layout, &format!("{name} layout"));
         // A pool needs at least one size, even for a set without bindings.
-        let mut sizes: Vec<_> = kinds.iter().map(|k| vk::DescriptorPoolSize { ty: *k, descriptor_count: 1 }).collect();
+        let mut sizes: Vec<_> = kinds
+            .iter()
+            .map(|k| vk::DescriptorPoolSize {
+                ty: *k,
+                descriptor_count: 1,
+            })
+            .collect();
         if sizes.is_empty() {
-            sizes.push(vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 });
+            sizes.push(vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                descriptor_count: 1,
+            });
         }
         // SAFETY: valid create info; destroyed in Drop.
-        this.pool = unsafe { device.create_descriptor_pool(&vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes), None) }
-            .map_err(EngineError::vk("vkCreateDescriptorPool"))?;
+        this.pool = unsafe {
+            device.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default()
+                    .max_sets(1)
+                    .pool_sizes(&sizes),
+                None,
+            )
+        }
+        .map_err(EngineError::vk("vkCreateDescriptorPool"))?;
         let layouts = [layout];
         // SAFETY: the pool has room for exactly this set.
         this.set = unsafe {
-            device.allocate_descriptor_sets(&vk::DescriptorSetAllocateInfo::default().descriptor_pool(this.pool).set_layouts(&layouts))
+            device.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default()
+                    .descriptor_pool(this.pool)
+                    .set_layouts(&layouts),
+            )
         }
         .map_err(EngineError::vk("vkAllocateDescriptorSets"))?[0];
         ctx.set_name(this.set, name);
@@ -111,19 +157,34 @@ impl DescriptorSet {
     /// Writes one binding. Must not be called while a submitted command buffer uses the set.
     pub fn write(&self, binding: u32, b: Binding<'_>) {
         let image = match b {
-            Binding::SampledImage { view, layout, sampler } => {
-                [vk::DescriptorImageInfo { sampler: sampler.raw, image_view: view, image_layout: layout }]
-            }
-            Binding::StorageImage { view } => {
-                [vk::DescriptorImageInfo { sampler: vk::Sampler::null(), image_view: view, image_layout: vk::ImageLayout::GENERAL }]
-            }
+            Binding::SampledImage {
+                view,
+                layout,
+                sampler,
+            } => [vk::DescriptorImageInfo {
+                sampler: sampler.raw,
+                image_view: view,
+                image_layout: layout,
+            }],
+            Binding::StorageImage { view } => [vk::DescriptorImageInfo {
+                sampler: vk::Sampler::null(),
+                image_view: view,
+                image_layout: vk::ImageLayout::GENERAL,
+            }],
             _ => [vk::DescriptorImageInfo::default()],
         };
         let buffer = match b {
-            Binding::Uniform(buf) | Binding::Storage(buf) => [vk::DescriptorBufferInfo { buffer: buf.raw, offset: 0, range: vk::WHOLE_SIZE }],
+            Binding::Uniform(buf) | Binding::Storage(buf) => [vk::DescriptorBufferInfo {
+                buffer: buf.raw,
+                offset: 0,
+                range: vk::WHOLE_SIZE,
+            }],
             _ => [vk::DescriptorBufferInfo::default()],
         };
-        let w = vk::WriteDescriptorSet::default().dst_set(self.set).dst_binding(binding).descriptor_type(b.kind());
+        let w = vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(binding)
+            .descriptor_type(b.kind());
         let w = match b {
             Binding::SampledImage { .. } | Binding::StorageImage { .. } => w.image_info(&image),
             Binding::Uniform(_) | Binding::Storage(_) => w.buffer_info(&buffer),
@@ -135,7 +196,11 @@ impl DescriptorSet {
 
     /// Writes a storage buffer binding from a raw handle (e.g. a render-graph transient).
     pub fn write_storage_buffer(&self, binding: u32, buffer: vk::Buffer) {
-        let info = [vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }];
+        let info = [vk::DescriptorBufferInfo {
+            buffer,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
         let w = vk::WriteDescriptorSet::default()
             .dst_set(self.set)
             .dst_binding(binding)
@@ -151,7 +216,9 @@ impl Drop for DescriptorSet {
         // SAFETY: callers wait for GPU work that uses the set; destroying the pool frees it.
         unsafe {
             self.shared.device.destroy_descriptor_pool(self.pool, None);
-            self.shared.device.destroy_descriptor_set_layout(self.layout, None);
+            self.shared
+                .device
+                .destroy_descriptor_set_layout(self.layout, None);
         }
     }
 }
@@ -165,8 +232,17 @@ pub struct Sampler {
 
 impl Sampler {
     /// A sampler with `filter` for min/mag/mip and `address` on all axes.
-    pub fn new(ctx: &Context, name: &str, filter: vk::Filter, address: vk::SamplerAddressMode) -> Result<Self> {
-        let mip = if filter == vk::Filter::LINEAR { vk::SamplerMipmapMode::LINEAR } else { vk::SamplerMipmapMode::NEAREST };
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        filter: vk::Filter,
+        address: vk::SamplerAddressMode,
+    ) -> Result<Self> {
+        let mip = if filter == vk::Filter::LINEAR {
+            vk::SamplerMipmapMode::LINEAR
+        } else {
+            vk::SamplerMipmapMode::NEAREST
+        };
         Self::with_info(
             ctx,
             name,
@@ -184,9 +260,13 @@ impl Sampler {
     /// A sampler from a full create info (e.g. depth compare for shadow maps).
     pub fn with_info(ctx: &Context, name: &str, info: &vk::SamplerCreateInfo<'_>) -> Result<Self> {
         // SAFETY: valid create info; destroyed in Drop.
-        let raw = unsafe { ctx.device().create_sampler(info, None) }.map_err(EngineError::vk("vkCreateSampler"))?;
+        let raw = unsafe { ctx.device().create_sampler(info, None) }
+            .map_err(EngineError::vk("vkCreateSampler"))?;
         ctx.set_name(raw, name);
-        Ok(Self { shared: ctx.shared().clone(), raw })
+        Ok(Self {
+            shared: ctx.shared().clone(),
+            raw,
+        })
     }
 }
 

@@ -9,8 +9,9 @@
 use crate::context::Context;
 use crate::error::{EngineError, Result};
 use crate::graph::{
-    BarrierBatch, BufferDesc, BufferHandle, CompileOptions, CompiledGraph, DeviceCaps, ExternalId, ImageDesc as GraphImageDesc,
-    ImageHandle, MemoryModel, MemoryRequirements, RenderGraph, ResourceKind, SubresourceRange,
+    BarrierBatch, BufferDesc, BufferHandle, CompileOptions, CompiledGraph, DeviceCaps, ExternalId,
+    ImageDesc as GraphImageDesc, ImageHandle, MemoryModel, MemoryRequirements, RenderGraph,
+    ResourceKind, SubresourceRange,
 };
 use crate::resources::{format_aspect, Buffer, Image, ImageDesc, MemoryBlock};
 use ash::vk;
@@ -54,17 +55,26 @@ pub struct PassContext {
 impl PassContext {
     /// The image behind `h`.
     pub fn image(&self, h: ImageHandle) -> vk::Image {
-        self.bound.get(h.id.0 as usize).map(|b| b.image).unwrap_or_default()
+        self.bound
+            .get(h.id.0 as usize)
+            .map(|b| b.image)
+            .unwrap_or_default()
     }
 
     /// A view of the whole image behind `h`.
     pub fn view(&self, h: ImageHandle) -> vk::ImageView {
-        self.bound.get(h.id.0 as usize).map(|b| b.view).unwrap_or_default()
+        self.bound
+            .get(h.id.0 as usize)
+            .map(|b| b.view)
+            .unwrap_or_default()
     }
 
     /// The buffer behind `h`.
     pub fn buffer(&self, h: BufferHandle) -> vk::Buffer {
-        self.bound.get(h.id.0 as usize).map(|b| b.buffer).unwrap_or_default()
+        self.bound
+            .get(h.id.0 as usize)
+            .map(|b| b.buffer)
+            .unwrap_or_default()
     }
 }
 
@@ -100,12 +110,23 @@ impl FrameReport {
         let mut s = String::new();
         let _ = writeln!(s, "{:<24} {:>10} {:>10}", "pass", "GPU ms", "CPU ms");
         for t in &self.timings {
-            let gpu = t.gpu_ms.map(|g| format!("{g:.3}")).unwrap_or_else(|| "n/a".into());
+            let gpu = t
+                .gpu_ms
+                .map(|g| format!("{g:.3}"))
+                .unwrap_or_else(|| "n/a".into());
             let _ = writeln!(s, "{:<24} {:>10} {:>10.3}", t.name, gpu, t.cpu_ms);
         }
-        let _ = writeln!(s, "{:<24} {:>10} {:>10.3}", "(graph compile)", "", self.compile_ms);
+        let _ = writeln!(
+            s,
+            "{:<24} {:>10} {:>10.3}",
+            "(graph compile)", "", self.compile_ms
+        );
         let m = &self.compiled.memory;
-        let _ = write!(s, "transient memory: {} bytes aliased, {} bytes without aliasing", m.aliased_bytes, m.unaliased_bytes);
+        let _ = write!(
+            s,
+            "transient memory: {} bytes aliased, {} bytes without aliasing",
+            m.aliased_bytes, m.unaliased_bytes
+        );
         s
     }
 }
@@ -113,12 +134,21 @@ impl FrameReport {
 /// Device capabilities for the formats a graph uses.
 pub fn device_caps(ctx: &Context, formats: impl IntoIterator<Item = vk::Format>) -> DeviceCaps {
     let limits = &ctx.info().limits;
-    let mut caps = DeviceCaps::new().with_sample_counts(limits.framebuffer_color_sample_counts, limits.framebuffer_depth_sample_counts);
+    let mut caps = DeviceCaps::new().with_sample_counts(
+        limits.framebuffer_color_sample_counts,
+        limits.framebuffer_depth_sample_counts,
+    );
     for format in formats {
         let mut props3 = vk::FormatProperties3::default();
         let mut props2 = vk::FormatProperties2::default().push_next(&mut props3);
         // SAFETY: a pure query on the context's physical device.
-        unsafe { ctx.instance().get_physical_device_format_properties2(ctx.physical_device(), format, &mut props2) };
+        unsafe {
+            ctx.instance().get_physical_device_format_properties2(
+                ctx.physical_device(),
+                format,
+                &mut props2,
+            )
+        };
         caps = caps.with_format(format, props3.optimal_tiling_features);
     }
     caps
@@ -128,24 +158,50 @@ pub fn device_caps(ctx: &Context, formats: impl IntoIterator<Item = vk::Format>)
 pub struct DeviceMemoryModel<'a>(pub &'a Context);
 
 impl MemoryModel for DeviceMemoryModel<'_> {
-    fn image_requirements(&self, desc: &GraphImageDesc, usage: vk::ImageUsageFlags) -> MemoryRequirements {
+    fn image_requirements(
+        &self,
+        desc: &GraphImageDesc,
+        usage: vk::ImageUsageFlags,
+    ) -> MemoryRequirements {
         let info = desc.to_create_info(usage);
         let query = vk::DeviceImageMemoryRequirements::default().create_info(&info);
         let mut out = vk::MemoryRequirements2::default();
         // SAFETY: a pure query with a valid create info (Vulkan 1.3 core).
-        unsafe { self.0.device().get_device_image_memory_requirements(&query, &mut out) };
+        unsafe {
+            self.0
+                .device()
+                .get_device_image_memory_requirements(&query, &mut out)
+        };
         let r = out.memory_requirements;
-        MemoryRequirements { size: r.size, alignment: r.alignment, memory_type_bits: r.memory_type_bits }
+        MemoryRequirements {
+            size: r.size,
+            alignment: r.alignment,
+            memory_type_bits: r.memory_type_bits,
+        }
     }
 
-    fn buffer_requirements(&self, desc: &BufferDesc, usage: vk::BufferUsageFlags) -> MemoryRequirements {
-        let info = vk::BufferCreateInfo::default().size(desc.size.max(1)).usage(usage);
+    fn buffer_requirements(
+        &self,
+        desc: &BufferDesc,
+        usage: vk::BufferUsageFlags,
+    ) -> MemoryRequirements {
+        let info = vk::BufferCreateInfo::default()
+            .size(desc.size.max(1))
+            .usage(usage);
         let query = vk::DeviceBufferMemoryRequirements::default().create_info(&info);
         let mut out = vk::MemoryRequirements2::default();
         // SAFETY: a pure query with a valid create info.
-        unsafe { self.0.device().get_device_buffer_memory_requirements(&query, &mut out) };
+        unsafe {
+            self.0
+                .device()
+                .get_device_buffer_memory_requirements(&query, &mut out)
+        };
         let r = out.memory_requirements;
-        MemoryRequirements { size: r.size, alignment: r.alignment, memory_type_bits: r.memory_type_bits }
+        MemoryRequirements {
+            size: r.size,
+            alignment: r.alignment,
+            memory_type_bits: r.memory_type_bits,
+        }
     }
 }
 
@@ -170,14 +226,30 @@ struct Transients {
     _blocks: Vec<MemoryBlock>,
 }
 
-fn record_batch(ctx: &Context, cmd: vk::CommandBuffer, batch: &BarrierBatch, bound: &[BoundResource]) {
+fn record_batch(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    batch: &BarrierBatch,
+    bound: &[BoundResource],
+) {
     if batch.is_empty() {
         return;
     }
-    let images: Vec<_> = batch.images.iter().map(|b| b.to_vk(bound[b.resource.0 as usize].image)).collect();
-    let buffers: Vec<_> = batch.buffers.iter().map(|b| b.to_vk(bound[b.resource.0 as usize].buffer)).collect();
+    let images: Vec<_> = batch
+        .images
+        .iter()
+        .map(|b| b.to_vk(bound[b.resource.0 as usize].image))
+        .collect();
+    let buffers: Vec<_> = batch
+        .buffers
+        .iter()
+        .map(|b| b.to_vk(bound[b.resource.0 as usize].buffer))
+        .collect();
     let memory: Vec<_> = batch.memory.iter().map(|b| b.to_vk()).collect();
-    let dep = vk::DependencyInfo::default().image_memory_barriers(&images).buffer_memory_barriers(&buffers).memory_barriers(&memory);
+    let dep = vk::DependencyInfo::default()
+        .image_memory_barriers(&images)
+        .buffer_memory_barriers(&buffers)
+        .memory_barriers(&memory);
     // SAFETY: every handle in the barriers is alive for the whole submission.
     unsafe { ctx.device().cmd_pipeline_barrier2(cmd, &dep) };
 }
@@ -185,7 +257,12 @@ fn record_batch(ctx: &Context, cmd: vk::CommandBuffer, batch: &BarrierBatch, bou
 /// Compiles `graph` for this device, runs it once and waits for it.
 ///
 /// `imports` maps every imported resource's [`ExternalId`] to the real object.
-pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, ImportRef<'_>)], options: CompileOptions) -> Result<FrameReport> {
+pub fn execute(
+    ctx: &Context,
+    mut graph: Graph<'_>,
+    imports: &[(ExternalId, ImportRef<'_>)],
+    options: CompileOptions,
+) -> Result<FrameReport> {
     let started = Instant::now();
     let formats: Vec<vk::Format> = graph
         .decl()
@@ -200,21 +277,42 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
     // --- Memory and objects.
     let mut blocks = Vec::new();
     for (i, heap) in compiled.memory.heaps.iter().enumerate() {
-        blocks.push(MemoryBlock::new(ctx, &format!("graph heap {i} ({:?})", heap.kind), heap.size, heap.alignment, heap.memory_type_bits)?);
+        blocks.push(MemoryBlock::new(
+            ctx,
+            &format!("graph heap {i} ({:?})", heap.kind),
+            heap.size,
+            heap.alignment,
+            heap.memory_type_bits,
+        )?);
     }
     let nres = compiled.resources.len();
     let mut bound = vec![BoundResource::default(); nres];
-    let mut transients = Transients { views: Vec::new(), images: (0..nres).map(|_| None).collect(), buffers: (0..nres).map(|_| None).collect(), _blocks: Vec::new() };
+    let mut transients = Transients {
+        views: Vec::new(),
+        images: (0..nres).map(|_| None).collect(),
+        buffers: (0..nres).map(|_| None).collect(),
+        _blocks: Vec::new(),
+    };
     let import_map: HashMap<ExternalId, ImportRef<'_>> = imports.iter().copied().collect();
     for (i, res) in compiled.resources.iter().enumerate() {
         let decl = &graph.decl().resources[i];
         if let Some(ext) = res.imported {
             let object = import_map.get(&ext).ok_or_else(|| {
-                EngineError::InvalidArgument(format!("imported resource '{}' ({ext:?}) was not given to execute", res.name))
+                EngineError::InvalidArgument(format!(
+                    "imported resource '{}' ({ext:?}) was not given to execute",
+                    res.name
+                ))
             })?;
             bound[i] = match (object, &decl.kind) {
-                (ImportRef::Image(img), ResourceKind::Image(_)) => BoundResource { image: img.raw, view: img.view, buffer: vk::Buffer::null() },
-                (ImportRef::Buffer(buf), ResourceKind::Buffer(_)) => BoundResource { buffer: buf.raw, ..Default::default() },
+                (ImportRef::Image(img), ResourceKind::Image(_)) => BoundResource {
+                    image: img.raw,
+                    view: img.view,
+                    buffer: vk::Buffer::null(),
+                },
+                (ImportRef::Buffer(buf), ResourceKind::Buffer(_)) => BoundResource {
+                    buffer: buf.raw,
+                    ..Default::default()
+                },
                 _ => {
                     return Err(EngineError::InvalidArgument(format!(
                         "imported resource '{}': image/buffer kind does not match the declaration",
@@ -224,7 +322,9 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
             };
             continue;
         }
-        let Some(alloc) = compiled.memory.allocations[i] else { continue };
+        let Some(alloc) = compiled.memory.allocations[i] else {
+            continue;
+        };
         let block = &blocks[alloc.heap];
         match &decl.kind {
             ResourceKind::Image(d) => {
@@ -232,14 +332,38 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
                 // SAFETY: the plan placed this image at an offset aligned to its requirements
                 // inside a block sized and typed for it; the block outlives the image
                 // (Transients drops images first).
-                let image = unsafe { Image::new_bound(ctx, &res.name, desc, block.memory(), block.offset() + alloc.offset) }?;
-                bound[i] = BoundResource { image: image.raw, view: image.view, buffer: vk::Buffer::null() };
+                let image = unsafe {
+                    Image::new_bound(
+                        ctx,
+                        &res.name,
+                        desc,
+                        block.memory(),
+                        block.offset() + alloc.offset,
+                    )
+                }?;
+                bound[i] = BoundResource {
+                    image: image.raw,
+                    view: image.view,
+                    buffer: vk::Buffer::null(),
+                };
                 transients.images[i] = Some(image);
             }
             ResourceKind::Buffer(d) => {
                 // SAFETY: as for images: an aligned offset inside a block planned for it.
-                let buffer = unsafe { Buffer::new_bound(ctx, &res.name, d.size.max(1), res.buffer_usage, block.memory(), block.offset() + alloc.offset) }?;
-                bound[i] = BoundResource { buffer: buffer.raw, ..Default::default() };
+                let buffer = unsafe {
+                    Buffer::new_bound(
+                        ctx,
+                        &res.name,
+                        d.size.max(1),
+                        res.buffer_usage,
+                        block.memory(),
+                        block.offset() + alloc.offset,
+                    )
+                }?;
+                bound[i] = BoundResource {
+                    buffer: buffer.raw,
+                    ..Default::default()
+                };
                 transients.buffers[i] = Some(buffer);
             }
         }
@@ -248,24 +372,40 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
     let bound = Arc::new(bound);
 
     // Attachment views: one per (resource, range) used as an attachment.
-    let image_descs: Vec<(String, Option<GraphImageDesc>)> =
-        graph.decl().resources.iter().map(|r| (r.name.clone(), r.image_desc().copied())).collect();
+    let image_descs: Vec<(String, Option<GraphImageDesc>)> = graph
+        .decl()
+        .resources
+        .iter()
+        .map(|r| (r.name.clone(), r.image_desc().copied()))
+        .collect();
     let mut attachment_views: HashMap<(usize, SubresourceRange), vk::ImageView> = HashMap::new();
-    let mut view_for = |ctx: &Context, transients: &mut Transients, res: usize, range: SubresourceRange| -> Result<vk::ImageView> {
+    let mut view_for = |ctx: &Context,
+                        transients: &mut Transients,
+                        res: usize,
+                        range: SubresourceRange|
+     -> Result<vk::ImageView> {
         if let Some(v) = attachment_views.get(&(res, range)) {
             return Ok(*v);
         }
         let (name, desc) = &image_descs[res];
-        let desc = desc.ok_or_else(|| EngineError::InvalidArgument(format!("'{name}' is not an image")))?;
-        let r = range.resolve(&desc).ok_or_else(|| EngineError::InvalidArgument(format!("range outside '{name}'")))?;
-        let view_type = if r.layer_count > 1 { vk::ImageViewType::TYPE_2D_ARRAY } else { vk::ImageViewType::TYPE_2D };
+        let desc =
+            desc.ok_or_else(|| EngineError::InvalidArgument(format!("'{name}' is not an image")))?;
+        let r = range
+            .resolve(&desc)
+            .ok_or_else(|| EngineError::InvalidArgument(format!("range outside '{name}'")))?;
+        let view_type = if r.layer_count > 1 {
+            vk::ImageViewType::TYPE_2D_ARRAY
+        } else {
+            vk::ImageViewType::TYPE_2D
+        };
         let info = vk::ImageViewCreateInfo::default()
             .image(bound[res].image)
             .view_type(view_type)
             .format(desc.format)
             .subresource_range(r.to_vk(format_aspect(desc.format)));
         // SAFETY: the image is alive for the execution; the view is destroyed at its end.
-        let view = unsafe { ctx.device().create_image_view(&info, None) }.map_err(EngineError::vk("vkCreateImageView"))?;
+        let view = unsafe { ctx.device().create_image_view(&info, None) }
+            .map_err(EngineError::vk("vkCreateImageView"))?;
         ctx.set_name(view, &format!("{name} attachment view"));
         transients.views.push((res, view));
         attachment_views.insert((res, range), view);
@@ -275,9 +415,14 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
     // --- Timestamps.
     let passes = compiled.schedule.len() as u32;
     let query_pool = if ctx.info().timestamps && passes > 0 {
-        let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(passes * 2);
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(passes * 2);
         // SAFETY: valid create info; destroyed below after the wait.
-        Some(unsafe { ctx.device().create_query_pool(&info, None) }.map_err(EngineError::vk("vkCreateQueryPool"))?)
+        Some(
+            unsafe { ctx.device().create_query_pool(&info, None) }
+                .map_err(EngineError::vk("vkCreateQueryPool"))?,
+        )
     } else {
         None
     };
@@ -295,7 +440,14 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
             ctx.shared().begin_label(cmd, name);
             if let Some(pool) = query_pool {
                 // SAFETY: query index within the pool, reset above.
-                unsafe { device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, pool, 2 * i as u32) };
+                unsafe {
+                    device.cmd_write_timestamp2(
+                        cmd,
+                        vk::PipelineStageFlags2::TOP_OF_PIPE,
+                        pool,
+                        2 * i as u32,
+                    )
+                };
             }
             record_batch(ctx, cmd, &sp.barriers, &bound);
             let mut extent = None;
@@ -312,8 +464,12 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
                         info = info.clear_value(c.to_vk());
                     }
                     if let Some(res) = &a.resolve {
-                        let rview = view_for(ctx, &mut transients, res.resource.0 as usize, res.range)?;
-                        info = info.resolve_mode(res.mode).resolve_image_view(rview).resolve_image_layout(res.layout);
+                        let rview =
+                            view_for(ctx, &mut transients, res.resource.0 as usize, res.range)?;
+                        info = info
+                            .resolve_mode(res.mode)
+                            .resolve_image_view(rview)
+                            .resolve_image_layout(res.layout);
                     }
                     colors.push(info);
                 }
@@ -332,8 +488,14 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
                     }
                     None => None,
                 };
-                let area = vk::Rect2D { offset: vk::Offset2D::default(), extent: r.extent };
-                let mut rendering = vk::RenderingInfo::default().render_area(area).layer_count(r.layer_count.max(1)).color_attachments(&colors);
+                let area = vk::Rect2D {
+                    offset: vk::Offset2D::default(),
+                    extent: r.extent,
+                };
+                let mut rendering = vk::RenderingInfo::default()
+                    .render_area(area)
+                    .layer_count(r.layer_count.max(1))
+                    .color_attachments(&colors);
                 if let Some(d) = depth.as_ref() {
                     rendering = rendering.depth_attachment(d);
                 }
@@ -355,7 +517,12 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
                 extent = Some(r.extent);
             }
             if let Some(record) = graph.take_record(sp.pass) {
-                let mut pc = PassContext { device: device.clone(), cmd, extent, bound: bound.clone() };
+                let mut pc = PassContext {
+                    device: device.clone(),
+                    cmd,
+                    extent,
+                    bound: bound.clone(),
+                };
                 record(&mut pc);
             }
             if sp.rendering.is_some() {
@@ -364,7 +531,14 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
             }
             if let Some(pool) = query_pool {
                 // SAFETY: query index within the pool.
-                unsafe { device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, pool, 2 * i as u32 + 1) };
+                unsafe {
+                    device.cmd_write_timestamp2(
+                        cmd,
+                        vk::PipelineStageFlags2::ALL_COMMANDS,
+                        pool,
+                        2 * i as u32 + 1,
+                    )
+                };
             }
             ctx.shared().end_label(cmd);
             cpu_ms.push(t0.elapsed().as_secs_f64() * 1e3);
@@ -377,10 +551,21 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
         (Some(pool), Ok(())) => {
             let mut stamps = vec![0u64; passes as usize * 2];
             // SAFETY: the submission finished (submit_and_wait), so results are available.
-            let got = unsafe { ctx.device().get_query_pool_results(pool, 0, &mut stamps, vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT) };
+            let got = unsafe {
+                ctx.device().get_query_pool_results(
+                    pool,
+                    0,
+                    &mut stamps,
+                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+                )
+            };
             let period = ctx.info().limits.timestamp_period as f64;
             (0..passes as usize)
-                .map(|i| got.is_ok().then(|| stamps[2 * i + 1].saturating_sub(stamps[2 * i]) as f64 * period / 1e6))
+                .map(|i| {
+                    got.is_ok().then(|| {
+                        stamps[2 * i + 1].saturating_sub(stamps[2 * i]) as f64 * period / 1e6
+                    })
+                })
                 .collect()
         }
         _ => vec![None; passes as usize],
@@ -399,7 +584,15 @@ pub fn execute(ctx: &Context, mut graph: Graph<'_>, imports: &[(ExternalId, Impo
         .schedule
         .iter()
         .zip(cpu_ms.iter().zip(gpu_ms))
-        .map(|(sp, (&cpu, gpu))| PassTiming { name: compiled.passes[sp.pass.0 as usize].name.clone(), gpu_ms: gpu, cpu_ms: cpu })
+        .map(|(sp, (&cpu, gpu))| PassTiming {
+            name: compiled.passes[sp.pass.0 as usize].name.clone(),
+            gpu_ms: gpu,
+            cpu_ms: cpu,
+        })
         .collect();
-    Ok(FrameReport { compiled, timings, compile_ms })
+    Ok(FrameReport {
+        compiled,
+        timings,
+        compile_ms,
+    })
 }

@@ -32,7 +32,12 @@ pub struct DepthState {
 
 impl Default for DepthState {
     fn default() -> Self {
-        Self { compare: vk::CompareOp::LESS, write: true, bias: None, clamp: false }
+        Self {
+            compare: vk::CompareOp::LESS,
+            write: true,
+            bias: None,
+            clamp: false,
+        }
     }
 }
 
@@ -83,7 +88,12 @@ pub struct GraphicsPipelineDesc<'a> {
 
 impl<'a> GraphicsPipelineDesc<'a> {
     /// A triangle-list pipeline with no vertex input, no culling, one colour attachment.
-    pub fn new(name: &'a str, vertex: &'a [u32], fragment: Option<&'a [u32]>, color_format: vk::Format) -> Self {
+    pub fn new(
+        name: &'a str,
+        vertex: &'a [u32],
+        fragment: Option<&'a [u32]>,
+        color_format: vk::Format,
+    ) -> Self {
         Self {
             name,
             vertex,
@@ -96,7 +106,11 @@ impl<'a> GraphicsPipelineDesc<'a> {
             front_face: vk::FrontFace::COUNTER_CLOCKWISE,
             line_mode: None,
             line_width: 1.0,
-            color_formats: if color_format == vk::Format::UNDEFINED { vec![] } else { vec![color_format] },
+            color_formats: if color_format == vk::Format::UNDEFINED {
+                vec![]
+            } else {
+                vec![color_format]
+            },
             depth_format: None,
             depth: None,
             blend: Blend::Off,
@@ -133,9 +147,13 @@ impl Drop for ShaderModule<'_> {
 fn module<'a>(ctx: &'a Context, code: &[u32], name: &str) -> Result<ShaderModule<'a>> {
     let info = vk::ShaderModuleCreateInfo::default().code(code);
     // SAFETY: code is SPIR-V words (checked by the compiler or `shaders::spirv`).
-    let raw = unsafe { ctx.device().create_shader_module(&info, None) }.map_err(EngineError::vk("vkCreateShaderModule"))?;
+    let raw = unsafe { ctx.device().create_shader_module(&info, None) }
+        .map_err(EngineError::vk("vkCreateShaderModule"))?;
     ctx.set_name(raw, name);
-    Ok(ShaderModule { device: ctx.device(), raw })
+    Ok(ShaderModule {
+        device: ctx.device(),
+        raw,
+    })
 }
 
 impl Pipeline {
@@ -146,21 +164,39 @@ impl Pipeline {
             .set_layouts(&desc.set_layouts)
             .push_constant_ranges(&desc.push_constants);
         // SAFETY: valid create info; destroyed in Drop (or below on error).
-        let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }.map_err(EngineError::vk("vkCreatePipelineLayout"))?;
+        let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
+            .map_err(EngineError::vk("vkCreatePipelineLayout"))?;
         ctx.set_name(layout, &format!("{} layout", desc.name));
-        let mut pipeline = Self { shared: ctx.shared().clone(), raw: vk::Pipeline::null(), layout };
+        let mut pipeline = Self {
+            shared: ctx.shared().clone(),
+            raw: vk::Pipeline::null(),
+            layout,
+        };
 
         let vs = module(ctx, desc.vertex, &format!("{} vs", desc.name))?;
-        let fs = desc.fragment.map(|f| module(ctx, f, &format!("{} fs", desc.name))).transpose()?;
-        let mut stages = vec![vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs.raw).name(c"main")];
+        let fs = desc
+            .fragment
+            .map(|f| module(ctx, f, &format!("{} fs", desc.name)))
+            .transpose()?;
+        let mut stages = vec![vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(vs.raw)
+            .name(c"main")];
         if let Some(fs) = &fs {
-            stages.push(vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs.raw).name(c"main"));
+            stages.push(
+                vk::PipelineShaderStageCreateInfo::default()
+                    .stage(vk::ShaderStageFlags::FRAGMENT)
+                    .module(fs.raw)
+                    .name(c"main"),
+            );
         }
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&desc.vertex_bindings)
             .vertex_attribute_descriptions(&desc.vertex_attributes);
         let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(desc.topology);
-        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
         let mut line_state = vk::PipelineRasterizationLineStateCreateInfoEXT::default();
         let mut raster = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(desc.polygon_mode)
@@ -170,7 +206,10 @@ impl Pipeline {
         if let Some(d) = desc.depth {
             raster = raster.depth_clamp_enable(d.clamp);
             if let Some((constant, slope)) = d.bias {
-                raster = raster.depth_bias_enable(true).depth_bias_constant_factor(constant).depth_bias_slope_factor(slope);
+                raster = raster
+                    .depth_bias_enable(true)
+                    .depth_bias_constant_factor(constant)
+                    .depth_bias_slope_factor(slope);
             }
         }
         if let Some(mode) = desc.line_mode {
@@ -184,11 +223,19 @@ impl Pipeline {
             line_state = line_state.line_rasterization_mode(mode);
             raster = raster.push_next(&mut line_state);
         }
-        let mut multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
+        let mut multisample =
+            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
         if let Some(min) = desc.sample_shading {
-            multisample = multisample.sample_shading_enable(true).min_sample_shading(min);
+            multisample = multisample
+                .sample_shading_enable(true)
+                .min_sample_shading(min);
         }
-        let depth = desc.depth.unwrap_or(DepthState { compare: vk::CompareOp::ALWAYS, write: false, bias: None, clamp: false });
+        let depth = desc.depth.unwrap_or(DepthState {
+            compare: vk::CompareOp::ALWAYS,
+            write: false,
+            bias: None,
+            clamp: false,
+        });
         let depth_stencil = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(desc.depth.is_some())
             .depth_write_enable(desc.depth.is_some() && depth.write)
@@ -233,8 +280,9 @@ impl Pipeline {
             .layout(layout)
             .push_next(&mut rendering);
         // SAFETY: all referenced state lives until this call returns.
-        let raw = unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
-            .map_err(|(_, e)| EngineError::vk("vkCreateGraphicsPipelines")(e))?[0];
+        let raw =
+            unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
+                .map_err(|(_, e)| EngineError::vk("vkCreateGraphicsPipelines")(e))?[0];
         ctx.set_name(raw, desc.name);
         pipeline.raw = raw;
         Ok(pipeline)
@@ -248,7 +296,9 @@ impl Drop for Pipeline {
             if self.raw != vk::Pipeline::null() {
                 self.shared.device.destroy_pipeline(self.raw, None);
             }
-            self.shared.device.destroy_pipeline_layout(self.layout, None);
+            self.shared
+                .device
+                .destroy_pipeline_layout(self.layout, None);
         }
     }
 }
@@ -262,17 +312,32 @@ impl Pipeline {
         set_layouts: &[vk::DescriptorSetLayout],
         push_constants: &[vk::PushConstantRange],
     ) -> Result<Self> {
-        let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(set_layouts).push_constant_ranges(push_constants);
+        let layout_info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(set_layouts)
+            .push_constant_ranges(push_constants);
         // SAFETY: valid create info; destroyed in Drop.
-        let layout = unsafe { ctx.device().create_pipeline_layout(&layout_info, None) }.map_err(EngineError::vk("vkCreatePipelineLayout"))?;
+        let layout = unsafe { ctx.device().create_pipeline_layout(&layout_info, None) }
+            .map_err(EngineError::vk("vkCreatePipelineLayout"))?;
         ctx.set_name(layout, &format!("{name} layout"));
-        let mut pipeline = Self { shared: ctx.shared().clone(), raw: vk::Pipeline::null(), layout };
+        let mut pipeline = Self {
+            shared: ctx.shared().clone(),
+            raw: vk::Pipeline::null(),
+            layout,
+        };
         let cs = module(ctx, code, &format!("{name} cs"))?;
-        let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(cs.raw).name(c"main");
-        let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout);
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(cs.raw)
+            .name(c"main");
+        let info = vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout);
         // SAFETY: the module and layout are alive for this call.
-        let raw = unsafe { ctx.device().create_compute_pipelines(vk::PipelineCache::null(), &[info], None) }
-            .map_err(|(_, e)| EngineError::vk("vkCreateComputePipelines")(e))?[0];
+        let raw = unsafe {
+            ctx.device()
+                .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
+        }
+        .map_err(|(_, e)| EngineError::vk("vkCreateComputePipelines")(e))?[0];
         ctx.set_name(raw, name);
         pipeline.raw = raw;
         Ok(pipeline)

@@ -14,7 +14,10 @@ use std::path::Path;
 /// Bytes per texel of the formats readback supports.
 pub fn texel_size(format: vk::Format) -> Option<u32> {
     match format {
-        vk::Format::R8G8B8A8_UNORM | vk::Format::R8G8B8A8_SRGB | vk::Format::B8G8R8A8_UNORM | vk::Format::B8G8R8A8_SRGB => Some(4),
+        vk::Format::R8G8B8A8_UNORM
+        | vk::Format::R8G8B8A8_SRGB
+        | vk::Format::B8G8R8A8_UNORM
+        | vk::Format::B8G8R8A8_SRGB => Some(4),
         vk::Format::D32_SFLOAT | vk::Format::R32_SFLOAT | vk::Format::R32_UINT => Some(4),
         vk::Format::R32G32B32A32_SFLOAT => Some(16),
         vk::Format::D16_UNORM => Some(2),
@@ -24,7 +27,13 @@ pub fn texel_size(format: vk::Format) -> Option<u32> {
 
 /// Records a copy of mip 0 / `layer` of `image` (which must be in `TRANSFER_SRC_OPTIMAL`
 /// and single-sampled) into `buffer`, followed by a barrier that makes it host-visible.
-pub fn record_copy_to_buffer(ctx: &Context, cmd: vk::CommandBuffer, image: &Image, layer: u32, buffer: &Buffer) {
+pub fn record_copy_to_buffer(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    image: &Image,
+    layer: u32,
+    buffer: &Buffer,
+) {
     let region = vk::BufferImageCopy::default()
         .image_subresource(vk::ImageSubresourceLayers {
             aspect_mask: image.desc.aspect(),
@@ -32,7 +41,11 @@ pub fn record_copy_to_buffer(ctx: &Context, cmd: vk::CommandBuffer, image: &Imag
             base_array_layer: layer,
             layer_count: 1,
         })
-        .image_extent(vk::Extent3D { width: image.desc.extent.width, height: image.desc.extent.height, depth: 1 });
+        .image_extent(vk::Extent3D {
+            width: image.desc.extent.width,
+            height: image.desc.extent.height,
+            depth: 1,
+        });
     let to_host = [vk::MemoryBarrier2::default()
         .src_stage_mask(vk::PipelineStageFlags2::COPY)
         .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
@@ -41,27 +54,56 @@ pub fn record_copy_to_buffer(ctx: &Context, cmd: vk::CommandBuffer, image: &Imag
     // SAFETY: image and buffer are alive; the caller guarantees the layout and waits on
     // the submission before reading the buffer.
     unsafe {
-        ctx.device().cmd_copy_image_to_buffer(cmd, image.raw, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw, &[region]);
-        ctx.device().cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&to_host));
+        ctx.device().cmd_copy_image_to_buffer(
+            cmd,
+            image.raw,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            buffer.raw,
+            &[region],
+        );
+        ctx.device().cmd_pipeline_barrier2(
+            cmd,
+            &vk::DependencyInfo::default().memory_barriers(&to_host),
+        );
     }
 }
 
 /// A host-readable buffer of `size` bytes (GPU to CPU memory).
-pub fn host_buffer(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags) -> Result<Buffer> {
+pub fn host_buffer(
+    ctx: &Context,
+    name: &str,
+    size: u64,
+    usage: vk::BufferUsageFlags,
+) -> Result<Buffer> {
     Buffer::new(ctx, name, size, usage, MemoryLocation::GpuToCpu)
 }
 
 /// A host-visible buffer big enough for one layer of `image`.
 pub fn readback_buffer(ctx: &Context, image: &Image) -> Result<Buffer> {
-    let texel = texel_size(image.desc.format)
-        .ok_or_else(|| EngineError::InvalidArgument(format!("readback of format {:?} is not supported", image.desc.format)))?;
+    let texel = texel_size(image.desc.format).ok_or_else(|| {
+        EngineError::InvalidArgument(format!(
+            "readback of format {:?} is not supported",
+            image.desc.format
+        ))
+    })?;
     let size = image.desc.extent.width as u64 * image.desc.extent.height as u64 * texel as u64;
-    Buffer::new(ctx, &format!("{} readback", image.name()), size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)
+    Buffer::new(
+        ctx,
+        &format!("{} readback", image.name()),
+        size,
+        vk::BufferUsageFlags::TRANSFER_DST,
+        MemoryLocation::GpuToCpu,
+    )
 }
 
 /// Transitions `image` from `layout` to TRANSFER_SRC, copies layer `layer` and returns the
 /// bytes (tightly packed rows). Waits for the GPU.
-pub fn read_image(ctx: &Context, image: &Image, layout: vk::ImageLayout, layer: u32) -> Result<Vec<u8>> {
+pub fn read_image(
+    ctx: &Context,
+    image: &Image,
+    layout: vk::ImageLayout,
+    layer: u32,
+) -> Result<Vec<u8>> {
     let buffer = readback_buffer(ctx, image)?;
     ctx.submit_and_wait(&format!("read back {}", image.name()), |cmd| {
         let barrier = [vk::ImageMemoryBarrier2::default()
@@ -74,11 +116,19 @@ pub fn read_image(ctx: &Context, image: &Image, layout: vk::ImageLayout, layer: 
             .image(image.raw)
             .subresource_range(image.full_range())];
         // SAFETY: recording into a command buffer in the recording state.
-        unsafe { ctx.device().cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&barrier)) };
+        unsafe {
+            ctx.device().cmd_pipeline_barrier2(
+                cmd,
+                &vk::DependencyInfo::default().image_memory_barriers(&barrier),
+            )
+        };
         record_copy_to_buffer(ctx, cmd, image, layer, &buffer);
         Ok(())
     })?;
-    Ok(buffer.mapped().ok_or_else(|| EngineError::InvalidArgument("readback buffer is not host visible".into()))?.to_vec())
+    Ok(buffer
+        .mapped()
+        .ok_or_else(|| EngineError::InvalidArgument("readback buffer is not host visible".into()))?
+        .to_vec())
 }
 
 /// Writes RGBA8 pixels as a PNG, atomically: to a temporary file in the same folder,
@@ -91,14 +141,34 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<()
             rgba.len()
         )));
     }
-    let file_name = path.file_name().ok_or_else(|| EngineError::InvalidArgument(format!("{}: not a file path", path.display())))?;
+    let file_name = path.file_name().ok_or_else(|| {
+        EngineError::InvalidArgument(format!("{}: not a file path", path.display()))
+    })?;
     let tmp = path.with_file_name(format!(".{}.tmp", file_name.to_string_lossy()));
-    let result = image::save_buffer_with_format(&tmp, rgba, width, height, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
-        .map_err(|e| match e {
-            image::ImageError::IoError(source) => EngineError::Io { path: path.to_owned(), source },
-            other => EngineError::Image { path: path.to_owned(), message: other.to_string() },
+    let result = image::save_buffer_with_format(
+        &tmp,
+        rgba,
+        width,
+        height,
+        image::ExtendedColorType::Rgba8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| match e {
+        image::ImageError::IoError(source) => EngineError::Io {
+            path: path.to_owned(),
+            source,
+        },
+        other => EngineError::Image {
+            path: path.to_owned(),
+            message: other.to_string(),
+        },
+    })
+    .and_then(|()| {
+        std::fs::rename(&tmp, path).map_err(|source| EngineError::Io {
+            path: path.to_owned(),
+            source,
         })
-        .and_then(|()| std::fs::rename(&tmp, path).map_err(|source| EngineError::Io { path: path.to_owned(), source }));
+    });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }

@@ -23,9 +23,17 @@ pub struct Buffer {
 
 impl Buffer {
     /// Creates a buffer of `size` bytes in `location` (GPU-only, CPU-to-GPU, GPU-to-CPU).
-    pub fn new(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags, location: MemoryLocation) -> Result<Self> {
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> Result<Self> {
         if size == 0 {
-            return Err(EngineError::InvalidArgument(format!("buffer '{name}' has size 0")));
+            return Err(EngineError::InvalidArgument(format!(
+                "buffer '{name}' has size 0"
+            )));
         }
         let shared = ctx.shared().clone();
         let info = vk::BufferCreateInfo::default()
@@ -33,10 +41,17 @@ impl Buffer {
             .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid create info; the buffer is destroyed in Drop.
-        let raw = unsafe { shared.device.create_buffer(&info, None) }.map_err(EngineError::vk("vkCreateBuffer"))?;
+        let raw = unsafe { shared.device.create_buffer(&info, None) }
+            .map_err(EngineError::vk("vkCreateBuffer"))?;
         // SAFETY: raw was just created on this device.
         let requirements = unsafe { shared.device.get_buffer_memory_requirements(raw) };
-        let mut buffer = Self { shared, raw, size, allocation: None, name: name.to_owned() };
+        let mut buffer = Self {
+            shared,
+            raw,
+            size,
+            allocation: None,
+            name: name.to_owned(),
+        };
         let allocation = buffer
             .shared
             .allocator()
@@ -47,7 +62,10 @@ impl Buffer {
                 linear: true,
                 allocation_scheme: AllocationScheme::GpuAllocatorManaged,
             })
-            .map_err(|source| EngineError::Allocation { name: name.to_owned(), source })?;
+            .map_err(|source| EngineError::Allocation {
+                name: name.to_owned(),
+                source,
+            })?;
         // SAFETY: memory comes from an allocation satisfying `requirements`.
         unsafe {
             buffer
@@ -66,36 +84,86 @@ impl Buffer {
     /// # Safety
     /// `memory` must outlive the buffer, and `offset` must satisfy the buffer's memory
     /// requirements (size, alignment, memory type).
-    pub unsafe fn new_bound(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags, memory: vk::DeviceMemory, offset: u64) -> Result<Self> {
+    pub unsafe fn new_bound(
+        ctx: &Context,
+        name: &str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        memory: vk::DeviceMemory,
+        offset: u64,
+    ) -> Result<Self> {
         if size == 0 {
-            return Err(EngineError::InvalidArgument(format!("buffer '{name}' has size 0")));
+            return Err(EngineError::InvalidArgument(format!(
+                "buffer '{name}' has size 0"
+            )));
         }
         let shared = ctx.shared().clone();
-        let info = vk::BufferCreateInfo::default().size(size).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid create info; the buffer is destroyed in Drop.
-        let raw = unsafe { shared.device.create_buffer(&info, None) }.map_err(EngineError::vk("vkCreateBuffer"))?;
-        let buffer = Self { shared, raw, size, allocation: None, name: name.to_owned() };
+        let raw = unsafe { shared.device.create_buffer(&info, None) }
+            .map_err(EngineError::vk("vkCreateBuffer"))?;
+        let buffer = Self {
+            shared,
+            raw,
+            size,
+            allocation: None,
+            name: name.to_owned(),
+        };
         // SAFETY: the caller guarantees memory/offset validity (see the function contract).
-        unsafe { buffer.shared.device.bind_buffer_memory(raw, memory, offset) }.map_err(EngineError::vk("vkBindBufferMemory"))?;
+        unsafe { buffer.shared.device.bind_buffer_memory(raw, memory, offset) }
+            .map_err(EngineError::vk("vkBindBufferMemory"))?;
         buffer.shared.set_name(raw, name);
         Ok(buffer)
     }
 
     /// Creates a host-visible buffer holding `data`.
-    pub fn with_data(ctx: &Context, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Self> {
-        let mut buffer = Self::new(ctx, name, data.len() as u64, usage, MemoryLocation::CpuToGpu)?;
+    pub fn with_data(
+        ctx: &Context,
+        name: &str,
+        data: &[u8],
+        usage: vk::BufferUsageFlags,
+    ) -> Result<Self> {
+        let mut buffer = Self::new(
+            ctx,
+            name,
+            data.len() as u64,
+            usage,
+            MemoryLocation::CpuToGpu,
+        )?;
         buffer.write(0, data)?;
         Ok(buffer)
     }
 
     /// Creates a GPU-only buffer and fills it from a staging buffer.
-    pub fn upload(ctx: &Context, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Self> {
-        let staging = Self::with_data(ctx, &format!("{name} (staging)"), data, vk::BufferUsageFlags::TRANSFER_SRC)?;
-        let buffer = Self::new(ctx, name, data.len() as u64, usage | vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
+    pub fn upload(
+        ctx: &Context,
+        name: &str,
+        data: &[u8],
+        usage: vk::BufferUsageFlags,
+    ) -> Result<Self> {
+        let staging = Self::with_data(
+            ctx,
+            &format!("{name} (staging)"),
+            data,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+        )?;
+        let buffer = Self::new(
+            ctx,
+            name,
+            data.len() as u64,
+            usage | vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuOnly,
+        )?;
         ctx.submit_and_wait(&format!("upload {name}"), |cmd| {
             let region = [vk::BufferCopy::default().size(data.len() as u64)];
             // SAFETY: both buffers are alive and large enough; the submit waits before they drop.
-            unsafe { ctx.device().cmd_copy_buffer(cmd, staging.raw, buffer.raw, &region) };
+            unsafe {
+                ctx.device()
+                    .cmd_copy_buffer(cmd, staging.raw, buffer.raw, &region)
+            };
             Ok(())
         })?;
         Ok(buffer)
@@ -113,10 +181,18 @@ impl Buffer {
             .allocation
             .as_mut()
             .and_then(|a| a.mapped_slice_mut())
-            .ok_or_else(|| EngineError::InvalidArgument(format!("buffer '{name}' is not host visible")))?;
-        let end = offset.checked_add(data.len()).filter(|&e| e <= slice.len()).ok_or_else(|| {
-            EngineError::InvalidArgument(format!("write of {} bytes at {offset} overflows buffer '{name}'", data.len()))
-        })?;
+            .ok_or_else(|| {
+                EngineError::InvalidArgument(format!("buffer '{name}' is not host visible"))
+            })?;
+        let end = offset
+            .checked_add(data.len())
+            .filter(|&e| e <= slice.len())
+            .ok_or_else(|| {
+                EngineError::InvalidArgument(format!(
+                    "write of {} bytes at {offset} overflows buffer '{name}'",
+                    data.len()
+                ))
+            })?;
         slice[offset..end].copy_from_slice(data);
         Ok(())
     }
@@ -179,8 +255,12 @@ impl ImageDesc {
 /// Depth, stencil or colour aspect of a format.
 pub fn format_aspect(format: vk::Format) -> vk::ImageAspectFlags {
     match format {
-        vk::Format::D16_UNORM | vk::Format::D32_SFLOAT | vk::Format::X8_D24_UNORM_PACK32 => vk::ImageAspectFlags::DEPTH,
-        vk::Format::D16_UNORM_S8_UINT | vk::Format::D24_UNORM_S8_UINT | vk::Format::D32_SFLOAT_S8_UINT => {
+        vk::Format::D16_UNORM | vk::Format::D32_SFLOAT | vk::Format::X8_D24_UNORM_PACK32 => {
+            vk::ImageAspectFlags::DEPTH
+        }
+        vk::Format::D16_UNORM_S8_UINT
+        | vk::Format::D24_UNORM_S8_UINT
+        | vk::Format::D32_SFLOAT_S8_UINT => {
             vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
         }
         vk::Format::S8_UINT => vk::ImageAspectFlags::STENCIL,
@@ -210,7 +290,14 @@ impl Image {
         let (shared, raw) = Self::create_raw(ctx, name, &desc)?;
         // SAFETY: raw was just created on this device.
         let requirements = unsafe { shared.device.get_image_memory_requirements(raw) };
-        let mut image = Self { shared, raw, view: vk::ImageView::null(), desc, allocation: None, name: name.to_owned() };
+        let mut image = Self {
+            shared,
+            raw,
+            view: vk::ImageView::null(),
+            desc,
+            allocation: None,
+            name: name.to_owned(),
+        };
         let allocation = image
             .shared
             .allocator()
@@ -221,10 +308,18 @@ impl Image {
                 linear: false,
                 allocation_scheme: AllocationScheme::GpuAllocatorManaged,
             })
-            .map_err(|source| EngineError::Allocation { name: name.to_owned(), source })?;
+            .map_err(|source| EngineError::Allocation {
+                name: name.to_owned(),
+                source,
+            })?;
         // SAFETY: the allocation satisfies the image's requirements.
-        unsafe { image.shared.device.bind_image_memory(raw, allocation.memory(), allocation.offset()) }
-            .map_err(EngineError::vk("vkBindImageMemory"))?;
+        unsafe {
+            image
+                .shared
+                .device
+                .bind_image_memory(raw, allocation.memory(), allocation.offset())
+        }
+        .map_err(EngineError::vk("vkBindImageMemory"))?;
         image.allocation = Some(allocation);
         image.create_view()?;
         Ok(image)
@@ -236,11 +331,25 @@ impl Image {
     /// `memory` must outlive the image, and `offset` must satisfy the image's memory
     /// requirements (size, alignment, memory type), as queried with
     /// [`Image::memory_requirements`].
-    pub unsafe fn new_bound(ctx: &Context, name: &str, desc: ImageDesc, memory: vk::DeviceMemory, offset: u64) -> Result<Self> {
+    pub unsafe fn new_bound(
+        ctx: &Context,
+        name: &str,
+        desc: ImageDesc,
+        memory: vk::DeviceMemory,
+        offset: u64,
+    ) -> Result<Self> {
         let (shared, raw) = Self::create_raw(ctx, name, &desc)?;
-        let mut image = Self { shared, raw, view: vk::ImageView::null(), desc, allocation: None, name: name.to_owned() };
+        let mut image = Self {
+            shared,
+            raw,
+            view: vk::ImageView::null(),
+            desc,
+            allocation: None,
+            name: name.to_owned(),
+        };
         // SAFETY: the caller guarantees memory/offset validity (see the function contract).
-        unsafe { image.shared.device.bind_image_memory(raw, memory, offset) }.map_err(EngineError::vk("vkBindImageMemory"))?;
+        unsafe { image.shared.device.bind_image_memory(raw, memory, offset) }
+            .map_err(EngineError::vk("vkBindImageMemory"))?;
         image.create_view()?;
         Ok(image)
     }
@@ -251,16 +360,27 @@ impl Image {
         let query = vk::DeviceImageMemoryRequirements::default().create_info(&info);
         let mut out = vk::MemoryRequirements2::default();
         // SAFETY: a pure query (Vulkan 1.3 core) with a valid create info.
-        unsafe { ctx.device().get_device_image_memory_requirements(&query, &mut out) };
+        unsafe {
+            ctx.device()
+                .get_device_image_memory_requirements(&query, &mut out)
+        };
         out.memory_requirements
     }
 
     fn create_info(desc: &ImageDesc) -> vk::ImageCreateInfo<'static> {
         vk::ImageCreateInfo::default()
-            .flags(if desc.cube { vk::ImageCreateFlags::CUBE_COMPATIBLE } else { vk::ImageCreateFlags::empty() })
+            .flags(if desc.cube {
+                vk::ImageCreateFlags::CUBE_COMPATIBLE
+            } else {
+                vk::ImageCreateFlags::empty()
+            })
             .image_type(vk::ImageType::TYPE_2D)
             .format(desc.format)
-            .extent(vk::Extent3D { width: desc.extent.width, height: desc.extent.height, depth: 1 })
+            .extent(vk::Extent3D {
+                width: desc.extent.width,
+                height: desc.extent.height,
+                depth: 1,
+            })
             .mip_levels(desc.mip_levels)
             .array_layers(desc.array_layers)
             .samples(desc.samples)
@@ -272,13 +392,20 @@ impl Image {
 
     fn create_raw(ctx: &Context, name: &str, desc: &ImageDesc) -> Result<(Arc<Shared>, vk::Image)> {
         let limit = ctx.info().limits.max_image_dimension2_d;
-        if desc.extent.width == 0 || desc.extent.height == 0 || desc.extent.width > limit || desc.extent.height > limit {
+        if desc.extent.width == 0
+            || desc.extent.height == 0
+            || desc.extent.width > limit
+            || desc.extent.height > limit
+        {
             return Err(EngineError::InvalidArgument(format!(
                 "image '{name}': extent {}x{} outside 1..={limit}",
                 desc.extent.width, desc.extent.height
             )));
         }
-        if desc.mip_levels == 0 || desc.array_layers == 0 || (desc.cube && desc.array_layers % 6 != 0) {
+        if desc.mip_levels == 0
+            || desc.array_layers == 0
+            || (desc.cube && desc.array_layers % 6 != 0)
+        {
             return Err(EngineError::InvalidArgument(format!(
                 "image '{name}': {} mips, {} layers (cube: {}) is not a valid shape",
                 desc.mip_levels, desc.array_layers, desc.cube
@@ -286,7 +413,8 @@ impl Image {
         }
         let shared = ctx.shared().clone();
         // SAFETY: create info validated above; destroyed in Drop.
-        let raw = unsafe { shared.device.create_image(&Self::create_info(desc), None) }.map_err(EngineError::vk("vkCreateImage"))?;
+        let raw = unsafe { shared.device.create_image(&Self::create_info(desc), None) }
+            .map_err(EngineError::vk("vkCreateImage"))?;
         shared.set_name(raw, name);
         Ok((shared, raw))
     }
@@ -302,13 +430,28 @@ impl Image {
         } else {
             vk::ImageViewType::TYPE_2D
         };
-        self.view = self.create_subview(view_type, 0, d.mip_levels, 0, d.array_layers, &format!("{} view", self.name))?;
+        self.view = self.create_subview(
+            view_type,
+            0,
+            d.mip_levels,
+            0,
+            d.array_layers,
+            &format!("{} view", self.name),
+        )?;
         Ok(())
     }
 
     /// Creates an extra view (e.g. one cube face as a 2D attachment). The caller destroys
     /// it with [`Image::destroy_view`] before the image drops.
-    pub fn create_subview(&self, view_type: vk::ImageViewType, base_mip: u32, mips: u32, base_layer: u32, layers: u32, name: &str) -> Result<vk::ImageView> {
+    pub fn create_subview(
+        &self,
+        view_type: vk::ImageViewType,
+        base_mip: u32,
+        mips: u32,
+        base_layer: u32,
+        layers: u32,
+        name: &str,
+    ) -> Result<vk::ImageView> {
         let info = vk::ImageViewCreateInfo::default()
             .image(self.raw)
             .view_type(view_type)
@@ -321,7 +464,8 @@ impl Image {
                 layer_count: layers,
             });
         // SAFETY: the image is alive and the range lies within it (Vulkan validates the rest).
-        let view = unsafe { self.shared.device.create_image_view(&info, None) }.map_err(EngineError::vk("vkCreateImageView"))?;
+        let view = unsafe { self.shared.device.create_image_view(&info, None) }
+            .map_err(EngineError::vk("vkCreateImageView"))?;
         self.shared.set_name(view, name);
         Ok(view)
     }
@@ -374,14 +518,24 @@ pub struct MemoryBlock {
 impl MemoryBlock {
     /// Allocates `size` bytes aligned to `alignment` from a device-local memory type in
     /// `memory_type_bits`.
-    pub fn new(ctx: &Context, name: &str, size: u64, alignment: u64, memory_type_bits: u32) -> Result<Self> {
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        size: u64,
+        alignment: u64,
+        memory_type_bits: u32,
+    ) -> Result<Self> {
         if size == 0 || memory_type_bits == 0 {
             return Err(EngineError::InvalidArgument(format!(
                 "memory block '{name}': size {size}, memory types {memory_type_bits:#x}"
             )));
         }
         let shared = ctx.shared().clone();
-        let requirements = vk::MemoryRequirements { size, alignment: alignment.max(1), memory_type_bits };
+        let requirements = vk::MemoryRequirements {
+            size,
+            alignment: alignment.max(1),
+            memory_type_bits,
+        };
         let allocation = shared
             .allocator()
             .allocate(&AllocationCreateDesc {
@@ -393,14 +547,23 @@ impl MemoryBlock {
                 // to the block (multiples of each resource's alignment) stay aligned.
                 allocation_scheme: AllocationScheme::GpuAllocatorManaged,
             })
-            .map_err(|source| EngineError::Allocation { name: name.to_owned(), source })?;
-        Ok(Self { shared, allocation: Some(allocation) })
+            .map_err(|source| EngineError::Allocation {
+                name: name.to_owned(),
+                source,
+            })?;
+        Ok(Self {
+            shared,
+            allocation: Some(allocation),
+        })
     }
 
     /// The device memory object.
     pub fn memory(&self) -> vk::DeviceMemory {
         // SAFETY: the allocation is alive until Drop; the handle is only used for binding.
-        self.allocation.as_ref().map(|a| unsafe { a.memory() }).unwrap_or_default()
+        self.allocation
+            .as_ref()
+            .map(|a| unsafe { a.memory() })
+            .unwrap_or_default()
     }
 
     /// Offset of this block inside [`MemoryBlock::memory`].

@@ -3,9 +3,14 @@
 /// Compile options used for every shader: Vulkan 1.3 / SPIR-V 1.6, `#include` resolved
 /// against `include_dir` (and relative to the including file), debug info kept so
 /// validation messages can name source lines, performance optimisation.
-pub fn compile_options(include_dir: std::path::PathBuf) -> Option<shaderc::CompileOptions<'static>> {
+pub fn compile_options(
+    include_dir: std::path::PathBuf,
+) -> Option<shaderc::CompileOptions<'static>> {
     let mut options = shaderc::CompileOptions::new().ok()?;
-    options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
+    options.set_target_env(
+        shaderc::TargetEnv::Vulkan,
+        shaderc::EnvVersion::Vulkan1_3 as u32,
+    );
     options.set_target_spirv(shaderc::SpirvVersion::V1_6);
     options.set_source_language(shaderc::SourceLanguage::GLSL);
     options.set_optimization_level(shaderc::OptimizationLevel::Performance);
@@ -28,7 +33,10 @@ pub fn compile_options(include_dir: std::path::PathBuf) -> Option<shaderc::Compi
                 resolved_name: path.display().to_string(),
                 content,
             }),
-            Err(e) => Err(format!("cannot include '{requested}' (looked at {}): {e}", path.display())),
+            Err(e) => Err(format!(
+                "cannot include '{requested}' (looked at {}): {e}",
+                path.display()
+            )),
         }
     });
     Some(options)

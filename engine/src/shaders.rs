@@ -24,13 +24,18 @@ fn words(bytes: &[u8]) -> Option<Vec<u32>> {
     if bytes.len() % 4 != 0 {
         return None;
     }
-    let words: Vec<u32> = bytes.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+    let words: Vec<u32> = bytes
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
     (words.first() == Some(&0x0723_0203)).then_some(words)
 }
 
 /// The directory holding the GLSL sources in this checkout.
 pub fn source_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("shaders")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("shaders")
 }
 
 /// Compiles GLSL at run time with the build's options.
@@ -47,12 +52,18 @@ impl ShaderCompiler {
             line: 0,
             message: format!("shaderc compiler could not be created: {e}"),
         })?;
-        Ok(Self { compiler, include_dir: include_dir.into() })
+        Ok(Self {
+            compiler,
+            include_dir: include_dir.into(),
+        })
     }
 
     /// Compiles the file at `path`; its stage comes from the extension (.vert, .frag, .comp).
     pub fn compile_file(&self, path: &Path) -> Result<Vec<u32>> {
-        let source = std::fs::read_to_string(path).map_err(|source| EngineError::Io { path: path.to_owned(), source })?;
+        let source = std::fs::read_to_string(path).map_err(|source| EngineError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
         self.compile_source(&source, path)
     }
 
@@ -64,17 +75,24 @@ impl ShaderCompiler {
             line: 0,
             message: "unknown shader stage (use .vert, .frag, .comp or .geom)".into(),
         })?;
-        let options = shader_options::compile_options(self.include_dir.clone()).ok_or_else(|| EngineError::ShaderCompile {
-            file: file.clone(),
-            line: 0,
-            message: "shaderc options could not be created".into(),
-        })?;
+        let options =
+            shader_options::compile_options(self.include_dir.clone()).ok_or_else(|| {
+                EngineError::ShaderCompile {
+                    file: file.clone(),
+                    line: 0,
+                    message: "shaderc options could not be created".into(),
+                }
+            })?;
         self.compiler
             .compile_into_spirv(source, kind, &file, "main", Some(&options))
             .map(|a| a.as_binary().to_vec())
             .map_err(|e| {
                 let message = e.to_string();
-                EngineError::ShaderCompile { line: shader_options::first_error_line(&message), file, message }
+                EngineError::ShaderCompile {
+                    line: shader_options::first_error_line(&message),
+                    file,
+                    message,
+                }
             })
     }
 }
@@ -87,7 +105,10 @@ mod tests {
     fn embedded_shaders_are_spirv() {
         let v = spirv("triangle.vert").unwrap();
         assert_eq!(v[0], 0x0723_0203);
-        assert!(matches!(spirv("nope.frag"), Err(EngineError::UnknownShader(_))));
+        assert!(matches!(
+            spirv("nope.frag"),
+            Err(EngineError::UnknownShader(_))
+        ));
     }
 
     #[test]
@@ -95,7 +116,11 @@ mod tests {
         let c = ShaderCompiler::new(source_dir()).unwrap();
         let src = "#version 450\nvoid main() {\n  gl_Position = vec4(1.0)\n}\n";
         match c.compile_source(src, Path::new("broken.vert")) {
-            Err(EngineError::ShaderCompile { file, line, message }) => {
+            Err(EngineError::ShaderCompile {
+                file,
+                line,
+                message,
+            }) => {
                 assert_eq!(file, "broken.vert");
                 assert_eq!(line, 4, "{message}");
                 assert!(message.contains("broken.vert"), "{message}");

@@ -40,7 +40,11 @@ impl ValidationCounts {
 
 impl fmt::Display for ValidationCounts {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "validation: {} errors, {} warnings", self.errors, self.warnings)
+        write!(
+            f,
+            "validation: {} errors, {} warnings",
+            self.errors, self.warnings
+        )
     }
 }
 
@@ -103,7 +107,9 @@ pub(crate) unsafe extern "system" fn debug_callback(
         String::from("(no message)")
     } else {
         // SAFETY: p_message is a NUL-terminated string owned by the layer for this call.
-        unsafe { CStr::from_ptr(data.p_message) }.to_string_lossy().into_owned()
+        unsafe { CStr::from_ptr(data.p_message) }
+            .to_string_lossy()
+            .into_owned()
     };
     let line = format!("[{kind:?}] {text}");
     if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {

@@ -59,14 +59,20 @@ pub struct CommonArgs {
 impl CommonArgs {
     /// The output path, defaulting to `<sample>.png`.
     pub fn out_path(&self, sample: &str) -> PathBuf {
-        self.out.clone().unwrap_or_else(|| PathBuf::from(format!("{sample}.png")))
+        self.out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("{sample}.png")))
     }
 
     /// Context options from the command line.
     pub fn context_desc(&self, sample: &str) -> ContextDesc {
         ContextDesc {
             app_name: sample.to_owned(),
-            validation: if self.validation { Validation::IfAvailable } else { Validation::Off },
+            validation: if self.validation {
+                Validation::IfAvailable
+            } else {
+                Validation::Off
+            },
             device_name: self.device.clone(),
         }
     }
@@ -78,10 +84,15 @@ pub fn parse<T: clap::Parser>() -> T {
     match T::try_parse() {
         Ok(t) => t,
         Err(e) => match e.kind() {
-            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => e.exit(),
+            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => {
+                e.exit()
+            }
             _ => {
                 let text = e.render().to_string();
-                eprintln!("{}", text.lines().next().unwrap_or("error: invalid command line"));
+                eprintln!(
+                    "{}",
+                    text.lines().next().unwrap_or("error: invalid command line")
+                );
                 std::process::exit(2);
             }
         },
@@ -127,14 +138,21 @@ impl std::error::Error for InputError {}
 pub fn open_context(args: &CommonArgs, sample: &str) -> anyhow::Result<Context> {
     let ctx = Context::new(&args.context_desc(sample))?;
     let info = ctx.info();
-    println!("device: {} ({:?}, driver {})", info.name, info.device_type, info.driver);
+    println!(
+        "device: {} ({:?}, driver {})",
+        info.name, info.device_type, info.driver
+    );
     Ok(ctx)
 }
 
 /// Runs a Vulkan sample body with the shared contract: opens the context, runs `body`,
 /// destroys everything, then prints the validation line (when `--validation`) and maps
 /// the outcome to an exit status.
-pub fn run_vulkan(sample: &str, args: &CommonArgs, body: impl FnOnce(&Context) -> anyhow::Result<()>) -> ExitCode {
+pub fn run_vulkan(
+    sample: &str,
+    args: &CommonArgs,
+    body: impl FnOnce(&Context) -> anyhow::Result<()>,
+) -> ExitCode {
     let outcome = (|| {
         let ctx = open_context(args, sample)?;
         let counter = ctx.validation();
@@ -148,7 +166,12 @@ pub fn run_vulkan(sample: &str, args: &CommonArgs, body: impl FnOnce(&Context) -
 
 /// Maps a sample's result plus validation counts to the exit status, printing the
 /// validation line last.
-pub fn finish(outcome: anyhow::Result<(anyhow::Result<()>, Option<engine::validation::ValidationCounts>)>) -> ExitCode {
+pub fn finish(
+    outcome: anyhow::Result<(
+        anyhow::Result<()>,
+        Option<engine::validation::ValidationCounts>,
+    )>,
+) -> ExitCode {
     match outcome {
         Err(e) => report_error(&e),
         Ok((result, counts)) => {
@@ -179,14 +202,18 @@ fn report_error(e: &anyhow::Error) -> ExitCode {
 
 /// Writes RGBA8 pixels to `path` atomically and says so.
 pub fn save_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> anyhow::Result<()> {
-    engine::readback::write_png(path, width, height, rgba).with_context(|| format!("writing {}", path.display()))?;
+    engine::readback::write_png(path, width, height, rgba)
+        .with_context(|| format!("writing {}", path.display()))?;
     println!("wrote {} ({width}x{height})", path.display());
     Ok(())
 }
 
 /// Handles `--dot` (writes the compiled graph, atomically) and `--timings` (prints the
 /// per-pass table) for a graph execution.
-pub fn report_graph(args: &CommonArgs, report: &engine::executor::FrameReport) -> anyhow::Result<()> {
+pub fn report_graph(
+    args: &CommonArgs,
+    report: &engine::executor::FrameReport,
+) -> anyhow::Result<()> {
     if let Some(path) = &args.dot {
         let tmp = path.with_extension("dot.tmp");
         std::fs::write(&tmp, report.compiled.to_dot())

@@ -6,7 +6,8 @@ use anyhow::Result;
 use clap::Parser;
 use engine::executor::{self, Graph, ImportRef};
 use engine::graph::{
-    AccessType, ClearValue, CompileOptions, ExternalId, ImageDesc as GraphImageDesc, ImportedImage, ResourceState,
+    AccessType, ClearValue, CompileOptions, ExternalId, ImageDesc as GraphImageDesc, ImportedImage,
+    ResourceState,
 };
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::resources::{Image, ImageDesc};
@@ -34,8 +35,16 @@ struct Push {
 }
 
 const PUSH: Push = Push {
-    positions: [[0.0, -0.8, 0.0, 0.0], [0.8, 0.8, 0.0, 0.0], [-0.8, 0.8, 0.0, 0.0]],
-    colors: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
+    positions: [
+        [0.0, -0.8, 0.0, 0.0],
+        [0.8, 0.8, 0.0, 0.0],
+        [-0.8, 0.8, 0.0, 0.0],
+    ],
+    colors: [
+        [1.0, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+    ],
 };
 
 fn render(ctx: &Context, args: &CommonArgs) -> Result<()> {
@@ -43,7 +52,11 @@ fn render(ctx: &Context, args: &CommonArgs) -> Result<()> {
     // sRGB target: the shader's linear colours are encoded on store (see README).
     let format = vk::Format::R8G8B8A8_SRGB;
     let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-    let target = Image::new(ctx, "triangle target", ImageDesc::new_2d(format, w, h, usage))?;
+    let target = Image::new(
+        ctx,
+        "triangle target",
+        ImageDesc::new_2d(format, w, h, usage),
+    )?;
     let readback = readback::readback_buffer(ctx, &target)?;
 
     let vs = shaders::spirv("triangle.vert")?;
@@ -59,7 +72,11 @@ fn render(ctx: &Context, args: &CommonArgs) -> Result<()> {
     let mut graph = Graph::new();
     let color = graph.import_image(
         "target",
-        ImportedImage::new(TARGET, GraphImageDesc::new(format, w, h), ResourceState::UNDEFINED),
+        ImportedImage::new(
+            TARGET,
+            GraphImageDesc::new(format, w, h),
+            ResourceState::UNDEFINED,
+        ),
     );
     let color = {
         let mut pass = graph.add_pass("triangle");
@@ -67,9 +84,19 @@ fn render(ctx: &Context, args: &CommonArgs) -> Result<()> {
         pass.record(|pc| {
             // SAFETY: inside the pass's rendering scope; the pipeline outlives the frame.
             unsafe {
-                pc.device.cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
-                let bytes = std::slice::from_raw_parts((&PUSH as *const Push).cast::<u8>(), std::mem::size_of::<Push>());
-                pc.device.cmd_push_constants(pc.cmd, pipeline.layout, vk::ShaderStageFlags::VERTEX, 0, bytes);
+                pc.device
+                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
+                let bytes = std::slice::from_raw_parts(
+                    (&PUSH as *const Push).cast::<u8>(),
+                    std::mem::size_of::<Push>(),
+                );
+                pc.device.cmd_push_constants(
+                    pc.cmd,
+                    pipeline.layout,
+                    vk::ShaderStageFlags::VERTEX,
+                    0,
+                    bytes,
+                );
                 pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             }
         });
@@ -81,10 +108,17 @@ fn render(ctx: &Context, args: &CommonArgs) -> Result<()> {
         pass.side_effect();
         pass.record(|pc| readback::record_copy_to_buffer(ctx, pc.cmd, &target, 0, &readback));
     }
-    let report = executor::execute(ctx, graph, &[(TARGET, ImportRef::Image(&target))], CompileOptions::default())?;
+    let report = executor::execute(
+        ctx,
+        graph,
+        &[(TARGET, ImportRef::Image(&target))],
+        CompileOptions::default(),
+    )?;
     samples::report_graph(args, &report)?;
 
-    let pixels = readback.mapped().ok_or_else(|| anyhow::anyhow!("readback buffer not mapped"))?;
+    let pixels = readback
+        .mapped()
+        .ok_or_else(|| anyhow::anyhow!("readback buffer not mapped"))?;
     samples::save_png(&args.out_path("triangle"), w, h, pixels)
 }
 
