@@ -199,10 +199,6 @@ impl Context {
         let use_layer = match desc.validation {
             Validation::Off => false,
             Validation::IfAvailable if !have_layer => {
-                log::warn!(
-                    "validation requested but VK_LAYER_KHRONOS_validation is not installed \
-                     (Debian package `vulkan-validationlayers`); continuing without it"
-                );
                 eprintln!("note: validation layer not installed (package vulkan-validationlayers); running without it");
                 false
             }
