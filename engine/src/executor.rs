@@ -498,6 +498,15 @@ pub fn execute(
                     .color_attachments(&colors);
                 if let Some(d) = depth.as_ref() {
                     rendering = rendering.depth_attachment(d);
+                    // A combined depth/stencil format is attached as both, same view.
+                    let has_stencil = r.depth_attachment.as_ref().is_some_and(|a| {
+                        image_descs[a.resource.0 as usize].1.is_some_and(|d| {
+                            format_aspect(d.format).contains(vk::ImageAspectFlags::STENCIL)
+                        })
+                    });
+                    if has_stencil {
+                        rendering = rendering.stencil_attachment(d);
+                    }
                 }
                 let viewport = vk::Viewport {
                     x: 0.0,

@@ -68,7 +68,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub line_width: f32,
     /// Colour attachment formats (dynamic rendering).
     pub color_formats: Vec<vk::Format>,
-    /// Depth attachment format, if any.
+    /// Depth attachment format, if any. A combined depth/stencil format is also set as
+    /// the stencil attachment format.
     pub depth_format: Option<vk::Format>,
     /// Depth test, if any.
     pub depth: Option<DepthState>,
@@ -264,9 +265,18 @@ impl Pipeline {
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachments);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let depth_format = desc.depth_format.unwrap_or(vk::Format::UNDEFINED);
+        let stencil_format = if crate::resources::format_aspect(depth_format)
+            .contains(vk::ImageAspectFlags::STENCIL)
+        {
+            depth_format
+        } else {
+            vk::Format::UNDEFINED
+        };
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(&desc.color_formats)
-            .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED));
+            .depth_attachment_format(depth_format)
+            .stencil_attachment_format(stencil_format);
         let info = vk::GraphicsPipelineCreateInfo::default()
             .stages(&stages)
             .vertex_input_state(&vertex_input)

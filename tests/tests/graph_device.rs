@@ -4,8 +4,8 @@
 use engine::descriptors::{Binding, DescriptorSet, Sampler};
 use engine::executor::{execute, Graph, ImportRef};
 use engine::graph::{
-    AccessType, ClearValue, CompileOptions, ExternalId, ImageDesc as GDesc, ImportedBuffer, ImportedImage, ResourceState,
-    ShaderStage, SubresourceRange,
+    AccessType, ClearValue, CompileOptions, ExternalId, ImageDesc as GDesc, ImportedBuffer,
+    ImportedImage, ResourceState, ShaderStage, SubresourceRange,
 };
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::{Buffer, Image, ImageDesc};
@@ -44,11 +44,18 @@ fn bytes<T: Copy>(t: &T) -> &[u8] {
 }
 
 fn push_range<T>(stages: vk::ShaderStageFlags) -> Vec<vk::PushConstantRange> {
-    vec![vk::PushConstantRange::default().stage_flags(stages).size(std::mem::size_of::<T>() as u32)]
+    vec![vk::PushConstantRange::default()
+        .stage_flags(stages)
+        .size(std::mem::size_of::<T>() as u32)]
 }
 
 fn target(ctx: &Context, name: &str, format: vk::Format, samples: vk::SampleCountFlags) -> Image {
-    let mut d = ImageDesc::new_2d(format, N, N, vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC);
+    let mut d = ImageDesc::new_2d(
+        format,
+        N,
+        N,
+        vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+    );
     d.samples = samples;
     Image::new(ctx, name, d).unwrap()
 }
@@ -73,18 +80,34 @@ fn pipelines(ctx: &Context, sampler: &Sampler) -> Pipelines {
     let checker = Pipeline::graphics(ctx, &d).unwrap();
     // The set's layout is known up front; its image is written inside the pass, once the
     // graph has created the transient it samples.
-    let set = DescriptorSet::with_kinds(ctx, "invert set", vk::ShaderStageFlags::FRAGMENT, &[vk::DescriptorType::COMBINED_IMAGE_SAMPLER]).unwrap();
+    let set = DescriptorSet::with_kinds(
+        ctx,
+        "invert set",
+        vk::ShaderStageFlags::FRAGMENT,
+        &[vk::DescriptorType::COMBINED_IMAGE_SAMPLER],
+    )
+    .unwrap();
     let _ = sampler;
     let mut d = GraphicsPipelineDesc::new("invert", &fullscreen, Some(&invert_fs), UNORM);
     d.set_layouts = vec![set.layout];
     let invert = Pipeline::graphics(ctx, &d).unwrap();
-    Pipelines { checker, invert, invert_set_layout: set }
+    Pipelines {
+        checker,
+        invert,
+        invert_set_layout: set,
+    }
 }
 
 #[test]
 fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
     with_validated_context("graph-every-access", |ctx| {
-        let sampler = Sampler::new(ctx, "nearest", vk::Filter::NEAREST, vk::SamplerAddressMode::CLAMP_TO_EDGE).unwrap();
+        let sampler = Sampler::new(
+            ctx,
+            "nearest",
+            vk::Filter::NEAREST,
+            vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        )
+        .unwrap();
         let p = pipelines(ctx, &sampler);
         let flat_vs = shaders::spirv("flat.vert").unwrap();
         let flat_fs = shaders::spirv("flat.frag").unwrap();
@@ -100,32 +123,74 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
         let depth_only = Pipeline::graphics(ctx, &d).unwrap();
         let mut d = GraphicsPipelineDesc::new("depth tested", &flat_vs, Some(&flat_fs), UNORM);
         d.depth_format = Some(vk::Format::D32_SFLOAT);
-        d.depth = Some(DepthState { write: false, ..DepthState::default() });
+        d.depth = Some(DepthState {
+            write: false,
+            ..DepthState::default()
+        });
         d.push_constants = push_range::<FlatPush>(flat_stages);
         let depth_tested = Pipeline::graphics(ctx, &d).unwrap();
         let compute_set = DescriptorSet::with_kinds(
             ctx,
             "copy set",
             vk::ShaderStageFlags::COMPUTE,
-            &[vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::DescriptorType::STORAGE_BUFFER],
+            &[
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                vk::DescriptorType::STORAGE_BUFFER,
+            ],
         )
         .unwrap();
         let copy_cs = shaders::spirv("sample_to_buffer.comp").unwrap();
-        let compute = Pipeline::compute(ctx, "sample to buffer", &copy_cs, &[compute_set.layout], &[]).unwrap();
+        let compute = Pipeline::compute(
+            ctx,
+            "sample to buffer",
+            &copy_cs,
+            &[compute_set.layout],
+            &[],
+        )
+        .unwrap();
 
         let inverted = target(ctx, "inverted", UNORM, vk::SampleCountFlags::TYPE_1);
         let resolved = target(ctx, "resolved", UNORM, vk::SampleCountFlags::TYPE_1);
-        let depth_out = target(ctx, "depth-tested colour", UNORM, vk::SampleCountFlags::TYPE_1);
+        let depth_out = target(
+            ctx,
+            "depth-tested colour",
+            UNORM,
+            vk::SampleCountFlags::TYPE_1,
+        );
         let texels = host_readable(ctx, "texels (host)", u64::from(N * N * 4));
 
         let mut g = Graph::new();
         let ext = |i| ExternalId(i);
-        let out_state = |img: GDesc| ImportedImage::new(ext(0), img, ResourceState::UNDEFINED).with_final(ResourceState::TRANSFER_SRC);
+        let out_state = |img: GDesc| {
+            ImportedImage::new(ext(0), img, ResourceState::UNDEFINED)
+                .with_final(ResourceState::TRANSFER_SRC)
+        };
         let gd = GDesc::new(UNORM, N, N);
-        let inverted_h = g.import_image("inverted", ImportedImage { external: ext(1), ..out_state(gd) });
-        let resolved_h = g.import_image("resolved", ImportedImage { external: ext(2), ..out_state(gd) });
-        let depth_out_h = g.import_image("depth-tested", ImportedImage { external: ext(3), ..out_state(gd) });
-        let texels_h = g.import_buffer("texels", ImportedBuffer::new(ext(4), u64::from(N * N * 4), ResourceState::UNDEFINED));
+        let inverted_h = g.import_image(
+            "inverted",
+            ImportedImage {
+                external: ext(1),
+                ..out_state(gd)
+            },
+        );
+        let resolved_h = g.import_image(
+            "resolved",
+            ImportedImage {
+                external: ext(2),
+                ..out_state(gd)
+            },
+        );
+        let depth_out_h = g.import_image(
+            "depth-tested",
+            ImportedImage {
+                external: ext(3),
+                ..out_state(gd)
+            },
+        );
+        let texels_h = g.import_buffer(
+            "texels",
+            ImportedBuffer::new(ext(4), u64::from(N * N * 4), ResourceState::UNDEFINED),
+        );
         let pattern = g.create_image("pattern", gd);
         let msaa = g.create_image("msaa", gd.samples(vk::SampleCountFlags::TYPE_4));
         let depth = g.create_image("depth", GDesc::new(vk::Format::D32_SFLOAT, N, N));
@@ -134,12 +199,26 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
         // A: checkerboard into a transient (colour attachment write).
         let pattern = {
             let mut pass = g.add_pass("A pattern");
-            let h = pass.color_attachment(pattern, Some(ClearValue::Color([0.0; 4]))).unwrap();
+            let h = pass
+                .color_attachment(pattern, Some(ClearValue::Color([0.0; 4])))
+                .unwrap();
             pass.record(|pc| unsafe {
                 // SAFETY (whole block): inside the pass's rendering scope, objects outlive the frame.
-                let push = CheckerPush { a: RED, b: BLUE, cell: 8.0, _pad: [0.0; 3] };
-                pc.device.cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, p.checker.raw);
-                pc.device.cmd_push_constants(pc.cmd, p.checker.layout, vk::ShaderStageFlags::FRAGMENT, 0, bytes(&push));
+                let push = CheckerPush {
+                    a: RED,
+                    b: BLUE,
+                    cell: 8.0,
+                    _pad: [0.0; 3],
+                };
+                pc.device
+                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, p.checker.raw);
+                pc.device.cmd_push_constants(
+                    pc.cmd,
+                    p.checker.layout,
+                    vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytes(&push),
+                );
                 pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
             h
@@ -147,15 +226,34 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
         // B: samples A in the fragment shader, writes the complement (sampled read).
         {
             let mut pass = g.add_pass("B invert");
-            pass.read(pattern, AccessType::Sampled(ShaderStage::Fragment)).unwrap();
+            pass.read(pattern, AccessType::Sampled(ShaderStage::Fragment))
+                .unwrap();
             pass.color_attachment(inverted_h, None).unwrap();
             let (set, sampler, invert) = (&p.invert_set_layout, &sampler, &p.invert);
             pass.record(move |pc| {
-                set.write(0, Binding::SampledImage { view: pc.view(pattern), layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler });
+                set.write(
+                    0,
+                    Binding::SampledImage {
+                        view: pc.view(pattern),
+                        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                        sampler,
+                    },
+                );
                 // SAFETY: inside the rendering scope; the set was written just above.
                 unsafe {
-                    pc.device.cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, invert.raw);
-                    pc.device.cmd_bind_descriptor_sets(pc.cmd, vk::PipelineBindPoint::GRAPHICS, invert.layout, 0, &[set.set], &[]);
+                    pc.device.cmd_bind_pipeline(
+                        pc.cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        invert.raw,
+                    );
+                    pc.device.cmd_bind_descriptor_sets(
+                        pc.cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        invert.layout,
+                        0,
+                        &[set.set],
+                        &[],
+                    );
                     pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
                 }
             });
@@ -163,32 +261,66 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
         // C: 4x MSAA triangle resolved into an imported image (resolve destination).
         {
             let mut pass = g.add_pass("C msaa");
-            let m = pass.color_attachment(msaa, Some(ClearValue::Color([0.0, 0.0, 0.0, 1.0]))).unwrap();
+            let m = pass
+                .color_attachment(msaa, Some(ClearValue::Color([0.0, 0.0, 0.0, 1.0])))
+                .unwrap();
             pass.resolve(m, resolved_h).unwrap();
             let pipe = &flat_msaa;
             pass.record(move |pc| unsafe {
                 // SAFETY: inside the rendering scope. Left edge x = 32.5 px: pixel 32's samples
                 // at +0.375 and +0.125 are right of it... covered half.
                 let e = (32.5 / N as f32) * 2.0 - 1.0;
-                let push = FlatPush { positions: [[e, -3.0, 0.0, 0.0], [e, 3.0, 0.0, 0.0], [3.0, 0.0, 0.0, 0.0]], color: [1.0; 4] };
-                pc.device.cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-                pc.device.cmd_push_constants(pc.cmd, pipe.layout, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, 0, bytes(&push));
+                let push = FlatPush {
+                    positions: [
+                        [e, -3.0, 0.0, 0.0],
+                        [e, 3.0, 0.0, 0.0],
+                        [3.0, 0.0, 0.0, 0.0],
+                    ],
+                    color: [1.0; 4],
+                };
+                pc.device
+                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
+                pc.device.cmd_push_constants(
+                    pc.cmd,
+                    pipe.layout,
+                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytes(&push),
+                );
                 pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
         }
         // D: compute samples A and writes a transient storage buffer.
         let scratch = {
             let mut pass = g.add_pass("D compute");
-            pass.read(pattern, AccessType::Sampled(ShaderStage::Compute)).unwrap();
-            let out = pass.write_buffer(scratch, AccessType::StorageWrite(ShaderStage::Compute)).unwrap();
+            pass.read(pattern, AccessType::Sampled(ShaderStage::Compute))
+                .unwrap();
+            let out = pass
+                .write_buffer(scratch, AccessType::StorageWrite(ShaderStage::Compute))
+                .unwrap();
             let (set, sampler, pipe) = (&compute_set, &sampler, &compute);
             pass.record(move |pc| {
-                set.write(0, Binding::SampledImage { view: pc.view(pattern), layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler });
+                set.write(
+                    0,
+                    Binding::SampledImage {
+                        view: pc.view(pattern),
+                        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                        sampler,
+                    },
+                );
                 set.write_storage_buffer(1, pc.buffer(scratch));
                 // SAFETY: outside any rendering scope (compute); the set is fully written.
                 unsafe {
-                    pc.device.cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::COMPUTE, pipe.raw);
-                    pc.device.cmd_bind_descriptor_sets(pc.cmd, vk::PipelineBindPoint::COMPUTE, pipe.layout, 0, &[set.set], &[]);
+                    pc.device
+                        .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::COMPUTE, pipe.raw);
+                    pc.device.cmd_bind_descriptor_sets(
+                        pc.cmd,
+                        vk::PipelineBindPoint::COMPUTE,
+                        pipe.layout,
+                        0,
+                        &[set.set],
+                        &[],
+                    );
                     pc.device.cmd_dispatch(pc.cmd, N / 8, N / 8, 1);
                 }
             });
@@ -198,23 +330,48 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
         {
             let mut pass = g.add_pass("E copy");
             pass.read_buffer(scratch, AccessType::TransferSrc).unwrap();
-            let dst = pass.write_buffer(texels_h, AccessType::TransferDst).unwrap();
+            let dst = pass
+                .write_buffer(texels_h, AccessType::TransferDst)
+                .unwrap();
             pass.record(move |pc| unsafe {
                 // SAFETY: both buffers are N*N*4 bytes and alive for the frame.
                 let region = vk::BufferCopy::default().size(u64::from(N * N * 4));
-                pc.device.cmd_copy_buffer(pc.cmd, pc.buffer(scratch), pc.buffer(dst), &[region]);
+                pc.device
+                    .cmd_copy_buffer(pc.cmd, pc.buffer(scratch), pc.buffer(dst), &[region]);
             });
         }
         // F: depth-only pass (depth attachment write), G: depth-tested colour (depth read).
         let depth = {
             let mut pass = g.add_pass("F depth");
-            let h = pass.depth_attachment(depth, Some(ClearValue::DepthStencil { depth: 1.0, stencil: 0 })).unwrap();
+            let h = pass
+                .depth_attachment(
+                    depth,
+                    Some(ClearValue::DepthStencil {
+                        depth: 1.0,
+                        stencil: 0,
+                    }),
+                )
+                .unwrap();
             let pipe = &depth_only;
             pass.record(move |pc| unsafe {
                 // SAFETY: inside the rendering scope. A triangle at z = 0.5 over the centre.
-                let push = FlatPush { positions: [[-0.5, -0.5, 0.5, 0.0], [0.5, -0.5, 0.5, 0.0], [0.0, 0.5, 0.5, 0.0]], color: [0.0; 4] };
-                pc.device.cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-                pc.device.cmd_push_constants(pc.cmd, pipe.layout, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, 0, bytes(&push));
+                let push = FlatPush {
+                    positions: [
+                        [-0.5, -0.5, 0.5, 0.0],
+                        [0.5, -0.5, 0.5, 0.0],
+                        [0.0, 0.5, 0.5, 0.0],
+                    ],
+                    color: [0.0; 4],
+                };
+                pc.device
+                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
+                pc.device.cmd_push_constants(
+                    pc.cmd,
+                    pipe.layout,
+                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytes(&push),
+                );
                 pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
             h
@@ -222,13 +379,28 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
         {
             let mut pass = g.add_pass("G depth tested");
             pass.depth_read(depth).unwrap();
-            pass.color_attachment(depth_out_h, Some(ClearValue::Color([0.0, 0.0, 0.0, 1.0]))).unwrap();
+            pass.color_attachment(depth_out_h, Some(ClearValue::Color([0.0, 0.0, 0.0, 1.0])))
+                .unwrap();
             let pipe = &depth_tested;
             pass.record(move |pc| unsafe {
                 // SAFETY: inside the rendering scope. A full-screen triangle at z = 0.75, green.
-                let push = FlatPush { positions: [[-1.0, -1.0, 0.75, 0.0], [3.0, -1.0, 0.75, 0.0], [-1.0, 3.0, 0.75, 0.0]], color: [0.0, 1.0, 0.0, 1.0] };
-                pc.device.cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-                pc.device.cmd_push_constants(pc.cmd, pipe.layout, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, 0, bytes(&push));
+                let push = FlatPush {
+                    positions: [
+                        [-1.0, -1.0, 0.75, 0.0],
+                        [3.0, -1.0, 0.75, 0.0],
+                        [-1.0, 3.0, 0.75, 0.0],
+                    ],
+                    color: [0.0, 1.0, 0.0, 1.0],
+                };
+                pc.device
+                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
+                pc.device.cmd_push_constants(
+                    pc.cmd,
+                    pipe.layout,
+                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytes(&push),
+                );
                 pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
         }
@@ -236,7 +408,8 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
         {
             let unused = g.create_image("unused", gd);
             let mut pass = g.add_pass("unused");
-            pass.color_attachment(unused, Some(ClearValue::Color([0.0; 4]))).unwrap();
+            pass.color_attachment(unused, Some(ClearValue::Color([0.0; 4])))
+                .unwrap();
             pass.record(|_| panic!("a culled pass must not be recorded"));
         }
 
@@ -247,58 +420,112 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
             (ext(4), ImportRef::Buffer(&texels)),
         ];
         let report = execute(ctx, g, &imports, CompileOptions::default()).unwrap();
-        assert_eq!(report.compiled.schedule_names(), ["A pattern", "B invert", "C msaa", "D compute", "E copy", "F depth", "G depth tested"]);
+        assert_eq!(
+            report.compiled.schedule_names(),
+            [
+                "A pattern",
+                "B invert",
+                "C msaa",
+                "D compute",
+                "E copy",
+                "F depth",
+                "G depth tested"
+            ]
+        );
         assert_eq!(report.timings.len(), 7);
-        assert!(report.timings.iter().all(|t| t.gpu_ms.is_some_and(|g| g >= 0.0)), "{:?}", report.timings);
+        assert!(
+            report
+                .timings
+                .iter()
+                .all(|t| t.gpu_ms.is_some_and(|g| g >= 0.0)),
+            "{:?}",
+            report.timings
+        );
 
         // B: complement of the checkerboard: red -> cyan, blue -> yellow.
-        let inv = readback::read_image(ctx, &inverted, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
+        let inv =
+            readback::read_image(ctx, &inverted, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
         assert_eq!(px(&inv, 0, 0), [0, 255, 255, 255]);
         assert_eq!(px(&inv, 8, 0), [255, 255, 0, 255]);
         assert_eq!(px(&inv, 9, 9), [0, 255, 255, 255]);
         // C: right of the edge white, left black, the edge column half covered (2 of 4 samples).
-        let res = readback::read_image(ctx, &resolved, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
+        let res =
+            readback::read_image(ctx, &resolved, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
         assert_eq!(px(&res, 40, 32), [255, 255, 255, 255]);
         assert_eq!(px(&res, 20, 32), [0, 0, 0, 255]);
         let edge = px(&res, 32, 32)[0];
-        assert!((126..=129).contains(&edge), "edge pixel resolves 2 of 4 samples: {edge}");
+        assert!(
+            (126..=129).contains(&edge),
+            "edge pixel resolves 2 of 4 samples: {edge}"
+        );
         // D + E: texels of the checkerboard as packed RGBA8 (little-endian ABGR words).
         let t = texels.mapped().unwrap();
         assert_eq!(&t[0..4], &[255, 0, 0, 255]);
         assert_eq!(&t[8 * 4..8 * 4 + 4], &[0, 0, 255, 255]);
         // F + G: green only where the depth triangle did not write (depth 1.0 > 0.75).
-        let dt = readback::read_image(ctx, &depth_out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
+        let dt = readback::read_image(ctx, &depth_out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0)
+            .unwrap();
         assert_eq!(px(&dt, 32, 32), [0, 0, 0, 255], "behind the depth triangle");
         assert_eq!(px(&dt, 2, 2), [0, 255, 0, 255], "outside it");
-        assert!(report.compiled.culled.iter().any(|&c| report.compiled.passes[c.0 as usize].name == "unused"));
+        assert!(report
+            .compiled
+            .culled
+            .iter()
+            .any(|&c| report.compiled.passes[c.0 as usize].name == "unused"));
     });
 }
 
 #[test]
 fn cube_faces_written_one_layer_per_pass() {
     with_validated_context("graph-cube-faces", |ctx| {
-        let mut d = ImageDesc::new_2d(UNORM, 16, 16, vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::SAMPLED);
+        let mut d = ImageDesc::new_2d(
+            UNORM,
+            16,
+            16,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT
+                | vk::ImageUsageFlags::TRANSFER_SRC
+                | vk::ImageUsageFlags::SAMPLED,
+        );
         d.array_layers = 6;
         d.cube = true;
         let cube = Image::new(ctx, "cube", d).unwrap();
         let mut g = Graph::new();
         let mut h = g.import_image(
             "cube",
-            ImportedImage::new(ExternalId(9), GDesc::cube(UNORM, 16), ResourceState::UNDEFINED).with_final(ResourceState::TRANSFER_SRC),
+            ImportedImage::new(
+                ExternalId(9),
+                GDesc::cube(UNORM, 16),
+                ResourceState::UNDEFINED,
+            )
+            .with_final(ResourceState::TRANSFER_SRC),
         );
         let colour = |face: u32| [face as f32 / 5.0, 1.0 - face as f32 / 5.0, 0.5, 1.0];
         for face in 0..6 {
             let mut pass = g.add_pass(&format!("face {face}"));
-            h = pass.color_attachment_range(h, SubresourceRange::single(0, face), Some(ClearValue::Color(colour(face)))).unwrap();
+            h = pass
+                .color_attachment_range(
+                    h,
+                    SubresourceRange::single(0, face),
+                    Some(ClearValue::Color(colour(face))),
+                )
+                .unwrap();
         }
-        let report = execute(ctx, g, &[(ExternalId(9), ImportRef::Image(&cube))], CompileOptions::default()).unwrap();
+        let report = execute(
+            ctx,
+            g,
+            &[(ExternalId(9), ImportRef::Image(&cube))],
+            CompileOptions::default(),
+        )
+        .unwrap();
         for (i, sp) in report.compiled.schedule.iter().enumerate() {
             // Each face's pass transitions exactly its own layer, and nothing else.
             assert_eq!(sp.barriers.images.len(), 1, "face {i}: {:?}", sp.barriers);
             assert_eq!(sp.barriers.images[0].range.base_layer, i as u32);
         }
         for face in 0..6u32 {
-            let data = readback::read_image(ctx, &cube, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, face).unwrap();
+            let data =
+                readback::read_image(ctx, &cube, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, face)
+                    .unwrap();
             let want = colour(face).map(|c| (c * 255.0).round() as u8);
             assert_eq!(&data[0..4], &want, "face {face}");
             assert_eq!(&data[data.len() - 4..], &want, "face {face}");
@@ -309,13 +536,27 @@ fn cube_faces_written_one_layer_per_pass() {
 #[test]
 fn aliased_chain_renders_correctly_in_less_memory() {
     with_validated_context("graph-aliasing", |ctx| {
-        let sampler = Sampler::new(ctx, "nearest", vk::Filter::NEAREST, vk::SamplerAddressMode::CLAMP_TO_EDGE).unwrap();
+        let sampler = Sampler::new(
+            ctx,
+            "nearest",
+            vk::Filter::NEAREST,
+            vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        )
+        .unwrap();
         let p = pipelines(ctx, &sampler);
         let fullscreen = shaders::spirv("fullscreen.vert").unwrap();
         let invert_fs = shaders::spirv("invert.frag").unwrap();
         // One descriptor set per inverting pass: sets are written while recording.
         let sets: Vec<DescriptorSet> = (0..4)
-            .map(|i| DescriptorSet::with_kinds(ctx, &format!("chain set {i}"), vk::ShaderStageFlags::FRAGMENT, &[vk::DescriptorType::COMBINED_IMAGE_SAMPLER]).unwrap())
+            .map(|i| {
+                DescriptorSet::with_kinds(
+                    ctx,
+                    &format!("chain set {i}"),
+                    vk::ShaderStageFlags::FRAGMENT,
+                    &[vk::DescriptorType::COMBINED_IMAGE_SAMPLER],
+                )
+                .unwrap()
+            })
             .collect();
         let mut d = GraphicsPipelineDesc::new("invert chain", &fullscreen, Some(&invert_fs), UNORM);
         d.set_layouts = vec![sets[0].layout];
@@ -323,44 +564,92 @@ fn aliased_chain_renders_correctly_in_less_memory() {
         let out = target(ctx, "chain out", UNORM, vk::SampleCountFlags::TYPE_1);
         let gd = GDesc::new(UNORM, N, N);
         let mut g = Graph::new();
-        let out_h = g.import_image("out", ImportedImage::new(ExternalId(1), gd, ResourceState::UNDEFINED).with_final(ResourceState::TRANSFER_SRC));
+        let out_h = g.import_image(
+            "out",
+            ImportedImage::new(ExternalId(1), gd, ResourceState::UNDEFINED)
+                .with_final(ResourceState::TRANSFER_SRC),
+        );
         let mut prev = {
             let t = g.create_image("t0", gd);
             let mut pass = g.add_pass("checker");
-            let h = pass.color_attachment(t, Some(ClearValue::Color([0.0; 4]))).unwrap();
+            let h = pass
+                .color_attachment(t, Some(ClearValue::Color([0.0; 4])))
+                .unwrap();
             let checker = &p.checker;
             pass.record(move |pc| unsafe {
                 // SAFETY: inside the rendering scope.
-                let push = CheckerPush { a: RED, b: BLUE, cell: 8.0, _pad: [0.0; 3] };
-                pc.device.cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, checker.raw);
-                pc.device.cmd_push_constants(pc.cmd, checker.layout, vk::ShaderStageFlags::FRAGMENT, 0, bytes(&push));
+                let push = CheckerPush {
+                    a: RED,
+                    b: BLUE,
+                    cell: 8.0,
+                    _pad: [0.0; 3],
+                };
+                pc.device
+                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, checker.raw);
+                pc.device.cmd_push_constants(
+                    pc.cmd,
+                    checker.layout,
+                    vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytes(&push),
+                );
                 pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
             h
         };
         for (i, set) in sets.iter().enumerate() {
-            let dst = if i == 3 { out_h } else { g.create_image(&format!("t{}", i + 1), gd) };
+            let dst = if i == 3 {
+                out_h
+            } else {
+                g.create_image(&format!("t{}", i + 1), gd)
+            };
             let mut pass = g.add_pass(&format!("invert {i}"));
-            pass.read(prev, AccessType::Sampled(ShaderStage::Fragment)).unwrap();
+            pass.read(prev, AccessType::Sampled(ShaderStage::Fragment))
+                .unwrap();
             let next = pass.color_attachment(dst, None).unwrap();
             let (src, invert, sampler) = (prev, &invert, &sampler);
             pass.record(move |pc| {
-                set.write(0, Binding::SampledImage { view: pc.view(src), layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler });
+                set.write(
+                    0,
+                    Binding::SampledImage {
+                        view: pc.view(src),
+                        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                        sampler,
+                    },
+                );
                 // SAFETY: inside the rendering scope; the set is written.
                 unsafe {
-                    pc.device.cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, invert.raw);
-                    pc.device.cmd_bind_descriptor_sets(pc.cmd, vk::PipelineBindPoint::GRAPHICS, invert.layout, 0, &[set.set], &[]);
+                    pc.device.cmd_bind_pipeline(
+                        pc.cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        invert.raw,
+                    );
+                    pc.device.cmd_bind_descriptor_sets(
+                        pc.cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        invert.layout,
+                        0,
+                        &[set.set],
+                        &[],
+                    );
                     pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
                 }
             });
             prev = next;
         }
-        let report = execute(ctx, g, &[(ExternalId(1), ImportRef::Image(&out))], CompileOptions::default()).unwrap();
+        let report = execute(
+            ctx,
+            g,
+            &[(ExternalId(1), ImportRef::Image(&out))],
+            CompileOptions::default(),
+        )
+        .unwrap();
         let m = &report.compiled.memory;
         // Four same-size transients, each read only by the next pass: two live at a time.
         assert_eq!(m.aliased_bytes * 2, m.unaliased_bytes, "{m:?}");
         // Four inversions give back the checkerboard exactly.
-        let data = readback::read_image(ctx, &out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
+        let data =
+            readback::read_image(ctx, &out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
         assert_eq!(px(&data, 0, 0), [255, 0, 0, 255]);
         assert_eq!(px(&data, 8, 0), [0, 0, 255, 255]);
         assert_eq!(px(&data, 63, 63), [255, 0, 0, 255]);
@@ -370,12 +659,22 @@ fn aliased_chain_renders_correctly_in_less_memory() {
 #[test]
 fn full_barrier_debug_mode_also_validates_clean() {
     with_validated_context("graph-full-barriers", |ctx| {
-        let sampler = Sampler::new(ctx, "nearest", vk::Filter::NEAREST, vk::SamplerAddressMode::CLAMP_TO_EDGE).unwrap();
+        let sampler = Sampler::new(
+            ctx,
+            "nearest",
+            vk::Filter::NEAREST,
+            vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        )
+        .unwrap();
         let p = pipelines(ctx, &sampler);
         let out = target(ctx, "out", UNORM, vk::SampleCountFlags::TYPE_1);
         let gd = GDesc::new(UNORM, N, N);
         let mut g = Graph::new();
-        let out_h = g.import_image("out", ImportedImage::new(ExternalId(1), gd, ResourceState::UNDEFINED).with_final(ResourceState::TRANSFER_SRC));
+        let out_h = g.import_image(
+            "out",
+            ImportedImage::new(ExternalId(1), gd, ResourceState::UNDEFINED)
+                .with_final(ResourceState::TRANSFER_SRC),
+        );
         let t = g.create_image("pattern", gd);
         let t = {
             let mut pass = g.add_pass("checker");
@@ -383,31 +682,229 @@ fn full_barrier_debug_mode_also_validates_clean() {
             let checker = &p.checker;
             pass.record(move |pc| unsafe {
                 // SAFETY: inside the rendering scope.
-                let push = CheckerPush { a: RED, b: BLUE, cell: 8.0, _pad: [0.0; 3] };
-                pc.device.cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, checker.raw);
-                pc.device.cmd_push_constants(pc.cmd, checker.layout, vk::ShaderStageFlags::FRAGMENT, 0, bytes(&push));
+                let push = CheckerPush {
+                    a: RED,
+                    b: BLUE,
+                    cell: 8.0,
+                    _pad: [0.0; 3],
+                };
+                pc.device
+                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, checker.raw);
+                pc.device.cmd_push_constants(
+                    pc.cmd,
+                    checker.layout,
+                    vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytes(&push),
+                );
                 pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
             h
         };
         {
             let mut pass = g.add_pass("invert");
-            pass.read(t, AccessType::Sampled(ShaderStage::Fragment)).unwrap();
+            pass.read(t, AccessType::Sampled(ShaderStage::Fragment))
+                .unwrap();
             pass.color_attachment(out_h, None).unwrap();
             let (set, invert, sampler) = (&p.invert_set_layout, &p.invert, &sampler);
             pass.record(move |pc| {
-                set.write(0, Binding::SampledImage { view: pc.view(t), layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, sampler });
+                set.write(
+                    0,
+                    Binding::SampledImage {
+                        view: pc.view(t),
+                        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                        sampler,
+                    },
+                );
                 // SAFETY: inside the rendering scope; the set is written.
                 unsafe {
-                    pc.device.cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, invert.raw);
-                    pc.device.cmd_bind_descriptor_sets(pc.cmd, vk::PipelineBindPoint::GRAPHICS, invert.layout, 0, &[set.set], &[]);
+                    pc.device.cmd_bind_pipeline(
+                        pc.cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        invert.raw,
+                    );
+                    pc.device.cmd_bind_descriptor_sets(
+                        pc.cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        invert.layout,
+                        0,
+                        &[set.set],
+                        &[],
+                    );
                     pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
                 }
             });
         }
-        let report = execute(ctx, g, &[(ExternalId(1), ImportRef::Image(&out))], CompileOptions { full_barriers: true, ..Default::default() }).unwrap();
-        assert!(report.compiled.schedule.iter().skip(1).all(|sp| !sp.barriers.memory.is_empty()), "{}", report.compiled.barrier_dump());
-        let data = readback::read_image(ctx, &out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
+        let report = execute(
+            ctx,
+            g,
+            &[(ExternalId(1), ImportRef::Image(&out))],
+            CompileOptions {
+                full_barriers: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(
+            report
+                .compiled
+                .schedule
+                .iter()
+                .skip(1)
+                .all(|sp| !sp.barriers.memory.is_empty()),
+            "{}",
+            report.compiled.barrier_dump()
+        );
+        let data =
+            readback::read_image(ctx, &out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
         assert_eq!(px(&data, 0, 0), [0, 255, 255, 255]);
+    });
+}
+
+#[test]
+fn device_capabilities_are_checked_at_compile_time() {
+    with_validated_context("graph-device-caps", |ctx| {
+        // lavapipe supports 1 and 4 samples: 8 must be refused, naming pass and resource.
+        let mut g = Graph::new();
+        let out = target(ctx, "out", UNORM, vk::SampleCountFlags::TYPE_1);
+        let out_h = g.import_image(
+            "out",
+            ImportedImage::new(
+                ExternalId(1),
+                GDesc::new(UNORM, N, N),
+                ResourceState::UNDEFINED,
+            ),
+        );
+        let m = g.create_image(
+            "msaa8",
+            GDesc::new(UNORM, N, N).samples(vk::SampleCountFlags::TYPE_8),
+        );
+        {
+            let mut pass = g.add_pass("eight samples");
+            let m = pass
+                .color_attachment(m, Some(ClearValue::Color([0.0; 4])))
+                .unwrap();
+            pass.resolve(m, out_h).unwrap();
+        }
+        let err = execute(
+            ctx,
+            g,
+            &[(ExternalId(1), ImportRef::Image(&out))],
+            CompileOptions::default(),
+        )
+        .err()
+        .expect("8x must fail");
+        let text = err.to_string();
+        assert!(
+            matches!(
+                err,
+                engine::EngineError::Graph(
+                    engine::graph::GraphError::UnsupportedSampleCount { .. }
+                )
+            ),
+            "{text}"
+        );
+        assert!(
+            text.contains("eight samples") && text.contains("msaa8"),
+            "{text}"
+        );
+
+        // D32_SFLOAT cannot be a colour attachment on this device.
+        let mut g = Graph::new();
+        let d = g.create_image("depth as colour", GDesc::new(vk::Format::D32_SFLOAT, N, N));
+        {
+            let mut pass = g.add_pass("wrong use");
+            pass.color_attachment(d, Some(ClearValue::Color([0.0; 4])))
+                .unwrap();
+            pass.side_effect();
+        }
+        let err = execute(ctx, g, &[], CompileOptions::default())
+            .err()
+            .expect("must fail");
+        assert!(
+            matches!(
+                err,
+                engine::EngineError::Graph(engine::graph::GraphError::UnsupportedFormat { .. })
+            ),
+            "{err}"
+        );
+        assert!(
+            err.to_string().contains("wrong use") && err.to_string().contains("depth as colour"),
+            "{err}"
+        );
+    });
+}
+
+#[test]
+fn combined_depth_stencil_attachment_validates_clean() {
+    with_validated_context("graph-depth-stencil", |ctx| {
+        let flat_vs = shaders::spirv("flat.vert").unwrap();
+        let flat_fs = shaders::spirv("flat.frag").unwrap();
+        let mut d = GraphicsPipelineDesc::new("flat ds", &flat_vs, Some(&flat_fs), UNORM);
+        d.depth_format = Some(vk::Format::D32_SFLOAT_S8_UINT);
+        d.depth = Some(DepthState::default());
+        d.push_constants =
+            push_range::<FlatPush>(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT);
+        let pipe = Pipeline::graphics(ctx, &d).unwrap();
+        let out = target(ctx, "out", UNORM, vk::SampleCountFlags::TYPE_1);
+        let mut g = Graph::new();
+        let out_h = g.import_image(
+            "out",
+            ImportedImage::new(
+                ExternalId(1),
+                GDesc::new(UNORM, N, N),
+                ResourceState::UNDEFINED,
+            )
+            .with_final(ResourceState::TRANSFER_SRC),
+        );
+        let ds = g.create_image(
+            "depth-stencil",
+            GDesc::new(vk::Format::D32_SFLOAT_S8_UINT, N, N),
+        );
+        {
+            let mut pass = g.add_pass("draw");
+            pass.color_attachment(out_h, Some(ClearValue::Color([0.0, 0.0, 0.0, 1.0])))
+                .unwrap();
+            pass.depth_attachment(
+                ds,
+                Some(ClearValue::DepthStencil {
+                    depth: 1.0,
+                    stencil: 0,
+                }),
+            )
+            .unwrap();
+            let pipe = &pipe;
+            pass.record(move |pc| unsafe {
+                // SAFETY: inside the rendering scope.
+                let push = FlatPush {
+                    positions: [
+                        [-1.0, -1.0, 0.5, 0.0],
+                        [3.0, -1.0, 0.5, 0.0],
+                        [-1.0, 3.0, 0.5, 0.0],
+                    ],
+                    color: [1.0, 0.0, 1.0, 1.0],
+                };
+                pc.device
+                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
+                pc.device.cmd_push_constants(
+                    pc.cmd,
+                    pipe.layout,
+                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytes(&push),
+                );
+                pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
+            });
+        }
+        execute(
+            ctx,
+            g,
+            &[(ExternalId(1), ImportRef::Image(&out))],
+            CompileOptions::default(),
+        )
+        .unwrap();
+        let data =
+            readback::read_image(ctx, &out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
+        assert_eq!(px(&data, 10, 10), [255, 0, 255, 255]);
     });
 }
