@@ -1,0 +1,955 @@
+//! The draw pipeline: vertex post-processing, clipping, triangle setup, binning into
+//! 64x64 tiles and per-tile rasterisation in parallel with rayon.
+//!
+//! Coverage is exact integer arithmetic (see [`crate::fixed`]); each row of a triangle
+//! is scanned by solving the three edge inequalities for the covered pixel span (per
+//! sample under MSAA), which gives the same answer as testing every sample. The span
+//! bounds are stepped from row to row with an integer DDA, so there is no division per
+//! row, and depth/coverage for a span are computed in loops the compiler vectorises.
+//! On x86-64 hosts with AVX2+FMA the tile rasteriser runs in a build with those
+//! features (results are identical; set `REFERENCE_NO_FMA=1` to force the portable
+//! build, e.g. to check that).
+//!
+//! MSAA scissor quirk (`lp_setup_add_scissor_planes`, by reading): under 4x, the left
+//! and top scissor planes are offset by 127/256 pixel, so samples whose offset is > 127
+//! (x: samples 1, 3; y: samples 2, 3) in the pixel column just left of (row just above)
+//! the scissor pass. The plane is only added when the triangle's bounding box crosses
+//! that edge, and llvmpipe only bins tiles inside the scissor, so the leak happens only
+//! when the scissor edge is not on a 64-pixel tile boundary. We reproduce that.
+
+use rayon::prelude::*;
+
+use crate::clip::{clip_triangle, to_window, viewport_scale_translate, WindowVertex, MAX_POLY};
+use crate::clip::{ClipVertex, CLIP_XY_MASK, CLIP_Z_MASK};
+use crate::color::{color_to_unorm8, BlendMode};
+use crate::fixed::{setup_fixed, snap, Edge, SAMPLE_POSITIONS_4X};
+use crate::interp::{Plane, PlaneSetup};
+use crate::pipeline::{CullMode, FrontFace, Pipeline};
+use crate::target::{DepthFormat, Samples, Target, Tile, TILE};
+use crate::Error;
+
+/// What a fragment shader sees.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fragment<const N: usize> {
+    /// Pixel column.
+    pub x: u32,
+    /// Pixel row.
+    pub y: u32,
+    /// `gl_FragCoord`: pixel centre x, y, depth at the centre (biased, clamped) and the
+    /// interpolated 1/w.
+    pub frag_coord: [f32; 4],
+    /// Perspective-corrected varyings at the pixel centre.
+    pub varyings: [f32; N],
+    /// Whether the triangle is front-facing.
+    pub front_facing: bool,
+    /// Index of the input triangle (`gl_PrimitiveID`); clipped pieces share it.
+    pub primitive_id: u32,
+    /// Samples covered and passing the depth test (bit per sample).
+    pub coverage: u8,
+}
+
+/// A fragment shader: varyings in, colour out, `None` to discard.
+///
+/// Closures `Fn(&Fragment<N>) -> Option<[f32; 4]> + Sync` implement it.
+pub trait FragmentShader<const N: usize>: Sync {
+    /// False for depth-only passes: the shader is never called and colour is untouched.
+    const WRITES_COLOR: bool = true;
+    /// False when the shader ignores varyings, which skips their setup and interpolation.
+    const USES_VARYINGS: bool = true;
+    /// False when the shader ignores `frag_coord` (then its z and w are left at 0).
+    const USES_FRAG_COORD: bool = true;
+    /// Shades one pixel (once per pixel, also under MSAA).
+    fn shade(&self, frag: &Fragment<N>) -> Option<[f32; 4]>;
+}
+
+impl<const N: usize, F> FragmentShader<N> for F
+where
+    F: Fn(&Fragment<N>) -> Option<[f32; 4]> + Sync,
+{
+    #[inline(always)]
+    fn shade(&self, frag: &Fragment<N>) -> Option<[f32; 4]> {
+        self(frag)
+    }
+}
+
+/// Depth-only fast path: no colour, no shader.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DepthOnly;
+
+impl<const N: usize> FragmentShader<N> for DepthOnly {
+    const WRITES_COLOR: bool = false;
+    const USES_VARYINGS: bool = false;
+    #[inline(always)]
+    fn shade(&self, _: &Fragment<N>) -> Option<[f32; 4]> {
+        None
+    }
+}
+
+/// Flat-colour fast path: every fragment gets the same colour.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FlatColor(pub [f32; 4]);
+
+impl<const N: usize> FragmentShader<N> for FlatColor {
+    const USES_VARYINGS: bool = false;
+    const USES_FRAG_COORD: bool = false;
+    #[inline(always)]
+    fn shade(&self, _: &Fragment<N>) -> Option<[f32; 4]> {
+        Some(self.0)
+    }
+}
+
+/// Writes the primitive id as a colour, for agreement checks: `id + 1` in the red,
+/// green and blue bytes (little-endian), alpha 255; decode with [`IdColor::decode`].
+/// Draw the same list on lavapipe with `gl_PrimitiveID` packed the same way (or a
+/// per-triangle flat colour) and compare samples.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct IdColor;
+
+impl IdColor {
+    /// The colour written for primitive `id` (ids above 2^24 - 2 wrap).
+    pub fn encode(id: u32) -> [u8; 4] {
+        let v = id.wrapping_add(1) & 0xff_ffff;
+        [v as u8, (v >> 8) as u8, (v >> 16) as u8, 255]
+    }
+
+    /// The primitive id stored in a sample, or `None` for a sample never written
+    /// (black, i.e. a cleared target).
+    pub fn decode(c: [u8; 4]) -> Option<u32> {
+        let v = c[0] as u32 | (c[1] as u32) << 8 | (c[2] as u32) << 16;
+        v.checked_sub(1)
+    }
+}
+
+impl<const N: usize> FragmentShader<N> for IdColor {
+    const USES_VARYINGS: bool = false;
+    const USES_FRAG_COORD: bool = false;
+    #[inline(always)]
+    fn shade(&self, f: &Fragment<N>) -> Option<[f32; 4]> {
+        // Bytes b map to b / 255, which float_to_unorm8 turns back into b exactly.
+        Some(IdColor::encode(f.primitive_id).map(|b| b as f32 / 255.0))
+    }
+}
+
+/// Interpolated-colour fast path: the four varyings are the RGBA output.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct InterpolatedColor;
+
+impl FragmentShader<4> for InterpolatedColor {
+    #[inline(always)]
+    fn shade(&self, f: &Fragment<4>) -> Option<[f32; 4]> {
+        Some(f.varyings)
+    }
+}
+
+/// Counters returned by a draw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DrawStats {
+    /// Input triangles.
+    pub triangles: usize,
+    /// Input triangles that went through the clipper (needed clipping).
+    pub clipped: usize,
+    /// Triangles that reached the rasteriser (after clipping, culling, zero-area and
+    /// scissor rejection).
+    pub rasterized: usize,
+}
+
+/// Scissor ∩ target, plus the MSAA leak flags.
+#[derive(Debug, Clone, Copy)]
+struct Region {
+    x0: i32,
+    y0: i32,
+    /// Inclusive.
+    x1: i32,
+    /// Inclusive.
+    y1: i32,
+    leak_x: bool,
+    leak_y: bool,
+}
+
+/// A triangle ready for rasterisation.
+#[derive(Debug, Clone, Copy)]
+struct Tri<const N: usize> {
+    edges: [Edge; 3],
+    /// Pixel rectangle to scan (inclusive), already clipped to the scissor (+ leak).
+    rect: [i32; 4],
+    z: Plane,
+    w: Plane,
+    vary: [Plane; N],
+    bias: f32,
+    front: bool,
+    prim: u32,
+}
+
+struct Ctx<'a> {
+    p: &'a Pipeline,
+    region: Region,
+    planes: u8,
+    ms: bool,
+    front_ccw: bool,
+    /// Mesa's draw cull stage runs (float determinant) when the draw went through the
+    /// draw pipeline, i.e. some vertex needed clipping, and culling is on.
+    draw_cull: bool,
+    depth_format: DepthFormat,
+    depth_lo: f32,
+    depth_hi: f32,
+}
+
+/// Draws a triangle list.
+///
+/// `vertices` are vertex-stage outputs; `indices`, when given, select them three at a
+/// time. Errors (out-of-range index, incomplete triangle, sample-count mismatch, bad
+/// viewport) are reported before anything is drawn.
+pub fn draw<const N: usize, S: FragmentShader<N>>(
+    target: &mut Target,
+    pipeline: &Pipeline,
+    vertices: &[ClipVertex<N>],
+    indices: Option<&[u32]>,
+    shader: &S,
+) -> Result<DrawStats, Error> {
+    if pipeline.samples != target.samples() {
+        return Err(Error::SampleCountMismatch {
+            pipeline: pipeline.samples.count(),
+            target: target.samples().count(),
+        });
+    }
+    if !pipeline.viewport.is_valid() {
+        return Err(Error::BadViewport);
+    }
+    let count = indices.map_or(vertices.len(), |i| i.len());
+    if count % 3 != 0 {
+        return Err(Error::IncompleteTriangle { count });
+    }
+    if let Some(idx) = indices {
+        if let Some((position, &index)) = idx
+            .iter()
+            .enumerate()
+            .find(|(_, &i)| i as usize >= vertices.len())
+        {
+            return Err(Error::IndexOutOfRange {
+                position,
+                index,
+                vertex_count: vertices.len(),
+            });
+        }
+    }
+    let mut stats = DrawStats {
+        triangles: count / 3,
+        ..DrawStats::default()
+    };
+    let Some(region) = region(target, pipeline) else {
+        return Ok(stats);
+    };
+
+    let (scale, translate) = viewport_scale_translate(&pipeline.viewport);
+    let wv: Vec<WindowVertex<N>> = vertices
+        .par_iter()
+        .with_min_len(4096)
+        .map(|v| to_window(v, &scale, &translate))
+        .collect();
+    let planes = if pipeline.depth_clamp {
+        CLIP_XY_MASK
+    } else {
+        CLIP_XY_MASK | CLIP_Z_MASK
+    };
+    let any_clipped = wv.iter().any(|v| v.clipmask & planes != 0);
+    let (dlo, dhi) = {
+        let (a, b) = (pipeline.viewport.min_depth, pipeline.viewport.max_depth);
+        (a.min(b), a.max(b))
+    };
+    let ctx = Ctx {
+        p: pipeline,
+        region,
+        planes,
+        ms: pipeline.samples == Samples::X4,
+        front_ccw: pipeline.front_face == FrontFace::CounterClockwise,
+        draw_cull: any_clipped && pipeline.cull != CullMode::None,
+        depth_format: target.depth_format(),
+        depth_lo: dlo,
+        depth_hi: dhi,
+    };
+
+    // Triangle setup in parallel chunks; chunk results are concatenated in submission
+    // order so per-tile processing order equals API order.
+    const CHUNK: usize = 2048;
+    let ntri = count / 3;
+    let vertex_of = |t: usize, k: usize| -> usize {
+        match indices {
+            Some(idx) => idx[t * 3 + k] as usize,
+            None => t * 3 + k,
+        }
+    };
+    let chunks: Vec<(Vec<Tri<N>>, usize)> = (0..ntri.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut out = Vec::new();
+            let mut clipped = 0;
+            for t in c * CHUNK..((c + 1) * CHUNK).min(ntri) {
+                let v = [
+                    &wv[vertex_of(t, 0)],
+                    &wv[vertex_of(t, 1)],
+                    &wv[vertex_of(t, 2)],
+                ];
+                clipped += setup_triangle::<N, S>(&ctx, v, t as u32, &mut out) as usize;
+            }
+            (out, clipped)
+        })
+        .collect();
+    let total: usize = chunks.iter().map(|c| c.0.len()).sum();
+    let mut tris = Vec::with_capacity(total);
+    for (c, clipped) in chunks {
+        tris.extend_from_slice(&c);
+        stats.clipped += clipped;
+    }
+    stats.rasterized = tris.len();
+
+    // Binning.
+    let tiles_x = target.tiles_x();
+    let tiles_y = target.tiles_y();
+    let mut bins = std::mem::take(&mut target.bins);
+    bins.resize_with(tiles_x * tiles_y, Vec::new);
+    for b in &mut bins {
+        b.clear();
+    }
+    for (i, t) in tris.iter().enumerate() {
+        let tx0 = (t.rect[0] as usize) / TILE;
+        let ty0 = (t.rect[1] as usize) / TILE;
+        let tx1 = ((t.rect[2] as usize) / TILE).min(tiles_x - 1);
+        let ty1 = ((t.rect[3] as usize) / TILE).min(tiles_y - 1);
+        for ty in ty0..=ty1 {
+            for tx in tx0..=tx1 {
+                bins[ty * tiles_x + tx].push(i as u32);
+            }
+        }
+    }
+
+    let fast = fma_available() && std::env::var_os("REFERENCE_NO_FMA").is_none();
+    target
+        .tiles
+        .par_iter_mut()
+        .zip(bins.par_iter())
+        .enumerate()
+        .with_max_len(1)
+        .for_each(|(ti, (tile, bin))| {
+            if bin.is_empty() {
+                return;
+            }
+            let ox = ((ti % tiles_x) * TILE) as i32;
+            let oy = ((ti / tiles_x) * TILE) as i32;
+            raster_bin(tile, ox, oy, bin, &tris, &ctx, shader, fast);
+        });
+    target.bins = bins;
+    Ok(stats)
+}
+
+/// Runs a vertex function over `inputs` (in parallel), then [`draw`]s the result.
+pub fn draw_with_vertex_shader<I, const N: usize, V, S>(
+    target: &mut Target,
+    pipeline: &Pipeline,
+    inputs: &[I],
+    indices: Option<&[u32]>,
+    vertex_shader: &V,
+    shader: &S,
+) -> Result<DrawStats, Error>
+where
+    I: Sync,
+    V: Fn(&I) -> ClipVertex<N> + Sync,
+    S: FragmentShader<N>,
+{
+    let verts: Vec<ClipVertex<N>> = inputs
+        .par_iter()
+        .with_min_len(4096)
+        .map(vertex_shader)
+        .collect();
+    draw(target, pipeline, &verts, indices, shader)
+}
+
+fn region(target: &Target, p: &Pipeline) -> Option<Region> {
+    let (w, h) = (target.width() as i64, target.height() as i64);
+    let (x0, y0, x1, y1) = match p.scissor {
+        Some(s) => (
+            (s.x as i64).max(0),
+            (s.y as i64).max(0),
+            (s.x as i64 + s.width as i64).min(w),
+            (s.y as i64 + s.height as i64).min(h),
+        ),
+        None => (0, 0, w, h),
+    };
+    if x0 >= x1 || y0 >= y1 {
+        return None;
+    }
+    let ms = p.samples == Samples::X4;
+    Some(Region {
+        x0: x0 as i32,
+        y0: y0 as i32,
+        x1: (x1 - 1) as i32,
+        y1: (y1 - 1) as i32,
+        leak_x: ms && x0 > 0 && x0 % TILE as i64 != 0,
+        leak_y: ms && y0 > 0 && y0 % TILE as i64 != 0,
+    })
+}
+
+/// Clips (if needed) and sets up one input triangle. Returns whether it was clipped.
+fn setup_triangle<const N: usize, S: FragmentShader<N>>(
+    ctx: &Ctx,
+    v: [&WindowVertex<N>; 3],
+    prim: u32,
+    out: &mut Vec<Tri<N>>,
+) -> bool {
+    let m = [
+        v[0].clipmask & ctx.planes,
+        v[1].clipmask & ctx.planes,
+        v[2].clipmask & ctx.planes,
+    ];
+    if m[0] & m[1] & m[2] != 0 {
+        return false;
+    }
+    let any = m[0] | m[1] | m[2];
+    if any == 0 {
+        emit::<N, S>(ctx, [v[0], v[1], v[2]], prim, out);
+        return false;
+    }
+    let poly = clip_triangle([*v[0], *v[1], *v[2]], any, &ctx.p.viewport);
+    let mut fan = [[0usize; 3]; MAX_POLY];
+    let n = poly.fan(&mut fan);
+    let pv = poly.vertices();
+    for f in &fan[..n] {
+        emit::<N, S>(ctx, [&pv[f[0]], &pv[f[1]], &pv[f[2]]], prim, out);
+    }
+    true
+}
+
+/// Sets up one post-clip triangle and appends it to `out` unless it is dropped.
+fn emit<const N: usize, S: FragmentShader<N>>(
+    ctx: &Ctx,
+    v: [&WindowVertex<N>; 3],
+    prim: u32,
+    out: &mut Vec<Tri<N>>,
+) {
+    let p = ctx.p;
+    if ctx.draw_cull {
+        // draw_pipe_cull.c: det of (v0 - v2) x (v1 - v2); det < 0 is CCW; zero is culled.
+        let ex = v[0].window[0] - v[2].window[0];
+        let ey = v[0].window[1] - v[2].window[1];
+        let fx = v[1].window[0] - v[2].window[0];
+        let fy = v[1].window[1] - v[2].window[1];
+        let det = ex * fy - ey * fx;
+        if det == 0.0 || !det.is_finite() {
+            return;
+        }
+        let front = (det < 0.0) == ctx.front_ccw;
+        if culled(p.cull, front) {
+            return;
+        }
+    }
+    let mut fx = [(0i32, 0i32); 3];
+    for k in 0..3 {
+        let (Some(x), Some(y)) = (snap(v[k].window[0], ctx.ms), snap(v[k].window[1], ctx.ms))
+        else {
+            return;
+        };
+        fx[k] = (x, y);
+    }
+    let Some(ft) = setup_fixed(fx) else {
+        return;
+    };
+    let front = ft.ccw == ctx.front_ccw;
+    if culled(p.cull, front) {
+        return;
+    }
+    let v = if ft.ccw { v } else { [v[0], v[2], v[1]] };
+    let bb = ft.bbox();
+    let r = &ctx.region;
+    if bb[0] > r.x1 || bb[2] < r.x0 || bb[1] > r.y1 || bb[3] < r.y0 {
+        return;
+    }
+    let rect = [
+        bb[0].max(r.x0 - r.leak_x as i32),
+        bb[1].max(r.y0 - r.leak_y as i32),
+        bb[2].min(r.x1),
+        bb[3].min(r.y1),
+    ];
+    if rect[0] > rect[2] || rect[1] > rect[3] {
+        return;
+    }
+    let ps = PlaneSetup::new(
+        [v[0].window[0], v[0].window[1]],
+        [v[1].window[0], v[1].window[1]],
+        [v[2].window[0], v[2].window[1]],
+        ctx.ms,
+    );
+    let z = ps.plane(v[0].window[2], v[1].window[2], v[2].window[2]);
+    let w = ps.plane(v[0].window[3], v[1].window[3], v[2].window[3]);
+    let mut vary = [Plane::default(); N];
+    if S::WRITES_COLOR && S::USES_VARYINGS {
+        for (k, pl) in vary.iter_mut().enumerate() {
+            *pl = ps.plane(
+                v[0].varyings[k] * v[0].window[3],
+                v[1].varyings[k] * v[1].window[3],
+                v[2].varyings[k] * v[2].window[3],
+            );
+        }
+    }
+    let bias = match p.depth_bias {
+        Some(b) => depth_bias(
+            &b,
+            &z,
+            [v[0].window[2], v[1].window[2], v[2].window[2]],
+            ctx,
+        ),
+        None => 0.0,
+    };
+    out.push(Tri {
+        edges: ft.edges,
+        rect,
+        z,
+        w,
+        vary,
+        bias,
+        front,
+        prim,
+    });
+}
+
+#[inline]
+fn culled(mode: CullMode, front: bool) -> bool {
+    match mode {
+        CullMode::None => false,
+        CullMode::Front => front,
+        CullMode::Back => !front,
+        CullMode::FrontAndBack => true,
+    }
+}
+
+/// Depth bias (by reading `lp_state_setup.c` / `lp_setup.c`, not confirmed against
+/// lavapipe): constant part `units * 2 / (2^n - 1)` for unorm formats and
+/// `units * 2^(exponent(max |z|) - 23)` for float depth, plus `slope * max(|dzdx|, |dzdy|)`,
+/// then clamped.
+fn depth_bias(b: &crate::pipeline::DepthBias, z: &Plane, zs: [f32; 3], ctx: &Ctx) -> f32 {
+    let mrd = match ctx.depth_format {
+        DepthFormat::D32Float => {
+            let maxz = zs[0].abs().max(zs[1].abs()).max(zs[2].abs());
+            let e = (maxz.to_bits() & 0x7f80_0000) as i32 - (23 << 23);
+            f32::from_bits(e.max(0) as u32)
+        }
+        DepthFormat::D24Unorm => 2.0 / 16_777_215.0,
+        DepthFormat::D16Unorm => 2.0 / 65_535.0,
+    };
+    let m = z.dadx.abs().max(z.dady.abs());
+    let mut bias = b.constant * mrd + m * b.slope;
+    if b.clamp > 0.0 {
+        bias = bias.min(b.clamp);
+    } else if b.clamp < 0.0 {
+        bias = bias.max(b.clamp);
+    }
+    bias
+}
+
+/// Whether the host has hardware FMA (and AVX2), so the rasteriser can be compiled with
+/// them: `f32::mul_add` is always fused, but without the feature it becomes a libm call.
+fn fma_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Rasterises a tile's triangle list, in order.
+#[allow(clippy::too_many_arguments)]
+fn raster_bin<const N: usize, S: FragmentShader<N>>(
+    tile: &mut Tile,
+    ox: i32,
+    oy: i32,
+    bin: &[u32],
+    tris: &[Tri<N>],
+    ctx: &Ctx,
+    shader: &S,
+    fast: bool,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if fast {
+        // SAFETY: `fast` is only true when `fma_available` detected AVX2 and FMA at run time.
+        #[allow(unsafe_code)]
+        unsafe {
+            raster_bin_fma(tile, ox, oy, bin, tris, ctx, shader)
+        };
+        return;
+    }
+    let _ = fast;
+    raster_bin_impl(tile, ox, oy, bin, tris, ctx, shader);
+}
+
+/// [`raster_bin_impl`] compiled with AVX2 and FMA (results are identical: `mul_add` is
+/// fused either way; only speed differs).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn raster_bin_fma<const N: usize, S: FragmentShader<N>>(
+    tile: &mut Tile,
+    ox: i32,
+    oy: i32,
+    bin: &[u32],
+    tris: &[Tri<N>],
+    ctx: &Ctx,
+    shader: &S,
+) {
+    raster_bin_impl(tile, ox, oy, bin, tris, ctx, shader);
+}
+
+#[inline(always)]
+fn raster_bin_impl<const N: usize, S: FragmentShader<N>>(
+    tile: &mut Tile,
+    ox: i32,
+    oy: i32,
+    bin: &[u32],
+    tris: &[Tri<N>],
+    ctx: &Ctx,
+    shader: &S,
+) {
+    // Row scratch buffers, reused for every triangle of the tile.
+    let mut scratch = Scratch {
+        live: [false; TILE * 4],
+        zq: [0.0; TILE * 4],
+    };
+    for &i in bin {
+        if let Some(t) = tris.get(i as usize) {
+            raster_tri(tile, ox, oy, t, ctx, shader, &mut scratch);
+        }
+    }
+}
+
+/// Per-row working storage: sample liveness and quantised depth for up to a tile row.
+struct Scratch {
+    live: [bool; TILE * 4],
+    zq: [f32; TILE * 4],
+}
+
+/// Rasterises one triangle into one tile.
+#[inline(always)]
+fn raster_tri<const N: usize, S: FragmentShader<N>>(
+    tile: &mut Tile,
+    ox: i32,
+    oy: i32,
+    t: &Tri<N>,
+    ctx: &Ctx,
+    shader: &S,
+    scratch: &mut Scratch,
+) {
+    if ctx.ms {
+        raster_rows::<N, S, 4>(tile, ox, oy, t, ctx, shader, scratch);
+    } else {
+        raster_rows::<N, S, 1>(tile, ox, oy, t, ctx, shader, scratch);
+    }
+}
+
+/// Exact row-to-row stepping of one edge's span bound for one sample position.
+///
+/// Tracks `n` (edge value minus one at pixel 0 of the current row) through
+/// `q = floor(n / |d|)` and `r = n - q * |d|`, so that `d * px <= n` can be solved each row
+/// without dividing. `d` is the per-pixel step (`dcdx * 256`), `k` the per-row change of
+/// `n` (`dcdy * 256`).
+#[derive(Debug, Clone, Copy, Default)]
+struct EdgeStepper {
+    d: i64,
+    absd: i64,
+    q: i64,
+    r: i64,
+    kq: i64,
+    kr: i64,
+    /// For `d == 0`: `n` itself.
+    n: i64,
+    k: i64,
+}
+
+impl EdgeStepper {
+    #[inline(always)]
+    fn new(n: i64, d: i64, k: i64) -> EdgeStepper {
+        if d == 0 {
+            return EdgeStepper {
+                n,
+                k,
+                ..EdgeStepper::default()
+            };
+        }
+        let absd = d.abs();
+        EdgeStepper {
+            d,
+            absd,
+            q: n.div_euclid(absd),
+            r: n.rem_euclid(absd),
+            kq: k.div_euclid(absd),
+            kr: k.rem_euclid(absd),
+            n,
+            k,
+        }
+    }
+
+    /// Intersects `[lo, hi]` with the pixels inside this edge on the current row.
+    #[inline(always)]
+    fn clip(&self, lo: i64, hi: i64) -> (i64, i64) {
+        if self.d > 0 {
+            (lo, hi.min(self.q))
+        } else if self.d < 0 {
+            (lo.max(-self.q), hi)
+        } else if self.n >= 0 {
+            (lo, hi)
+        } else {
+            (hi + 1, hi)
+        }
+    }
+
+    /// Moves to the next row.
+    #[inline(always)]
+    fn step(&mut self) {
+        if self.d == 0 {
+            self.n += self.k;
+            return;
+        }
+        self.q += self.kq;
+        self.r += self.kr;
+        if self.r >= self.absd {
+            self.r -= self.absd;
+            self.q += 1;
+        }
+    }
+}
+
+/// Sample offsets in pixels (exact binary fractions), indexed by sample.
+const SAMPLE_OFFSETS_4X: [(f32, f32); 4] = [
+    (96.0 / 256.0, 32.0 / 256.0),
+    (224.0 / 256.0, 96.0 / 256.0),
+    (32.0 / 256.0, 160.0 / 256.0),
+    (160.0 / 256.0, 224.0 / 256.0),
+];
+
+/// Row-by-row rasterisation of one triangle in one tile with `SAMPLES` samples.
+///
+/// Each row is done in passes over small stack buffers (coverage, depth, test) that the
+/// compiler can vectorise, then a per-pixel pass for shading and stores.
+#[inline(always)]
+fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
+    tile: &mut Tile,
+    ox: i32,
+    oy: i32,
+    t: &Tri<N>,
+    ctx: &Ctx,
+    shader: &S,
+    scratch: &mut Scratch,
+) {
+    let x0 = t.rect[0].max(ox);
+    let y0 = t.rect[1].max(oy);
+    let x1 = t.rect[2].min(ox + TILE as i32 - 1);
+    let y1 = t.rect[3].min(oy + TILE as i32 - 1);
+    if x0 > x1 || y0 > y1 {
+        return;
+    }
+    let r = &ctx.region;
+    let p = ctx.p;
+    // Sample offsets as pixel fractions (for depth) and in 1/256 (for edges).
+    let soff: [(f32, f32); SAMPLES] = std::array::from_fn(|s| {
+        if SAMPLES == 1 {
+            (0.0, 0.0)
+        } else {
+            SAMPLE_OFFSETS_4X[s]
+        }
+    });
+    let sfix: [(i32, i32); SAMPLES] = std::array::from_fn(|s| {
+        if SAMPLES == 1 {
+            (0, 0)
+        } else {
+            SAMPLE_POSITIONS_4X[s]
+        }
+    });
+    let write_depth = p.depth.is_some_and(|d| d.write);
+    let write_color = S::WRITES_COLOR && p.color_write;
+    let counting = !tile.hits.is_empty();
+    // Per sample and edge, the exact span bound floor(n / |D|) is stepped from row to
+    // row with an integer DDA (quotient + remainder), so no division happens per row.
+    // For edge value E(px) = A - D * px, inside means D * px <= n with n = A - 1.
+    let mut steppers = [[EdgeStepper::default(); 3]; SAMPLES];
+    for (s, st) in steppers.iter_mut().enumerate() {
+        let (sx, sy) = sfix[s];
+        let yf = ((y0 as i64) << 8) + sy as i64;
+        for (k, e) in t.edges.iter().enumerate() {
+            let n = e.c + e.dcdy * yf - e.dcdx * sx as i64 - 1;
+            st[k] = EdgeStepper::new(n, e.dcdx << 8, e.dcdy << 8);
+        }
+    }
+    for py in y0..=y1 {
+        // Exact per-sample spans from the edge inequalities.
+        let mut spans = [(0i64, -1i64); SAMPLES];
+        let (mut ulo, mut uhi) = (i64::MAX, i64::MIN);
+        for (s, span) in spans.iter_mut().enumerate() {
+            let (sx, sy) = sfix[s];
+            let st = &mut steppers[s];
+            let (mut lo, mut hi) = (x0 as i64, x1 as i64);
+            for e in st.iter_mut() {
+                (lo, hi) = e.clip(lo, hi);
+                e.step();
+            }
+            // MSAA scissor leak: only samples with offset > 127/256 pass in the column /
+            // row just outside the scissor (single-sample never has x0 < r.x0).
+            if py < r.y0 && sy <= 127 {
+                continue;
+            }
+            if x0 < r.x0 && sx <= 127 {
+                lo = lo.max(r.x0 as i64);
+            }
+            // Empty spans are normalised to (0, -1): their bounds can be far outside the
+            // tile (steep edges) and must not wrap when made relative below.
+            if lo <= hi {
+                *span = (lo, hi);
+                ulo = ulo.min(lo);
+                uhi = uhi.max(hi);
+            }
+        }
+        if ulo > uhi {
+            continue;
+        }
+        let len = (uhi - ulo + 1) as usize;
+        let n = len * SAMPLES;
+        let base = (((py - oy) as usize) * TILE + (ulo as i32 - ox) as usize) * SAMPLES;
+        let live = &mut scratch.live[..n];
+        let zq = &mut scratch.zq[..n];
+        // Span ends relative to `ulo`, as i32 so the loops below vectorise.
+        let rel: [(i32, i32); SAMPLES] =
+            std::array::from_fn(|s| ((spans[s].0 - ulo) as i32, (spans[s].1 - ulo) as i32));
+        if SAMPLES == 1 {
+            live.fill(true);
+        } else {
+            for (j, l) in live.chunks_exact_mut(SAMPLES).enumerate() {
+                let j = j as i32;
+                for s in 0..SAMPLES {
+                    l[s] = j >= rel[s].0 && j <= rel[s].1;
+                }
+            }
+        }
+        let fy = py as f32;
+        let ulo32 = ulo as i32;
+        if let Some(ds) = p.depth {
+            // Depth per sample (single-sample: at the integer pixel, a0 holds the -0.5).
+            // `px as f32` is exact (|px| < 2^24), so this equals evaluating at px + offset.
+            let (lo, hi, bias) = (ctx.depth_lo, ctx.depth_hi, t.bias);
+            for (j, z) in zq.chunks_exact_mut(SAMPLES).enumerate() {
+                let fx = (ulo32 + j as i32) as f32;
+                for s in 0..SAMPLES {
+                    let v = t.z.eval(fx + soff[s].0, fy + soff[s].1) + bias;
+                    // max/min rather than clamp: same result for finite values, and no
+                    // panic path in the hot loop.
+                    z[s] = v.max(lo).min(hi);
+                }
+            }
+            match ctx.depth_format {
+                DepthFormat::D32Float => {}
+                f => zq.iter_mut().for_each(|z| *z = f.quantize(*z)),
+            }
+            let stored = &tile.depth[base..base + n];
+            macro_rules! test {
+                ($op:tt) => {
+                    for ((l, z), d) in live.iter_mut().zip(zq.iter()).zip(stored) {
+                        *l &= *z $op *d;
+                    }
+                };
+            }
+            match ds.compare {
+                crate::CompareOp::Never => live.fill(false),
+                crate::CompareOp::Less => test!(<),
+                crate::CompareOp::Equal => test!(==),
+                crate::CompareOp::LessOrEqual => test!(<=),
+                crate::CompareOp::Greater => test!(>),
+                crate::CompareOp::NotEqual => test!(!=),
+                crate::CompareOp::GreaterOrEqual => test!(>=),
+                crate::CompareOp::Always => {}
+            }
+        }
+        if !S::WRITES_COLOR {
+            // Depth-only: no shader, no discard; store depth and counts directly.
+            if write_depth {
+                let dst = &mut tile.depth[base..base + n];
+                for ((d, z), l) in dst.iter_mut().zip(zq.iter()).zip(live.iter()) {
+                    if *l {
+                        *d = *z;
+                    }
+                }
+            }
+            if counting {
+                let hits = &mut tile.hits[base..base + n];
+                for (h, l) in hits.iter_mut().zip(live.iter()) {
+                    *h = h.saturating_add(*l as u16);
+                }
+            }
+            continue;
+        }
+        for i in 0..len {
+            let mut mask = 0u8;
+            for s in 0..SAMPLES {
+                mask |= (live[i * SAMPLES + s] as u8) << s;
+            }
+            if mask == 0 {
+                continue;
+            }
+            let px = ulo + i as i64;
+            let fx = px as f32;
+            // Single-sample planes are evaluated at the integer pixel; MSAA at the centre.
+            let (cx, cy) = if SAMPLES == 1 {
+                (fx, fy)
+            } else {
+                (fx + 0.5, fy + 0.5)
+            };
+            let w = if S::USES_VARYINGS || S::USES_FRAG_COORD {
+                t.w.eval(cx, cy)
+            } else {
+                0.0
+            };
+            let mut varyings = [0.0f32; N];
+            if S::USES_VARYINGS {
+                // Perspective correction: multiply by 1 / interpolated(1/w), a true division.
+                let rcp = 1.0 / w;
+                for (k, v) in varyings.iter_mut().enumerate() {
+                    *v = t.vary[k].eval(cx, cy) * rcp;
+                }
+            }
+            let zc = if S::USES_FRAG_COORD {
+                (t.z.eval(cx, cy) + t.bias)
+                    .max(ctx.depth_lo)
+                    .min(ctx.depth_hi)
+            } else {
+                0.0
+            };
+            let frag = Fragment {
+                x: px as u32,
+                y: py as u32,
+                frag_coord: [fx + 0.5, fy + 0.5, zc, w],
+                varyings,
+                front_facing: t.front,
+                primitive_id: t.prim,
+                coverage: mask,
+            };
+            let Some(c) = shader.shade(&frag) else {
+                continue;
+            };
+            let color = color_to_unorm8(c);
+            let pb = base + i * SAMPLES;
+            for s in 0..SAMPLES {
+                if mask & (1 << s) == 0 {
+                    continue;
+                }
+                let j = pb + s;
+                if write_depth {
+                    tile.depth[j] = zq[i * SAMPLES + s];
+                }
+                if write_color {
+                    tile.color[j] = match p.blend {
+                        BlendMode::Off => color,
+                        b => b.apply(color, tile.color[j]),
+                    };
+                }
+                if counting {
+                    tile.hits[j] = tile.hits[j].saturating_add(1);
+                }
+            }
+        }
+    }
+}
