@@ -137,12 +137,26 @@ impl std::error::Error for InputError {}
 /// Opens the Vulkan context and prints the device it runs on.
 pub fn open_context(args: &CommonArgs, sample: &str) -> anyhow::Result<Context> {
     let ctx = Context::new(&args.context_desc(sample))?;
+    print_device(&ctx);
+    Ok(ctx)
+}
+
+fn print_device(ctx: &Context) {
     let info = ctx.info();
     println!(
         "device: {} ({:?}, driver {})",
         info.name, info.device_type, info.driver
     );
-    Ok(ctx)
+}
+
+/// Runs `body` on an open context, destroys the context, then prints the validation
+/// line (when the layer is on) and maps the outcome to an exit status.
+fn run_on(ctx: Context, body: impl FnOnce(&Context) -> anyhow::Result<()>) -> ExitCode {
+    let counter = ctx.validation();
+    let enabled = ctx.validation_enabled();
+    let result = body(&ctx);
+    drop(ctx); // leak reports arrive while the device and instance are destroyed
+    finish(Ok((result, enabled.then(|| counter.counts()))))
 }
 
 /// Runs a Vulkan sample body with the shared contract: opens the context, runs `body`,
@@ -153,15 +167,57 @@ pub fn run_vulkan(
     args: &CommonArgs,
     body: impl FnOnce(&Context) -> anyhow::Result<()>,
 ) -> ExitCode {
-    let outcome = (|| {
-        let ctx = open_context(args, sample)?;
-        let counter = ctx.validation();
-        let enabled = ctx.validation_enabled();
-        let result = body(&ctx);
-        drop(ctx); // leak reports arrive while the device and instance are destroyed
-        Ok::<_, anyhow::Error>((result, enabled.then(|| counter.counts())))
-    })();
-    finish(outcome)
+    match open_context(args, sample) {
+        Ok(ctx) => run_on(ctx, body),
+        Err(e) => report_error(&e),
+    }
+}
+
+/// Like [`run_vulkan`], for samples the software reference rasteriser can also draw:
+/// `--backend soft` draws with `soft` and never touches Vulkan; `--backend auto` falls
+/// back to `soft` (and says so) when there is no Vulkan loader or device.
+pub fn run_with_fallback(
+    sample: &str,
+    args: &CommonArgs,
+    vulkan: impl FnOnce(&Context) -> anyhow::Result<()>,
+    soft: impl FnOnce() -> anyhow::Result<()>,
+) -> ExitCode {
+    let run_soft = |soft: Box<dyn FnOnce() -> anyhow::Result<()> + '_>| {
+        println!(
+            "device: software reference rasteriser (lavapipe rules, {} threads)",
+            cpu_threads()
+        );
+        if args.validation {
+            eprintln!(
+                "note: --validation has no effect with the software backend (no Vulkan calls)"
+            );
+        }
+        if args.dot.is_some() || args.timings {
+            eprintln!("note: --dot and --timings need the render graph, which the software backend does not use");
+        }
+        finish(Ok((soft(), None)))
+    };
+    match args.backend {
+        Backend::Soft => run_soft(Box::new(soft)),
+        Backend::Vulkan => run_vulkan(sample, args, vulkan),
+        Backend::Auto => match Context::new(&args.context_desc(sample)) {
+            Ok(ctx) => {
+                print_device(&ctx);
+                run_on(ctx, vulkan)
+            }
+            Err(e @ (EngineError::LoaderMissing(_) | EngineError::NoUsableDevice { .. })) => {
+                eprintln!("note: {e}; drawing with the software reference rasteriser instead");
+                run_soft(Box::new(soft))
+            }
+            Err(e) => report_error(&e.into()),
+        },
+    }
+}
+
+fn cpu_threads() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
 }
 
 /// Maps a sample's result plus validation counts to the exit status, printing the
@@ -224,5 +280,65 @@ pub fn report_graph(
     if args.timings {
         println!("{}", report.timings_table());
     }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// Learner samples (lines, polygon_fill, antialiasing): reading a graph image back.
+
+/// Adds a pass `name` to `graph` that copies the single-sample RGBA8 `image` (`width` x
+/// `height`, tightly packed) into the imported host-visible `buffer` and makes the copy
+/// visible to the host. The learner samples compare the driver's pixels with the
+/// textbook's, so each render target they draw gets one of these after its draw pass;
+/// the graph derives the layout transition and the draw-to-copy barrier.
+pub fn add_readback_pass(
+    graph: &mut engine::executor::Graph<'_>,
+    name: &str,
+    image: engine::graph::ImageHandle,
+    buffer: engine::graph::BufferHandle,
+    width: u32,
+    height: u32,
+) -> anyhow::Result<()> {
+    use engine::graph::AccessType;
+    use engine::vk;
+    let mut pass = graph.add_pass(name);
+    pass.read(image, AccessType::TransferSrc)?;
+    pass.write_buffer(buffer, AccessType::TransferDst)?;
+    // The buffer is read by the host after the graph, which the graph cannot see.
+    pass.side_effect();
+    pass.record(move |pc| {
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width,
+                height,
+                depth: 1,
+            });
+        let to_host = [vk::MemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::COPY)
+            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+            .dst_access_mask(vk::AccessFlags2::HOST_READ)];
+        // SAFETY: the graph put `image` in TRANSFER_SRC_OPTIMAL for this pass; both objects
+        // live until execute() has waited for the submission.
+        unsafe {
+            pc.device.cmd_copy_image_to_buffer(
+                pc.cmd,
+                pc.image(image),
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                pc.buffer(buffer),
+                &[region],
+            );
+            pc.device.cmd_pipeline_barrier2(
+                pc.cmd,
+                &vk::DependencyInfo::default().memory_barriers(&to_host),
+            );
+        }
+    });
     Ok(())
 }

@@ -87,23 +87,102 @@ fn triangle_rejects_bad_input_with_status_2() {
     assert!(!png.exists(), "no output may be written for bad input");
 }
 
-#[test]
-fn no_vulkan_driver_is_one_clear_sentence_and_status_2() {
-    let png = out_dir().join("nodriver.png");
+/// Runs the triangle sample with the loader pointed at a driver manifest that does not
+/// exist: no Vulkan driver at all.
+fn run_without_driver(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_triangle"))
-        .args(["--out", png.to_str().unwrap()])
+        .args(args)
         .env("XDG_RUNTIME_DIR", "/tmp")
-        // Points the loader at a driver manifest that does not exist: no ICD at all.
         .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
         .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
         .output()
         .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn no_vulkan_driver_is_one_clear_sentence_and_status_2() {
+    let png = out_dir().join("nodriver.png");
+    let _ = std::fs::remove_file(&png);
+    let (code, _, stderr) =
+        run_without_driver(&["--backend", "vulkan", "--out", png.to_str().unwrap()]);
+    assert_eq!(code, 2, "{stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
     assert!(
         stderr.contains("mesa-vulkan-drivers"),
         "names what to install: {stderr}"
     );
     assert!(!png.exists());
+}
+
+#[test]
+fn no_vulkan_driver_falls_back_to_the_reference_and_says_so() {
+    let png = out_dir().join("fallback.png");
+    let _ = std::fs::remove_file(&png);
+    let (code, stdout, stderr) = run_without_driver(&["--out", png.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert!(
+        stderr.contains("software reference rasteriser") && stderr.contains("mesa-vulkan-drivers"),
+        "{stderr}"
+    );
+    assert!(
+        stdout.starts_with("device: software reference rasteriser"),
+        "{stdout}"
+    );
+    assert_eq!(
+        image::open(&png).unwrap().to_rgba8().dimensions(),
+        (1280, 720)
+    );
+}
+
+#[test]
+fn soft_backend_matches_lavapipe_coverage_exactly_and_colour_within_one() {
+    let dir = out_dir();
+    let (soft, vk) = (dir.join("soft.png"), dir.join("vk.png"));
+    let bin = env!("CARGO_BIN_EXE_triangle");
+    let (code, out, err) = run(bin, &["--backend", "soft", "--out", soft.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}{err}");
+    let (code, out, err) = run(
+        bin,
+        &[
+            "--backend",
+            "vulkan",
+            "--validation",
+            "--out",
+            vk.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code, 0, "{out}{err}");
+    let (a, b) = (
+        image::open(&soft).unwrap().to_rgba8(),
+        image::open(&vk).unwrap().to_rgba8(),
+    );
+    let clear = *b.get_pixel(0, 0);
+    let (mut coverage_differs, mut max_diff, mut equal) = (0, 0u8, 0usize);
+    for (pa, pb) in a.pixels().zip(b.pixels()) {
+        if (*pa == clear) != (*pb == clear) {
+            coverage_differs += 1;
+        }
+        let d =
+            pa.0.iter()
+                .zip(pb.0.iter())
+                .map(|(x, y)| x.abs_diff(*y))
+                .max()
+                .unwrap();
+        max_diff = max_diff.max(d);
+        equal += usize::from(d == 0);
+    }
+    println!("soft vs lavapipe: coverage differs {coverage_differs}, max diff {max_diff}, exactly equal {equal} of {}", a.len() / 4);
+    assert_eq!(coverage_differs, 0, "pixels whose coverage differs");
+    assert!(max_diff <= 1, "max channel difference {max_diff}");
+    // Most pixels agree exactly; the rest differ by the sRGB encoder's last bit.
+    assert!(
+        equal * 10 >= a.len() / 4 * 9,
+        "only {equal} of {} pixels exactly equal",
+        a.len() / 4
+    );
 }

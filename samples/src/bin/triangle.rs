@@ -122,8 +122,53 @@ fn render(ctx: &Context, args: &CommonArgs) -> Result<()> {
     samples::save_png(&args.out_path("triangle"), w, h, pixels)
 }
 
+/// The sRGB transfer function (IEC 61966-2-1), what an `_SRGB` target applies on store.
+fn linear_to_srgb(c: f32) -> f32 {
+    if c <= 0.003_130_8 {
+        c * 12.92
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// The same frame on the software reference rasteriser (no Vulkan): same vertices, same
+/// rules; the sRGB encoding an `_SRGB` target does is done in the fragment function.
+fn render_soft(args: &CommonArgs) -> Result<()> {
+    use reference::{
+        draw, ClipVertex, Fragment, Pipeline as SoftPipeline, Samples, Target, Viewport,
+    };
+    let (w, h) = (args.width, args.height);
+    let mut target = Target::new(w, h, Samples::X1)?;
+    let clear = [CLEAR[0], CLEAR[1], CLEAR[2]].map(|c| (linear_to_srgb(c) * 255.0).round() as u8);
+    target.clear_color([clear[0], clear[1], clear[2], 255]);
+    let vertices: Vec<ClipVertex<3>> = (0..3)
+        .map(|i| {
+            let [x, y, ..] = PUSH.positions[i];
+            let [r, g, b, _] = PUSH.colors[i];
+            ClipVertex::new([x, y, 0.0, 1.0], [r, g, b])
+        })
+        .collect();
+    let pipeline = SoftPipeline::new(Viewport::full(w, h));
+    let shade = |f: &Fragment<3>| {
+        Some([
+            linear_to_srgb(f.varyings[0]),
+            linear_to_srgb(f.varyings[1]),
+            linear_to_srgb(f.varyings[2]),
+            1.0,
+        ])
+    };
+    draw(&mut target, &pipeline, &vertices, None, &shade)?;
+    let pixels: Vec<u8> = target.resolve().into_iter().flatten().collect();
+    samples::save_png(&args.out_path("triangle"), w, h, &pixels)
+}
+
 fn main() -> ExitCode {
     samples::init_logging();
     let cli: Cli = samples::parse();
-    samples::run_vulkan("triangle", &cli.common, |ctx| render(ctx, &cli.common))
+    samples::run_with_fallback(
+        "triangle",
+        &cli.common,
+        |ctx| render(ctx, &cli.common),
+        || render_soft(&cli.common),
+    )
 }
