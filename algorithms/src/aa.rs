@@ -659,10 +659,18 @@ pub fn compare_methods(scene: &Scene, methods: &[AaMethod]) -> Vec<MethodReport>
 /// Formats the comparison table as the sample prints it: a header line
 /// `method samples/px rms_error max_error time_ms`, then one row per method with
 /// columns padded for reading (samples/px with 2 decimals or `-`, errors with 4
-/// decimals, time in milliseconds with 2 decimals).
+/// decimals, time in milliseconds with 2 decimals). The method column is 18 wide, or
+/// as wide as the longest name (such as the samples' `lavapipe smooth lines`), so the
+/// columns stay aligned.
 pub fn format_table(reports: &[MethodReport]) -> String {
+    let nw = reports
+        .iter()
+        .map(|r| r.name.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(18);
     let mut s = format!(
-        "{:<18} {:>10} {:>9} {:>9} {:>9}\n",
+        "{:<nw$} {:>10} {:>9} {:>9} {:>9}\n",
         "method", "samples/px", "rms_error", "max_error", "time_ms"
     );
     for r in reports {
@@ -670,7 +678,7 @@ pub fn format_table(reports: &[MethodReport]) -> String {
             .samples_per_pixel
             .map_or_else(|| "-".to_string(), |v| format!("{v:.2}"));
         s.push_str(&format!(
-            "{:<18} {:>10} {:>9.4} {:>9.4} {:>9.2}\n",
+            "{:<nw$} {:>10} {:>9.4} {:>9.4} {:>9.2}\n",
             r.name,
             spp,
             r.error.rms,
@@ -1011,6 +1019,19 @@ mod tests {
         let t = format_table(&reports);
         assert!(t.starts_with("method "));
         assert_eq!(t.lines().count(), 11);
+        // A longer name widens the first column for every row.
+        let mut long = reports[..2].to_vec();
+        long[1].name = "lavapipe smooth lines".to_string();
+        let t = format_table(&long);
+        let header_len = t.lines().next().unwrap().len();
+        assert!(t.lines().all(|l| l.len() == header_len), "{t}");
+        assert!(
+            t.lines()
+                .nth(2)
+                .unwrap()
+                .starts_with("lavapipe smooth lines "),
+            "{t}"
+        );
         let img = render_comparison(&reports[..9], 2, 9);
         assert_eq!(img.width, 9 * (64 + 4) + 4);
         assert_eq!(img.height, LABEL_H + 2 * (32 + 4) + 4);

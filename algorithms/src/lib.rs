@@ -48,6 +48,37 @@ impl PixelDiff {
     pub fn is_empty(&self) -> bool {
         self.only_a.is_empty() && self.only_b.is_empty()
     }
+
+    /// One line for reports: `N differ`, then `: only A (x,y) ...` and `; only B ...` for
+    /// the non-empty sides, each side listing at most `limit` pixels and then `(+K more)`.
+    /// For example `1 differ: only textbook (5,2)` for
+    /// `diff_pixels(&driver, &textbook).describe("driver", "textbook", 20)`.
+    pub fn describe(&self, a_name: &str, b_name: &str, limit: usize) -> String {
+        let list = |pixels: &[Pixel]| {
+            let mut s: Vec<String> = pixels
+                .iter()
+                .take(limit)
+                .map(|p| format!("({},{})", p.0, p.1))
+                .collect();
+            if pixels.len() > limit {
+                s.push(format!("(+{} more)", pixels.len() - limit));
+            }
+            s.join(" ")
+        };
+        let mut parts = Vec::new();
+        if !self.only_a.is_empty() {
+            parts.push(format!("only {a_name} {}", list(&self.only_a)));
+        }
+        if !self.only_b.is_empty() {
+            parts.push(format!("only {b_name} {}", list(&self.only_b)));
+        }
+        let n = self.only_a.len() + self.only_b.len();
+        if parts.is_empty() {
+            format!("{n} differ")
+        } else {
+            format!("{n} differ: {}", parts.join("; "))
+        }
+    }
 }
 
 /// Compares two pixel lists as sets (order and duplicates ignored).
@@ -155,6 +186,23 @@ mod tests {
         assert_eq!(d.only_b, vec![(1, 1)]);
         assert!(!d.is_empty());
         assert!(diff_pixels(&[(3, 4)], &[(3, 4), (3, 4)]).is_empty());
+    }
+
+    #[test]
+    fn describe_lists_both_sides() {
+        let d = diff_pixels(&[(0, 0), (1, 0), (2, 0)], &[(0, 0), (5, 2)]);
+        assert_eq!(
+            d.describe("driver", "textbook", 20),
+            "3 differ: only driver (1,0) (2,0); only textbook (5,2)"
+        );
+        assert_eq!(
+            d.describe("a", "b", 1),
+            "3 differ: only a (1,0) (+1 more); only b (5,2)"
+        );
+        assert_eq!(
+            diff_pixels(&[(1, 1)], &[(1, 1)]).describe("a", "b", 5),
+            "0 differ"
+        );
     }
 
     #[test]

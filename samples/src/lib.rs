@@ -324,8 +324,7 @@ pub fn add_readback_pass(
             .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
             .dst_stage_mask(vk::PipelineStageFlags2::HOST)
             .dst_access_mask(vk::AccessFlags2::HOST_READ)];
-        // SAFETY: the graph put `image` in TRANSFER_SRC_OPTIMAL for this pass; both objects
-        // live until execute() has waited for the submission.
+        // SAFETY: the graph put `image` in TRANSFER_SRC_OPTIMAL here; both live until execute() waits.
         unsafe {
             pc.device.cmd_copy_image_to_buffer(
                 pc.cmd,

@@ -1,18 +1,30 @@
 //! `antialiasing`: computes one test pattern (a star of thin spokes and thin lines at
-//! many angles) with exact area coverage and with every sampling method, prints the
-//! table of cost and error against the exact answer, and the jitter measurement, and
-//! writes a grid picture comparing them. See samples/antialiasing/README.md.
+//! many angles) with exact area coverage and with every sampling method, draws the same
+//! pattern on the Vulkan device (1 sample, 4x MSAA resolved, and with the thin lines as
+//! smooth lines) through the render graph, prints the table of cost and error against
+//! the exact answer, compares the driver's 4x MSAA with the CPU's standard 4x pattern,
+//! prints the jitter measurement, and writes a grid picture comparing them all.
+//! See samples/antialiasing/README.md.
 
-use algorithms::aa;
-use anyhow::Result;
+use algorithms::aa::{self, CoverageImage, MethodReport, Point, Scene};
+use anyhow::{Context as _, Result};
 use clap::Parser;
+use engine::executor::{self, FrameReport, Graph, ImportRef};
+use engine::graph::{
+    ClearValue, CompileOptions, ExternalId, ImageDesc as GraphImageDesc, ImportedBuffer,
+    ResourceState,
+};
+use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
+use engine::resources::Buffer;
+use engine::{readback, shaders, vk, Context};
 use samples::{Backend, CommonArgs, InputError};
 use std::process::ExitCode;
+use std::time::Duration;
 
 /// Compares antialiasing methods on one pattern.
 #[derive(Parser, Debug)]
 #[command(
-    about = "Compares exact coverage, supersampling, weighted, jittered and adaptive sampling on one pattern"
+    about = "Compares exact coverage, supersampling, weighted, jittered and adaptive sampling, and the driver's MSAA and smooth lines, on one pattern"
 )]
 struct Cli {
     #[command(flatten)]
@@ -24,6 +36,16 @@ struct Cli {
     #[arg(long, default_value_t = 1)]
     seed: u64,
 }
+
+/// UNORM targets: the bytes read back are the linear coverage times 255.
+const UNORM: vk::Format = vk::Format::R8G8B8A8_UNORM;
+
+/// The driver's draws, in table order: (row name, draw pass name).
+const ROWS: [(&str, &str); 3] = [
+    ("lavapipe 1x", "draw 1x"),
+    ("lavapipe msaa 4x", "draw msaa 4x"),
+    ("lavapipe smooth lines", "draw smooth lines"),
+];
 
 fn inputs(cli: &Cli) -> Result<(u32, u32), InputError> {
     let bad = || {
@@ -40,11 +62,396 @@ fn inputs(cli: &Cli) -> Result<(u32, u32), InputError> {
     Ok((w, h))
 }
 
-fn run(cli: &Cli, w: u32, h: u32) -> Result<()> {
+/// Push constants of `learn_color.frag`.
+#[repr(C)]
+#[derive(Clone, Copy)]
+struct ColorPush {
+    color: [f32; 4],
+}
+
+fn push_bytes(p: &ColorPush) -> &[u8] {
+    // SAFETY: ColorPush is #[repr(C)] of f32s only (no padding): every byte is initialised.
+    unsafe {
+        std::slice::from_raw_parts(
+            (p as *const ColorPush).cast::<u8>(),
+            std::mem::size_of::<ColorPush>(),
+        )
+    }
+}
+
+/// A thin line of the pattern as a segment: `aa::thick_line(a, b, width)` returns the
+/// rectangle `[a - n, b - n, b + n, a + n]`, so `a` and `b` are the midpoints of its
+/// short sides and the width is their length.
+struct Segment {
+    a: Point,
+    b: Point,
+    width: f64,
+}
+
+fn as_segment(poly: &[Point]) -> Option<Segment> {
+    let [p0, p1, p2, p3] = poly else { return None };
+    let mid = |p: &Point, q: &Point| ((p.0 + q.0) / 2.0, (p.1 + q.1) / 2.0);
+    Some(Segment {
+        a: mid(p0, p3),
+        b: mid(p1, p2),
+        width: ((p3.0 - p0.0).powi(2) + (p3.1 - p0.1).powi(2)).sqrt(),
+    })
+}
+
+/// The driver's rows of the table, its 4x MSAA coverage, and the graph that drew them.
+struct Lavapipe {
+    rows: Vec<MethodReport>,
+    msaa: CoverageImage,
+    /// Width the smooth lines were drawn with (0: not drawn, no line rasterization).
+    line_width: f32,
+    /// Why that width: the device's `lineWidthRange` and `wideLines` feature.
+    line_width_why: String,
+    report: FrameReport,
+}
+
+fn vertex_layout(desc: &mut GraphicsPipelineDesc<'_>) {
+    desc.vertex_bindings = vec![vk::VertexInputBindingDescription::default()
+        .binding(0)
+        .stride(8)
+        .input_rate(vk::VertexInputRate::VERTEX)];
+    desc.vertex_attributes = vec![vk::VertexInputAttributeDescription::default()
+        .location(0)
+        .binding(0)
+        .format(vk::Format::R32G32_SFLOAT)
+        .offset(0)];
+    desc.push_constants = vec![vk::PushConstantRange::default()
+        .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+        .size(std::mem::size_of::<ColorPush>() as u32)];
+}
+
+/// Draws the pattern on the device three times, each into its own target through one
+/// render graph: every polygon as triangles at 1 sample per pixel; the same at 4x MSAA,
+/// resolved (the driver averages the 4 samples); and the spokes at 1 sample with the
+/// thin lines as `RECTANGULAR_SMOOTH` lines of the pattern's width, alpha-blended (the
+/// driver's analytic line coverage). Each result is read back as coverage (R / 255) and
+/// measured against the exact coverage; the time column is the draw pass's GPU time.
+fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavapipe> {
+    let (w, h) = (scene.width, scene.height);
+    // Pixel coordinates of the pattern are framebuffer coordinates (both y-down, pixel
+    // (x, y) the square [x, x+1] x [y, y+1]); clip space is computed once, on the CPU.
+    let clip = |p: &Point| {
+        [
+            (p.0 / f64::from(w) * 2.0 - 1.0) as f32,
+            (p.1 / f64::from(h) * 2.0 - 1.0) as f32,
+        ]
+    };
+    // Vertex ranges: [spoke triangles][line-rectangle triangles][line segments].
+    let (lines, spokes): (Vec<&Vec<Point>>, Vec<&Vec<Point>>) =
+        scene.polygons.iter().partition(|p| as_segment(p).is_some());
+    let fan = |p: &Vec<Point>| {
+        (1..p.len() - 1)
+            .flat_map(|i| [clip(&p[0]), clip(&p[i]), clip(&p[i + 1])])
+            .collect::<Vec<_>>()
+    };
+    let mut verts: Vec<[f32; 2]> = spokes.iter().flat_map(|p| fan(p)).collect();
+    let spoke_verts = verts.len() as u32;
+    verts.extend(lines.iter().flat_map(|p| fan(p)));
+    let tri_verts = verts.len() as u32;
+    let segments: Vec<Segment> = lines.iter().filter_map(|p| as_segment(p)).collect();
+    verts.extend(segments.iter().flat_map(|s| [clip(&s.a), clip(&s.b)]));
+    let line_verts = verts.len() as u32 - tri_verts;
+    let bytes: Vec<u8> = verts
+        .iter()
+        .flat_map(|v| v.iter().flat_map(|c| c.to_le_bytes()))
+        .collect();
+    let vbuf = Buffer::with_data(
+        ctx,
+        "pattern vertices",
+        &bytes,
+        vk::BufferUsageFlags::VERTEX_BUFFER,
+    )?;
+
+    // Line width: the pattern's, where the device allows widths other than 1.
+    // SAFETY: a pure query on the context's physical device.
+    let features = unsafe {
+        ctx.instance()
+            .get_physical_device_features(ctx.physical_device())
+    };
+    let range = ctx.info().limits.line_width_range;
+    let wanted = segments.first().map_or(1.0, |s| s.width as f32);
+    let line_width = if features.wide_lines == vk::TRUE {
+        wanted.clamp(range[0], range[1])
+    } else {
+        1.0
+    };
+
+    let vs = shaders::spirv("learn_pos.vert")?;
+    let fs = shaders::spirv("learn_color.frag")?;
+    let mut desc = GraphicsPipelineDesc::new("pattern 1x", &vs, Some(&fs), UNORM);
+    vertex_layout(&mut desc);
+    let tri1 = Pipeline::graphics(ctx, &desc)?;
+    desc.name = "pattern msaa 4x";
+    desc.samples = vk::SampleCountFlags::TYPE_4;
+    let tri4 = Pipeline::graphics(ctx, &desc)?;
+    desc.name = "pattern smooth lines";
+    desc.samples = vk::SampleCountFlags::TYPE_1;
+    desc.topology = vk::PrimitiveTopology::LINE_LIST;
+    desc.line_mode = Some(vk::LineRasterizationModeEXT::RECTANGULAR_SMOOTH);
+    desc.line_width = line_width;
+    desc.blend = Blend::Alpha;
+    let smooth = ctx
+        .info()
+        .line_rasterization
+        .then(|| Pipeline::graphics(ctx, &desc))
+        .transpose()?;
+
+    let size = u64::from(w) * u64::from(h) * 4;
+    let buffers: Vec<Buffer> = ROWS
+        .iter()
+        .map(|(name, _)| {
+            readback::host_buffer(
+                ctx,
+                &format!("{name} readback"),
+                size,
+                vk::BufferUsageFlags::TRANSFER_DST,
+            )
+        })
+        .collect::<engine::Result<_>>()?;
+    let white = ColorPush { color: [1.0; 4] };
+    let clear = Some(ClearValue::Color([0.0; 4]));
+    let vb = vbuf.raw;
+    // One draw: bind `pipeline` and draw `count` vertices from `first`.
+    let draw = move |pc: &executor::PassContext, pipeline: &Pipeline, first: u32, count: u32| {
+        // SAFETY: only called inside a pass's rendering scope; pipeline and buffer outlive it.
+        unsafe {
+            pc.device
+                .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
+            pc.device.cmd_bind_vertex_buffers(pc.cmd, 0, &[vb], &[0]);
+            pc.device.cmd_push_constants(
+                pc.cmd,
+                pipeline.layout,
+                vk::ShaderStageFlags::FRAGMENT,
+                0,
+                push_bytes(&white),
+            );
+            pc.device.cmd_draw(pc.cmd, count, 1, first, 0);
+        }
+    };
+
+    let mut graph = Graph::new();
+    let host: Vec<_> = ROWS
+        .iter()
+        .enumerate()
+        .map(|(i, (name, _))| {
+            graph.import_buffer(
+                &format!("{name} pixels (host)"),
+                ImportedBuffer::new(ExternalId(i as u64), size, ResourceState::UNDEFINED),
+            )
+        })
+        .collect();
+    // 1x: every polygon as triangles.
+    let single = graph.create_image("pattern 1x", GraphImageDesc::new(UNORM, w, h));
+    let single = {
+        let mut pass = graph.add_pass(ROWS[0].1);
+        let t = pass.color_attachment(single, clear)?;
+        let tri1 = &tri1;
+        pass.record(move |pc| draw(pc, tri1, 0, tri_verts));
+        t
+    };
+    samples::add_readback_pass(&mut graph, "read 1x", single, host[0], w, h)?;
+    // 4x MSAA, resolved at the end of the pass into a single-sample image.
+    let msaa = graph.create_image(
+        "pattern msaa 4x",
+        GraphImageDesc::new(UNORM, w, h).samples(vk::SampleCountFlags::TYPE_4),
+    );
+    let resolved = graph.create_image("pattern msaa resolved", GraphImageDesc::new(UNORM, w, h));
+    let resolved = {
+        let mut pass = graph.add_pass(ROWS[1].1);
+        let m = pass.color_attachment(msaa, clear)?;
+        let r = pass.resolve(m, resolved)?;
+        let tri4 = &tri4;
+        pass.record(move |pc| draw(pc, tri4, 0, tri_verts));
+        r
+    };
+    samples::add_readback_pass(&mut graph, "read msaa 4x", resolved, host[1], w, h)?;
+    // Smooth lines: spokes as 1x triangles, thin lines as smooth lines.
+    if let Some(smooth) = &smooth {
+        let target = graph.create_image("pattern smooth lines", GraphImageDesc::new(UNORM, w, h));
+        let target = {
+            let mut pass = graph.add_pass(ROWS[2].1);
+            let t = pass.color_attachment(target, clear)?;
+            let tri1 = &tri1;
+            pass.record(move |pc| {
+                draw(pc, tri1, 0, spoke_verts);
+                draw(pc, smooth, tri_verts, line_verts);
+            });
+            t
+        };
+        samples::add_readback_pass(&mut graph, "read smooth lines", target, host[2], w, h)?;
+    }
+    // Every imported buffer must be given, even the smooth-lines one when no pass uses it.
+    let imports: Vec<_> = buffers
+        .iter()
+        .enumerate()
+        .map(|(i, b)| (ExternalId(i as u64), ImportRef::Buffer(b)))
+        .collect();
+    let drawn = if smooth.is_some() { 3 } else { 2 };
+    let report = executor::execute(ctx, graph, &imports, CompileOptions::default())?;
+
+    let mut rows = Vec::new();
+    let mut msaa_image = CoverageImage::new(w, h);
+    for (i, ((name, pass), buffer)) in ROWS.iter().zip(&buffers).enumerate().take(drawn) {
+        let rgba = buffer
+            .mapped()
+            .context("readback buffer is not host visible")?;
+        let image = CoverageImage::from_rgba_channel(w, h, rgba, 0);
+        let gpu_ms = report
+            .timings
+            .iter()
+            .find(|t| t.name == *pass)
+            .and_then(|t| t.gpu_ms)
+            .unwrap_or(0.0);
+        if i == 1 {
+            msaa_image = image.clone();
+        }
+        rows.push(MethodReport {
+            name: (*name).to_string(),
+            samples_per_pixel: Some(if i == 1 { 4.0 } else { 1.0 }),
+            error: aa::error_stats(&image, exact),
+            time: Duration::from_secs_f64(gpu_ms.max(0.0) / 1e3),
+            image,
+        });
+    }
+    Ok(Lavapipe {
+        rows,
+        msaa: msaa_image,
+        line_width: if smooth.is_some() { line_width } else { 0.0 },
+        line_width_why: format!(
+            "lineWidthRange {}..{}, wideLines {}",
+            algorithms::format_decimal(f64::from(range[0])),
+            algorithms::format_decimal(f64::from(range[1])),
+            if features.wide_lines == vk::TRUE {
+                "yes"
+            } else {
+                "no"
+            }
+        ),
+        report,
+    })
+}
+
+/// Compares the driver's resolved 4x MSAA with the CPU's point sampling at the standard
+/// positions, in whole samples: a resolved byte b is round(4 b / 255) covered samples.
+fn compare_msaa(driver: &CoverageImage, cpu: &CoverageImage) -> String {
+    let mut differ = Vec::new();
+    let mut samples = 0u32;
+    for y in 0..driver.height {
+        for x in 0..driver.width {
+            let d = (driver.get(x, y) * 4.0).round() as i32;
+            let c = (cpu.get(x, y) * 4.0).round() as i32;
+            if d != c {
+                samples += d.abs_diff(c);
+                differ.push(format!("({x},{y}) {d}/4 vs {c}/4"));
+            }
+        }
+    }
+    let n = differ.len();
+    differ.truncate(12);
+    let more = if n > 12 { " ..." } else { "" };
+    format!(
+        "lavapipe msaa 4x vs CPU msaa 4x pattern: {n} of {} pixels differ ({samples} samples){}{}{more}",
+        driver.width * driver.height,
+        if n > 0 { ": " } else { "" },
+        differ.join(", ")
+    )
+}
+
+/// The columns `x0..` of `img`.
+fn crop_from(img: &CoverageImage, x0: u32) -> CoverageImage {
+    let mut out = CoverageImage::new(img.width - x0, img.height);
+    for y in 0..img.height {
+        for x in x0..img.width {
+            out.data[(y * out.width + x - x0) as usize] = img.get(x, y);
+        }
+    }
+    out
+}
+
+/// RMS error over the thin-line cells only (the right part of the pattern, right of the
+/// star's square), where smooth lines apply: the whole-image rows mix in the star, which
+/// the smooth-lines draw leaves at 1 sample.
+fn line_cells_error(reports: &[MethodReport], w: u32, h: u32) -> String {
+    let x0 = h.min(w / 2);
+    let exact = crop_from(&reports[0].image, x0);
+    let rows: Vec<String> = reports
+        .iter()
+        .filter(|r| {
+            ["1 sample", "msaa 4x pattern", "box 8x8"].contains(&r.name.as_str())
+                || r.name.starts_with("lavapipe")
+        })
+        .map(|r| {
+            let e = aa::error_stats(&crop_from(&r.image, x0), &exact);
+            format!("{} {:.4}", r.name, e.rms)
+        })
+        .collect();
+    format!(
+        "thin-line cells only (x >= {x0}), rms_error: {}",
+        rows.join(", ")
+    )
+}
+
+fn run(cli: &Cli, ctx: Option<&Context>, w: u32, h: u32) -> Result<()> {
     let scene = aa::test_pattern(w, h);
     let methods = aa::standard_methods(cli.seed);
-    let reports = aa::compare_methods(&scene, &methods);
+    let mut reports = aa::compare_methods(&scene, &methods);
+    let mut notes = Vec::new();
+    let mut graph_report = None;
+    match ctx {
+        Some(ctx) => {
+            let exact = reports[0].image.clone();
+            let lp = lavapipe(ctx, &scene, &exact)?;
+            let cpu = aa::sample_pattern(&scene, &aa::VULKAN_STANDARD_4X);
+            notes.push(compare_msaa(&lp.msaa, &cpu.image));
+            notes.push(
+                "lavapipe rows: time_ms is the draw pass's GPU time (timestamps); 1x and smooth lines take 1 sample per pixel".to_string(),
+            );
+            if lp.line_width > 0.0 {
+                let segments: Vec<Segment> = scene
+                    .polygons
+                    .iter()
+                    .filter_map(|p| as_segment(p))
+                    .collect();
+                notes.push(format!(
+                    "lavapipe smooth lines: the {} thin lines as RECTANGULAR_SMOOTH lines of width {} (pattern width {}; {}), spokes at 1 sample",
+                    segments.len(),
+                    algorithms::format_decimal(f64::from(lp.line_width)),
+                    algorithms::format_decimal(segments.first().map_or(0.0, |s| s.width)),
+                    lp.line_width_why
+                ));
+            } else {
+                notes.push(format!(
+                    "lavapipe smooth lines: skipped, VK_EXT_line_rasterization is not enabled on {}",
+                    ctx.info().name
+                ));
+            }
+            reports.extend(lp.rows);
+            graph_report = Some(lp.report);
+        }
+        None => {
+            notes.push("lavapipe rows: none in soft mode (no device)".to_string());
+            if cli.common.dot.is_some() || cli.common.timings {
+                notes.push(
+                    "--dot/--timings: no render graph in soft mode (nothing drawn on a device)"
+                        .to_string(),
+                );
+            }
+        }
+    }
     print!("{}", aa::format_table(&reports));
+    for n in &notes {
+        println!("{n}");
+    }
+    if ctx.is_some() {
+        println!("{}", line_cells_error(&reports, w, h));
+    }
+    if let Some(r) = &graph_report {
+        samples::report_graph(&cli.common, r)?;
+    }
     let j = aa::jitter_structure(4, cli.seed);
     println!(
         "jitter structure ({} spp, edge slope 1/23, 256 columns): peak/mean error power regular {:.1}, jittered {:.1} (ratio {:.1}); rms regular {:.4}, jittered {:.4}",
@@ -85,7 +492,9 @@ fn main() -> ExitCode {
     };
     if cli.common.backend == Backend::Soft {
         println!("device: CPU (textbook algorithms, no Vulkan)");
-        return samples::finish(Ok((run(&cli, w, h), None)));
+        return samples::finish(Ok((run(&cli, None, w, h), None)));
     }
-    samples::run_vulkan("antialiasing", &cli.common, |_ctx| run(&cli, w, h))
+    samples::run_vulkan("antialiasing", &cli.common, |ctx| {
+        run(&cli, Some(ctx), w, h)
+    })
 }

@@ -1,20 +1,30 @@
 //! `polygon_fill`: fills a simple polygon with integer vertices by the scanline algorithm
 //! (edge table and active edge list), checks it against the per-pixel crossing test,
-//! prints the trace on request and writes a zoomed picture. See
-//! samples/polygon_fill/README.md.
+//! fills it on the Vulkan device too (a triangle fan counted with additive blending, odd
+//! counts inside) through the render graph, lists where the driver and the textbook
+//! differ, prints the trace on request and writes a zoomed picture (textbook panel, then
+//! driver panel). See samples/polygon_fill/README.md.
 
 use algorithms::image::fit_zoom;
 use algorithms::polygon::{self, parse_polygon};
-use algorithms::Pixel;
-use anyhow::{bail, Result};
+use algorithms::{Pixel, RgbaImage};
+use anyhow::{bail, Context as _, Result};
 use clap::Parser;
+use engine::executor::{self, Graph, ImportRef};
+use engine::graph::{
+    ClearValue, CompileOptions, ExternalId, ImageDesc as GraphImageDesc, ImportedBuffer,
+    ResourceState,
+};
+use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
+use engine::resources::Buffer;
+use engine::{readback, shaders, vk, Context};
 use samples::{Backend, CommonArgs, InputError};
 use std::process::ExitCode;
 
-/// Fills a polygon the textbook way and shows which pixels it sets.
+/// Fills a polygon the textbook way and on the driver, and shows which pixels each sets.
 #[derive(Parser, Debug)]
 #[command(
-    about = "Fills a polygon by the scanline algorithm and writes a zoomed PNG of the pixel grid"
+    about = "Fills a polygon by the scanline algorithm, compares it with the driver's fill, and writes a zoomed PNG of the pixel grid"
 )]
 struct Cli {
     #[command(flatten)]
@@ -27,7 +37,8 @@ struct Cli {
         allow_hyphen_values = true
     )]
     polygon: String,
-    /// Print the edge table, then for every scanline the active edge list and the spans.
+    /// Print only the trace: the edge table, then for every scanline the active edge list
+    /// and the spans (no driver comparison, no picture).
     #[arg(long)]
     trace: bool,
 }
@@ -36,8 +47,16 @@ struct Cli {
 /// visits every pixel of it).
 const MAX_CELLS: i64 = 4096;
 
+/// UNORM so that the bytes read back are the sums the blending computed.
+const UNORM: vk::Format = vk::Format::R8G8B8A8_UNORM;
+
 fn inputs(cli: &Cli) -> Result<Vec<Pixel>, InputError> {
     let poly = parse_polygon(&cli.polygon).map_err(|e| InputError(format!("--polygon: {e}")))?;
+    if cli.trace && (cli.common.dot.is_some() || cli.common.timings) {
+        return Err(InputError(
+            "--trace prints only the trace and runs no render graph; drop --dot/--timings".into(),
+        ));
+    }
     let extent = |f: fn(&Pixel) -> i32| {
         let (lo, hi) = (
             poly.iter().map(f).min().unwrap_or(0),
@@ -54,10 +73,177 @@ fn inputs(cli: &Cli) -> Result<Vec<Pixel>, InputError> {
     Ok(poly)
 }
 
-fn run(cli: &Cli, poly: &[Pixel]) -> Result<()> {
+/// Push constants of `learn_color.frag`.
+#[repr(C)]
+#[derive(Clone, Copy)]
+struct ColorPush {
+    color: [f32; 4],
+}
+
+fn push_bytes(p: &ColorPush) -> &[u8] {
+    // SAFETY: ColorPush is #[repr(C)] of f32s only (no padding): every byte is initialised.
+    unsafe {
+        std::slice::from_raw_parts(
+            (p as *const ColorPush).cast::<u8>(),
+            std::mem::size_of::<ColorPush>(),
+        )
+    }
+}
+
+/// What the driver filled.
+struct DriverFill {
+    /// Pixels covered an odd number of times, in screen coordinates, row by row.
+    pixels: Vec<Pixel>,
+    /// Fan triangles drawn.
+    triangles: usize,
+    /// Largest number of fan triangles covering one pixel centre.
+    max_count: u8,
+}
+
+/// Fills `poly` on the device: the fan (v0, vi, vi+1) covers every inside point an odd
+/// number of times and every outside point an even number (each fan triangle flips the
+/// parity of the points it covers, and together they flip exactly the polygon: the
+/// even-odd rule, so concave polygons work without triangulating them). Each triangle
+/// adds 1/255 to an R8G8B8A8_UNORM target with additive blending, which in 8 bits adds
+/// exactly 1 per covering triangle, so the byte read back is the count.
+///
+/// The target is the picture's grid (column 0 is `min x - 1`, row 0 `min y - 1`);
+/// vertices go to clip space on the CPU, so the driver gets the same integer corners.
+fn driver_fill(ctx: &Context, poly: &[Pixel]) -> Result<(DriverFill, executor::FrameReport)> {
+    let minx = poly.iter().map(|p| p.0).min().unwrap_or(0) - 1;
+    let miny = poly.iter().map(|p| p.1).min().unwrap_or(0) - 1;
+    let (w, h) = polygon::grid_dims(poly);
+    let clip = |p: Pixel| {
+        [
+            (p.0 - minx) as f32 / w as f32 * 2.0 - 1.0,
+            (p.1 - miny) as f32 / h as f32 * 2.0 - 1.0,
+        ]
+    };
+    let fan: Vec<[f32; 2]> = (1..poly.len() - 1)
+        .flat_map(|i| [clip(poly[0]), clip(poly[i]), clip(poly[i + 1])])
+        .collect();
+    let triangles = fan.len() / 3;
+    let vertices: Vec<u8> = fan
+        .iter()
+        .flat_map(|v| v.iter().flat_map(|c| c.to_le_bytes()))
+        .collect();
+    let vbuf = Buffer::with_data(
+        ctx,
+        "fan vertices",
+        &vertices,
+        vk::BufferUsageFlags::VERTEX_BUFFER,
+    )?;
+
+    let vs = shaders::spirv("learn_pos.vert")?;
+    let fs = shaders::spirv("learn_color.frag")?;
+    let mut desc = GraphicsPipelineDesc::new("fan count", &vs, Some(&fs), UNORM);
+    desc.vertex_bindings = vec![vk::VertexInputBindingDescription::default()
+        .binding(0)
+        .stride(8)
+        .input_rate(vk::VertexInputRate::VERTEX)];
+    desc.vertex_attributes = vec![vk::VertexInputAttributeDescription::default()
+        .location(0)
+        .binding(0)
+        .format(vk::Format::R32G32_SFLOAT)
+        .offset(0)];
+    desc.push_constants = vec![vk::PushConstantRange::default()
+        .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+        .size(std::mem::size_of::<ColorPush>() as u32)];
+    // Fan triangles of a concave polygon have both windings; none may be culled.
+    desc.cull = vk::CullModeFlags::NONE;
+    desc.blend = Blend::Additive;
+    let pipeline = Pipeline::graphics(ctx, &desc)?;
+
+    let bytes = u64::from(w) * u64::from(h) * 4;
+    let buffer = readback::host_buffer(
+        ctx,
+        "fill readback",
+        bytes,
+        vk::BufferUsageFlags::TRANSFER_DST,
+    )?;
+    const PIXELS: ExternalId = ExternalId(1);
+    let mut graph = Graph::new();
+    let target = graph.create_image("fan counts", GraphImageDesc::new(UNORM, w, h));
+    let target = {
+        let mut pass = graph.add_pass("fan fill");
+        let target = pass.color_attachment(target, Some(ClearValue::Color([0.0; 4])))?;
+        let push = ColorPush {
+            color: [1.0 / 255.0; 4],
+        };
+        let (pipeline, vbuf) = (&pipeline, vbuf.raw);
+        pass.record(move |pc| {
+            // SAFETY: inside the pass's rendering scope; pipeline and buffer outlive it.
+            unsafe {
+                pc.device
+                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
+                pc.device.cmd_bind_vertex_buffers(pc.cmd, 0, &[vbuf], &[0]);
+                pc.device.cmd_push_constants(
+                    pc.cmd,
+                    pipeline.layout,
+                    vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    push_bytes(&push),
+                );
+                pc.device.cmd_draw(pc.cmd, 3 * triangles as u32, 1, 0, 0);
+            }
+        });
+        target
+    };
+    let host = graph.import_buffer(
+        "fill pixels (host)",
+        ImportedBuffer::new(PIXELS, bytes, ResourceState::UNDEFINED),
+    );
+    samples::add_readback_pass(&mut graph, "fill readback", target, host, w, h)?;
+    let report = executor::execute(
+        ctx,
+        graph,
+        &[(PIXELS, ImportRef::Buffer(&buffer))],
+        CompileOptions::default(),
+    )?;
+    let rgba = buffer
+        .mapped()
+        .context("readback buffer is not host visible")?;
+    let max_count = rgba.chunks_exact(4).map(|p| p[0]).max().unwrap_or(0);
+    let pixels = algorithms::lit_pixels(w, h, rgba, |p| p[0] % 2 == 1)
+        .into_iter()
+        .map(|(x, y)| (x + minx, y + miny))
+        .collect();
+    Ok((
+        DriverFill {
+            pixels,
+            triangles,
+            max_count,
+        },
+        report,
+    ))
+}
+
+/// Puts `panels` side by side, 4 grey pixels apart (and around).
+fn side_by_side(panels: &[RgbaImage]) -> RgbaImage {
+    const GAP: u32 = 4;
+    let w = panels.iter().map(|p| p.width + GAP).sum::<u32>() + GAP;
+    let h = panels.iter().map(|p| p.height).max().unwrap_or(1) + 2 * GAP;
+    let mut img = RgbaImage::new(w, h, [128, 128, 128, 255]);
+    let mut ox = GAP;
+    for p in panels {
+        for y in 0..p.height {
+            for x in 0..p.width {
+                if let Some(c) = p.get(i64::from(x), i64::from(y)) {
+                    img.put(i64::from(ox + x), i64::from(GAP + y), c);
+                }
+            }
+        }
+        ox += p.width + GAP;
+    }
+    img
+}
+
+fn run(cli: &Cli, ctx: Option<&Context>, poly: &[Pixel]) -> Result<()> {
     let trace = polygon::scanline_fill_trace(poly);
     if cli.trace {
+        // The trace is the whole output, so it can be diffed against a hand computation.
         print!("{}", polygon::format_trace(&trace));
+        return Ok(());
     }
     let spans: Vec<_> = trace
         .scanlines
@@ -81,9 +267,45 @@ fn run(cli: &Cli, poly: &[Pixel]) -> Result<()> {
         spans.len(),
         pixels.len()
     );
+    let driver = match ctx {
+        Some(ctx) => {
+            let (fill, report) = driver_fill(ctx, poly)?;
+            println!(
+                "driver fill (fan of {} triangles, odd count = inside, largest count {}): {} pixels",
+                fill.triangles,
+                fill.max_count,
+                fill.pixels.len()
+            );
+            let diff = algorithms::diff_pixels(&fill.pixels, &pixels);
+            println!(
+                "driver vs textbook: {}",
+                diff.describe("driver", "textbook", 20)
+            );
+            samples::report_graph(&cli.common, &report)?;
+            Some(fill.pixels)
+        }
+        None => {
+            if cli.common.dot.is_some() || cli.common.timings {
+                println!(
+                    "--dot/--timings: no render graph in soft mode (nothing drawn on a device)"
+                );
+            }
+            None
+        }
+    };
     let (cols, rows) = polygon::grid_dims(poly);
-    let zoom = fit_zoom(cols, rows, cli.common.width, cli.common.height);
-    let img = polygon::render_zoomed(poly, &pixels, zoom);
+    let panels = if driver.is_some() { 2 } else { 1 };
+    let zoom = fit_zoom(cols * panels, rows, cli.common.width, cli.common.height);
+    let img = match &driver {
+        Some(d) => {
+            println!("panels (left to right): textbook scanline, driver");
+            side_by_side(&[
+                polygon::render_zoomed(poly, &pixels, zoom),
+                polygon::render_zoomed(poly, d, zoom),
+            ])
+        }
+        None => polygon::render_zoomed(poly, &pixels, zoom),
+    };
     samples::save_png(
         &cli.common.out_path("polygon_fill"),
         img.width,
@@ -104,7 +326,9 @@ fn main() -> ExitCode {
     };
     if cli.common.backend == Backend::Soft {
         println!("device: CPU (textbook algorithms, no Vulkan)");
-        return samples::finish(Ok((run(&cli, &poly), None)));
+        return samples::finish(Ok((run(&cli, None, &poly), None)));
     }
-    samples::run_vulkan("polygon_fill", &cli.common, |_ctx| run(&cli, &poly))
+    samples::run_vulkan("polygon_fill", &cli.common, |ctx| {
+        run(&cli, Some(ctx), &poly)
+    })
 }
