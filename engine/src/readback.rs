@@ -34,16 +34,39 @@ pub fn record_copy_to_buffer(
     layer: u32,
     buffer: &Buffer,
 ) {
+    record_copy_raw(
+        ctx.device(),
+        cmd,
+        image.raw,
+        image.desc.aspect(),
+        image.desc.extent,
+        layer,
+        buffer.raw,
+    );
+}
+
+/// [`record_copy_to_buffer`] on raw handles, for images a render graph created: copies
+/// mip 0 / `layer` (in `TRANSFER_SRC_OPTIMAL`, tightly packed rows) and makes the copy
+/// visible to the host.
+pub fn record_copy_raw(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    aspect: vk::ImageAspectFlags,
+    extent: vk::Extent2D,
+    layer: u32,
+    buffer: vk::Buffer,
+) {
     let region = vk::BufferImageCopy::default()
         .image_subresource(vk::ImageSubresourceLayers {
-            aspect_mask: image.desc.aspect(),
+            aspect_mask: aspect,
             mip_level: 0,
             base_array_layer: layer,
             layer_count: 1,
         })
         .image_extent(vk::Extent3D {
-            width: image.desc.extent.width,
-            height: image.desc.extent.height,
+            width: extent.width,
+            height: extent.height,
             depth: 1,
         });
     let to_host = [vk::MemoryBarrier2::default()
@@ -51,17 +74,17 @@ pub fn record_copy_to_buffer(
         .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
         .dst_stage_mask(vk::PipelineStageFlags2::HOST)
         .dst_access_mask(vk::AccessFlags2::HOST_READ)];
-    // SAFETY: image and buffer are alive; the caller guarantees the layout and waits on
-    // the submission before reading the buffer.
+    // SAFETY: the caller guarantees both handles are alive until the submission finishes,
+    // the image is in TRANSFER_SRC_OPTIMAL and the buffer is large enough.
     unsafe {
-        ctx.device().cmd_copy_image_to_buffer(
+        device.cmd_copy_image_to_buffer(
             cmd,
-            image.raw,
+            image,
             vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            buffer.raw,
+            buffer,
             &[region],
         );
-        ctx.device().cmd_pipeline_barrier2(
+        device.cmd_pipeline_barrier2(
             cmd,
             &vk::DependencyInfo::default().memory_barriers(&to_host),
         );

@@ -307,37 +307,17 @@ pub fn add_readback_pass(
     // The buffer is read by the host after the graph, which the graph cannot see.
     pass.side_effect();
     pass.record(move |pc| {
-        let region = vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D {
-                width,
-                height,
-                depth: 1,
-            });
-        let to_host = [vk::MemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-            .dst_access_mask(vk::AccessFlags2::HOST_READ)];
-        // SAFETY: the graph put `image` in TRANSFER_SRC_OPTIMAL here; both live until execute() waits.
-        unsafe {
-            pc.device.cmd_copy_image_to_buffer(
-                pc.cmd,
-                pc.image(image),
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                pc.buffer(buffer),
-                &[region],
-            );
-            pc.device.cmd_pipeline_barrier2(
-                pc.cmd,
-                &vk::DependencyInfo::default().memory_barriers(&to_host),
-            );
-        }
+        let extent = vk::Extent2D { width, height };
+        let (img, buf) = (pc.image(image), pc.buffer(buffer));
+        engine::readback::record_copy_raw(
+            &pc.device,
+            pc.cmd,
+            img,
+            vk::ImageAspectFlags::COLOR,
+            extent,
+            0,
+            buf,
+        );
     });
     Ok(())
 }
