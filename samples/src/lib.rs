@@ -175,25 +175,19 @@ pub fn run_vulkan(
 
 /// Like [`run_vulkan`], for samples the software reference rasteriser can also draw:
 /// `--backend soft` draws with `soft` and never touches Vulkan; `--backend auto` falls
-/// back to `soft` (and says so) when there is no Vulkan loader or device.
+/// back to `soft` (and says so) when there is no Vulkan loader or device. `soft_device`
+/// names what draws instead, for the `device:` line.
 pub fn run_with_fallback(
     sample: &str,
     args: &CommonArgs,
+    soft_device: &str,
     vulkan: impl FnOnce(&Context) -> anyhow::Result<()>,
     soft: impl FnOnce() -> anyhow::Result<()>,
 ) -> ExitCode {
     let run_soft = |soft: Box<dyn FnOnce() -> anyhow::Result<()> + '_>| {
-        println!(
-            "device: software reference rasteriser (lavapipe rules, {} threads)",
-            cpu_threads()
-        );
+        println!("device: {soft_device}");
         if args.validation {
-            eprintln!(
-                "note: --validation has no effect with the software backend (no Vulkan calls)"
-            );
-        }
-        if args.dot.is_some() || args.timings {
-            eprintln!("note: --dot and --timings need the render graph, which the software backend does not use");
+            eprintln!("note: --validation has no effect without Vulkan (no Vulkan calls are made)");
         }
         finish(Ok((soft(), None)))
     };
@@ -206,18 +200,12 @@ pub fn run_with_fallback(
                 run_on(ctx, vulkan)
             }
             Err(e @ (EngineError::LoaderMissing(_) | EngineError::NoUsableDevice { .. })) => {
-                eprintln!("note: {e}; drawing with the software reference rasteriser instead");
+                eprintln!("note: {e}; running on {soft_device} instead");
                 run_soft(Box::new(soft))
             }
             Err(e) => report_error(&e.into()),
         },
     }
-}
-
-fn cpu_threads() -> usize {
-    std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
 }
 
 /// Maps a sample's result plus validation counts to the exit status, printing the

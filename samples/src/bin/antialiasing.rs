@@ -17,7 +17,7 @@ use engine::graph::{
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
-use samples::{Backend, CommonArgs, InputError};
+use samples::{CommonArgs, InputError};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -490,11 +490,13 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    if cli.common.backend == Backend::Soft {
-        println!("device: CPU (textbook algorithms, no Vulkan)");
-        return samples::finish(Ok((run(&cli, None, w, h), None)));
-    }
-    samples::run_vulkan("antialiasing", &cli.common, |ctx| {
-        run(&cli, Some(ctx), w, h)
-    })
+    // The algorithms run on the CPU either way; without Vulkan only the driver
+    // comparison is skipped.
+    samples::run_with_fallback(
+        "antialiasing",
+        &cli.common,
+        "CPU (textbook algorithms, no Vulkan)",
+        |ctx| run(&cli, Some(ctx), w, h),
+        || run(&cli, None, w, h),
+    )
 }

@@ -18,7 +18,7 @@ use engine::graph::{
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
-use samples::{Backend, CommonArgs, InputError};
+use samples::{CommonArgs, InputError};
 use std::process::ExitCode;
 
 /// Draws a line the textbook way, then on the driver, and shows which pixels each sets.
@@ -421,12 +421,13 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    if cli.common.backend == Backend::Soft {
-        // The algorithms run on the CPU either way; soft skips opening Vulkan.
-        println!("device: CPU (textbook algorithms, no Vulkan)");
-        return samples::finish(Ok((run(&cli, None, p0, p1, method), None)));
-    }
-    samples::run_vulkan("lines", &cli.common, |ctx| {
-        run(&cli, Some(ctx), p0, p1, method)
-    })
+    // The algorithms run on the CPU either way; without Vulkan only the driver
+    // comparison is skipped.
+    samples::run_with_fallback(
+        "lines",
+        &cli.common,
+        "CPU (textbook algorithms, no Vulkan)",
+        |ctx| run(&cli, Some(ctx), p0, p1, method),
+        || run(&cli, None, p0, p1, method),
+    )
 }

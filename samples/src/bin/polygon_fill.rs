@@ -18,7 +18,7 @@ use engine::graph::{
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
-use samples::{Backend, CommonArgs, InputError};
+use samples::{CommonArgs, InputError};
 use std::process::ExitCode;
 
 /// Fills a polygon the textbook way and on the driver, and shows which pixels each sets.
@@ -324,11 +324,13 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    if cli.common.backend == Backend::Soft {
-        println!("device: CPU (textbook algorithms, no Vulkan)");
-        return samples::finish(Ok((run(&cli, None, &poly), None)));
-    }
-    samples::run_vulkan("polygon_fill", &cli.common, |ctx| {
-        run(&cli, Some(ctx), &poly)
-    })
+    // The algorithms run on the CPU either way; without Vulkan only the driver
+    // comparison is skipped.
+    samples::run_with_fallback(
+        "polygon_fill",
+        &cli.common,
+        "CPU (textbook algorithms, no Vulkan)",
+        |ctx| run(&cli, Some(ctx), &poly),
+        || run(&cli, None, &poly),
+    )
 }

@@ -137,6 +137,9 @@ fn render_soft(args: &CommonArgs) -> Result<()> {
     use reference::{
         draw, ClipVertex, Fragment, Pipeline as SoftPipeline, Samples, Target, Viewport,
     };
+    if args.dot.is_some() || args.timings {
+        eprintln!("note: --dot and --timings need the render graph, which the software backend does not use");
+    }
     let (w, h) = (args.width, args.height);
     let mut target = Target::new(w, h, Samples::X1)?;
     let clear = [CLEAR[0], CLEAR[1], CLEAR[2]].map(|c| (linear_to_srgb(c) * 255.0).round() as u8);
@@ -165,9 +168,12 @@ fn render_soft(args: &CommonArgs) -> Result<()> {
 fn main() -> ExitCode {
     samples::init_logging();
     let cli: Cli = samples::parse();
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let soft = format!("software reference rasteriser (lavapipe rules, {threads} threads)");
     samples::run_with_fallback(
         "triangle",
         &cli.common,
+        &soft,
         |ctx| render(ctx, &cli.common),
         || render_soft(&cli.common),
     )
