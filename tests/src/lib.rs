@@ -1,5 +1,15 @@
 //! Shared helpers for the integration tests and the `agreement` binary.
 
+pub mod agree;
+pub mod bench;
+pub mod cases;
+pub mod compare;
+pub mod gltf_scene;
+pub mod lavapipe;
+pub mod refdraw;
+pub mod scene;
+pub mod vkutil;
+
 use engine::{Context, ContextDesc};
 
 /// Runs `f` with a validation-enabled context (synchronization validation on), destroys
