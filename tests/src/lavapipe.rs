@@ -12,7 +12,7 @@
 //! Everything is recorded into one submission per draw.
 
 use crate::scene::{BlendMode, ColorMode, DrawConfig, Frame, Msaa, Triangle};
-use crate::vkutil::{ComputePipeline, DescriptorSet, Sampler};
+use engine::descriptors::{Binding, DescriptorSet, Sampler};
 use engine::pipeline::{Blend, DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::readback;
 use engine::resources::{Buffer, Image, ImageDesc};
@@ -29,7 +29,7 @@ const VERTEX_STRIDE: u32 = 32;
 
 /// The 4x unpack pass: compute pipeline, its descriptor set and output buffers.
 struct Unpack {
-    pipeline: ComputePipeline,
+    pipeline: Pipeline,
     // Kept alive for the descriptor set that refers to it.
     _sampler: Sampler,
     set: DescriptorSet,
@@ -280,24 +280,29 @@ impl<'a> Drawer<'a> {
         depth: Option<&Image>,
     ) -> Result<Unpack> {
         let code = shaders::spirv("msaa_unpack.comp")?;
-        let set = DescriptorSet::new(
+        let set = DescriptorSet::with_kinds(
             ctx,
             "msaa unpack",
+            vk::ShaderStageFlags::COMPUTE,
             &[
                 vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                 vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                 vk::DescriptorType::STORAGE_BUFFER,
                 vk::DescriptorType::STORAGE_BUFFER,
             ],
-            vk::ShaderStageFlags::COMPUTE,
         )?;
         let push = [vk::PushConstantRange {
             stage_flags: vk::ShaderStageFlags::COMPUTE,
             offset: 0,
             size: 16,
         }];
-        let pipeline = ComputePipeline::new(ctx, "msaa unpack", &code, &[set.layout], &push)?;
-        let sampler = Sampler::nearest(ctx, "msaa unpack sampler")?;
+        let pipeline = Pipeline::compute(ctx, "msaa unpack", &code, &[set.layout], &push)?;
+        let sampler = Sampler::new(
+            ctx,
+            "msaa unpack sampler",
+            vk::Filter::NEAREST,
+            vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        )?;
         let per_sample = w as u64 * h as u64 * 4 * 4;
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         // Absent outputs still get a (tiny) buffer: every binding must be written.
@@ -321,10 +326,12 @@ impl<'a> Drawer<'a> {
             .or(depth)
             .ok_or_else(|| EngineError::InvalidArgument("nothing to unpack".into()))?;
         let layout = vk::ImageLayout::READ_ONLY_OPTIMAL;
-        set.write_image(0, color.unwrap_or(stand_in).view, layout, sampler.raw);
-        set.write_image(1, depth.unwrap_or(stand_in).view, layout, sampler.raw);
-        set.write_storage_buffer(2, color_out.raw);
-        set.write_storage_buffer(3, depth_out.raw);
+        for (binding, image) in [(0, color.unwrap_or(stand_in)), (1, depth.unwrap_or(stand_in))] {
+            let view = image.view;
+            set.write(binding, Binding::SampledImage { view, layout, sampler: &sampler });
+        }
+        set.write(2, Binding::Storage(&color_out));
+        set.write(3, Binding::Storage(&depth_out));
         let flags = color.is_some() as u32 | (depth.is_some() as u32) << 1;
         Ok(Unpack {
             pipeline,
@@ -546,7 +553,7 @@ impl<'a> Drawer<'a> {
                     vk::PipelineBindPoint::COMPUTE,
                     unpack.pipeline.layout,
                     0,
-                    &[unpack.set.raw],
+                    &[unpack.set.set],
                     &[],
                 );
                 device.cmd_push_constants(

@@ -8,7 +8,6 @@ pub mod gltf_scene;
 pub mod lavapipe;
 pub mod refdraw;
 pub mod scene;
-pub mod vkutil;
 
 use engine::{Context, ContextDesc};
 
