@@ -326,9 +326,19 @@ impl<'a> Drawer<'a> {
             .or(depth)
             .ok_or_else(|| EngineError::InvalidArgument("nothing to unpack".into()))?;
         let layout = vk::ImageLayout::READ_ONLY_OPTIMAL;
-        for (binding, image) in [(0, color.unwrap_or(stand_in)), (1, depth.unwrap_or(stand_in))] {
+        for (binding, image) in [
+            (0, color.unwrap_or(stand_in)),
+            (1, depth.unwrap_or(stand_in)),
+        ] {
             let view = image.view;
-            set.write(binding, Binding::SampledImage { view, layout, sampler: &sampler });
+            set.write(
+                binding,
+                Binding::SampledImage {
+                    view,
+                    layout,
+                    sampler: &sampler,
+                },
+            );
         }
         set.write(2, Binding::Storage(&color_out));
         set.write(3, Binding::Storage(&depth_out));

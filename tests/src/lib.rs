@@ -23,6 +23,11 @@ pub fn with_validated_context<T>(name: &str, f: impl FnOnce(&Context) -> T) -> T
     let value = f(&ctx);
     drop(ctx);
     let counts = counter.counts();
-    assert_eq!(counts.total(), 0, "{name}: {counts}:\n{}", counter.messages().join("\n"));
+    assert_eq!(
+        counts.total(),
+        0,
+        "{name}: {counts}:\n{}",
+        counter.messages().join("\n")
+    );
     value
 }

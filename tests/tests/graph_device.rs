@@ -741,7 +741,6 @@ fn full_barrier_debug_mode_also_validates_clean() {
             &[(ExternalId(1), ImportRef::Image(&out))],
             CompileOptions {
                 full_barriers: true,
-                ..Default::default()
             },
         )
         .unwrap();
@@ -792,8 +791,7 @@ fn device_capabilities_are_checked_at_compile_time() {
             &[(ExternalId(1), ImportRef::Image(&out))],
             CompileOptions::default(),
         )
-        .err()
-        .expect("8x must fail");
+        .expect_err("8x must fail");
         let text = err.to_string();
         assert!(
             matches!(
@@ -818,9 +816,7 @@ fn device_capabilities_are_checked_at_compile_time() {
                 .unwrap();
             pass.side_effect();
         }
-        let err = execute(ctx, g, &[], CompileOptions::default())
-            .err()
-            .expect("must fail");
+        let err = execute(ctx, g, &[], CompileOptions::default()).expect_err("must fail");
         assert!(
             matches!(
                 err,

@@ -9,23 +9,36 @@ fn invalid_call_raises_the_error_count() {
         "Vulkan with VK_LAYER_KHRONOS_validation is required for tests (Debian packages mesa-vulkan-drivers, vulkan-validationlayers)",
     );
     assert!(ctx.validation_enabled());
-    assert_eq!(ctx.validation_counts().errors, 0, "{:?}", ctx.validation().messages());
+    assert_eq!(
+        ctx.validation_counts().errors,
+        0,
+        "{:?}",
+        ctx.validation().messages()
+    );
 
     // Invalid: a draw recorded with no bound pipeline and outside any rendering scope.
     // The command buffer is never submitted, so the driver never executes it.
     let cmd = ctx.allocate_command_buffer("deliberately invalid").unwrap();
     // SAFETY: recording only; the buffer is freed without submission.
     unsafe {
-        ctx.device().begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default()).unwrap();
+        ctx.device()
+            .begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
+            .unwrap();
         ctx.device().cmd_draw(cmd, 3, 1, 0, 0);
         let _ = ctx.device().end_command_buffer(cmd);
     }
     ctx.free_command_buffer(cmd);
 
     let counts = ctx.validation_counts();
-    assert!(counts.errors >= 1, "the invalid draw must be reported, got {counts}");
+    assert!(
+        counts.errors >= 1,
+        "the invalid draw must be reported, got {counts}"
+    );
     let messages = ctx.validation().messages().join("\n");
-    assert!(messages.contains("vkCmdDraw"), "the message names the call: {messages}");
+    assert!(
+        messages.contains("vkCmdDraw"),
+        "the message names the call: {messages}"
+    );
 }
 
 #[test]
@@ -44,7 +57,10 @@ fn unknown_device_is_a_typed_error() {
         ..ContextDesc::default()
     };
     match Context::new(&desc) {
-        Err(engine::EngineError::DeviceNotFound { requested, available }) => {
+        Err(engine::EngineError::DeviceNotFound {
+            requested,
+            available,
+        }) => {
             assert_eq!(requested, "does-not-exist");
             assert!(!available.is_empty());
         }
