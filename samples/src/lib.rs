@@ -309,3 +309,11 @@ pub fn add_readback_pass(
     });
     Ok(())
 }
+
+/// Push constants of `learn_color.frag` (one RGBA colour), shared by the learner samples.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ColorPush {
+    /// Linear RGBA.
+    pub color: [f32; 4],
+}

@@ -2,7 +2,7 @@
 //! access type the graph derives barriers for, checked by the pixels it produces.
 
 use engine::descriptors::{Binding, DescriptorSet, Sampler};
-use engine::executor::{execute, Graph, ImportRef};
+use engine::executor::{execute, Graph, ImportRef, PassContext};
 use engine::graph::{
     AccessType, ClearValue, CompileOptions, ExternalId, ImageDesc as GDesc, ImportedBuffer,
     ImportedImage, ResourceState, ShaderStage, SubresourceRange,
@@ -22,7 +22,7 @@ const RED: [f32; 4] = [1.0, 0.0, 0.0, 1.0];
 const BLUE: [f32; 4] = [0.0, 0.0, 1.0, 1.0];
 
 #[repr(C)]
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct CheckerPush {
     a: [f32; 4],
     b: [f32; 4],
@@ -31,16 +31,36 @@ struct CheckerPush {
 }
 
 #[repr(C)]
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct FlatPush {
     positions: [[f32; 4]; 3],
     color: [f32; 4],
 }
 
-fn bytes<T: Copy>(t: &T) -> &[u8] {
-    // SAFETY: T is a plain #[repr(C)] struct of f32s with no padding bytes left uninitialised
-    // (explicit _pad fields), so viewing it as bytes is sound.
-    unsafe { std::slice::from_raw_parts((t as *const T).cast::<u8>(), std::mem::size_of::<T>()) }
+/// Binds `pipe` (and `set`, if any), pushes `push` to `stages` and draws one triangle.
+fn draw_triangle(
+    pc: &PassContext,
+    pipe: &Pipeline,
+    stages: vk::ShaderStageFlags,
+    push: &[u8],
+    set: Option<vk::DescriptorSet>,
+) {
+    // SAFETY: called from a pass's record callback, inside its rendering scope; the
+    // pipeline and set outlive the frame (execute waits before returning).
+    unsafe {
+        pc.device
+            .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
+        if let Some(set) = set {
+            let bind = vk::PipelineBindPoint::GRAPHICS;
+            pc.device
+                .cmd_bind_descriptor_sets(pc.cmd, bind, pipe.layout, 0, &[set], &[]);
+        }
+        if !push.is_empty() {
+            pc.device
+                .cmd_push_constants(pc.cmd, pipe.layout, stages, 0, push);
+        }
+        pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
+    }
 }
 
 fn push_range<T>(stages: vk::ShaderStageFlags) -> Vec<vk::PushConstantRange> {
@@ -202,24 +222,20 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
             let h = pass
                 .color_attachment(pattern, Some(ClearValue::Color([0.0; 4])))
                 .unwrap();
-            pass.record(|pc| unsafe {
-                // SAFETY (whole block): inside the pass's rendering scope, objects outlive the frame.
+            pass.record(|pc| {
                 let push = CheckerPush {
                     a: RED,
                     b: BLUE,
                     cell: 8.0,
                     _pad: [0.0; 3],
                 };
-                pc.device
-                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, p.checker.raw);
-                pc.device.cmd_push_constants(
-                    pc.cmd,
-                    p.checker.layout,
+                draw_triangle(
+                    pc,
+                    &p.checker,
                     vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytes(&push),
+                    bytemuck::bytes_of(&push),
+                    None,
                 );
-                pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
             h
         };
@@ -239,23 +255,13 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                         sampler,
                     },
                 );
-                // SAFETY: inside the rendering scope; the set was written just above.
-                unsafe {
-                    pc.device.cmd_bind_pipeline(
-                        pc.cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        invert.raw,
-                    );
-                    pc.device.cmd_bind_descriptor_sets(
-                        pc.cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        invert.layout,
-                        0,
-                        &[set.set],
-                        &[],
-                    );
-                    pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
-                }
+                draw_triangle(
+                    pc,
+                    invert,
+                    vk::ShaderStageFlags::empty(),
+                    &[],
+                    Some(set.set),
+                );
             });
         }
         // C: 4x MSAA triangle resolved into an imported image (resolve destination).
@@ -266,9 +272,9 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                 .unwrap();
             pass.resolve(m, resolved_h).unwrap();
             let pipe = &flat_msaa;
-            pass.record(move |pc| unsafe {
-                // SAFETY: inside the rendering scope. Left edge x = 32.5 px: pixel 32's samples
-                // at +0.375 and +0.125 are right of it... covered half.
+            pass.record(move |pc| {
+                // Covers x > 32.5 px: in pixel 32, samples 1 and 3 (x offsets 0.875, 0.625)
+                // lie right of the edge and samples 0 and 2 (0.375, 0.125) left of it.
                 let e = (32.5 / N as f32) * 2.0 - 1.0;
                 let push = FlatPush {
                     positions: [
@@ -278,16 +284,13 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                     ],
                     color: [1.0; 4],
                 };
-                pc.device
-                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-                pc.device.cmd_push_constants(
-                    pc.cmd,
-                    pipe.layout,
+                draw_triangle(
+                    pc,
+                    pipe,
                     vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytes(&push),
+                    bytemuck::bytes_of(&push),
+                    None,
                 );
-                pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
         }
         // D: compute samples A and writes a transient storage buffer.
@@ -333,11 +336,13 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
             let dst = pass
                 .write_buffer(texels_h, AccessType::TransferDst)
                 .unwrap();
-            pass.record(move |pc| unsafe {
-                // SAFETY: both buffers are N*N*4 bytes and alive for the frame.
+            pass.record(move |pc| {
                 let region = vk::BufferCopy::default().size(u64::from(N * N * 4));
-                pc.device
-                    .cmd_copy_buffer(pc.cmd, pc.buffer(scratch), pc.buffer(dst), &[region]);
+                // SAFETY: both buffers are N*N*4 bytes and alive for the frame.
+                unsafe {
+                    let (src, dst) = (pc.buffer(scratch), pc.buffer(dst));
+                    pc.device.cmd_copy_buffer(pc.cmd, src, dst, &[region]);
+                }
             });
         }
         // F: depth-only pass (depth attachment write), G: depth-tested colour (depth read).
@@ -353,8 +358,8 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                 )
                 .unwrap();
             let pipe = &depth_only;
-            pass.record(move |pc| unsafe {
-                // SAFETY: inside the rendering scope. A triangle at z = 0.5 over the centre.
+            pass.record(move |pc| {
+                // A triangle at z = 0.5 over the centre.
                 let push = FlatPush {
                     positions: [
                         [-0.5, -0.5, 0.5, 0.0],
@@ -363,16 +368,13 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                     ],
                     color: [0.0; 4],
                 };
-                pc.device
-                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-                pc.device.cmd_push_constants(
-                    pc.cmd,
-                    pipe.layout,
+                draw_triangle(
+                    pc,
+                    pipe,
                     vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytes(&push),
+                    bytemuck::bytes_of(&push),
+                    None,
                 );
-                pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
             h
         };
@@ -382,8 +384,8 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
             pass.color_attachment(depth_out_h, Some(ClearValue::Color([0.0, 0.0, 0.0, 1.0])))
                 .unwrap();
             let pipe = &depth_tested;
-            pass.record(move |pc| unsafe {
-                // SAFETY: inside the rendering scope. A full-screen triangle at z = 0.75, green.
+            pass.record(move |pc| {
+                // A full-screen triangle at z = 0.75, green.
                 let push = FlatPush {
                     positions: [
                         [-1.0, -1.0, 0.75, 0.0],
@@ -392,16 +394,13 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                     ],
                     color: [0.0, 1.0, 0.0, 1.0],
                 };
-                pc.device
-                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-                pc.device.cmd_push_constants(
-                    pc.cmd,
-                    pipe.layout,
+                draw_triangle(
+                    pc,
+                    pipe,
                     vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytes(&push),
+                    bytemuck::bytes_of(&push),
+                    None,
                 );
-                pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
         }
         // A pass whose output nobody reads: must be culled, never recorded.
@@ -576,24 +575,20 @@ fn aliased_chain_renders_correctly_in_less_memory() {
                 .color_attachment(t, Some(ClearValue::Color([0.0; 4])))
                 .unwrap();
             let checker = &p.checker;
-            pass.record(move |pc| unsafe {
-                // SAFETY: inside the rendering scope.
+            pass.record(move |pc| {
                 let push = CheckerPush {
                     a: RED,
                     b: BLUE,
                     cell: 8.0,
                     _pad: [0.0; 3],
                 };
-                pc.device
-                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, checker.raw);
-                pc.device.cmd_push_constants(
-                    pc.cmd,
-                    checker.layout,
+                draw_triangle(
+                    pc,
+                    checker,
                     vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytes(&push),
+                    bytemuck::bytes_of(&push),
+                    None,
                 );
-                pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
             h
         };
@@ -617,23 +612,13 @@ fn aliased_chain_renders_correctly_in_less_memory() {
                         sampler,
                     },
                 );
-                // SAFETY: inside the rendering scope; the set is written.
-                unsafe {
-                    pc.device.cmd_bind_pipeline(
-                        pc.cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        invert.raw,
-                    );
-                    pc.device.cmd_bind_descriptor_sets(
-                        pc.cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        invert.layout,
-                        0,
-                        &[set.set],
-                        &[],
-                    );
-                    pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
-                }
+                draw_triangle(
+                    pc,
+                    invert,
+                    vk::ShaderStageFlags::empty(),
+                    &[],
+                    Some(set.set),
+                );
             });
             prev = next;
         }
@@ -680,24 +665,20 @@ fn full_barrier_debug_mode_also_validates_clean() {
             let mut pass = g.add_pass("checker");
             let h = pass.color_attachment(t, None).unwrap();
             let checker = &p.checker;
-            pass.record(move |pc| unsafe {
-                // SAFETY: inside the rendering scope.
+            pass.record(move |pc| {
                 let push = CheckerPush {
                     a: RED,
                     b: BLUE,
                     cell: 8.0,
                     _pad: [0.0; 3],
                 };
-                pc.device
-                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, checker.raw);
-                pc.device.cmd_push_constants(
-                    pc.cmd,
-                    checker.layout,
+                draw_triangle(
+                    pc,
+                    checker,
                     vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytes(&push),
+                    bytemuck::bytes_of(&push),
+                    None,
                 );
-                pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
             h
         };
@@ -716,23 +697,13 @@ fn full_barrier_debug_mode_also_validates_clean() {
                         sampler,
                     },
                 );
-                // SAFETY: inside the rendering scope; the set is written.
-                unsafe {
-                    pc.device.cmd_bind_pipeline(
-                        pc.cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        invert.raw,
-                    );
-                    pc.device.cmd_bind_descriptor_sets(
-                        pc.cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        invert.layout,
-                        0,
-                        &[set.set],
-                        &[],
-                    );
-                    pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
-                }
+                draw_triangle(
+                    pc,
+                    invert,
+                    vk::ShaderStageFlags::empty(),
+                    &[],
+                    Some(set.set),
+                );
             });
         }
         let report = execute(
@@ -870,8 +841,7 @@ fn combined_depth_stencil_attachment_validates_clean() {
             )
             .unwrap();
             let pipe = &pipe;
-            pass.record(move |pc| unsafe {
-                // SAFETY: inside the rendering scope.
+            pass.record(move |pc| {
                 let push = FlatPush {
                     positions: [
                         [-1.0, -1.0, 0.5, 0.0],
@@ -880,16 +850,13 @@ fn combined_depth_stencil_attachment_validates_clean() {
                     ],
                     color: [1.0, 0.0, 1.0, 1.0],
                 };
-                pc.device
-                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-                pc.device.cmd_push_constants(
-                    pc.cmd,
-                    pipe.layout,
+                draw_triangle(
+                    pc,
+                    pipe,
                     vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytes(&push),
+                    bytemuck::bytes_of(&push),
+                    None,
                 );
-                pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             });
         }
         execute(

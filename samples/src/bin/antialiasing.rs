@@ -17,7 +17,7 @@ use engine::graph::{
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
-use samples::{CommonArgs, InputError};
+use samples::{ColorPush, CommonArgs, InputError};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -60,23 +60,6 @@ fn inputs(cli: &Cli) -> Result<(u32, u32), InputError> {
         return Err(bad());
     }
     Ok((w, h))
-}
-
-/// Push constants of `learn_color.frag`.
-#[repr(C)]
-#[derive(Clone, Copy)]
-struct ColorPush {
-    color: [f32; 4],
-}
-
-fn push_bytes(p: &ColorPush) -> &[u8] {
-    // SAFETY: ColorPush is #[repr(C)] of f32s only (no padding): every byte is initialised.
-    unsafe {
-        std::slice::from_raw_parts(
-            (p as *const ColorPush).cast::<u8>(),
-            std::mem::size_of::<ColorPush>(),
-        )
-    }
 }
 
 /// A thin line of the pattern as a segment: `aa::thick_line(a, b, width)` returns the
@@ -227,7 +210,7 @@ fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavap
                 pipeline.layout,
                 vk::ShaderStageFlags::FRAGMENT,
                 0,
-                push_bytes(&white),
+                bytemuck::bytes_of(&white),
             );
             pc.device.cmd_draw(pc.cmd, count, 1, first, 0);
         }

@@ -18,7 +18,7 @@ use engine::graph::{
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
-use samples::{CommonArgs, InputError};
+use samples::{ColorPush, CommonArgs, InputError};
 use std::process::ExitCode;
 
 /// Draws a line the textbook way, then on the driver, and shows which pixels each sets.
@@ -107,23 +107,6 @@ struct DriverLine {
     pixels: Vec<Pixel>,
     /// Alpha / 255 of each lit pixel: 1 for the aliased modes, the coverage for smooth.
     coverage: Vec<f64>,
-}
-
-/// Push constants of `learn_color.frag`.
-#[repr(C)]
-#[derive(Clone, Copy)]
-struct ColorPush {
-    color: [f32; 4],
-}
-
-fn push_bytes(p: &ColorPush) -> &[u8] {
-    // SAFETY: ColorPush is #[repr(C)] of f32s only (no padding): every byte is initialised.
-    unsafe {
-        std::slice::from_raw_parts(
-            (p as *const ColorPush).cast::<u8>(),
-            std::mem::size_of::<ColorPush>(),
-        )
-    }
 }
 
 /// Draws the line once per mode, each into its own transient target the size of the
@@ -219,7 +202,7 @@ fn driver_lines(
                         pipeline.layout,
                         vk::ShaderStageFlags::FRAGMENT,
                         0,
-                        push_bytes(&push),
+                        bytemuck::bytes_of(&push),
                     );
                     pc.device.cmd_draw(pc.cmd, 2, 1, 0, 0);
                 }

@@ -18,7 +18,7 @@ use engine::graph::{
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
-use samples::{CommonArgs, InputError};
+use samples::{ColorPush, CommonArgs, InputError};
 use std::process::ExitCode;
 
 /// Fills a polygon the textbook way and on the driver, and shows which pixels each sets.
@@ -71,23 +71,6 @@ fn inputs(cli: &Cli) -> Result<Vec<Pixel>, InputError> {
         )));
     }
     Ok(poly)
-}
-
-/// Push constants of `learn_color.frag`.
-#[repr(C)]
-#[derive(Clone, Copy)]
-struct ColorPush {
-    color: [f32; 4],
-}
-
-fn push_bytes(p: &ColorPush) -> &[u8] {
-    // SAFETY: ColorPush is #[repr(C)] of f32s only (no padding): every byte is initialised.
-    unsafe {
-        std::slice::from_raw_parts(
-            (p as *const ColorPush).cast::<u8>(),
-            std::mem::size_of::<ColorPush>(),
-        )
-    }
 }
 
 /// What the driver filled.
@@ -182,7 +165,7 @@ fn driver_fill(ctx: &Context, poly: &[Pixel]) -> Result<(DriverFill, executor::F
                     pipeline.layout,
                     vk::ShaderStageFlags::FRAGMENT,
                     0,
-                    push_bytes(&push),
+                    bytemuck::bytes_of(&push),
                 );
                 pc.device.cmd_draw(pc.cmd, 3 * triangles as u32, 1, 0, 0);
             }

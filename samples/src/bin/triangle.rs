@@ -28,7 +28,7 @@ const CLEAR: [f32; 4] = [0.02, 0.02, 0.04, 1.0];
 
 /// Push constants: three clip-space positions and three linear colours (std430 vec4s).
 #[repr(C)]
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Push {
     positions: [[f32; 4]; 3],
     colors: [[f32; 4]; 3],
@@ -86,16 +86,12 @@ fn render(ctx: &Context, args: &CommonArgs) -> Result<()> {
             unsafe {
                 pc.device
                     .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
-                let bytes = std::slice::from_raw_parts(
-                    (&PUSH as *const Push).cast::<u8>(),
-                    std::mem::size_of::<Push>(),
-                );
                 pc.device.cmd_push_constants(
                     pc.cmd,
                     pipeline.layout,
                     vk::ShaderStageFlags::VERTEX,
                     0,
-                    bytes,
+                    bytemuck::bytes_of(&PUSH),
                 );
                 pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
             }
