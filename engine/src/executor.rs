@@ -9,9 +9,9 @@
 use crate::context::Context;
 use crate::error::{EngineError, Result};
 use crate::graph::{
-    BarrierBatch, BufferDesc, BufferHandle, CompileOptions, CompiledGraph, DeviceCaps, ExternalId,
-    ImageDesc as GraphImageDesc, ImageHandle, MemoryModel, MemoryRequirements, RenderGraph,
-    ResourceKind, SubresourceRange,
+    AttachmentInfo, BarrierBatch, BufferDesc, BufferHandle, CompileOptions, CompiledGraph,
+    DeviceCaps, ExternalId, ImageDesc as GraphImageDesc, ImageHandle, MemoryModel,
+    MemoryRequirements, RenderGraph, ResourceKind, SubresourceRange,
 };
 use crate::resources::{format_aspect, Buffer, Image, ImageDesc, MemoryBlock};
 use ash::vk;
@@ -452,29 +452,9 @@ pub fn execute(
             record_batch(ctx, cmd, &sp.barriers, &bound);
             let mut extent = None;
             if let Some(r) = &sp.rendering {
-                let mut colors = Vec::with_capacity(r.color_attachments.len());
-                for a in &r.color_attachments {
-                    let view = view_for(ctx, &mut transients, a.resource.0 as usize, a.range)?;
-                    let mut info = vk::RenderingAttachmentInfo::default()
-                        .image_view(view)
-                        .image_layout(a.layout)
-                        .load_op(a.load_op)
-                        .store_op(a.store_op);
-                    if let Some(c) = a.clear {
-                        info = info.clear_value(c.to_vk());
-                    }
-                    if let Some(res) = &a.resolve {
-                        let rview =
-                            view_for(ctx, &mut transients, res.resource.0 as usize, res.range)?;
-                        info = info
-                            .resolve_mode(res.mode)
-                            .resolve_image_view(rview)
-                            .resolve_image_layout(res.layout);
-                    }
-                    colors.push(info);
-                }
-                let depth = match &r.depth_attachment {
-                    Some(a) => {
+                // One attachment (with its resolve target, if any) as Vulkan wants it.
+                let mut attach =
+                    |a: &AttachmentInfo| -> Result<vk::RenderingAttachmentInfo<'static>> {
                         let view = view_for(ctx, &mut transients, a.resource.0 as usize, a.range)?;
                         let mut info = vk::RenderingAttachmentInfo::default()
                             .image_view(view)
@@ -484,10 +464,22 @@ pub fn execute(
                         if let Some(c) = a.clear {
                             info = info.clear_value(c.to_vk());
                         }
-                        Some(info)
-                    }
-                    None => None,
-                };
+                        if let Some(res) = &a.resolve {
+                            let rview =
+                                view_for(ctx, &mut transients, res.resource.0 as usize, res.range)?;
+                            info = info
+                                .resolve_mode(res.mode)
+                                .resolve_image_view(rview)
+                                .resolve_image_layout(res.layout);
+                        }
+                        Ok(info)
+                    };
+                let colors = r
+                    .color_attachments
+                    .iter()
+                    .map(&mut attach)
+                    .collect::<Result<Vec<_>>>()?;
+                let depth = r.depth_attachment.as_ref().map(&mut attach).transpose()?;
                 let area = vk::Rect2D {
                     offset: vk::Offset2D::default(),
                     extent: r.extent,

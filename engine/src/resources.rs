@@ -22,14 +22,8 @@ pub struct Buffer {
 }
 
 impl Buffer {
-    /// Creates a buffer of `size` bytes in `location` (GPU-only, CPU-to-GPU, GPU-to-CPU).
-    pub fn new(
-        ctx: &Context,
-        name: &str,
-        size: u64,
-        usage: vk::BufferUsageFlags,
-        location: MemoryLocation,
-    ) -> Result<Self> {
+    /// Creates the buffer object alone (no memory yet), named `name`.
+    fn unbound(ctx: &Context, name: &str, size: u64, usage: vk::BufferUsageFlags) -> Result<Self> {
         if size == 0 {
             return Err(EngineError::InvalidArgument(format!(
                 "buffer '{name}' has size 0"
@@ -43,14 +37,31 @@ impl Buffer {
         // SAFETY: valid create info; the buffer is destroyed in Drop.
         let raw = unsafe { shared.device.create_buffer(&info, None) }
             .map_err(EngineError::vk("vkCreateBuffer"))?;
-        // SAFETY: raw was just created on this device.
-        let requirements = unsafe { shared.device.get_buffer_memory_requirements(raw) };
-        let mut buffer = Self {
+        shared.set_name(raw, name);
+        Ok(Self {
             shared,
             raw,
             size,
             allocation: None,
             name: name.to_owned(),
+        })
+    }
+
+    /// Creates a buffer of `size` bytes in `location` (GPU-only, CPU-to-GPU, GPU-to-CPU).
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> Result<Self> {
+        let mut buffer = Self::unbound(ctx, name, size, usage)?;
+        // SAFETY: raw was just created on this device.
+        let requirements = unsafe {
+            buffer
+                .shared
+                .device
+                .get_buffer_memory_requirements(buffer.raw)
         };
         let allocation = buffer
             .shared
@@ -68,14 +79,14 @@ impl Buffer {
             })?;
         // SAFETY: memory comes from an allocation satisfying `requirements`.
         unsafe {
-            buffer
-                .shared
-                .device
-                .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
+            buffer.shared.device.bind_buffer_memory(
+                buffer.raw,
+                allocation.memory(),
+                allocation.offset(),
+            )
         }
         .map_err(EngineError::vk("vkBindBufferMemory"))?;
         buffer.allocation = Some(allocation);
-        buffer.shared.set_name(raw, name);
         Ok(buffer)
     }
 
@@ -92,30 +103,15 @@ impl Buffer {
         memory: vk::DeviceMemory,
         offset: u64,
     ) -> Result<Self> {
-        if size == 0 {
-            return Err(EngineError::InvalidArgument(format!(
-                "buffer '{name}' has size 0"
-            )));
-        }
-        let shared = ctx.shared().clone();
-        let info = vk::BufferCreateInfo::default()
-            .size(size)
-            .usage(usage)
-            .sharing_mode(vk::SharingMode::EXCLUSIVE);
-        // SAFETY: valid create info; the buffer is destroyed in Drop.
-        let raw = unsafe { shared.device.create_buffer(&info, None) }
-            .map_err(EngineError::vk("vkCreateBuffer"))?;
-        let buffer = Self {
-            shared,
-            raw,
-            size,
-            allocation: None,
-            name: name.to_owned(),
-        };
+        let buffer = Self::unbound(ctx, name, size, usage)?;
         // SAFETY: the caller guarantees memory/offset validity (see the function contract).
-        unsafe { buffer.shared.device.bind_buffer_memory(raw, memory, offset) }
-            .map_err(EngineError::vk("vkBindBufferMemory"))?;
-        buffer.shared.set_name(raw, name);
+        unsafe {
+            buffer
+                .shared
+                .device
+                .bind_buffer_memory(buffer.raw, memory, offset)
+        }
+        .map_err(EngineError::vk("vkBindBufferMemory"))?;
         Ok(buffer)
     }
 
@@ -252,21 +248,7 @@ impl ImageDesc {
     }
 }
 
-/// Depth, stencil or colour aspect of a format.
-pub fn format_aspect(format: vk::Format) -> vk::ImageAspectFlags {
-    match format {
-        vk::Format::D16_UNORM | vk::Format::D32_SFLOAT | vk::Format::X8_D24_UNORM_PACK32 => {
-            vk::ImageAspectFlags::DEPTH
-        }
-        vk::Format::D16_UNORM_S8_UINT
-        | vk::Format::D24_UNORM_S8_UINT
-        | vk::Format::D32_SFLOAT_S8_UINT => {
-            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
-        }
-        vk::Format::S8_UINT => vk::ImageAspectFlags::STENCIL,
-        _ => vk::ImageAspectFlags::COLOR,
-    }
-}
+pub use crate::graph::format_aspect;
 
 /// An image, its default view (all mips and layers) and its memory.
 ///

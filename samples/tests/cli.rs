@@ -1,26 +1,13 @@
 //! The command-line contract of the samples, checked on the real binaries with the
 //! validation layer on.
 
+mod common;
+
+use common::{run, run_env};
 use std::path::PathBuf;
-use std::process::Command;
 
 fn out_dir() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("samples-cli");
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn run(bin: &str, args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(bin)
-        .args(args)
-        .env("XDG_RUNTIME_DIR", "/tmp")
-        .output()
-        .expect("run sample");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    common::out_dir("samples-cli")
 }
 
 #[test]
@@ -90,18 +77,9 @@ fn triangle_rejects_bad_input_with_status_2() {
 /// Runs the triangle sample with the loader pointed at a driver manifest that does not
 /// exist: no Vulkan driver at all.
 fn run_without_driver(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_triangle"))
-        .args(args)
-        .env("XDG_RUNTIME_DIR", "/tmp")
-        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
-        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    let nowhere = "/nonexistent/icd.json";
+    let env = [("VK_ICD_FILENAMES", nowhere), ("VK_DRIVER_FILES", nowhere)];
+    run_env(env!("CARGO_BIN_EXE_triangle"), args, &env)
 }
 
 #[test]

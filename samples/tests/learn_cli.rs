@@ -3,6 +3,9 @@
 //! to what lavapipe 22.3.6 produces), the render graph's DOT output, and the
 //! command-line contract.
 
+mod common;
+
+use common::run;
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -12,29 +15,13 @@ const AA: &str = env!("CARGO_BIN_EXE_antialiasing");
 const CLEAN: &str = "validation: 0 errors, 0 warnings";
 
 fn out_dir() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("learn-cli");
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::out_dir("learn-cli")
 }
 
 fn out_file(name: &str) -> String {
     let p = out_dir().join(name);
     let _ = std::fs::remove_file(&p);
     p.to_str().unwrap().to_owned()
-}
-
-/// Runs `bin` with `args`; returns (status, stdout, stderr).
-fn run(bin: &str, args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(bin)
-        .args(args)
-        .env("XDG_RUNTIME_DIR", "/tmp")
-        .output()
-        .expect("run sample");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 /// Runs with `--validation`, asserts status 0 and the clean validation line last, and
