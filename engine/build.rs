@@ -10,6 +10,8 @@ use std::path::PathBuf;
 fn main() {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     let shader_dir = manifest.join("..").join("shaders");
+    // Canonical, so error messages show `.../shaders/x.frag` rather than `engine/../`.
+    let shader_dir = shader_dir.canonicalize().unwrap_or(shader_dir);
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").unwrap());
     println!("cargo:rerun-if-changed={}", shader_dir.display());
 
@@ -49,16 +51,17 @@ fn main() {
             Err(e) => {
                 failed = true;
                 // The message already carries file:line: prefixes from glslang.
+                let text = e.to_string();
+                let first = text
+                    .lines()
+                    .find(|l| l.contains("error:"))
+                    .unwrap_or("compile error");
                 eprintln!(
-                    "error: shader {} failed to compile (line {}):\n{e}",
+                    "error: shader {} failed to compile (line {}):\n{text}",
                     path.display(),
-                    shader_options::first_error_line(&e.to_string())
+                    shader_options::first_error_line(&text)
                 );
-                println!(
-                    "cargo:warning=shader {}: {}",
-                    path.display(),
-                    e.to_string().lines().next().unwrap_or("")
-                );
+                println!("cargo:warning={first}");
             }
         }
     }
