@@ -5,6 +5,13 @@
 //! lavapipe has no guard band, so every triangle that leaves the view volume is really
 //! clipped, and the f32 rounding of the clipper changes which samples get covered.
 //! Each operation below is a separate f32 operation unless it says `mul_add`.
+//!
+//! Which `draw_pipe_clip.c`: Mesa 18.0 interpolated every new vertex from the outside end
+//! and used the `DIFFERENT_SIGNS` macro and an `is_tri_null` fan filter; the 23.2-devel
+//! and current trees interpolate from the end nearer the plane, test crossings by sign
+//! alone and have no null filter. lavapipe 22.3.6 on this machine behaves like the newer
+//! code in the two observable points (`plane_crossing` and `crosses` below); the
+//! third is taken from the same source, as it cannot be told apart here.
 
 use crate::Viewport;
 
@@ -124,8 +131,12 @@ pub fn plane_distance(p: &[f32; 4], plane: &[f32; 4]) -> f32 {
     p[0] * plane[0] + p[1] * plane[1] + p[2] * plane[2] + p[3] * plane[3]
 }
 
-/// Capacity of a clipped polygon (3 vertices + one per plane, plus the wrap-around slot).
-pub const MAX_POLY: usize = 12;
+/// Capacity of a clipped polygon: Mesa's `MAX_CLIPPED_VERTICES`,
+/// `2 * (6 + PIPE_MAX_CLIP_PLANES) + 1` with 8 user planes (`draw_pipe_clip.c`). A convex
+/// polygon needs at most 3 + 6 + 1 (wrap-around slot), but float rounding can make a
+/// nearly degenerate polygon cross a plane more often, and Mesa discards the triangle only
+/// past this limit.
+pub const MAX_POLY: usize = 29;
 
 /// A convex polygon produced by the clipper, stored inline (no allocation).
 #[derive(Debug, Clone, Copy)]
@@ -142,49 +153,22 @@ impl<const N: usize> ClippedPolygon<N> {
 
     /// Fan triangles around vertex 0 as Mesa's `emit_poly` emits them with
     /// flat-shade-first (Vulkan's provoking vertex): `(0, i-1, i)` for `i = 2..n`.
-    /// Like Mesa, a null triangle (zero 3D cross product in window space) is skipped when
-    /// a non-null triangle was already emitted or the previous one was null too, so only
-    /// a leading null triangle survives.
+    ///
+    /// Every fan triangle is emitted, null (zero-area) ones included, as in the newer
+    /// `emit_poly` (`draw_pipe_clip.c`, by reading): older Mesa's `is_tri_null` filter,
+    /// which skipped all but a leading null triangle, is gone there. No agreement run
+    /// can tell the two apart (a float-null triangle almost never has a non-zero snapped
+    /// area); triangle setup drops the ones whose snapped area is zero.
     ///
     /// Writes up to `MAX_POLY - 2` index triples into `out` and returns how many.
     pub fn fan(&self, out: &mut [[usize; 3]; MAX_POLY]) -> usize {
         let mut count = 0;
-        let mut last_null = false;
-        let mut seen_non_null = false;
         for i in 2..self.len {
-            let tri = [0, i - 1, i];
-            let null = is_tri_null(&self.verts[0], &self.verts[i - 1], &self.verts[i]);
-            if null && (seen_non_null || last_null) {
-                last_null = null;
-                continue;
-            }
-            last_null = null;
-            if !null {
-                seen_non_null = true;
-            }
-            out[count] = tri;
+            out[count] = [0, i - 1, i];
             count += 1;
         }
         count
     }
-}
-
-/// Mesa's `is_tri_null`: the 3D cross product of the window-space edges is zero.
-fn is_tri_null<const N: usize>(
-    v0: &WindowVertex<N>,
-    v1: &WindowVertex<N>,
-    v2: &WindowVertex<N>,
-) -> bool {
-    let x1 = v1.window[0] - v0.window[0];
-    let y1 = v1.window[1] - v0.window[1];
-    let z1 = v1.window[2] - v0.window[2];
-    let x2 = v2.window[0] - v0.window[0];
-    let y2 = v2.window[1] - v0.window[1];
-    let z2 = v2.window[2] - v0.window[2];
-    let vx = y1 * z2 - z1 * y2;
-    let vy = x1 * z2 - z1 * x2;
-    let vz = x1 * y2 - y1 * x2;
-    (vx * vx + vy * vy + vz * vz) == 0.0
 }
 
 /// Mesa's `interp`: `dst = out + t * (in - out)` for the clip position and varyings,
@@ -209,11 +193,64 @@ fn interp<const N: usize>(
     }
 }
 
-/// Mesa's `DIFFERENT_SIGNS`: note that a zero next to a non-zero counts as different,
-/// which makes the clipper emit a (near-)duplicate vertex; we reproduce that.
+/// Whether the edge from a vertex at plane distance `dp_prev` to one at `dp` crosses
+/// the plane, as Mesa 22.3's `do_clip_tri` decides it: by the sign tests `dp_prev >= 0`
+/// and `dp < 0` alone.
+///
+/// A vertex exactly on the plane (`dp == 0`) counts as inside, so an edge from an inside
+/// vertex that ends on the plane makes no new vertex. (Older Mesa used the
+/// `DIFFERENT_SIGNS(dp, dp_prev)` macro, `x * y <= 0 && x - y != 0`, which made a
+/// near-duplicate of such a vertex.) Confirmed on lavapipe 22.3.6 with 10,000 random
+/// triangles with vertices exactly on clip planes (1x and 4x): the macro changed the fan
+/// split and so the depth of 2,117 of 82,500 samples (1x) by up to 3e-6; this rule gives
+/// bit-identical depth.
 #[inline]
-fn different_signs(x: f32, y: f32) -> bool {
-    x * y <= 0.0 && x - y != 0.0
+fn crosses(dp_prev: f32, dp: f32) -> bool {
+    // Mesa writes `!(dp < 0.0f)`; the callers have rejected NaN, so this is the same.
+    if dp_prev >= 0.0 {
+        dp < 0.0
+    } else {
+        dp >= 0.0
+    }
+}
+
+/// The new vertex where the edge `prev -> cur` crosses the plane, as Mesa 22.3's
+/// `do_clip_tri` makes it (`draw_pipe_clip.c`).
+///
+/// Mesa interpolates from whichever end is nearer the plane (`interp(clip, dst, t, out,
+/// in)` computes `out + t * (in - out)` with `out` the start), with
+/// `denom = dp - dp_prev` and, like the source, `t` as a single f32 division:
+/// - going out (`dp < 0`): if `-dp < dp_prev` (the outside `cur` is nearer) then
+///   `t = dp / denom` from `cur`, else `t = -dp_prev / denom` from `prev`;
+/// - coming in: if `-dp_prev < dp` (the outside `prev` is nearer) then
+///   `t = -dp_prev / denom` from `prev`, else `t = dp / denom` from `cur`.
+///
+/// Ties therefore start from the inside vertex. Confirmed against lavapipe 22.3.6 (agreement
+/// harness, 150x110, seeds 1-5 x 2,000 triangles, 1x and 4x): always starting from the
+/// outside vertex (older Mesa, and the first version of this model) left 136 mismatched
+/// pixels in the `clip` and `huge` families and depth differences up to ~1e-5; always
+/// from the inside vertex left 23; this rule leaves none, and depth is bit-identical.
+#[inline]
+fn plane_crossing<const N: usize>(
+    dp_prev: f32,
+    dp: f32,
+    prev: &WindowVertex<N>,
+    cur: &WindowVertex<N>,
+    scale: &[f32; 3],
+    translate: &[f32; 3],
+) -> WindowVertex<N> {
+    let denom = dp - dp_prev;
+    // Distances are finite here (the caller discards the triangle otherwise).
+    let from_cur = if dp < 0.0 {
+        -dp < dp_prev
+    } else {
+        -dp_prev >= dp
+    };
+    if from_cur {
+        interp(dp / denom, cur, prev, scale, translate)
+    } else {
+        interp(-dp_prev / denom, prev, cur, scale, translate)
+    }
 }
 
 /// Clips a triangle against the planes in `planes` (bits of [`CLIP_PLANES`]), lowest
@@ -269,20 +306,12 @@ pub fn clip_triangle<const N: usize>(
                 outp.verts[count] = prev;
                 count += 1;
             }
-            if different_signs(dp, dp_prev) {
+            if crosses(dp_prev, dp) {
                 if count >= MAX_POLY {
                     bad = true;
                     break;
                 }
-                let v = if dp < 0.0 {
-                    // Going out: t = dp / (dp - dp_prev), new = cur + t * (prev - cur).
-                    let t = dp / (dp - dp_prev);
-                    interp(t, &cur, &prev, &scale, &translate)
-                } else {
-                    // Coming in: t = dp_prev / (dp_prev - dp), new = prev + t * (cur - prev).
-                    let t = dp_prev / (dp_prev - dp);
-                    interp(t, &prev, &cur, &scale, &translate)
-                };
+                let v = plane_crossing(dp_prev, dp, &prev, &cur, &scale, &translate);
                 outp.verts[count] = v;
                 count += 1;
             }

@@ -17,14 +17,18 @@
 //!   dropped, CW triangles reordered `(v0, v2, v1)`: [`fixed`].
 //! - Edge functions with the `c + 1` tie-break, inside when `>= 1`; 4x standard sample
 //!   positions: [`fixed`]; rows are solved exactly for their covered span ([`raster`]).
-//! - Mesa draw-module clipping (plane order, `t` formulas, `DIFFERENT_SIGNS` with zero,
-//!   NaN discard, fan around vertex 0 with null-triangle skipping, unfused window
+//! - Mesa 22.3 draw-module clipping (plane order, new vertices interpolated from the end
+//!   nearer the plane, crossings by sign tests with on-plane vertices inside, NaN
+//!   discard, fan around vertex 0 with every triangle emitted, unfused window
 //!   coordinates for new vertices, fused for originals): [`clip`].
+//! - Scissor to the viewport rounded to whole pixels, as llvmpipe's `vpwh`:
+//!   [`Viewport::pixel_rect`], applied in [`raster`].
 //! - Draw-module float cull stage when a draw needed clipping and culling is on (by
 //!   reading; applied to the whole draw, Mesa applies it per vertex segment).
 //! - MSAA scissor leak of 127/256 on the left/top edges (by reading, `raster`).
 //! - Plane equations and `fma` evaluation, perspective division, per-sample depth under
-//!   MSAA, clamp to the viewport depth range: [`interp`], [`raster`].
+//!   MSAA, clamp to the viewport depth range with llvmpipe's NaN behaviour (NaN becomes
+//!   the far end): [`interp`], [`raster`].
 //! - Depth bias (by reading, not confirmed) and D24/D16 quantisation: [`raster`],
 //!   [`target`].
 //! - unorm8 conversion, blending (`mul_norm8`, and the lerp llvmpipe uses for

@@ -1,5 +1,6 @@
 //! Fixed-function state of a draw, mirroring the Vulkan pipeline state lavapipe sees.
 
+use crate::clip::viewport_scale_translate;
 use crate::color::BlendMode;
 use crate::target::Samples;
 
@@ -31,6 +32,37 @@ impl Viewport {
             min_depth: 0.0,
             max_depth: 1.0,
         }
+    }
+
+    /// The viewport as an inclusive pixel rectangle `[x0, y0, x1, y1]`, computed exactly as
+    /// llvmpipe's `lp_setup_set_viewports` (`lp_setup.c`) computes `setup->vpwh` from the
+    /// viewport's scale and translate, in f32:
+    ///
+    /// `x0 = translate.x - scale.x`, `vpwh.x0 = (int)(x0 + 0.499f)`,
+    /// `vpwh.x1 = (int)(scale.x * 2 + x0 - 0.501f)`, and the same for y with `|scale.y|`
+    /// (so negative heights work), `(int)` truncating toward zero.
+    ///
+    /// llvmpipe intersects the draw region (target ∩ scissor) with it whenever its linear
+    /// rasteriser is permitted (`try_update_scene_state`; on SSE2 hosts such as this one),
+    /// whatever the sample count, so lavapipe never draws outside the viewport rounded to
+    /// whole pixels. On every side an edge at `k + f` rounds to `k` when `f` is below
+    /// about 0.501 and to `k + 1` otherwise: ties (and a little above) go down, unlike
+    /// `f32::round`. The samples of a partly covered pixel column are all kept or all dropped,
+    /// even under MSAA. Like a scissor edge it also makes llvmpipe add scissor planes, with
+    /// the MSAA leak described in [`crate::raster`].
+    pub fn pixel_rect(&self) -> [i32; 4] {
+        let (scale, translate) = viewport_scale_translate(self);
+        let half_height = scale[1].abs();
+        let x0 = translate[0] - scale[0];
+        let y0 = translate[1] - half_height;
+        // Rust's `as i32` truncates toward zero like C's `(int)` (and saturates instead of
+        // being undefined; valid viewports are within +-32768 anyway).
+        [
+            (x0 + 0.499) as i32,
+            (y0 + 0.499) as i32,
+            (scale[0] * 2.0 + x0 - 0.501) as i32,
+            (half_height * 2.0 + y0 - 0.501) as i32,
+        ]
     }
 
     /// Whether the viewport is finite and inside lavapipe's bounds (|coord| <= 32768).

@@ -16,6 +16,10 @@
 //! the scissor pass. The plane is only added when the triangle's bounding box crosses
 //! that edge, and llvmpipe only bins tiles inside the scissor, so the leak happens only
 //! when the scissor edge is not on a 64-pixel tile boundary. We reproduce that.
+//!
+//! The "scissor" here is llvmpipe's draw region: target ∩ scissor ∩ the viewport rounded
+//! to whole pixels ([`crate::Viewport::pixel_rect`], `lp_setup.c`: `vpwh`), so a
+//! rounded viewport edge has the same MSAA leak as a scissor edge.
 
 use rayon::prelude::*;
 
@@ -363,6 +367,8 @@ where
     draw(target, pipeline, &verts, indices, shader)
 }
 
+/// The pixels a draw may touch: target ∩ scissor ∩ the viewport rounded to whole pixels
+/// (see [`Viewport::pixel_rect`](crate::Viewport::pixel_rect)), plus the MSAA scissor-leak flags.
 fn region(target: &Target, p: &Pipeline) -> Option<Region> {
     let (w, h) = (target.width() as i64, target.height() as i64);
     let (x0, y0, x1, y1) = match p.scissor {
@@ -374,6 +380,9 @@ fn region(target: &Target, p: &Pipeline) -> Option<Region> {
         ),
         None => (0, 0, w, h),
     };
+    let [vx0, vy0, vx1, vy1] = p.viewport.pixel_rect();
+    let (x0, y0) = (x0.max(vx0 as i64), y0.max(vy0 as i64));
+    let (x1, y1) = (x1.min(vx1 as i64 + 1), y1.min(vy1 as i64 + 1));
     if x0 >= x1 || y0 >= y1 {
         return None;
     }
@@ -554,6 +563,27 @@ fn fma_available() -> bool {
     #[cfg(not(target_arch = "x86_64"))]
     {
         false
+    }
+}
+
+/// Clamps a sample's depth to `[lo, hi]` the way llvmpipe's `lp_build_clamp` does in
+/// `lp_build_depth_clamp` (`lp_state_fs.c`, `lp_bld_arit.c`): `max(min(z, hi), lo)` with
+/// the x86 `minps`/`maxps` semantics (`GALLIVM_NAN_BEHAVIOR_UNDEFINED`), which return
+/// the second operand when either is NaN.
+///
+/// So a NaN depth becomes `hi`, not `lo`. NaN depths come from triangles whose float
+/// area is zero but whose snapped area is not (the plane setup divides by the zero float
+/// area); confirmed on lavapipe 22.3.6 with the `degenerate` family: with depth LESS and
+/// a depth buffer cleared to 1.0 such samples are never written, where clamping NaN to
+/// 0 (Rust's `f32::max` ignores NaN) wrote 0.
+#[inline(always)]
+fn clamp_depth(z: f32, lo: f32, hi: f32) -> f32 {
+    // `minps(z, hi)` is `z < hi ? z : hi`; `maxps(m, lo)` is `m > lo ? m : lo`.
+    let m = if z < hi { z } else { hi };
+    if m > lo {
+        m
+    } else {
+        lo
     }
 }
 
@@ -836,9 +866,7 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
                 let fx = (ulo32 + j as i32) as f32;
                 for s in 0..SAMPLES {
                     let v = t.z.eval(fx + soff[s].0, fy + soff[s].1) + bias;
-                    // max/min rather than clamp: same result for finite values, and no
-                    // panic path in the hot loop.
-                    z[s] = v.max(lo).min(hi);
+                    z[s] = clamp_depth(v, lo, hi);
                 }
             }
             match ctx.depth_format {

@@ -1,7 +1,7 @@
 //! Hand-computed checks of the lavapipe rules the reference implements.
 
 use reference::clip::{
-    clip_triangle, plane_distance, to_window, viewport_scale_translate, CLIP_PLANES,
+    clip_triangle, plane_distance, to_window, viewport_scale_translate, CLIP_PLANES, MAX_POLY,
 };
 use reference::color::{float_to_unorm8, lerp_norm8, lerp_norm8_truncating, mul_norm8, resolve4};
 use reference::fixed::{edge_span, setup_fixed, snap, Edge, FixedTriangle, SAMPLE_POSITIONS_4X};
@@ -353,7 +353,7 @@ fn near_plane_clip_polygon() {
     // New vertices get window coordinates from x * (1/w) * scale + translate.
     assert_eq!(p[0].window, [32.0, 16.0, 0.0, 1.0]);
     assert_eq!(p[3].window, [16.0, 32.0, 0.0, 1.0]);
-    let mut fan = [[0; 3]; 12];
+    let mut fan = [[0; 3]; MAX_POLY];
     assert_eq!(poly.fan(&mut fan), 2);
     assert_eq!(&fan[..2], &[[0, 1, 2], [0, 2, 3]]);
 }
@@ -761,7 +761,7 @@ fn rasteriser_matches_brute_force_coverage() {
             } else {
                 let poly: ClippedPolygon<0> =
                     clip_triangle([wv[0], wv[1], wv[2]], all, &p.viewport);
-                let mut fan = [[0; 3]; 12];
+                let mut fan = [[0; 3]; MAX_POLY];
                 let n = poly.fan(&mut fan);
                 let pv = poly.vertices();
                 for f in &fan[..n] {
@@ -829,4 +829,191 @@ fn id_colour_round_trips_and_perspective_is_correct() {
         let expect = f / (2.0 - f);
         assert!((u - expect).abs() < 0.02, "x={x} u={u} expect={expect}");
     }
+}
+
+#[test]
+fn clipper_interpolates_from_the_vertex_nearer_the_plane() {
+    // Mesa 22.3 `do_clip_tri` (confirmed on lavapipe 22.3.6): a new vertex is interpolated
+    // from whichever end of the edge is nearer the plane. Plane 0 (w - x) only.
+    let vp = Viewport::full(150, 110);
+    let (s, tr) = viewport_scale_translate(&vp);
+    let v = [
+        ClipVertex::new([0.9, 0.1, 0.5, 1.0], [1.0]), // inside, dp 0.1
+        ClipVertex::new([1.8, 0.7, 0.25, 1.0], [2.0]), // outside, dp -0.8
+        ClipVertex::new([-0.9, -0.35, 0.75, 1.0], [3.0]), // inside, dp 1.9
+    ];
+    let wv = v.map(|v| to_window(&v, &s, &tr));
+    let poly = clip_triangle(wv, 1, &vp);
+    let p = poly.vertices();
+    assert_eq!(p.len(), 4);
+    assert!(p[0].original && !p[1].original && !p[2].original && p[3].original);
+    // Going out on v0 -> v1: the inside v0 is nearer (0.1 < 0.8), so the vertex is
+    // v0 + t * (v1 - v0) with t = -dp_prev / (dp - dp_prev). Interpolating from the outside
+    // v1 (older Mesa) gives y = 0x3e2aaab0 instead.
+    let dp_prev = plane_distance(&v[0].position, &CLIP_PLANES[0]);
+    let dp = plane_distance(&v[1].position, &CLIP_PLANES[0]);
+    let t = -dp_prev / (dp - dp_prev);
+    let from_inside: [f32; 4] =
+        std::array::from_fn(|k| v[0].position[k] + t * (v[1].position[k] - v[0].position[k]));
+    assert_eq!(p[1].clip, from_inside);
+    assert_eq!(
+        p[1].clip.map(f32::to_bits),
+        [0x3f80_0000, 0x3e2a_aaac, 0x3ef1_c71c, 0x3f80_0000]
+    );
+    assert_eq!(p[1].varyings, [1.111_111_2]);
+    // Its window position is computed without FMA: x * (1/w) * scale + translate.
+    assert_eq!(
+        p[1].window.map(f32::to_bits),
+        [0x4316_0000, 0x4280_5556, 0x3ef1_c71c, 0x3f80_0000]
+    );
+    // Coming in on v1 -> v2: the outside v1 is nearer (0.8 < 1.9), so from v1.
+    assert_eq!(
+        p[2].clip.map(f32::to_bits),
+        [0x3f80_0000, 0x3ec7_1c72, 0x3ecb_da13, 0x3f80_0000]
+    );
+    assert_eq!(p[2].varyings, [2.296_296_4]);
+}
+
+#[test]
+fn clipper_treats_a_vertex_on_the_plane_as_inside() {
+    // Mesa 22.3 decides crossings by `dp_prev >= 0` / `dp < 0` alone: an edge from an inside
+    // vertex to one exactly on the plane (dp == 0) makes no new vertex (the old
+    // `DIFFERENT_SIGNS` macro made a near-duplicate there, which changed the fan and the
+    // depth planes: lavapipe 22.3.6 does not do that). Leaving the plane from that vertex
+    // does make a vertex, interpolated from it (a tie starts from the inside vertex) with
+    // t = 0, so its clip position is the on-plane vertex's exactly.
+    let vp = Viewport::full(64, 64);
+    let (s, tr) = viewport_scale_translate(&vp);
+    let v = [
+        ClipVertex::new([0.25, -0.5, 0.5, 1.0], []), // inside plane 0
+        ClipVertex::new([0.75, 0.25, 0.5, 0.75], []), // x == w: on plane 0
+        ClipVertex::new([1.5, 0.5, 0.5, 1.0], []),   // outside
+    ];
+    let wv = v.map(|v| to_window(&v, &s, &tr));
+    assert_eq!(wv[1].clipmask, 0);
+    assert_eq!(plane_distance(&v[1].position, &CLIP_PLANES[0]), 0.0);
+    let poly = clip_triangle(wv, wv[2].clipmask, &vp);
+    let p = poly.vertices();
+    assert_eq!(
+        p.len(),
+        4,
+        "v0, v1, the copy of v1 leaving the plane, the way back in"
+    );
+    assert_eq!(p[1].clip, v[1].position);
+    assert!(p[1].original);
+    assert_eq!(p[2].clip, v[1].position);
+    assert!(!p[2].original);
+    // Every fan triangle is emitted, including the null one (v0, v1, copy of v1): Mesa
+    // 22.3's `emit_poly` has no null-triangle filter; setup drops zero snapped areas.
+    let mut fan = [[0; 3]; MAX_POLY];
+    assert_eq!(poly.fan(&mut fan), 2);
+    assert_eq!(&fan[..2], &[[0, 1, 2], [0, 2, 3]]);
+}
+
+#[test]
+fn viewport_rounds_to_whole_pixels_like_llvmpipe() {
+    // `lp_setup_set_viewports`: x0 = (int)(x + 0.499), x1 = (int)(x + width - 0.501)
+    // (inclusive), in f32 from the scale and translate.
+    let vp = |x: f32, y: f32, width: f32, height: f32| Viewport {
+        x,
+        y,
+        width,
+        height,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    };
+    assert_eq!(vp(0.0, 0.0, 150.0, 110.0).pixel_rect(), [0, 0, 149, 109]);
+    // An edge at k + f rounds to k for f below about 0.501, on every side: .5 rounds down
+    // (confirmed on lavapipe 22.3.6, as are 0.5005 and 0.502).
+    assert_eq!(vp(10.5, 7.5, 100.0, 80.0).pixel_rect(), [10, 7, 109, 86]);
+    assert_eq!(
+        vp(10.5005, 7.0, 100.0, 80.5005).pixel_rect(),
+        [10, 7, 109, 86]
+    );
+    assert_eq!(
+        vp(10.502, 7.0, 100.0, 80.502).pixel_rect(),
+        [11, 7, 110, 87]
+    );
+    assert_eq!(vp(10.25, 7.75, 99.5, 0.5).pixel_rect(), [10, 8, 109, 7]);
+    // A negative height flips: the rectangle is the same.
+    assert_eq!(vp(10.5, 87.5, 100.0, -80.0).pixel_rect(), [10, 7, 109, 86]);
+    // (int) truncates toward zero: a viewport ending at -0.4 still reaches column 0.
+    assert_eq!(vp(-10.0, 0.0, 9.6, 4.0).pixel_rect()[2], 0);
+}
+
+#[test]
+fn draws_stay_inside_the_rounded_viewport() {
+    // A quad filling a viewport [0.5, 8.5) x [0, 4) of a 16x4 4x target. Column 0 is kept
+    // (0.5 rounds down), so its samples right of x = 0.5 are covered; column 8 is dropped
+    // although the quad covers its samples left of x = 8.5.
+    let (w, h) = (16, 4);
+    let mut p = pipeline(w, h, Samples::X4);
+    p.viewport = Viewport {
+        x: 0.5,
+        y: 0.0,
+        width: 8.0,
+        height: 4.0,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    };
+    let c = |x: f32, y: f32| ClipVertex::new([x, y, 0.5, 1.0], []);
+    let quad = [
+        c(-1.0, -1.0),
+        c(1.0, -1.0),
+        c(-1.0, 1.0),
+        c(1.0, -1.0),
+        c(1.0, 1.0),
+        c(-1.0, 1.0),
+    ];
+    let mut t = Target::new(w, h, Samples::X4).unwrap();
+    t.enable_hit_counting();
+    draw(&mut t, &p, &quad, None, &ONE).unwrap();
+    for y in 0..h {
+        // Samples 1 (x 0.875) and 3 (x 0.625) of column 0 are right of 0.5.
+        let hits: Vec<u16> = (0..4).map(|s| t.sample_hits(0, y, s)).collect();
+        assert_eq!(hits, [0, 1, 0, 1], "column 0, row {y}");
+        assert_eq!(t.covered_samples(7, y), 4);
+        assert_eq!(
+            t.covered_samples(8, y),
+            0,
+            "column 8 is outside the rounded viewport"
+        );
+    }
+}
+
+#[test]
+fn nan_depth_clamps_to_the_far_end_and_fails_less() {
+    // A triangle with zero float area but a non-zero snapped area (from the `degenerate`
+    // family, seed 1, 150x110, 1x: triangle 921): its depth plane is NaN (1 / 0 area).
+    // llvmpipe clamps depth with min(z, 1) then max(z, 0) in x86 semantics, so NaN becomes
+    // 1.0, and with LESS against a cleared 1.0 lavapipe 22.3.6 writes nothing at (93, 58).
+    let (w, h) = (150, 110);
+    let v = [
+        ClipVertex::new([-0.213_435_71, -0.160_744_55, 0.687_766_8, 1.0], []),
+        ClipVertex::new([0.948_307_9, 0.405_789_14, 0.969_994_66, 1.0], []),
+        ClipVertex::new([0.367_436_17, 0.122_522_354, 0.590_846_06, 1.0], []),
+    ];
+    let mut p = pipeline(w, h, Samples::X1);
+    p.blend = BlendMode::Off;
+    p.depth = Some(DepthState {
+        compare: CompareOp::Less,
+        write: true,
+    });
+    let mut t = Target::new(w, h, Samples::X1).unwrap();
+    t.enable_hit_counting();
+    t.clear_depth(1.0);
+    let stats = draw(&mut t, &p, &v, None, &DepthOnly).unwrap();
+    assert_eq!(stats.rasterized, 1, "the snapped area is not zero");
+    assert_eq!(t.sample_depth(93, 58, 0), Some(1.0));
+    assert_eq!(t.sample_hits(93, 58, 0), 0);
+    // With ALWAYS the sample is written, with the clamped value 1.0 (by reading
+    // `lp_build_clamp`; the harness only compares LESS).
+    p.depth = Some(DepthState {
+        compare: CompareOp::Always,
+        write: true,
+    });
+    let mut t = Target::new(w, h, Samples::X1).unwrap();
+    t.clear_depth(0.25);
+    draw(&mut t, &p, &v, None, &DepthOnly).unwrap();
+    assert_eq!(t.sample_depth(93, 58, 0), Some(1.0));
 }

@@ -20,30 +20,21 @@ impl FragmentShader<4> for ProvokingColor<'_> {
     }
 }
 
-/// lavapipe rules the `reference` crate does not follow yet, which the adapter applies on
-/// its side so the other comparisons stay meaningful. Each should move into `reference`;
-/// the agreement tests check each one switched off, so they show when it has.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Emulation {
-    /// Scissor to the viewport rounded to whole pixels (see [`viewport_scissor`]).
-    pub viewport_scissor: bool,
-}
+/// lavapipe rules the `reference` crate does not follow yet, which the adapter would apply
+/// on its side so the other comparisons stay meaningful; the agreement tests run with
+/// every emulation switched off to show when a rule has moved into `reference`.
+///
+/// There are none at present: the last one, scissoring to the viewport rounded to whole
+/// pixels, is now `reference`'s own rule (`reference::Viewport::pixel_rect`, after
+/// llvmpipe's `lp_setup_set_viewports`), so `ON` and `OFF` are the same.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Emulation {}
 
 impl Emulation {
     /// Every emulation on: what the harness uses.
-    pub const ON: Emulation = Emulation {
-        viewport_scissor: true,
-    };
+    pub const ON: Emulation = Emulation {};
     /// Every emulation off: the reference exactly as it is.
-    pub const OFF: Emulation = Emulation {
-        viewport_scissor: false,
-    };
-}
-
-impl Default for Emulation {
-    fn default() -> Self {
-        Self::ON
-    }
+    pub const OFF: Emulation = Emulation {};
 }
 
 /// The reference's fixed-function state for `config`.
@@ -63,16 +54,14 @@ pub fn pipeline_with(config: &DrawConfig, emulation: Emulation) -> Pipeline {
         max_depth: vp.max_depth,
     });
     let s = config.scissor();
-    let mut r = Rect {
+    // No emulation is left to apply (see `Emulation`).
+    let Emulation {} = emulation;
+    p.scissor = Some(Rect {
         x: s.x as i32,
         y: s.y as i32,
         width: s.width,
         height: s.height,
-    };
-    if emulation.viewport_scissor {
-        r = viewport_scissor(&vp, r);
-    }
-    p.scissor = Some(r);
+    });
     p.samples = samples(config.msaa);
     p.depth = config.depth.then_some(DepthState {
         compare: CompareOp::Less,
@@ -84,25 +73,6 @@ pub fn pipeline_with(config: &DrawConfig, emulation: Emulation) -> Pipeline {
     };
     p.color_write = config.color != ColorMode::DepthOnly;
     p
-}
-
-/// lavapipe also scissors to the viewport rectangle rounded to whole pixels,
-/// `[round(x), round(x + width)) x [round(y), round(y + height))` (found by experiment on
-/// Mesa 22.3.6: samples inside a fractional viewport's last pixel column are dropped at 4x;
-/// how exact .5 rounds is untested). The reference does not do this yet, so the adapter
-/// intersects the scissor with it; this belongs in `reference`.
-pub fn viewport_scissor(vp: &crate::scene::Viewport, scissor: Rect) -> Rect {
-    let x0 = (vp.x.round() as i32).max(scissor.x);
-    let y0 = (vp.y.round() as i32).max(scissor.y);
-    let x1 = ((vp.x + vp.width).round() as i32).min(scissor.x.saturating_add(scissor.width as i32));
-    let y1 =
-        ((vp.y + vp.height).round() as i32).min(scissor.y.saturating_add(scissor.height as i32));
-    Rect {
-        x: x0,
-        y: y0,
-        width: (x1 - x0).max(0) as u32,
-        height: (y1 - y0).max(0) as u32,
-    }
 }
 
 fn samples(msaa: Msaa) -> Samples {
