@@ -4,7 +4,7 @@
 use crate::cases::Case;
 use crate::compare::{ColorStats, CoverageStats, DepthStats};
 use crate::lavapipe::Drawer;
-use crate::refdraw::{Emulation, RefDrawer};
+use crate::refdraw::RefDrawer;
 use crate::scene::{
     BlendMode, ColorMode, DrawConfig, Frame, Msaa, Triangle, COUNT_STEP, MAX_COUNT_BATCH,
 };
@@ -161,7 +161,6 @@ impl Report {
 pub struct Harness<'a> {
     ctx: &'a Context,
     drawers: Vec<(DrawConfig, Drawer<'a>, RefDrawer)>,
-    emulation: Emulation,
 }
 
 impl<'a> Harness<'a> {
@@ -170,16 +169,6 @@ impl<'a> Harness<'a> {
         Self {
             ctx,
             drawers: Vec::new(),
-            emulation: Emulation::ON,
-        }
-    }
-
-    /// A harness whose reference side applies `emulation` (see [`Emulation`]).
-    pub fn with_emulation(ctx: &'a Context, emulation: Emulation) -> Self {
-        Self {
-            ctx,
-            drawers: Vec::new(),
-            emulation,
         }
     }
 
@@ -197,7 +186,7 @@ impl<'a> Harness<'a> {
                     self.drawers.remove(0);
                 }
                 let vk = Drawer::new(self.ctx, config).context("creating the lavapipe drawer")?;
-                let rf = RefDrawer::with_emulation(config, self.emulation)
+                let rf = RefDrawer::new(config)
                     .map_err(|e| anyhow::anyhow!("creating the reference target: {e}"))?;
                 self.drawers.push((config, vk, rf));
                 self.drawers.len() - 1

@@ -20,30 +20,8 @@ impl FragmentShader<4> for ProvokingColor<'_> {
     }
 }
 
-/// lavapipe rules the `reference` crate does not follow yet, which the adapter would apply
-/// on its side so the other comparisons stay meaningful; the agreement tests run with
-/// every emulation switched off to show when a rule has moved into `reference`.
-///
-/// There are none at present: the last one, scissoring to the viewport rounded to whole
-/// pixels, is now `reference`'s own rule (`reference::Viewport::pixel_rect`, after
-/// llvmpipe's `lp_setup_set_viewports`), so `ON` and `OFF` are the same.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Emulation {}
-
-impl Emulation {
-    /// Every emulation on: what the harness uses.
-    pub const ON: Emulation = Emulation {};
-    /// Every emulation off: the reference exactly as it is.
-    pub const OFF: Emulation = Emulation {};
-}
-
 /// The reference's fixed-function state for `config`.
 pub fn pipeline(config: &DrawConfig) -> Pipeline {
-    pipeline_with(config, Emulation::ON)
-}
-
-/// The reference's fixed-function state for `config`, with or without emulations.
-pub fn pipeline_with(config: &DrawConfig, emulation: Emulation) -> Pipeline {
     let vp = config.viewport();
     let mut p = Pipeline::new(Viewport {
         x: vp.x,
@@ -54,8 +32,6 @@ pub fn pipeline_with(config: &DrawConfig, emulation: Emulation) -> Pipeline {
         max_depth: vp.max_depth,
     });
     let s = config.scissor();
-    // No emulation is left to apply (see `Emulation`).
-    let Emulation {} = emulation;
     p.scissor = Some(Rect {
         x: s.x as i32,
         y: s.y as i32,
@@ -94,17 +70,9 @@ pub struct RefDrawer {
 impl RefDrawer {
     /// Creates the target (cleared to 0 colour, depth 1.0) and pipeline.
     pub fn new(config: DrawConfig) -> Result<Self, reference::Error> {
-        Self::with_emulation(config, Emulation::ON)
-    }
-
-    /// Like [`RefDrawer::new`], choosing which lavapipe rules the adapter emulates.
-    pub fn with_emulation(
-        config: DrawConfig,
-        emulation: Emulation,
-    ) -> Result<Self, reference::Error> {
         let target = Target::new(config.width, config.height, samples(config.msaa))?;
         Ok(Self {
-            pipeline: pipeline_with(&config, emulation),
+            pipeline: pipeline(&config),
             config,
             target,
             vertices: Vec::new(),

@@ -7,7 +7,6 @@
 //! exact and hide FMA-versus-separate rounding rules) nor a multiple of the 64-pixel tile.
 
 use integration::agree::{explain, pin_lavapipe_cpu, Harness, Passes, Report};
-use integration::refdraw::Emulation;
 use integration::scene::Msaa;
 use integration::{cases, compare, gltf_scene, with_validated_context};
 use std::path::PathBuf;
@@ -17,6 +16,8 @@ const W: u32 = 150;
 const H: u32 = 110;
 const SEEDS: u64 = 5;
 const PER_SEED: usize = 2000;
+/// Largest depth difference accepted, in units in the last place.
+const MAX_DEPTH_ULPS: u64 = 4;
 
 /// Pins llvmpipe's CPU features once, before any test creates a Vulkan context.
 fn pin() {
@@ -66,6 +67,12 @@ fn check_family(name: &str, msaa: Msaa) {
                 "{label}: interpolated colour differs by more than 1/255: {} / resolved {}",
                 report.smooth, report.smooth_resolved
             ));
+        }
+        // Depth is float arithmetic that the reference reproduces operation for operation
+        // (measured: 0 ULPs everywhere on this machine); a few ULPs leave room for hosts
+        // whose llvmpipe fuses differently, while one-sided writes would be a coverage bug.
+        if report.depth.one_written > 0 || report.depth.max_ulps > MAX_DEPTH_ULPS {
+            failures.push(format!("{label}: depth differs: {}", report.depth));
         }
         failures
     });
@@ -200,52 +207,4 @@ fn bad_gltf_is_an_error_not_a_panic() {
     assert!(gltf_scene::load(&bad).is_err());
     assert!(gltf_scene::load(&dir.join("missing.glb")).is_err());
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-/// The adapter emulates two lavapipe rules the reference lacks (see
-/// `integration::refdraw::Emulation`). These tests run the reference without them, so
-/// they pass once the rule is in `reference` (and the emulation can go).
-fn without_emulation(
-    label: &str,
-    family: &str,
-    seeds: &[u64],
-    passes: Passes,
-    emulation: Emulation,
-) -> Report {
-    pin();
-    with_validated_context(label, |ctx| {
-        let mut harness = Harness::with_emulation(ctx, emulation);
-        let mut report = Report::new(W, H);
-        for &seed in seeds {
-            let case = cases::generate(family, seed, PER_SEED, W, H).expect("known family");
-            harness
-                .run(&case, W, H, Msaa::X4, passes, &mut report)
-                .expect("draw");
-        }
-        report
-    })
-}
-
-#[test]
-fn reference_itself_scissors_to_the_rounded_viewport() {
-    let passes = Passes {
-        coverage: true,
-        flat: false,
-        smooth: false,
-        depth: false,
-    };
-    let report = without_emulation(
-        "reference viewport scissor",
-        "viewport",
-        &[2, 3],
-        passes,
-        Emulation::OFF,
-    );
-    assert_eq!(
-        report.coverage.mismatched_pixels(),
-        0,
-        "reference::draw does not scissor to the viewport rounded to whole pixels, as lavapipe does \
-         (integration::refdraw::viewport_scissor):\n{}",
-        report.summary()
-    );
 }
