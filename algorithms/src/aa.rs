@@ -999,19 +999,6 @@ mod tests {
     }
 
     #[test]
-    #[ignore]
-    fn print_table() {
-        let scene = test_pattern(128, 64);
-        println!(
-            "{}",
-            format_table(&compare_methods(&scene, &standard_methods(1)))
-        );
-        for n in [2, 4, 8] {
-            println!("{:?}", jitter_structure(n, 1));
-        }
-    }
-
-    #[test]
     fn table_and_picture() {
         let scene = test_pattern(32, 16);
         let reports = compare_methods(&scene, &standard_methods(1));
