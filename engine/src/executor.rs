@@ -1,4 +1,4 @@
-//! Runs a compiled [`RenderGraph`](crate::graph::RenderGraph) on the device.
+//! Runs a compiled [`RenderGraph`] on the device.
 //!
 //! [`execute`] compiles the graph against the real device (format features, sample
 //! counts, memory requirements), creates the transients inside the planned memory

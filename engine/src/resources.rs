@@ -1,7 +1,7 @@
 //! Owning buffer and image wrappers, allocated with `gpu-allocator`.
 //!
 //! Each holds an `Arc` of the device owner, so it can be dropped at any time before or
-//! after the [`Context`](crate::Context): destruction order is correct by construction.
+//! after the [`Context`]: destruction order is correct by construction.
 
 use crate::context::{Context, Shared};
 use crate::error::{EngineError, Result};

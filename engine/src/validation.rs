@@ -1,6 +1,6 @@
 //! Validation-layer messages: routed through `log`, counted.
 //!
-//! The Khronos layer calls [`debug_callback`] on its own threads; the counters are atomics
+//! The Khronos layer calls the messenger callback on its own threads; the counters are atomics
 //! so the callback needs no lock. Samples print [`ValidationCounts`] as their last line;
 //! tests fail on any error or warning.
 
