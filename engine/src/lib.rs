@@ -14,6 +14,8 @@
 //! - [`graph`] is the render graph: declared passes, derived barriers and layouts;
 //!   [`executor`] runs it on the device.
 
+#![warn(missing_docs)]
+
 pub mod context;
 pub mod descriptors;
 pub mod error;

@@ -5,6 +5,8 @@
 //! device, no Vulkan); 3 the run finished and wrote its output but the validation layer
 //! reported errors or warnings.
 
+#![warn(missing_docs)]
+
 use anyhow::Context as _;
 use clap::Args;
 use engine::context::Validation;

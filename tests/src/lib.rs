@@ -1,5 +1,7 @@
 //! Shared helpers for the integration tests and the `agreement` binary.
 
+#![warn(missing_docs)]
+
 pub mod agree;
 pub mod bench;
 pub mod cases;
