@@ -143,12 +143,29 @@ pub fn open_context(args: &CommonArgs, sample: &str) -> anyhow::Result<Context> 
     Ok(ctx)
 }
 
+static DEVICE_LINE_TO_STDERR: std::sync::atomic::AtomicBool =
+    std::sync::atomic::AtomicBool::new(false);
+
+/// Sends the `device:` line to stderr instead of stdout, for modes whose stdout is a
+/// machine-checkable format (`--trace`) that must start with its own header.
+pub fn device_line_to_stderr() {
+    DEVICE_LINE_TO_STDERR.store(true, std::sync::atomic::Ordering::Relaxed);
+}
+
+fn say_device(line: &str) {
+    if DEVICE_LINE_TO_STDERR.load(std::sync::atomic::Ordering::Relaxed) {
+        eprintln!("device: {line}");
+    } else {
+        println!("device: {line}");
+    }
+}
+
 fn print_device(ctx: &Context) {
     let info = ctx.info();
-    println!(
-        "device: {} ({:?}, driver {})",
+    say_device(&format!(
+        "{} ({:?}, driver {})",
         info.name, info.device_type, info.driver
-    );
+    ));
 }
 
 /// Runs `body` on an open context, destroys the context, then prints the validation
@@ -187,7 +204,7 @@ pub fn run_with_fallback(
     soft: impl FnOnce() -> anyhow::Result<()>,
 ) -> ExitCode {
     let run_soft = |soft: Box<dyn FnOnce() -> anyhow::Result<()> + '_>| {
-        println!("device: {soft_device}");
+        say_device(soft_device);
         if args.validation {
             eprintln!("note: --validation has no effect without Vulkan (no Vulkan calls are made)");
         }

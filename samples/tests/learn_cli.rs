@@ -36,16 +36,22 @@ fn run_clean(bin: &str, args: &[&str]) -> String {
     stdout
 }
 
-/// stdout without its first (`device:`) line.
-fn after_device(stdout: &str) -> &str {
-    stdout.split_once('\n').map_or("", |(_, rest)| rest)
+/// Runs a `--trace` with `--validation`: stdout must be exactly the trace and the
+/// validation line (the `device:` line goes to stderr); returns stdout.
+fn run_trace(bin: &str, args: &[&str]) -> String {
+    let mut all = args.to_vec();
+    all.push("--validation");
+    let (code, stdout, stderr) = run(bin, &all);
+    assert_eq!(code, 0, "{all:?}\nstdout:\n{stdout}\nstderr:\n{stderr}");
+    assert!(stderr.starts_with("device: "), "{all:?}: {stderr}");
+    stdout
 }
 
 #[test]
 fn lines_trace_is_the_hand_computed_one() {
-    let stdout = run_clean(LINES, &["--from", "0,0", "--to", "5,2", "--trace"]);
+    let stdout = run_trace(LINES, &["--from", "0,0", "--to", "5,2", "--trace"]);
     assert_eq!(
-        after_device(&stdout),
+        stdout,
         format!("x y F\n0 0 -1\n1 0 3\n2 1 -3\n3 1 1\n4 2 -5\n5 2 -1\n{CLEAN}\n")
     );
 }
@@ -61,8 +67,8 @@ fn polygon_trace_matches_the_readme() {
     let block = &readme[from..];
     let start = block.find("```text\n").unwrap() + "```text\n".len();
     let expected = &block[start..start + block[start..].find("```").unwrap()];
-    let stdout = run_clean(POLYGON, &["--polygon", "0,0 4,0 2,4", "--trace"]);
-    assert_eq!(after_device(&stdout), format!("{expected}{CLEAN}\n"));
+    let stdout = run_trace(POLYGON, &["--polygon", "0,0 4,0 2,4", "--trace"]);
+    assert_eq!(stdout, format!("{expected}{CLEAN}\n"));
 }
 
 /// The driver-vs-textbook lines of `lines` for one segment.

@@ -397,6 +397,10 @@ fn run(cli: &Cli, ctx: Option<&Context>, p0: Pixel, p1: Pixel, method: Method) -
 fn main() -> ExitCode {
     samples::init_logging();
     let cli: Cli = samples::parse();
+    if cli.trace {
+        // stdout is then exactly the trace (and the validation line, if asked for).
+        samples::device_line_to_stderr();
+    }
     let (p0, p1, method) = match inputs(&cli) {
         Ok(v) => v,
         Err(e) => {

@@ -300,6 +300,10 @@ fn run(cli: &Cli, ctx: Option<&Context>, poly: &[Pixel]) -> Result<()> {
 fn main() -> ExitCode {
     samples::init_logging();
     let cli: Cli = samples::parse();
+    if cli.trace {
+        // stdout is then exactly the trace (and the validation line, if asked for).
+        samples::device_line_to_stderr();
+    }
     let poly = match inputs(&cli) {
         Ok(v) => v,
         Err(e) => {
