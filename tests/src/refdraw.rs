@@ -13,7 +13,10 @@ use std::time::{Duration, Instant};
 struct ProvokingColor<'a>(&'a [[f32; 4]]);
 
 impl FragmentShader<4> for ProvokingColor<'_> {
+    // Like lavapipe's flat shader: no interpolation at all (neither varyings nor the
+    // fragment's z and 1/w, which the shader does not read).
     const USES_VARYINGS: bool = false;
+    const USES_FRAG_COORD: bool = false;
     #[inline(always)]
     fn shade(&self, f: &Fragment<4>) -> Option<[f32; 4]> {
         self.0.get(f.primitive_id as usize).copied()
