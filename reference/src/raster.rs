@@ -644,74 +644,69 @@ fn raster_tri<const N: usize, S: FragmentShader<N>>(
     }
 }
 
-/// Exact row-to-row stepping of one edge's span bound for one sample position.
+/// Exact row-to-row stepping of one edge's span bound, for every sample position at once.
 ///
-/// Tracks `n` (edge value minus one at pixel 0 of the current row) through
+/// Tracks, per sample, `n` (edge value minus one at pixel 0 of the current row) through
 /// `q = floor(n / |d|)` and `r = n - q * |d|`, so that `d * px <= n` can be solved each row
 /// without dividing. `d` is the per-pixel step (`dcdx * 256`), `k` the per-row change of
-/// `n` (`dcdy * 256`).
-#[derive(Debug, Clone, Copy, Default)]
-struct EdgeStepper {
-    d: i64,
+/// `n` (`dcdy * 256`); both are the same for every sample, so the sign test is per edge
+/// and the per-sample lanes are plain adds the compiler can vectorise. `d == 0` is kept as
+/// `|d| = 1`, so `q` is `n` itself (and `r` stays 0).
+#[derive(Debug, Clone, Copy)]
+struct EdgeStepper<const SAMPLES: usize> {
+    /// Sign of `d`: 1 bounds the span on the right, -1 on the left, 0 all or nothing.
+    sign: i64,
     absd: i64,
-    q: i64,
-    r: i64,
     kq: i64,
     kr: i64,
-    /// For `d == 0`: `n` itself.
-    n: i64,
-    k: i64,
+    q: [i64; SAMPLES],
+    r: [i64; SAMPLES],
 }
 
-impl EdgeStepper {
+impl<const SAMPLES: usize> EdgeStepper<SAMPLES> {
+    /// `n[s]` is the edge value minus one at pixel 0 of the first row, per sample.
     #[inline(always)]
-    fn new(n: i64, d: i64, k: i64) -> EdgeStepper {
-        if d == 0 {
-            return EdgeStepper {
-                n,
-                k,
-                ..EdgeStepper::default()
-            };
-        }
-        let absd = d.abs();
+    fn new(n: [i64; SAMPLES], d: i64, k: i64) -> Self {
+        let absd = d.abs().max(1);
         EdgeStepper {
-            d,
+            sign: d.signum(),
             absd,
-            q: n.div_euclid(absd),
-            r: n.rem_euclid(absd),
             kq: k.div_euclid(absd),
             kr: k.rem_euclid(absd),
-            n,
-            k,
+            q: n.map(|n| n.div_euclid(absd)),
+            r: n.map(|n| n.rem_euclid(absd)),
         }
     }
 
-    /// Intersects `[lo, hi]` with the pixels inside this edge on the current row.
+    /// Intersects each sample's `[lo, hi]` with the pixels inside this edge on the
+    /// current row (an empty result has `lo > hi`).
     #[inline(always)]
-    fn clip(&self, lo: i64, hi: i64) -> (i64, i64) {
-        if self.d > 0 {
-            (lo, hi.min(self.q))
-        } else if self.d < 0 {
-            (lo.max(-self.q), hi)
-        } else if self.n >= 0 {
-            (lo, hi)
+    fn clip(&self, lo: &mut [i64; SAMPLES], hi: &mut [i64; SAMPLES]) {
+        if self.sign > 0 {
+            for s in 0..SAMPLES {
+                hi[s] = hi[s].min(self.q[s]);
+            }
+        } else if self.sign < 0 {
+            for s in 0..SAMPLES {
+                lo[s] = lo[s].max(-self.q[s]);
+            }
         } else {
-            (hi + 1, hi)
+            for s in 0..SAMPLES {
+                if self.q[s] < 0 {
+                    hi[s] = i64::MIN;
+                }
+            }
         }
     }
 
     /// Moves to the next row.
     #[inline(always)]
     fn step(&mut self) {
-        if self.d == 0 {
-            self.n += self.k;
-            return;
-        }
-        self.q += self.kq;
-        self.r += self.kr;
-        if self.r >= self.absd {
-            self.r -= self.absd;
-            self.q += 1;
+        for s in 0..SAMPLES {
+            let r = self.r[s] + self.kr;
+            let carry = (r >= self.absd) as i64;
+            self.r[s] = r - carry * self.absd;
+            self.q[s] += self.kq + carry;
         }
     }
 }
@@ -768,27 +763,28 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
     // Per sample and edge, the exact span bound floor(n / |D|) is stepped from row to
     // row with an integer DDA (quotient + remainder), so no division happens per row.
     // For edge value E(px) = A - D * px, inside means D * px <= n with n = A - 1.
-    let mut steppers = [[EdgeStepper::default(); 3]; SAMPLES];
-    for (s, st) in steppers.iter_mut().enumerate() {
-        let (sx, sy) = sfix[s];
-        let yf = ((y0 as i64) << 8) + sy as i64;
-        for (k, e) in t.edges.iter().enumerate() {
-            let n = e.c + e.dcdy * yf - e.dcdx * sx as i64 - 1;
-            st[k] = EdgeStepper::new(n, e.dcdx << 8, e.dcdy << 8);
-        }
-    }
+    let mut steppers: [EdgeStepper<SAMPLES>; 3] = std::array::from_fn(|k| {
+        let e = &t.edges[k];
+        let n = std::array::from_fn(|s| {
+            let (sx, sy) = sfix[s];
+            let yf = ((y0 as i64) << 8) + sy as i64;
+            e.c + e.dcdy * yf - e.dcdx * sx as i64 - 1
+        });
+        EdgeStepper::new(n, e.dcdx << 8, e.dcdy << 8)
+    });
     for py in y0..=y1 {
         // Exact per-sample spans from the edge inequalities.
         let mut spans = [(0i64, -1i64); SAMPLES];
         let (mut ulo, mut uhi) = (i64::MAX, i64::MIN);
+        let mut los = [x0 as i64; SAMPLES];
+        let mut his = [x1 as i64; SAMPLES];
+        for e in steppers.iter_mut() {
+            e.clip(&mut los, &mut his);
+            e.step();
+        }
         for (s, span) in spans.iter_mut().enumerate() {
             let (sx, sy) = sfix[s];
-            let st = &mut steppers[s];
-            let (mut lo, mut hi) = (x0 as i64, x1 as i64);
-            for e in st.iter_mut() {
-                (lo, hi) = e.clip(lo, hi);
-                e.step();
-            }
+            let (mut lo, hi) = (los[s], his[s]);
             // MSAA scissor leak: only samples with offset > 127/256 pass in the column /
             // row just outside the scissor (single-sample never has x0 < r.x0).
             if py < r.y0 && sy <= 127 {
@@ -828,7 +824,7 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
         }
         let fy = py as f32;
         let ulo32 = ulo as i32;
-        if let Some(ds) = p.depth {
+        if p.depth.is_some() {
             // Depth per sample (single-sample: at the integer pixel, a0 holds the -0.5).
             // `px as f32` is exact (|px| < 2^24), so this equals evaluating at px + offset.
             let (lo, hi, bias) = (ctx.depth_lo, ctx.depth_hi, t.bias);
@@ -841,15 +837,29 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
                     z[s] = v.max(lo).min(hi);
                 }
             }
+        }
+        // Depth-only draws store depth in the test loop itself.
+        let mut depth_stored = false;
+        if let Some(ds) = p.depth {
             match ctx.depth_format {
                 DepthFormat::D32Float => {}
                 f => zq.iter_mut().for_each(|z| *z = f.quantize(*z)),
             }
-            let stored = &tile.depth[base..base + n];
+            let fused = !S::WRITES_COLOR && write_depth;
+            let stored = &mut tile.depth[base..base + n];
             macro_rules! test {
                 ($op:tt) => {
-                    for ((l, z), d) in live.iter_mut().zip(zq.iter()).zip(stored) {
-                        *l &= *z $op *d;
+                    if fused {
+                        for ((l, z), d) in live.iter_mut().zip(zq.iter()).zip(stored) {
+                            let pass = *l & (*z $op *d);
+                            *d = if pass { *z } else { *d };
+                            *l = pass;
+                        }
+                        depth_stored = true;
+                    } else {
+                        for ((l, z), d) in live.iter_mut().zip(zq.iter()).zip(stored) {
+                            *l &= *z $op *d;
+                        }
                     }
                 };
             }
@@ -866,7 +876,7 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
         }
         if !S::WRITES_COLOR {
             // Depth-only: no shader, no discard; store depth and counts directly.
-            if write_depth {
+            if write_depth && !depth_stored {
                 let dst = &mut tile.depth[base..base + n];
                 for ((d, z), l) in dst.iter_mut().zip(zq.iter()).zip(live.iter()) {
                     if *l {
