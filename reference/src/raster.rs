@@ -58,6 +58,10 @@ pub trait FragmentShader<const N: usize>: Sync {
     const USES_VARYINGS: bool = true;
     /// False when the shader ignores `frag_coord` (then its z and w are left at 0).
     const USES_FRAG_COORD: bool = true;
+    /// True when the result depends only on `primitive_id` and `front_facing` (not on
+    /// the position, coverage, varyings or `frag_coord`). The shader is then called once
+    /// per triangle and tile, and its colour stored to every covered sample directly.
+    const PER_PRIMITIVE: bool = false;
     /// Shades one pixel (once per pixel, also under MSAA).
     fn shade(&self, frag: &Fragment<N>) -> Option<[f32; 4]>;
 }
@@ -92,6 +96,7 @@ pub struct FlatColor(pub [f32; 4]);
 impl<const N: usize> FragmentShader<N> for FlatColor {
     const USES_VARYINGS: bool = false;
     const USES_FRAG_COORD: bool = false;
+    const PER_PRIMITIVE: bool = true;
     #[inline(always)]
     fn shade(&self, _: &Fragment<N>) -> Option<[f32; 4]> {
         Some(self.0)
@@ -123,6 +128,7 @@ impl IdColor {
 impl<const N: usize> FragmentShader<N> for IdColor {
     const USES_VARYINGS: bool = false;
     const USES_FRAG_COORD: bool = false;
+    const PER_PRIMITIVE: bool = true;
     #[inline(always)]
     fn shade(&self, f: &Fragment<N>) -> Option<[f32; 4]> {
         // Bytes b map to b / 255, which float_to_unorm8 turns back into b exactly.
@@ -760,6 +766,24 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
     let write_depth = p.depth.is_some_and(|d| d.write);
     let write_color = S::WRITES_COLOR && p.color_write;
     let counting = !tile.hits.is_empty();
+    // Per-primitive shaders: shade once; a discard drops the whole triangle.
+    let const_color = if S::WRITES_COLOR && S::PER_PRIMITIVE {
+        let frag = Fragment {
+            x: x0 as u32,
+            y: y0 as u32,
+            frag_coord: [x0 as f32 + 0.5, y0 as f32 + 0.5, 0.0, 0.0],
+            varyings: [0.0; N],
+            front_facing: t.front,
+            primitive_id: t.prim,
+            coverage: 0,
+        };
+        match shader.shade(&frag) {
+            Some(c) => Some(color_to_unorm8(c)),
+            None => return,
+        }
+    } else {
+        None
+    };
     // Per sample and edge, the exact span bound floor(n / |D|) is stepped from row to
     // row with an integer DDA (quotient + remainder), so no division happens per row.
     // For edge value E(px) = A - D * px, inside means D * px <= n with n = A - 1.
@@ -845,7 +869,7 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
                 DepthFormat::D32Float => {}
                 f => zq.iter_mut().for_each(|z| *z = f.quantize(*z)),
             }
-            let fused = !S::WRITES_COLOR && write_depth;
+            let fused = (!S::WRITES_COLOR || const_color.is_some()) && write_depth;
             let stored = &mut tile.depth[base..base + n];
             macro_rules! test {
                 ($op:tt) => {
@@ -873,6 +897,42 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
                 crate::CompareOp::GreaterOrEqual => test!(>=),
                 crate::CompareOp::Always => {}
             }
+        }
+        if let Some(color) = const_color {
+            // Per-primitive colour: store colour to every live sample directly (depth was
+            // stored by the test loop, or there is no depth write).
+            if write_depth && !depth_stored {
+                let dst = &mut tile.depth[base..base + n];
+                for ((d, z), l) in dst.iter_mut().zip(zq.iter()).zip(live.iter()) {
+                    if *l {
+                        *d = *z;
+                    }
+                }
+            }
+            if write_color {
+                let dst = &mut tile.color[base..base + n];
+                match p.blend {
+                    BlendMode::Off => {
+                        for (c, l) in dst.iter_mut().zip(live.iter()) {
+                            *c = if *l { color } else { *c };
+                        }
+                    }
+                    b => {
+                        for (c, l) in dst.iter_mut().zip(live.iter()) {
+                            if *l {
+                                *c = b.apply(color, *c);
+                            }
+                        }
+                    }
+                }
+            }
+            if counting {
+                let hits = &mut tile.hits[base..base + n];
+                for (h, l) in hits.iter_mut().zip(live.iter()) {
+                    *h = h.saturating_add(*l as u16);
+                }
+            }
+            continue;
         }
         if !S::WRITES_COLOR {
             // Depth-only: no shader, no discard; store depth and counts directly.

@@ -17,6 +17,8 @@ impl FragmentShader<4> for ProvokingColor<'_> {
     // fragment's z and 1/w, which the shader does not read).
     const USES_VARYINGS: bool = false;
     const USES_FRAG_COORD: bool = false;
+    // Depends on the primitive id only.
+    const PER_PRIMITIVE: bool = true;
     #[inline(always)]
     fn shade(&self, f: &Fragment<4>) -> Option<[f32; 4]> {
         self.0.get(f.primitive_id as usize).copied()
