@@ -618,7 +618,21 @@ fn raster_bin_impl<const N: usize, S: FragmentShader<N>>(
     let mut scratch = Scratch {
         live: [false; TILE * 4],
         zq: [0.0; TILE * 4],
+        xs: [0.0; TILE * 4],
+        ys: [0.0; TILE * 4],
     };
+    // Sample x coordinates of the tile's pixels (`px as f32 + offset`, exact) and the
+    // per-sample y offsets, sample-interleaved like the tile's storage.
+    let spp = if ctx.ms { 4 } else { 1 };
+    for (m, (x, y)) in scratch.xs.iter_mut().zip(scratch.ys.iter_mut()).enumerate() {
+        let (sx, sy) = if ctx.ms {
+            SAMPLE_OFFSETS_4X[m % 4]
+        } else {
+            (0.0, 0.0)
+        };
+        *x = (ox + (m / spp) as i32) as f32 + sx;
+        *y = sy;
+    }
     for &i in bin {
         if let Some(t) = tris.get(i as usize) {
             raster_tri(tile, ox, oy, t, ctx, shader, &mut scratch);
@@ -626,10 +640,13 @@ fn raster_bin_impl<const N: usize, S: FragmentShader<N>>(
     }
 }
 
-/// Per-row working storage: sample liveness and quantised depth for up to a tile row.
+/// Per-row working storage: sample liveness and quantised depth for up to a tile row,
+/// and per tile the samples' x coordinates and y offsets (see [`raster_bin_impl`]).
 struct Scratch {
     live: [bool; TILE * 4],
     zq: [f32; TILE * 4],
+    xs: [f32; TILE * 4],
+    ys: [f32; TILE * 4],
 }
 
 /// Rasterises one triangle into one tile.
@@ -748,14 +765,7 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
     }
     let r = &ctx.region;
     let p = ctx.p;
-    // Sample offsets as pixel fractions (for depth) and in 1/256 (for edges).
-    let soff: [(f32, f32); SAMPLES] = std::array::from_fn(|s| {
-        if SAMPLES == 1 {
-            (0.0, 0.0)
-        } else {
-            SAMPLE_OFFSETS_4X[s]
-        }
-    });
+    // Sample offsets in 1/256 (for edges; depth uses the tile's table in `scratch`).
     let sfix: [(i32, i32); SAMPLES] = std::array::from_fn(|s| {
         if SAMPLES == 1 {
             (0, 0)
@@ -839,27 +849,46 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
         if SAMPLES == 1 {
             live.fill(true);
         } else {
+            // Pixels inside every sample's span are filled; only the ends are tested
+            // sample by sample.
+            let inner_lo = rel.iter().map(|r| r.0).max().unwrap_or(0).max(0);
+            let inner_hi = rel.iter().map(|r| r.1).min().unwrap_or(-1);
+            let (a, b) = if inner_lo <= inner_hi {
+                (inner_lo as usize, inner_hi as usize + 1)
+            } else {
+                (len, len)
+            };
             for (j, l) in live.chunks_exact_mut(SAMPLES).enumerate() {
+                if j == a {
+                    break;
+                }
                 let j = j as i32;
+                for s in 0..SAMPLES {
+                    l[s] = j >= rel[s].0 && j <= rel[s].1;
+                }
+            }
+            live[a * SAMPLES..b * SAMPLES].fill(true);
+            for (j, l) in live[b * SAMPLES..].chunks_exact_mut(SAMPLES).enumerate() {
+                let j = (b + j) as i32;
                 for s in 0..SAMPLES {
                     l[s] = j >= rel[s].0 && j <= rel[s].1;
                 }
             }
         }
         let fy = py as f32;
-        let ulo32 = ulo as i32;
         if p.depth.is_some() {
-            // Depth per sample (single-sample: at the integer pixel, a0 holds the -0.5).
-            // `px as f32` is exact (|px| < 2^24), so this equals evaluating at px + offset.
+            // Depth per sample (single-sample: at the integer pixel, a0 holds the -0.5),
+            // at x = `px as f32 + offset` (exact, from the tile's table) and
+            // y = `py as f32 + offset`.
             let (lo, hi, bias) = (ctx.depth_lo, ctx.depth_hi, t.bias);
-            for (j, z) in zq.chunks_exact_mut(SAMPLES).enumerate() {
-                let fx = (ulo32 + j as i32) as f32;
-                for s in 0..SAMPLES {
-                    let v = t.z.eval(fx + soff[s].0, fy + soff[s].1) + bias;
-                    // max/min rather than clamp: same result for finite values, and no
-                    // panic path in the hot loop.
-                    z[s] = v.max(lo).min(hi);
-                }
+            let off = (ulo as i32 - ox) as usize * SAMPLES;
+            let xs = &scratch.xs[off..off + n];
+            let ys = &scratch.ys[..n];
+            for ((z, x), y) in zq.iter_mut().zip(xs).zip(ys) {
+                let v = t.z.eval(*x, fy + *y) + bias;
+                // max/min rather than clamp: same result for finite values, and no
+                // panic path in the hot loop.
+                *z = v.max(lo).min(hi);
             }
         }
         // Depth-only draws store depth in the test loop itself.
