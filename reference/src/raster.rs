@@ -691,13 +691,20 @@ impl<const SAMPLES: usize> EdgeStepper<SAMPLES> {
     #[inline(always)]
     fn new(n: [i64; SAMPLES], d: i64, k: i64) -> Self {
         let absd = d.abs().max(1);
+        // Plain loops rather than `array::map`, which was not inlined here.
+        let mut q = [0; SAMPLES];
+        let mut r = [0; SAMPLES];
+        for s in 0..SAMPLES {
+            q[s] = n[s].div_euclid(absd);
+            r[s] = n[s].rem_euclid(absd);
+        }
         EdgeStepper {
             sign: d.signum(),
             absd,
             kq: k.div_euclid(absd),
             kr: k.rem_euclid(absd),
-            q: n.map(|n| n.div_euclid(absd)),
-            r: n.map(|n| n.rem_euclid(absd)),
+            q,
+            r,
         }
     }
 
@@ -797,15 +804,19 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
     // Per sample and edge, the exact span bound floor(n / |D|) is stepped from row to
     // row with an integer DDA (quotient + remainder), so no division happens per row.
     // For edge value E(px) = A - D * px, inside means D * px <= n with n = A - 1.
-    let mut steppers: [EdgeStepper<SAMPLES>; 3] = std::array::from_fn(|k| {
-        let e = &t.edges[k];
-        let n = std::array::from_fn(|s| {
-            let (sx, sy) = sfix[s];
+    let stepper = |e: &Edge| {
+        let mut n = [0; SAMPLES];
+        for (n, &(sx, sy)) in n.iter_mut().zip(sfix.iter()) {
             let yf = ((y0 as i64) << 8) + sy as i64;
-            e.c + e.dcdy * yf - e.dcdx * sx as i64 - 1
-        });
+            *n = e.c + e.dcdy * yf - e.dcdx * sx as i64 - 1;
+        }
         EdgeStepper::new(n, e.dcdx << 8, e.dcdy << 8)
-    });
+    };
+    let mut steppers: [EdgeStepper<SAMPLES>; 3] = [
+        stepper(&t.edges[0]),
+        stepper(&t.edges[1]),
+        stepper(&t.edges[2]),
+    ];
     for py in y0..=y1 {
         // Exact per-sample spans from the edge inequalities.
         let mut spans = [(0i64, -1i64); SAMPLES];
