@@ -749,6 +749,18 @@ const SAMPLE_OFFSETS_4X: [(f32, f32); 4] = [
     (160.0 / 256.0, 224.0 / 256.0),
 ];
 
+/// `v.max(lo).min(hi)` for a `v` that is not NaN, as the bare compare-selects LLVM
+/// lowers those to on x86 (one `maxps`/`minps` each; equal values give `v`, then `m`).
+#[inline(always)]
+fn clamp_not_nan(v: f32, lo: f32, hi: f32) -> f32 {
+    let m = if lo > v { lo } else { v };
+    if hi < m {
+        hi
+    } else {
+        m
+    }
+}
+
 /// Row-by-row rasterisation of one triangle in one tile with `SAMPLES` samples.
 ///
 /// Each row is done in passes over small stack buffers (coverage, depth, test) that the
@@ -895,11 +907,23 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
             let off = (ulo as i32 - ox) as usize * SAMPLES;
             let xs = &scratch.xs[off..off + n];
             let ys = &scratch.ys[..n];
-            for ((z, x), y) in zq.iter_mut().zip(xs).zip(ys) {
-                let v = t.z.eval(*x, fy + *y) + bias;
-                // max/min rather than clamp: same result for finite values, and no
-                // panic path in the hot loop.
-                *z = v.max(lo).min(hi);
+            // With a finite plane and bias below 1e30, |v| < 1e36 for |x|, |y| < 2^15,
+            // so v is never NaN, and `max`/`min` reduce to the bare compare-selects
+            // below: that is how LLVM lowers f32::max/min on x86 (`lo > v ? lo : v`,
+            // `hi < m ? hi : m`, plus a NaN fix-up of v), so ties and signed zeros
+            // resolve the same way. Other planes keep max/min.
+            let small = |a: f32| a.abs() < 1e30;
+            if small(t.z.a0) && small(t.z.dadx) && small(t.z.dady) && small(bias) {
+                for ((z, x), y) in zq.iter_mut().zip(xs).zip(ys) {
+                    *z = clamp_not_nan(t.z.eval(*x, fy + *y) + bias, lo, hi);
+                }
+            } else {
+                for ((z, x), y) in zq.iter_mut().zip(xs).zip(ys) {
+                    let v = t.z.eval(*x, fy + *y) + bias;
+                    // max/min rather than clamp: same result for finite values, and no
+                    // panic path in the hot loop.
+                    *z = v.max(lo).min(hi);
+                }
             }
         }
         // Depth-only draws store depth in the test loop itself.
@@ -1058,6 +1082,46 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
                 }
                 if counting {
                     tile.hits[j] = tile.hits[j].saturating_add(1);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::clamp_not_nan;
+    use std::hint::black_box;
+
+    #[test]
+    fn clamp_not_nan_matches_max_min_bit_for_bit() {
+        let vals = [
+            -0.0f32,
+            0.0,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            0.25,
+            0.5,
+            1.0,
+            -1.0,
+            2.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            1e-40,
+        ];
+        let bounds = [-0.0f32, 0.0, 0.25, 0.5, 1.0];
+        for &lo in &bounds {
+            for &hi in &bounds {
+                if lo > hi {
+                    continue;
+                }
+                for &v in &vals {
+                    let (v, lo, hi) = (black_box(v), black_box(lo), black_box(hi));
+                    assert_eq!(
+                        clamp_not_nan(v, lo, hi).to_bits(),
+                        v.max(lo).min(hi).to_bits(),
+                        "v {v:?} lo {lo:?} hi {hi:?}"
+                    );
                 }
             }
         }
