@@ -713,17 +713,17 @@ impl<const SAMPLES: usize> EdgeStepper<SAMPLES> {
     #[inline(always)]
     fn clip(&self, lo: &mut [i64; SAMPLES], hi: &mut [i64; SAMPLES]) {
         if self.sign > 0 {
-            for s in 0..SAMPLES {
-                hi[s] = hi[s].min(self.q[s]);
+            for (h, &q) in hi.iter_mut().zip(&self.q) {
+                *h = (*h).min(q);
             }
         } else if self.sign < 0 {
-            for s in 0..SAMPLES {
-                lo[s] = lo[s].max(-self.q[s]);
+            for (l, &q) in lo.iter_mut().zip(&self.q) {
+                *l = (*l).max(-q);
             }
         } else {
-            for s in 0..SAMPLES {
-                if self.q[s] < 0 {
-                    hi[s] = i64::MIN;
+            for (h, &q) in hi.iter_mut().zip(&self.q) {
+                if q < 0 {
+                    *h = i64::MIN;
                 }
             }
         }
