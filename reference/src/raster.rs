@@ -62,6 +62,10 @@ pub trait FragmentShader<const N: usize>: Sync {
     const USES_VARYINGS: bool = true;
     /// False when the shader ignores `frag_coord` (then its z and w are left at 0).
     const USES_FRAG_COORD: bool = true;
+    /// True when the result depends only on `primitive_id` and `front_facing` (not on
+    /// the position, coverage, varyings or `frag_coord`). The shader is then called once
+    /// per triangle and tile, and its colour stored to every covered sample directly.
+    const PER_PRIMITIVE: bool = false;
     /// Shades one pixel (once per pixel, also under MSAA).
     fn shade(&self, frag: &Fragment<N>) -> Option<[f32; 4]>;
 }
@@ -96,6 +100,7 @@ pub struct FlatColor(pub [f32; 4]);
 impl<const N: usize> FragmentShader<N> for FlatColor {
     const USES_VARYINGS: bool = false;
     const USES_FRAG_COORD: bool = false;
+    const PER_PRIMITIVE: bool = true;
     #[inline(always)]
     fn shade(&self, _: &Fragment<N>) -> Option<[f32; 4]> {
         Some(self.0)
@@ -127,6 +132,7 @@ impl IdColor {
 impl<const N: usize> FragmentShader<N> for IdColor {
     const USES_VARYINGS: bool = false;
     const USES_FRAG_COORD: bool = false;
+    const PER_PRIMITIVE: bool = true;
     #[inline(always)]
     fn shade(&self, f: &Fragment<N>) -> Option<[f32; 4]> {
         // Bytes b map to b / 255, which float_to_unorm8 turns back into b exactly.
@@ -642,7 +648,21 @@ fn raster_bin_impl<const N: usize, S: FragmentShader<N>>(
     let mut scratch = Scratch {
         live: [false; TILE * 4],
         zq: [0.0; TILE * 4],
+        xs: [0.0; TILE * 4],
+        ys: [0.0; TILE * 4],
     };
+    // Sample x coordinates of the tile's pixels (`px as f32 + offset`, exact) and the
+    // per-sample y offsets, sample-interleaved like the tile's storage.
+    let spp = if ctx.ms { 4 } else { 1 };
+    for (m, (x, y)) in scratch.xs.iter_mut().zip(scratch.ys.iter_mut()).enumerate() {
+        let (sx, sy) = if ctx.ms {
+            SAMPLE_OFFSETS_4X[m % 4]
+        } else {
+            (0.0, 0.0)
+        };
+        *x = (ox + (m / spp) as i32) as f32 + sx;
+        *y = sy;
+    }
     for &i in bin {
         if let Some(t) = tris.get(i as usize) {
             raster_tri(tile, ox, oy, t, ctx, shader, &mut scratch);
@@ -650,10 +670,13 @@ fn raster_bin_impl<const N: usize, S: FragmentShader<N>>(
     }
 }
 
-/// Per-row working storage: sample liveness and quantised depth for up to a tile row.
+/// Per-row working storage: sample liveness and quantised depth for up to a tile row,
+/// and per tile the samples' x coordinates and y offsets (see [`raster_bin_impl`]).
 struct Scratch {
     live: [bool; TILE * 4],
     zq: [f32; TILE * 4],
+    xs: [f32; TILE * 4],
+    ys: [f32; TILE * 4],
 }
 
 /// Rasterises one triangle into one tile.
@@ -674,74 +697,76 @@ fn raster_tri<const N: usize, S: FragmentShader<N>>(
     }
 }
 
-/// Exact row-to-row stepping of one edge's span bound for one sample position.
+/// Exact row-to-row stepping of one edge's span bound, for every sample position at once.
 ///
-/// Tracks `n` (edge value minus one at pixel 0 of the current row) through
+/// Tracks, per sample, `n` (edge value minus one at pixel 0 of the current row) through
 /// `q = floor(n / |d|)` and `r = n - q * |d|`, so that `d * px <= n` can be solved each row
 /// without dividing. `d` is the per-pixel step (`dcdx * 256`), `k` the per-row change of
-/// `n` (`dcdy * 256`).
-#[derive(Debug, Clone, Copy, Default)]
-struct EdgeStepper {
-    d: i64,
+/// `n` (`dcdy * 256`); both are the same for every sample, so the sign test is per edge
+/// and the per-sample lanes are plain adds the compiler can vectorise. `d == 0` is kept as
+/// `|d| = 1`, so `q` is `n` itself (and `r` stays 0).
+#[derive(Debug, Clone, Copy)]
+struct EdgeStepper<const SAMPLES: usize> {
+    /// Sign of `d`: 1 bounds the span on the right, -1 on the left, 0 all or nothing.
+    sign: i64,
     absd: i64,
-    q: i64,
-    r: i64,
     kq: i64,
     kr: i64,
-    /// For `d == 0`: `n` itself.
-    n: i64,
-    k: i64,
+    q: [i64; SAMPLES],
+    r: [i64; SAMPLES],
 }
 
-impl EdgeStepper {
+impl<const SAMPLES: usize> EdgeStepper<SAMPLES> {
+    /// `n[s]` is the edge value minus one at pixel 0 of the first row, per sample.
     #[inline(always)]
-    fn new(n: i64, d: i64, k: i64) -> EdgeStepper {
-        if d == 0 {
-            return EdgeStepper {
-                n,
-                k,
-                ..EdgeStepper::default()
-            };
+    fn new(n: [i64; SAMPLES], d: i64, k: i64) -> Self {
+        let absd = d.abs().max(1);
+        // Plain loops rather than `array::map`, which was not inlined here.
+        let mut q = [0; SAMPLES];
+        let mut r = [0; SAMPLES];
+        for s in 0..SAMPLES {
+            q[s] = n[s].div_euclid(absd);
+            r[s] = n[s].rem_euclid(absd);
         }
-        let absd = d.abs();
         EdgeStepper {
-            d,
+            sign: d.signum(),
             absd,
-            q: n.div_euclid(absd),
-            r: n.rem_euclid(absd),
             kq: k.div_euclid(absd),
             kr: k.rem_euclid(absd),
-            n,
-            k,
+            q,
+            r,
         }
     }
 
-    /// Intersects `[lo, hi]` with the pixels inside this edge on the current row.
+    /// Intersects each sample's `[lo, hi]` with the pixels inside this edge on the
+    /// current row (an empty result has `lo > hi`).
     #[inline(always)]
-    fn clip(&self, lo: i64, hi: i64) -> (i64, i64) {
-        if self.d > 0 {
-            (lo, hi.min(self.q))
-        } else if self.d < 0 {
-            (lo.max(-self.q), hi)
-        } else if self.n >= 0 {
-            (lo, hi)
+    fn clip(&self, lo: &mut [i64; SAMPLES], hi: &mut [i64; SAMPLES]) {
+        if self.sign > 0 {
+            for (h, &q) in hi.iter_mut().zip(&self.q) {
+                *h = (*h).min(q);
+            }
+        } else if self.sign < 0 {
+            for (l, &q) in lo.iter_mut().zip(&self.q) {
+                *l = (*l).max(-q);
+            }
         } else {
-            (hi + 1, hi)
+            for (h, &q) in hi.iter_mut().zip(&self.q) {
+                if q < 0 {
+                    *h = i64::MIN;
+                }
+            }
         }
     }
 
     /// Moves to the next row.
     #[inline(always)]
     fn step(&mut self) {
-        if self.d == 0 {
-            self.n += self.k;
-            return;
-        }
-        self.q += self.kq;
-        self.r += self.kr;
-        if self.r >= self.absd {
-            self.r -= self.absd;
-            self.q += 1;
+        for s in 0..SAMPLES {
+            let r = self.r[s] + self.kr;
+            let carry = (r >= self.absd) as i64;
+            self.r[s] = r - carry * self.absd;
+            self.q[s] += self.kq + carry;
         }
     }
 }
@@ -777,14 +802,7 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
     }
     let r = &ctx.region;
     let p = ctx.p;
-    // Sample offsets as pixel fractions (for depth) and in 1/256 (for edges).
-    let soff: [(f32, f32); SAMPLES] = std::array::from_fn(|s| {
-        if SAMPLES == 1 {
-            (0.0, 0.0)
-        } else {
-            SAMPLE_OFFSETS_4X[s]
-        }
-    });
+    // Sample offsets in 1/256 (for edges; depth uses the tile's table in `scratch`).
     let sfix: [(i32, i32); SAMPLES] = std::array::from_fn(|s| {
         if SAMPLES == 1 {
             (0, 0)
@@ -795,30 +813,53 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
     let write_depth = p.depth.is_some_and(|d| d.write);
     let write_color = S::WRITES_COLOR && p.color_write;
     let counting = !tile.hits.is_empty();
+    // Per-primitive shaders: shade once; a discard drops the whole triangle.
+    let const_color = if S::WRITES_COLOR && S::PER_PRIMITIVE {
+        let frag = Fragment {
+            x: x0 as u32,
+            y: y0 as u32,
+            frag_coord: [x0 as f32 + 0.5, y0 as f32 + 0.5, 0.0, 0.0],
+            varyings: [0.0; N],
+            front_facing: t.front,
+            primitive_id: t.prim,
+            coverage: 0,
+        };
+        match shader.shade(&frag) {
+            Some(c) => Some(color_to_unorm8(c)),
+            None => return,
+        }
+    } else {
+        None
+    };
     // Per sample and edge, the exact span bound floor(n / |D|) is stepped from row to
     // row with an integer DDA (quotient + remainder), so no division happens per row.
     // For edge value E(px) = A - D * px, inside means D * px <= n with n = A - 1.
-    let mut steppers = [[EdgeStepper::default(); 3]; SAMPLES];
-    for (s, st) in steppers.iter_mut().enumerate() {
-        let (sx, sy) = sfix[s];
-        let yf = ((y0 as i64) << 8) + sy as i64;
-        for (k, e) in t.edges.iter().enumerate() {
-            let n = e.c + e.dcdy * yf - e.dcdx * sx as i64 - 1;
-            st[k] = EdgeStepper::new(n, e.dcdx << 8, e.dcdy << 8);
+    let stepper = |e: &Edge| {
+        let mut n = [0; SAMPLES];
+        for (n, &(sx, sy)) in n.iter_mut().zip(sfix.iter()) {
+            let yf = ((y0 as i64) << 8) + sy as i64;
+            *n = e.c + e.dcdy * yf - e.dcdx * sx as i64 - 1;
         }
-    }
+        EdgeStepper::new(n, e.dcdx << 8, e.dcdy << 8)
+    };
+    let mut steppers: [EdgeStepper<SAMPLES>; 3] = [
+        stepper(&t.edges[0]),
+        stepper(&t.edges[1]),
+        stepper(&t.edges[2]),
+    ];
     for py in y0..=y1 {
         // Exact per-sample spans from the edge inequalities.
         let mut spans = [(0i64, -1i64); SAMPLES];
         let (mut ulo, mut uhi) = (i64::MAX, i64::MIN);
+        let mut los = [x0 as i64; SAMPLES];
+        let mut his = [x1 as i64; SAMPLES];
+        for e in steppers.iter_mut() {
+            e.clip(&mut los, &mut his);
+            e.step();
+        }
         for (s, span) in spans.iter_mut().enumerate() {
             let (sx, sy) = sfix[s];
-            let st = &mut steppers[s];
-            let (mut lo, mut hi) = (x0 as i64, x1 as i64);
-            for e in st.iter_mut() {
-                (lo, hi) = e.clip(lo, hi);
-                e.step();
-            }
+            let (mut lo, hi) = (los[s], his[s]);
             // MSAA scissor leak: only samples with offset > 127/256 pass in the column /
             // row just outside the scissor (single-sample never has x0 < r.x0).
             if py < r.y0 && sy <= 127 {
@@ -849,35 +890,69 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
         if SAMPLES == 1 {
             live.fill(true);
         } else {
+            // Pixels inside every sample's span are filled; only the ends are tested
+            // sample by sample.
+            let inner_lo = rel.iter().map(|r| r.0).max().unwrap_or(0).max(0);
+            let inner_hi = rel.iter().map(|r| r.1).min().unwrap_or(-1);
+            let (a, b) = if inner_lo <= inner_hi {
+                (inner_lo as usize, inner_hi as usize + 1)
+            } else {
+                (len, len)
+            };
             for (j, l) in live.chunks_exact_mut(SAMPLES).enumerate() {
+                if j == a {
+                    break;
+                }
                 let j = j as i32;
+                for s in 0..SAMPLES {
+                    l[s] = j >= rel[s].0 && j <= rel[s].1;
+                }
+            }
+            live[a * SAMPLES..b * SAMPLES].fill(true);
+            for (j, l) in live[b * SAMPLES..].chunks_exact_mut(SAMPLES).enumerate() {
+                let j = (b + j) as i32;
                 for s in 0..SAMPLES {
                     l[s] = j >= rel[s].0 && j <= rel[s].1;
                 }
             }
         }
         let fy = py as f32;
-        let ulo32 = ulo as i32;
-        if let Some(ds) = p.depth {
-            // Depth per sample (single-sample: at the integer pixel, a0 holds the -0.5).
-            // `px as f32` is exact (|px| < 2^24), so this equals evaluating at px + offset.
+        if p.depth.is_some() {
+            // Depth per sample (single-sample: at the integer pixel, a0 holds the -0.5),
+            // at x = `px as f32 + offset` (exact, from the tile's table) and
+            // y = `py as f32 + offset`.
             let (lo, hi, bias) = (ctx.depth_lo, ctx.depth_hi, t.bias);
-            for (j, z) in zq.chunks_exact_mut(SAMPLES).enumerate() {
-                let fx = (ulo32 + j as i32) as f32;
-                for s in 0..SAMPLES {
-                    let v = t.z.eval(fx + soff[s].0, fy + soff[s].1) + bias;
-                    z[s] = clamp_depth(v, lo, hi);
-                }
+            let off = (ulo as i32 - ox) as usize * SAMPLES;
+            let xs = &scratch.xs[off..off + n];
+            let ys = &scratch.ys[..n];
+            for ((z, x), y) in zq.iter_mut().zip(xs).zip(ys) {
+                // `clamp_depth` is two compare-selects, as llvmpipe's minps/maxps: it
+                // vectorises, and NaN and signed zeros resolve as on the driver.
+                *z = clamp_depth(t.z.eval(*x, fy + *y) + bias, lo, hi);
             }
+        }
+        // Depth-only draws store depth in the test loop itself.
+        let mut depth_stored = false;
+        if let Some(ds) = p.depth {
             match ctx.depth_format {
                 DepthFormat::D32Float => {}
                 f => zq.iter_mut().for_each(|z| *z = f.quantize(*z)),
             }
-            let stored = &tile.depth[base..base + n];
+            let fused = (!S::WRITES_COLOR || const_color.is_some()) && write_depth;
+            let stored = &mut tile.depth[base..base + n];
             macro_rules! test {
                 ($op:tt) => {
-                    for ((l, z), d) in live.iter_mut().zip(zq.iter()).zip(stored) {
-                        *l &= *z $op *d;
+                    if fused {
+                        for ((l, z), d) in live.iter_mut().zip(zq.iter()).zip(stored) {
+                            let pass = *l & (*z $op *d);
+                            *d = if pass { *z } else { *d };
+                            *l = pass;
+                        }
+                        depth_stored = true;
+                    } else {
+                        for ((l, z), d) in live.iter_mut().zip(zq.iter()).zip(stored) {
+                            *l &= *z $op *d;
+                        }
                     }
                 };
             }
@@ -892,9 +967,45 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
                 crate::CompareOp::Always => {}
             }
         }
+        if let Some(color) = const_color {
+            // Per-primitive colour: store colour to every live sample directly (depth was
+            // stored by the test loop, or there is no depth write).
+            if write_depth && !depth_stored {
+                let dst = &mut tile.depth[base..base + n];
+                for ((d, z), l) in dst.iter_mut().zip(zq.iter()).zip(live.iter()) {
+                    if *l {
+                        *d = *z;
+                    }
+                }
+            }
+            if write_color {
+                let dst = &mut tile.color[base..base + n];
+                match p.blend {
+                    BlendMode::Off => {
+                        for (c, l) in dst.iter_mut().zip(live.iter()) {
+                            *c = if *l { color } else { *c };
+                        }
+                    }
+                    b => {
+                        for (c, l) in dst.iter_mut().zip(live.iter()) {
+                            if *l {
+                                *c = b.apply(color, *c);
+                            }
+                        }
+                    }
+                }
+            }
+            if counting {
+                let hits = &mut tile.hits[base..base + n];
+                for (h, l) in hits.iter_mut().zip(live.iter()) {
+                    *h = h.saturating_add(*l as u16);
+                }
+            }
+            continue;
+        }
         if !S::WRITES_COLOR {
             // Depth-only: no shader, no discard; store depth and counts directly.
-            if write_depth {
+            if write_depth && !depth_stored {
                 let dst = &mut tile.depth[base..base + n];
                 for ((d, z), l) in dst.iter_mut().zip(zq.iter()).zip(live.iter()) {
                     if *l {
@@ -979,5 +1090,27 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::clamp_depth;
+    use std::hint::black_box;
+
+    /// llvmpipe's `max(min(z, hi), lo)` with x86 minps/maxps semantics.
+    #[test]
+    fn clamp_depth_follows_minps_maxps() {
+        let c = |z: f32, lo: f32, hi: f32| clamp_depth(black_box(z), black_box(lo), black_box(hi));
+        assert_eq!(c(0.25, 0.0, 1.0), 0.25);
+        assert_eq!(c(-3.0, 0.0, 1.0), 0.0);
+        assert_eq!(c(7.0, 0.0, 1.0), 1.0);
+        assert_eq!(c(f32::INFINITY, 0.0, 1.0), 1.0);
+        assert_eq!(c(f32::NEG_INFINITY, 0.0, 1.0), 0.0);
+        // minps(NaN, hi) gives hi (the second operand); maxps(hi, lo) keeps it.
+        assert_eq!(c(f32::NAN, 0.0, 1.0), 1.0);
+        // -0.0 > 0.0 is false, so maxps returns lo's +0.0 (f32::max may keep -0.0).
+        assert_eq!(c(-0.0, 0.0, 1.0).to_bits(), 0.0f32.to_bits());
+        assert_eq!(c(1.0, 0.0, 1.0), 1.0);
     }
 }
