@@ -37,6 +37,28 @@ struct FlatPush {
     color: [f32; 4],
 }
 
+/// Stages that read [`FlatPush`].
+const FLAT_STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
+    vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
+);
+
+impl FlatPush {
+    /// A triangle covering the whole viewport at depth `z`.
+    fn fullscreen(z: f32, color: [f32; 4]) -> Self {
+        let positions = [
+            [-1.0, -1.0, z, 0.0],
+            [3.0, -1.0, z, 0.0],
+            [-1.0, 3.0, z, 0.0],
+        ];
+        FlatPush { positions, color }
+    }
+}
+
+/// Draws one triangle with a `flat.vert`/`flat.frag` pipeline.
+fn draw_flat(pc: &PassContext, pipe: &Pipeline, push: &FlatPush) {
+    draw_triangle(pc, pipe, FLAT_STAGES, bytemuck::bytes_of(push), None);
+}
+
 /// Binds `pipe` (and `set`, if any), pushes `push` to `stages` and draws one triangle.
 fn draw_triangle(
     pc: &PassContext,
@@ -131,7 +153,7 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
         let p = pipelines(ctx, &sampler);
         let flat_vs = shaders::spirv("flat.vert").unwrap();
         let flat_fs = shaders::spirv("flat.frag").unwrap();
-        let flat_stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let flat_stages = FLAT_STAGES;
         let mut d = GraphicsPipelineDesc::new("flat msaa", &flat_vs, Some(&flat_fs), UNORM);
         d.samples = vk::SampleCountFlags::TYPE_4;
         d.push_constants = push_range::<FlatPush>(flat_stages);
@@ -284,13 +306,7 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                     ],
                     color: [1.0; 4],
                 };
-                draw_triangle(
-                    pc,
-                    pipe,
-                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    bytemuck::bytes_of(&push),
-                    None,
-                );
+                draw_flat(pc, pipe, &push);
             });
         }
         // D: compute samples A and writes a transient storage buffer.
@@ -368,13 +384,7 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                     ],
                     color: [0.0; 4],
                 };
-                draw_triangle(
-                    pc,
-                    pipe,
-                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    bytemuck::bytes_of(&push),
-                    None,
-                );
+                draw_flat(pc, pipe, &push);
             });
             h
         };
@@ -386,21 +396,8 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
             let pipe = &depth_tested;
             pass.record(move |pc| {
                 // A full-screen triangle at z = 0.75, green.
-                let push = FlatPush {
-                    positions: [
-                        [-1.0, -1.0, 0.75, 0.0],
-                        [3.0, -1.0, 0.75, 0.0],
-                        [-1.0, 3.0, 0.75, 0.0],
-                    ],
-                    color: [0.0, 1.0, 0.0, 1.0],
-                };
-                draw_triangle(
-                    pc,
-                    pipe,
-                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    bytemuck::bytes_of(&push),
-                    None,
-                );
+                let push = FlatPush::fullscreen(0.75, [0.0, 1.0, 0.0, 1.0]);
+                draw_flat(pc, pipe, &push);
             });
         }
         // A pass whose output nobody reads: must be culled, never recorded.
@@ -810,8 +807,7 @@ fn combined_depth_stencil_attachment_validates_clean() {
         let mut d = GraphicsPipelineDesc::new("flat ds", &flat_vs, Some(&flat_fs), UNORM);
         d.depth_format = Some(vk::Format::D32_SFLOAT_S8_UINT);
         d.depth = Some(DepthState::default());
-        d.push_constants =
-            push_range::<FlatPush>(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT);
+        d.push_constants = push_range::<FlatPush>(FLAT_STAGES);
         let pipe = Pipeline::graphics(ctx, &d).unwrap();
         let out = target(ctx, "out", UNORM, vk::SampleCountFlags::TYPE_1);
         let mut g = Graph::new();
@@ -842,21 +838,8 @@ fn combined_depth_stencil_attachment_validates_clean() {
             .unwrap();
             let pipe = &pipe;
             pass.record(move |pc| {
-                let push = FlatPush {
-                    positions: [
-                        [-1.0, -1.0, 0.5, 0.0],
-                        [3.0, -1.0, 0.5, 0.0],
-                        [-1.0, 3.0, 0.5, 0.0],
-                    ],
-                    color: [1.0, 0.0, 1.0, 1.0],
-                };
-                draw_triangle(
-                    pc,
-                    pipe,
-                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    bytemuck::bytes_of(&push),
-                    None,
-                );
+                let push = FlatPush::fullscreen(0.5, [1.0, 0.0, 1.0, 1.0]);
+                draw_flat(pc, pipe, &push);
             });
         }
         execute(
