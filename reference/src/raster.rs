@@ -593,6 +593,24 @@ fn clamp_depth(z: f32, lo: f32, hi: f32) -> f32 {
     }
 }
 
+/// Stores `z[i]` into `dst[i]` where `live[i]` (a plain loop the compiler vectorises).
+#[inline(always)]
+fn store_live(dst: &mut [f32], z: &[f32], live: &[bool]) {
+    for ((d, z), l) in dst.iter_mut().zip(z).zip(live) {
+        if *l {
+            *d = *z;
+        }
+    }
+}
+
+/// Adds one hit to every live sample's counter.
+#[inline(always)]
+fn count_live(hits: &mut [u16], live: &[bool]) {
+    for (h, l) in hits.iter_mut().zip(live) {
+        *h = h.saturating_add(*l as u16);
+    }
+}
+
 /// Rasterises a tile's triangle list, in order.
 #[allow(clippy::too_many_arguments)]
 fn raster_bin<const N: usize, S: FragmentShader<N>>(
@@ -971,12 +989,7 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
             // Per-primitive colour: store colour to every live sample directly (depth was
             // stored by the test loop, or there is no depth write).
             if write_depth && !depth_stored {
-                let dst = &mut tile.depth[base..base + n];
-                for ((d, z), l) in dst.iter_mut().zip(zq.iter()).zip(live.iter()) {
-                    if *l {
-                        *d = *z;
-                    }
-                }
+                store_live(&mut tile.depth[base..base + n], zq, live);
             }
             if write_color {
                 let dst = &mut tile.color[base..base + n];
@@ -996,28 +1009,17 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
                 }
             }
             if counting {
-                let hits = &mut tile.hits[base..base + n];
-                for (h, l) in hits.iter_mut().zip(live.iter()) {
-                    *h = h.saturating_add(*l as u16);
-                }
+                count_live(&mut tile.hits[base..base + n], live);
             }
             continue;
         }
         if !S::WRITES_COLOR {
             // Depth-only: no shader, no discard; store depth and counts directly.
             if write_depth && !depth_stored {
-                let dst = &mut tile.depth[base..base + n];
-                for ((d, z), l) in dst.iter_mut().zip(zq.iter()).zip(live.iter()) {
-                    if *l {
-                        *d = *z;
-                    }
-                }
+                store_live(&mut tile.depth[base..base + n], zq, live);
             }
             if counting {
-                let hits = &mut tile.hits[base..base + n];
-                for (h, l) in hits.iter_mut().zip(live.iter()) {
-                    *h = h.saturating_add(*l as u16);
-                }
+                count_live(&mut tile.hits[base..base + n], live);
             }
             continue;
         }
