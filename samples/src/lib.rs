@@ -175,7 +175,7 @@ fn run_on(ctx: Context, body: impl FnOnce(&Context) -> anyhow::Result<()>) -> Ex
     let enabled = ctx.validation_enabled();
     let result = body(&ctx);
     drop(ctx); // leak reports arrive while the device and instance are destroyed
-    finish(Ok((result, enabled.then(|| counter.counts()))))
+    finish(result, enabled.then(|| counter.counts()))
 }
 
 /// Runs a Vulkan sample body with the shared contract: opens the context, runs `body`,
@@ -208,7 +208,7 @@ pub fn run_with_fallback(
         if args.validation {
             eprintln!("note: --validation has no effect without Vulkan (no Vulkan calls are made)");
         }
-        finish(Ok((soft(), None)))
+        finish(soft(), None)
     };
     match args.backend {
         Backend::Soft => run_soft(Box::new(soft)),
@@ -230,27 +230,20 @@ pub fn run_with_fallback(
 /// Maps a sample's result plus validation counts to the exit status, printing the
 /// validation line last.
 pub fn finish(
-    outcome: anyhow::Result<(
-        anyhow::Result<()>,
-        Option<engine::validation::ValidationCounts>,
-    )>,
+    result: anyhow::Result<()>,
+    counts: Option<engine::validation::ValidationCounts>,
 ) -> ExitCode {
-    match outcome {
-        Err(e) => report_error(&e),
-        Ok((result, counts)) => {
-            let status = match &result {
-                Ok(()) => ExitCode::SUCCESS,
-                Err(e) => report_error(e),
-            };
-            if let Some(c) = counts {
-                println!("{c}");
-                if c.total() > 0 && result.is_ok() {
-                    return ExitCode::from(3);
-                }
-            }
-            status
+    let status = match &result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => report_error(e),
+    };
+    if let Some(c) = counts {
+        println!("{c}");
+        if c.total() > 0 && result.is_ok() {
+            return ExitCode::from(3);
         }
     }
+    status
 }
 
 fn report_error(e: &anyhow::Error) -> ExitCode {
