@@ -4,8 +4,8 @@
 use engine::descriptors::{Binding, DescriptorSet, Sampler};
 use engine::executor::{execute, Graph, ImportRef, PassContext};
 use engine::graph::{
-    AccessType, ClearValue, CompileOptions, ExternalId, ImageDesc as GDesc, ImportedBuffer,
-    ImportedImage, ResourceState, ShaderStage, SubresourceRange,
+    AccessType, ClearValue, CompileOptions, ExternalId, ImageDesc as GDesc, ImageHandle,
+    ImportedBuffer, ImportedImage, ResourceState, ShaderStage, SubresourceRange,
 };
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::{Buffer, Image, ImageDesc};
@@ -35,6 +35,34 @@ struct CheckerPush {
 struct FlatPush {
     positions: [[f32; 4]; 3],
     color: [f32; 4],
+}
+
+/// Adds a pass `name` drawing the red/blue checkerboard of 8-pixel cells into `target`.
+fn add_checker_pass<'cb>(
+    g: &mut Graph<'cb>,
+    name: &str,
+    checker: &'cb Pipeline,
+    target: ImageHandle,
+    clear: Option<ClearValue>,
+) -> ImageHandle {
+    let mut pass = g.add_pass(name);
+    let h = pass.color_attachment(target, clear).unwrap();
+    pass.record(move |pc| {
+        let push = CheckerPush {
+            a: RED,
+            b: BLUE,
+            cell: 8.0,
+            _pad: [0.0; 3],
+        };
+        draw_triangle(
+            pc,
+            checker,
+            vk::ShaderStageFlags::FRAGMENT,
+            bytemuck::bytes_of(&push),
+            None,
+        );
+    });
+    h
 }
 
 /// Stages that read [`FlatPush`].
@@ -239,28 +267,13 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
         let scratch = g.create_buffer("scratch texels", u64::from(N * N * 4));
 
         // A: checkerboard into a transient (colour attachment write).
-        let pattern = {
-            let mut pass = g.add_pass("A pattern");
-            let h = pass
-                .color_attachment(pattern, Some(ClearValue::Color([0.0; 4])))
-                .unwrap();
-            pass.record(|pc| {
-                let push = CheckerPush {
-                    a: RED,
-                    b: BLUE,
-                    cell: 8.0,
-                    _pad: [0.0; 3],
-                };
-                draw_triangle(
-                    pc,
-                    &p.checker,
-                    vk::ShaderStageFlags::FRAGMENT,
-                    bytemuck::bytes_of(&push),
-                    None,
-                );
-            });
-            h
-        };
+        let pattern = add_checker_pass(
+            &mut g,
+            "A pattern",
+            &p.checker,
+            pattern,
+            Some(ClearValue::Color([0.0; 4])),
+        );
         // B: samples A in the fragment shader, writes the complement (sampled read).
         {
             let mut pass = g.add_pass("B invert");
@@ -567,27 +580,13 @@ fn aliased_chain_renders_correctly_in_less_memory() {
         );
         let mut prev = {
             let t = g.create_image("t0", gd);
-            let mut pass = g.add_pass("checker");
-            let h = pass
-                .color_attachment(t, Some(ClearValue::Color([0.0; 4])))
-                .unwrap();
-            let checker = &p.checker;
-            pass.record(move |pc| {
-                let push = CheckerPush {
-                    a: RED,
-                    b: BLUE,
-                    cell: 8.0,
-                    _pad: [0.0; 3],
-                };
-                draw_triangle(
-                    pc,
-                    checker,
-                    vk::ShaderStageFlags::FRAGMENT,
-                    bytemuck::bytes_of(&push),
-                    None,
-                );
-            });
-            h
+            add_checker_pass(
+                &mut g,
+                "checker",
+                &p.checker,
+                t,
+                Some(ClearValue::Color([0.0; 4])),
+            )
         };
         for (i, set) in sets.iter().enumerate() {
             let dst = if i == 3 {
@@ -658,27 +657,7 @@ fn full_barrier_debug_mode_also_validates_clean() {
                 .with_final(ResourceState::TRANSFER_SRC),
         );
         let t = g.create_image("pattern", gd);
-        let t = {
-            let mut pass = g.add_pass("checker");
-            let h = pass.color_attachment(t, None).unwrap();
-            let checker = &p.checker;
-            pass.record(move |pc| {
-                let push = CheckerPush {
-                    a: RED,
-                    b: BLUE,
-                    cell: 8.0,
-                    _pad: [0.0; 3],
-                };
-                draw_triangle(
-                    pc,
-                    checker,
-                    vk::ShaderStageFlags::FRAGMENT,
-                    bytemuck::bytes_of(&push),
-                    None,
-                );
-            });
-            h
-        };
+        let t = add_checker_pass(&mut g, "checker", &p.checker, t, None);
         {
             let mut pass = g.add_pass("invert");
             pass.read(t, AccessType::Sampled(ShaderStage::Fragment))
