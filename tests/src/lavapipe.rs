@@ -503,30 +503,40 @@ impl<'a> Drawer<'a> {
         }
     }
 
+    /// Barriers taking the colour and depth attachments, as the draw left them, to `dst`
+    /// in `layout`.
+    fn attachment_barriers(
+        &self,
+        dst: (vk::PipelineStageFlags2, vk::AccessFlags2),
+        layout: vk::ImageLayout,
+    ) -> Vec<vk::ImageMemoryBarrier2<'static>> {
+        let color = self.color.iter().map(|c| {
+            image_barrier(
+                c,
+                COLOR_OUT,
+                dst,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                layout,
+            )
+        });
+        let depth = self.depth.iter().map(|d| {
+            image_barrier(
+                d,
+                DEPTH_OUT,
+                dst,
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+                layout,
+            )
+        });
+        color.chain(depth).collect()
+    }
+
     /// Records the readback of everything the draw wrote into host-visible buffers.
     fn record_readback(&self, cmd: vk::CommandBuffer) {
         let device = self.ctx.device();
         if let Some(unpack) = &self.unpack {
-            let mut barriers = Vec::new();
-            let read_only = vk::ImageLayout::READ_ONLY_OPTIMAL;
-            if let Some(c) = &self.color {
-                barriers.push(image_barrier(
-                    c,
-                    COLOR_OUT,
-                    COMPUTE_SAMPLE,
-                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                    read_only,
-                ));
-            }
-            if let Some(d) = &self.depth {
-                barriers.push(image_barrier(
-                    d,
-                    DEPTH_OUT,
-                    COMPUTE_SAMPLE,
-                    vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-                    read_only,
-                ));
-            }
+            let mut barriers =
+                self.attachment_barriers(COMPUTE_SAMPLE, vk::ImageLayout::READ_ONLY_OPTIMAL);
             if let Some(r) = &self.resolve {
                 barriers.push(image_barrier(
                     r,
@@ -588,26 +598,8 @@ impl<'a> Drawer<'a> {
                 readback::record_copy_to_buffer(self.ctx, cmd, r, 0, buf);
             }
         } else {
-            let mut barriers = Vec::new();
-            let src = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
-            if let Some(c) = &self.color {
-                barriers.push(image_barrier(
-                    c,
-                    COLOR_OUT,
-                    COPY_READ,
-                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                    src,
-                ));
-            }
-            if let Some(d) = &self.depth {
-                barriers.push(image_barrier(
-                    d,
-                    DEPTH_OUT,
-                    COPY_READ,
-                    vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-                    src,
-                ));
-            }
+            let barriers =
+                self.attachment_barriers(COPY_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
             // SAFETY: images owned by self, in the layouts the draw left them in.
             unsafe {
                 device.cmd_pipeline_barrier2(
