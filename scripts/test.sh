@@ -1,16 +1,64 @@
 #!/usr/bin/env bash
-# The whole test suite on a fresh Debian 12 machine: installs what is missing, builds,
-# runs every test with the validation layer, then checks each sample's command line.
+# The whole test suite on a fresh Debian 12 machine: installs what is missing, checks
+# formatting, lints and rustdoc, builds, runs every test with the validation layer, checks bit-exactness of the reference
+# rasteriser against its committed digest (FMA and portable paths), then checks each
+# sample's command line. Skipped checks are counted and printed, never hidden.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 bash scripts/setup.sh >/dev/null
 source scripts/env.sh
 command -v cargo >/dev/null || { echo "cargo not found: install Rust (rustup) first" >&2; exit 2; }
+
+# Tests that cannot run a check append one line to this file (integration::skip).
+export ENGINE_SKIP_LOG
+ENGINE_SKIP_LOG=$(mktemp)
+scratch=$(mktemp -d)
+trap 'rm -rf "$ENGINE_SKIP_LOG" "$scratch"' EXIT
+skip() { echo "SKIPPED: $1" | tee -a "$ENGINE_SKIP_LOG"; }
+passed=0 failed=0
+
+# Project hygiene first: the cheapest to fail. Formatting, lints and rustdoc are errors.
+cargo fmt --all -- --check
+cargo clippy --release --workspace --all-targets -- -D warnings
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
+
 cargo build --release --workspace --all-targets
 cargo test --release --workspace --no-fail-fast
-if [ -x ../shared/tools/check-samples ]; then
-  ../shared/tools/check-samples "$CARGO_TARGET_DIR/release"
+
+# Bit-exactness: the digest of every case family through every pipeline variant must
+# equal the committed baseline, on the FMA path and on the portable path alike.
+digest="$CARGO_TARGET_DIR/release/examples/digest"
+check_digest() { # label, then environment assignments
+  local label=$1; shift
+  if env "$@" "$digest" >"$scratch/digest.txt" && diff -u tests/digest-baseline.txt "$scratch/digest.txt" >"$scratch/digest.diff"; then
+    echo "digest ($label): identical to tests/digest-baseline.txt"
+    passed=$((passed + 1))
+  else
+    echo "digest ($label): differs from tests/digest-baseline.txt:"
+    head -n 40 "$scratch/digest.diff"
+    failed=$((failed + 1))
+  fi
+}
+if grep -qw avx2 /proc/cpuinfo && grep -qw fma /proc/cpuinfo; then
+  check_digest "AVX2+FMA path"
 else
-  echo "note: ../shared/tools/check-samples not found; sample contract check skipped"
+  skip "digest (AVX2+FMA path): this host has no AVX2+FMA, only the portable path runs"
 fi
+check_digest "portable path, REFERENCE_NO_FMA=1" REFERENCE_NO_FMA=1
+
+if [ -x ../shared/tools/check-samples ]; then
+  if ../shared/tools/check-samples "$CARGO_TARGET_DIR/release"; then
+    passed=$((passed + 1))
+  else
+    failed=$((failed + 1))
+  fi
+else
+  skip "check-samples: ../shared/tools/check-samples not found"
+fi
+
+skipped=$(wc -l <"$ENGINE_SKIP_LOG")
+echo "skipped checks: $skipped"
+[ "$skipped" -eq 0 ] || sed 's/^/  /' "$ENGINE_SKIP_LOG"
+echo "scripts/test.sh checks after cargo test: $passed passed, $failed failed, $skipped skipped"
+[ "$failed" -eq 0 ]

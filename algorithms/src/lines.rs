@@ -466,7 +466,13 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(2000))]
+        // A fixed seed: a failure on one run reproduces on every run (proptest also records
+        // the failing case under proptest-regressions/, which is committed).
+        #![proptest_config(ProptestConfig {
+            cases: 2000,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x6c696e65),
+            ..ProptestConfig::default()
+        })]
 
         #[test]
         fn bresenham_properties(x0 in -300i32..300, y0 in -300i32..300,

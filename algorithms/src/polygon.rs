@@ -732,7 +732,13 @@ span x=0..4
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(400))]
+        // A fixed seed: a failure on one run reproduces on every run (proptest also records
+        // the failing case under proptest-regressions/, which is committed).
+        #![proptest_config(ProptestConfig {
+            cases: 400,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x706f6c79),
+            ..ProptestConfig::default()
+        })]
 
         #[test]
         fn scanline_equals_crossing_test(

@@ -17,6 +17,13 @@ use std::time::Duration;
 /// Environment variable that selects a device by name substring in tests.
 pub const DEVICE_ENV: &str = "ENGINE_DEVICE";
 
+/// Environment variable that turns synchronization validation off in
+/// [`ContextDesc::for_tests`] when set to `off` (to show which tests depend on it).
+pub const SYNC_VALIDATION_ENV: &str = "ENGINE_SYNC_VALIDATION";
+
+/// The device-name substring that selects lavapipe (its devices are "llvmpipe (...)").
+pub const LAVAPIPE_DEVICE: &str = "llvmpipe";
+
 /// How long the engine waits on a fence before reporting a timeout.
 pub const FENCE_TIMEOUT: Duration = Duration::from_secs(60);
 
@@ -40,6 +47,9 @@ pub struct ContextDesc {
     pub validation: Validation,
     /// Case-insensitive substring of the device name to pick; `None` picks by type.
     pub device_name: Option<String>,
+    /// Whether the layer also runs synchronization validation (hazard detection). On by
+    /// default; tests turn it off only to show that the hazard test depends on it.
+    pub sync_validation: bool,
 }
 
 impl Default for ContextDesc {
@@ -48,17 +58,30 @@ impl Default for ContextDesc {
             app_name: "engine".into(),
             validation: Validation::Off,
             device_name: None,
+            sync_validation: true,
         }
     }
 }
 
 impl ContextDesc {
-    /// The settings tests use: validation required, device from [`DEVICE_ENV`].
+    /// The settings tests use: validation required, device from [`DEVICE_ENV`],
+    /// synchronization validation on unless [`SYNC_VALIDATION_ENV`] is `off`.
     pub fn for_tests(app_name: &str) -> Self {
         Self {
             app_name: app_name.into(),
             validation: Validation::Required,
             device_name: std::env::var(DEVICE_ENV).ok().filter(|s| !s.is_empty()),
+            sync_validation: std::env::var(SYNC_VALIDATION_ENV).as_deref() != Ok("off"),
+        }
+    }
+
+    /// [`ContextDesc::for_tests`] on lavapipe whatever [`DEVICE_ENV`] says: for tests
+    /// whose expected values were measured on lavapipe (check [`DeviceInfo::is_lavapipe`]
+    /// on the result: the name filter alone does not prove the driver).
+    pub fn for_lavapipe_tests(app_name: &str) -> Self {
+        Self {
+            device_name: Some(LAVAPIPE_DEVICE.into()),
+            ..Self::for_tests(app_name)
         }
     }
 }
@@ -70,8 +93,10 @@ pub struct DeviceInfo {
     pub name: String,
     /// Discrete, integrated, virtual or CPU.
     pub device_type: vk::PhysicalDeviceType,
-    /// Driver name and info, e.g. "llvmpipe" / "Mesa 22.3.6 (LLVM 15.0.6)".
+    /// Driver name and info, e.g. "llvmpipe (Mesa 22.3.6 (LLVM 15.0.6))".
     pub driver: String,
+    /// `driverID` (`VK_DRIVER_ID_MESA_LLVMPIPE` for lavapipe).
+    pub driver_id: vk::DriverId,
     /// Supported Vulkan version.
     pub api_version: u32,
     /// Device limits (sample counts, timestamp period, ...).
@@ -80,6 +105,13 @@ pub struct DeviceInfo {
     pub line_rasterization: bool,
     /// Whether the queue supports timestamps.
     pub timestamps: bool,
+}
+
+impl DeviceInfo {
+    /// Whether this is Mesa's lavapipe (by driver ID, not by name).
+    pub fn is_lavapipe(&self) -> bool {
+        self.driver_id == vk::DriverId::MESA_LLVMPIPE
+    }
 }
 
 /// The owned Vulkan objects shared by the context and every resource.
@@ -229,9 +261,13 @@ impl Context {
             .application_name(&app_name)
             .engine_name(c"engine")
             .api_version(vk::API_VERSION_1_3);
-        let enabled_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let enabled_features: &[vk::ValidationFeatureEnableEXT] = if desc.sync_validation {
+            &[vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION]
+        } else {
+            &[]
+        };
         let mut features =
-            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled_features);
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(enabled_features);
         let user_data = Arc::as_ptr(&validation) as *mut std::ffi::c_void;
         let messenger_info = || {
             vk::DebugUtilsMessengerCreateInfoEXT::default()
@@ -383,12 +419,14 @@ impl Context {
                 .driver_info_as_c_str()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            (props, format!("{name} ({dinfo})"), ts)
+            (props, (format!("{name} ({dinfo})"), driver.driver_id), ts)
         };
+        let (driver, driver_id) = driver;
         let info = DeviceInfo {
             name: cstr_array(&props.device_name),
             device_type: props.device_type,
             driver,
+            driver_id,
             api_version: props.api_version,
             limits: props.limits,
             line_rasterization: line_raster,

@@ -16,7 +16,13 @@ fn any_coord() -> impl Strategy<Value = f32> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    // A fixed seed: a failure on one run reproduces on every run (proptest also records
+        // the failing case under proptest-regressions/, which is committed).
+        #![proptest_config(ProptestConfig {
+            cases: 300,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x72656672),
+            ..ProptestConfig::default()
+        })]
     #[test]
     fn draw_never_panics(
         coords in proptest::collection::vec(any_coord(), 36),

@@ -76,6 +76,7 @@ impl CommonArgs {
                 Validation::Off
             },
             device_name: self.device.clone(),
+            ..ContextDesc::default()
         }
     }
 }

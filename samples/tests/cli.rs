@@ -122,19 +122,51 @@ fn soft_backend_matches_lavapipe_coverage_exactly_and_colour_within_one() {
     let dir = out_dir();
     let (soft, vk) = (dir.join("soft.png"), dir.join("vk.png"));
     let bin = env!("CARGO_BIN_EXE_triangle");
-    let (code, out, err) = run(bin, &["--backend", "soft", "--out", soft.to_str().unwrap()]);
+    // The reference makes no Vulkan calls: --validation says so instead of printing a
+    // validation line that would claim a check that did not happen.
+    let (code, out, err) = run(
+        bin,
+        &[
+            "--backend",
+            "soft",
+            "--validation",
+            "--out",
+            soft.to_str().unwrap(),
+        ],
+    );
     assert_eq!(code, 0, "{out}{err}");
+    assert!(
+        out.starts_with("device: software reference rasteriser"),
+        "{out}"
+    );
+    assert!(!out.contains("validation:"), "{out}");
+    assert!(
+        err.contains("--validation has no effect without Vulkan"),
+        "{err}"
+    );
+    // The comparison is with lavapipe: select it by name and check the device line.
     let (code, out, err) = run(
         bin,
         &[
             "--backend",
             "vulkan",
+            "--device",
+            "llvmpipe",
             "--validation",
             "--out",
             vk.to_str().unwrap(),
         ],
     );
     assert_eq!(code, 0, "{out}{err}");
+    assert!(
+        out.starts_with("device: llvmpipe") && out.contains("driver llvmpipe (Mesa"),
+        "{out}"
+    );
+    assert_eq!(
+        out.lines().last(),
+        Some("validation: 0 errors, 0 warnings"),
+        "{out}"
+    );
     let (a, b) = (
         image::open(&soft).unwrap().to_rgba8(),
         image::open(&vk).unwrap().to_rgba8(),

@@ -2,6 +2,11 @@
 //! with the validation layer on: their traces, the driver comparisons on lavapipe (pinned
 //! to what lavapipe 22.3.6 produces), the render graph's DOT output, and the
 //! command-line contract.
+//!
+//! The driver pins were measured on [`MEASURED_ON`]: every run selects lavapipe with
+//! `--device llvmpipe` (whatever other devices the machine has) and asserts that the
+//! device line names that driver and Mesa version, so a different driver fails loudly
+//! instead of disagreeing with the pins in confusing ways.
 
 mod common;
 
@@ -13,6 +18,24 @@ const LINES: &str = env!("CARGO_BIN_EXE_lines");
 const POLYGON: &str = env!("CARGO_BIN_EXE_polygon_fill");
 const AA: &str = env!("CARGO_BIN_EXE_antialiasing");
 const CLEAN: &str = "validation: 0 errors, 0 warnings";
+/// The driver and Mesa version the driver pins below were measured on, as the samples'
+/// device line prints them.
+const MEASURED_ON: &str = "driver llvmpipe (Mesa 22.3.6 ";
+
+/// Asserts that `device_line` names the driver the pins were measured on.
+fn assert_measured_driver(device_line: &str) {
+    assert!(
+        device_line.starts_with("device: llvmpipe") && device_line.contains(MEASURED_ON),
+        "the driver pins were measured on lavapipe, Mesa 22.3.6; this run used: {device_line}"
+    );
+}
+
+/// `args` with `--device llvmpipe --validation` appended.
+fn on_lavapipe<'a>(args: &[&'a str]) -> Vec<&'a str> {
+    let mut all = args.to_vec();
+    all.extend(["--device", "llvmpipe", "--validation"]);
+    all
+}
 
 fn out_dir() -> PathBuf {
     common::out_dir("learn-cli")
@@ -27,23 +50,21 @@ fn out_file(name: &str) -> String {
 /// Runs with `--validation`, asserts status 0 and the clean validation line last, and
 /// returns stdout.
 fn run_clean(bin: &str, args: &[&str]) -> String {
-    let mut all = args.to_vec();
-    all.push("--validation");
+    let all = on_lavapipe(args);
     let (code, stdout, stderr) = run(bin, &all);
     assert_eq!(code, 0, "{all:?}\nstdout:\n{stdout}\nstderr:\n{stderr}");
     assert_eq!(stdout.lines().last(), Some(CLEAN), "{all:?}: {stdout}");
-    assert!(stdout.starts_with("device: "), "{all:?}: {stdout}");
+    assert_measured_driver(stdout.lines().next().unwrap_or_default());
     stdout
 }
 
 /// Runs a `--trace` with `--validation`: stdout must be exactly the trace and the
 /// validation line (the `device:` line goes to stderr); returns stdout.
 fn run_trace(bin: &str, args: &[&str]) -> String {
-    let mut all = args.to_vec();
-    all.push("--validation");
+    let all = on_lavapipe(args);
     let (code, stdout, stderr) = run(bin, &all);
     assert_eq!(code, 0, "{all:?}\nstdout:\n{stdout}\nstderr:\n{stderr}");
-    assert!(stderr.starts_with("device: "), "{all:?}: {stderr}");
+    assert_measured_driver(stderr.lines().next().unwrap_or_default());
     stdout
 }
 
@@ -198,10 +219,11 @@ fn antialiasing_has_lavapipe_rows() {
 
 #[test]
 fn every_learner_sample_writes_a_graph_dot_and_timings() {
-    let have_dot = Command::new("dot").arg("-V").output().is_ok();
-    if !have_dot {
-        eprintln!("graphviz `dot` is not installed: checking the DOT files' existence only");
-    }
+    // Mandatory, not skipped: `scripts/setup.sh` installs graphviz.
+    assert!(
+        Command::new("dot").arg("-V").output().is_ok(),
+        "`dot` not runnable: install the Debian package graphviz (scripts/setup.sh does)"
+    );
     for (bin, name) in [
         (LINES, "lines"),
         (POLYGON, "polygon_fill"),
@@ -214,18 +236,16 @@ fn every_learner_sample_writes_a_graph_dot_and_timings() {
         assert!(stdout.contains("GPU ms"), "{name}: {stdout}");
         let text = std::fs::read_to_string(&dot).unwrap();
         assert!(text.contains("digraph"), "{name}: {text}");
-        if have_dot {
-            let svg = Command::new("dot").args(["-Tsvg", &dot]).output().unwrap();
-            assert!(
-                svg.status.success(),
-                "{name}: dot rejected {dot}: {}",
-                String::from_utf8_lossy(&svg.stderr)
-            );
-            assert!(
-                String::from_utf8_lossy(&svg.stdout).contains("<svg"),
-                "{name}"
-            );
-        }
+        let svg = Command::new("dot").args(["-Tsvg", &dot]).output().unwrap();
+        assert!(
+            svg.status.success(),
+            "{name}: dot rejected {dot}: {}",
+            String::from_utf8_lossy(&svg.stderr)
+        );
+        assert!(
+            String::from_utf8_lossy(&svg.stdout).contains("<svg"),
+            "{name}"
+        );
     }
 }
 

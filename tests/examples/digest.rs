@@ -3,6 +3,10 @@
 //! every sample). Run before and after a change and diff the output.
 //!
 //! `cargo run --release -p integration --example digest > digest.txt`
+//!
+//! `scripts/test.sh` runs it twice, on the AVX2+FMA path and with `REFERENCE_NO_FMA=1`,
+//! and fails unless both equal the committed `tests/digest-baseline.txt`. A change that
+//! alters the reference's output on purpose regenerates that file in the same commit.
 
 use integration::cases;
 use reference::*;

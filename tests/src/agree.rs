@@ -2,7 +2,7 @@
 //! the `agreement` binary, the agreement tests and the benchmark.
 
 use crate::cases::Case;
-use crate::compare::{ColorStats, CoverageStats, DepthStats};
+use crate::compare::{ColorStats, CoverageStats, DepthStats, ShapeMismatch};
 use crate::lavapipe::Drawer;
 use crate::refdraw::RefDrawer;
 use crate::scene::{
@@ -48,6 +48,54 @@ pub fn lavapipe_cpu_setting() -> String {
         get(CPU_CAPS_ENV),
         get(VECTOR_WIDTH_ENV)
     )
+}
+
+/// Environment variable that selects the [`Tolerance`] of the agreement tests.
+pub const TOLERANCE_ENV: &str = "AGREEMENT_TOLERANCE";
+
+/// How closely lavapipe and the reference must agree.
+///
+/// With lavapipe pinned ([`pin_lavapipe_cpu`]) on an x86-64 host with FMA, the reference
+/// reproduces it operation for operation, so the default is [`Tolerance::Exact`]. On a
+/// host where the pin cannot hold (no AVX2/FMA, so llvmpipe rounds its interpolation
+/// differently), select [`Tolerance::Unpinned`] explicitly with
+/// `AGREEMENT_TOLERANCE=unpinned`; it is never chosen by default.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tolerance {
+    /// Coverage equal, colour equal, depth equal to the bit.
+    Exact,
+    /// Coverage equal and flat colour equal; interpolated colour within 1/255 and depth
+    /// within 4 ULPs, for hosts where llvmpipe fuses multiply-adds differently.
+    Unpinned,
+}
+
+impl Tolerance {
+    /// The tolerance named by [`TOLERANCE_ENV`] (`exact`, the default, or `unpinned`).
+    pub fn from_env() -> Result<Self, String> {
+        match std::env::var(TOLERANCE_ENV).as_deref() {
+            Err(_) | Ok("") | Ok("exact") => Ok(Tolerance::Exact),
+            Ok("unpinned") => Ok(Tolerance::Unpinned),
+            Ok(other) => Err(format!(
+                "{TOLERANCE_ENV}={other:?}: expected \"exact\" or \"unpinned\""
+            )),
+        }
+    }
+
+    /// Largest accepted interpolated-colour difference, in unorm8 steps.
+    pub fn color_steps(self) -> u8 {
+        match self {
+            Tolerance::Exact => 0,
+            Tolerance::Unpinned => 1,
+        }
+    }
+
+    /// Largest accepted depth difference, in ULPs.
+    pub fn depth_ulps(self) -> u64 {
+        match self {
+            Tolerance::Exact => 0,
+            Tolerance::Unpinned => 4,
+        }
+    }
 }
 
 /// Which comparisons to run.
@@ -110,14 +158,34 @@ impl Report {
     }
 
     /// Adds the figures of `other` (same target size) to these.
-    pub fn merge(&mut self, other: &Report) {
+    pub fn merge(&mut self, other: &Report) -> Result<(), ShapeMismatch> {
+        self.coverage.merge(&other.coverage)?;
         self.triangles += other.triangles;
-        self.coverage.merge(&other.coverage);
         self.flat.merge(&other.flat);
         self.flat_resolved.merge(&other.flat_resolved);
         self.smooth.merge(&other.smooth);
         self.smooth_resolved.merge(&other.smooth_resolved);
         self.depth.merge(&other.depth);
+        Ok(())
+    }
+
+    /// Every comparison of these figures against `tolerance`: coverage equal, flat colour
+    /// exact, interpolated colour and depth within the tolerance, nothing empty. Returns
+    /// one line per failed comparison (empty when everything agrees).
+    pub fn check(&self, tolerance: Tolerance) -> Vec<String> {
+        let steps = tolerance.color_steps();
+        [
+            self.coverage.check(),
+            self.flat.check("flat colour (samples)", 0),
+            self.flat_resolved.check("flat colour (resolved)", 0),
+            self.smooth.check("interpolated colour (samples)", steps),
+            self.smooth_resolved
+                .check("interpolated colour (resolved)", steps),
+            self.depth.check(tolerance.depth_ulps()),
+        ]
+        .into_iter()
+        .filter_map(|r| r.err().map(|e| e.to_string()))
+        .collect()
     }
 
     /// The figures as text, ending with the `mismatched: M of P pixels` line.
@@ -127,8 +195,12 @@ impl Report {
         let _ = writeln!(s, "triangles: {}", self.triangles);
         let _ = writeln!(
             s,
-            "coverage: {} draws, {} of {} samples differ",
-            c.draws, c.differing_samples, c.samples
+            "coverage: {} draws, {} of {} samples differ; {} of {} pixels covered",
+            c.draws,
+            c.differing_samples,
+            c.samples,
+            c.covered_pixels(),
+            c.pixels()
         );
         for m in &c.first {
             let _ = writeln!(
@@ -215,7 +287,6 @@ impl<'a> Harness<'a> {
             scissor: case.scissor,
             ..DrawConfig::new(width, height, msaa)
         };
-        let n = msaa.count() as usize;
         report.triangles += case.triangles.len();
         if passes.coverage {
             let config = DrawConfig {
@@ -234,8 +305,8 @@ impl<'a> Harness<'a> {
         }
         if passes.flat {
             let (e, g) = self.draw_both(base, &case.triangles)?;
-            report.flat.add(&e.color, &g.color, n);
-            report.flat_resolved.add(&e.resolved, &g.resolved, 1);
+            report.flat.add_samples(&e, &g)?;
+            report.flat_resolved.add_resolved(&e, &g)?;
         }
         if passes.smooth {
             let (e, g) = self.draw_both(
@@ -245,8 +316,8 @@ impl<'a> Harness<'a> {
                 },
                 &case.triangles,
             )?;
-            report.smooth.add(&e.color, &g.color, n);
-            report.smooth_resolved.add(&e.resolved, &g.resolved, 1);
+            report.smooth.add_samples(&e, &g)?;
+            report.smooth_resolved.add_resolved(&e, &g)?;
             report.last_smooth = Some((e, g));
         }
         if passes.depth {
@@ -258,9 +329,7 @@ impl<'a> Harness<'a> {
                 },
                 &case.triangles,
             )?;
-            if let (Some(ed), Some(gd)) = (&e.depth, &g.depth) {
-                report.depth.add(ed, gd);
-            }
+            report.depth.add_frames(&e, &g)?;
         }
         Ok(())
     }

@@ -20,6 +20,27 @@ pub struct Case {
     pub scissor: Option<Rect>,
 }
 
+impl Case {
+    /// Pixels of a `width` x `height` target that a triangle can reach: the target, the
+    /// viewport rounded to whole pixels and the scissor, intersected.
+    pub fn drawable_pixels(&self, width: u32, height: u32) -> u64 {
+        let (mut x0, mut y0, mut x1, mut y1) = (0i64, 0i64, width as i64, height as i64);
+        if let Some(v) = self.viewport {
+            x0 = x0.max(v.x.round() as i64);
+            y0 = y0.max(v.y.round() as i64);
+            x1 = x1.min((v.x + v.width).round() as i64);
+            y1 = y1.min((v.y + v.height).round() as i64);
+        }
+        if let Some(s) = self.scissor {
+            x0 = x0.max(s.x as i64);
+            y0 = y0.max(s.y as i64);
+            x1 = x1.min(s.x as i64 + s.width as i64);
+            y1 = y1.min(s.y as i64 + s.height as i64);
+        }
+        ((x1 - x0).max(0) * (y1 - y0).max(0)) as u64
+    }
+}
+
 /// One family of cases.
 struct Family {
     name: &'static str,

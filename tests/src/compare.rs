@@ -38,6 +38,8 @@ pub struct CoverageStats {
     height: u32,
     /// Per pixel: whether any sample's count differed in any draw.
     mismatched: Vec<bool>,
+    /// Per pixel: whether the reference covered any sample in any draw.
+    covered: Vec<bool>,
     /// Samples (over all draws) whose count differed.
     pub differing_samples: u64,
     /// Samples compared (over all draws).
@@ -59,6 +61,26 @@ impl fmt::Display for ShapeMismatch {
 }
 
 impl std::error::Error for ShapeMismatch {}
+
+/// Why a comparison does not show agreement.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum CompareError {
+    /// Nothing was compared: agreement of nothing proves nothing.
+    Empty(&'static str),
+    /// The values differ beyond the tolerance.
+    Differs(String),
+}
+
+impl fmt::Display for CompareError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CompareError::Empty(what) => write!(f, "{what}: nothing was compared"),
+            CompareError::Differs(s) => f.write_str(s),
+        }
+    }
+}
+
+impl std::error::Error for CompareError {}
 
 fn check_shape(a: &Frame, b: &Frame) -> Result<(), ShapeMismatch> {
     if (a.width, a.height, a.samples) != (b.width, b.height, b.samples) {
@@ -83,6 +105,7 @@ impl CoverageStats {
             width,
             height,
             mismatched: vec![false; width as usize * height as usize],
+            covered: vec![false; width as usize * height as usize],
             ..Self::default()
         }
     }
@@ -99,6 +122,9 @@ impl CoverageStats {
         let n = expected.samples as usize;
         for (i, (e, g)) in expected.color.iter().zip(&got.color).enumerate() {
             self.samples += 1;
+            if e[0] != 0 {
+                self.covered[i / n] = true;
+            }
             if e[0] != g[0] {
                 self.differing_samples += 1;
                 let pixel = i / n;
@@ -119,12 +145,20 @@ impl CoverageStats {
         Ok(())
     }
 
-    /// Adds the figures of `other` (same target size) to these.
-    pub fn merge(&mut self, other: &CoverageStats) {
-        if self.mismatched.len() == other.mismatched.len() {
-            for (a, b) in self.mismatched.iter_mut().zip(&other.mismatched) {
-                *a |= *b;
-            }
+    /// Adds the figures of `other` to these; statistics of another target size are an
+    /// error (their pixels cannot be merged).
+    pub fn merge(&mut self, other: &CoverageStats) -> Result<(), ShapeMismatch> {
+        if (self.width, self.height) != (other.width, other.height) {
+            return Err(ShapeMismatch(format!(
+                "{}x{} statistics merged into {}x{} statistics",
+                other.width, other.height, self.width, self.height
+            )));
+        }
+        for (a, b) in self.mismatched.iter_mut().zip(&other.mismatched) {
+            *a |= *b;
+        }
+        for (a, b) in self.covered.iter_mut().zip(&other.covered) {
+            *a |= *b;
         }
         self.differing_samples += other.differing_samples;
         self.samples += other.samples;
@@ -137,11 +171,34 @@ impl CoverageStats {
             }
         }
         self.draws += other.draws;
+        Ok(())
+    }
+
+    /// `Ok` when samples were compared and none differs.
+    pub fn check(&self) -> Result<(), CompareError> {
+        if self.samples == 0 {
+            return Err(CompareError::Empty("coverage"));
+        }
+        if self.differing_samples > 0 {
+            return Err(CompareError::Differs(format!(
+                "coverage: {} of {} samples differ in {} pixels",
+                self.differing_samples,
+                self.samples,
+                self.mismatched_pixels()
+            )));
+        }
+        Ok(())
     }
 
     /// Pixels with any differing sample in any draw.
     pub fn mismatched_pixels(&self) -> u64 {
         self.mismatched.iter().filter(|&&m| m).count() as u64
+    }
+
+    /// Pixels the reference covered (any sample, any draw): agreement on few covered
+    /// pixels proves little.
+    pub fn covered_pixels(&self) -> u64 {
+        self.covered.iter().filter(|&&c| c).count() as u64
     }
 
     /// Pixels of the target.
@@ -176,9 +233,21 @@ pub struct ColorStats {
 }
 
 impl ColorStats {
-    /// Adds `expected` vs `got`, `per_pixel` values to a pixel.
-    pub fn add(&mut self, expected: &[[u8; 4]], got: &[[u8; 4]], per_pixel: usize) {
-        let per_pixel = per_pixel.max(1);
+    /// Adds `expected` vs `got`, `per_pixel` values to a pixel. Slices of different
+    /// lengths, or not whole pixels, are an error and add nothing.
+    pub fn add(
+        &mut self,
+        expected: &[[u8; 4]],
+        got: &[[u8; 4]],
+        per_pixel: usize,
+    ) -> Result<(), ShapeMismatch> {
+        if per_pixel == 0 || expected.len() != got.len() || expected.len() % per_pixel != 0 {
+            return Err(ShapeMismatch(format!(
+                "{} vs {} colour values at {per_pixel} per pixel",
+                expected.len(),
+                got.len()
+            )));
+        }
         for (pe, pg) in expected.chunks(per_pixel).zip(got.chunks(per_pixel)) {
             let mut worst = 0u8;
             for (e, g) in pe.iter().zip(pg) {
@@ -196,6 +265,19 @@ impl ColorStats {
             self.pixels_over_0 += (worst > 0) as u64;
             self.pixels_over_1 += (worst > 1) as u64;
         }
+        Ok(())
+    }
+
+    /// Adds the per-sample colour of two frames of one shape.
+    pub fn add_samples(&mut self, expected: &Frame, got: &Frame) -> Result<(), ShapeMismatch> {
+        check_shape(expected, got)?;
+        self.add(&expected.color, &got.color, expected.samples as usize)
+    }
+
+    /// Adds the resolved colour of two frames of one shape.
+    pub fn add_resolved(&mut self, expected: &Frame, got: &Frame) -> Result<(), ShapeMismatch> {
+        check_shape(expected, got)?;
+        self.add(&expected.resolved, &got.resolved, 1)
     }
 
     /// Adds the figures of `other` to these.
@@ -210,13 +292,24 @@ impl ColorStats {
         self.pixels += other.pixels;
     }
 
-    /// Fraction of values exactly equal (1.0 when nothing was compared).
-    pub fn exact_fraction(&self) -> f64 {
+    /// Fraction of values exactly equal; `None` when nothing was compared (an empty
+    /// comparison proves nothing, so it is not "all equal").
+    pub fn exact_fraction(&self) -> Option<f64> {
+        (self.values > 0).then(|| self.exact as f64 / self.values as f64)
+    }
+
+    /// `Ok` when values were compared and none differs by more than `steps` unorm8
+    /// steps in any channel; `what` names the comparison in the error.
+    pub fn check(&self, what: &'static str, steps: u8) -> Result<(), CompareError> {
         if self.values == 0 {
-            1.0
-        } else {
-            self.exact as f64 / self.values as f64
+            return Err(CompareError::Empty(what));
         }
+        if self.max() > steps {
+            return Err(CompareError::Differs(format!(
+                "{what}: differs by more than {steps}/255: {self}"
+            )));
+        }
+        Ok(())
     }
 
     /// The largest channel difference.
@@ -228,10 +321,13 @@ impl ColorStats {
 impl fmt::Display for ColorStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let [r, g, b, a] = self.max_diff;
+        if self.values == 0 {
+            return write!(f, "nothing compared");
+        }
         write!(
             f,
             "exact {:.6} ({} of {}), max diff r{} g{} b{} a{} (/255), pixels differing >0: {}, >1/255: {} of {}",
-            self.exact_fraction(),
+            self.exact_fraction().unwrap_or(0.0),
             self.exact,
             self.values,
             r,
@@ -279,7 +375,15 @@ pub fn ulps(a: f32, b: f32) -> u64 {
 
 impl DepthStats {
     /// Adds per-sample depth values; 1.0 is the clear value (never written by LESS).
-    pub fn add(&mut self, expected: &[f32], got: &[f32]) {
+    /// Slices of different lengths are an error and add nothing.
+    pub fn add(&mut self, expected: &[f32], got: &[f32]) -> Result<(), ShapeMismatch> {
+        if expected.len() != got.len() {
+            return Err(ShapeMismatch(format!(
+                "{} vs {} depth samples",
+                expected.len(),
+                got.len()
+            )));
+        }
         for (&e, &g) in expected.iter().zip(got) {
             self.samples += 1;
             match (e != 1.0, g != 1.0) {
@@ -294,6 +398,30 @@ impl DepthStats {
                 _ => self.one_written += 1,
             }
         }
+        Ok(())
+    }
+
+    /// Adds the depth of two frames of one shape; both must have depth.
+    pub fn add_frames(&mut self, expected: &Frame, got: &Frame) -> Result<(), ShapeMismatch> {
+        check_shape(expected, got)?;
+        match (&expected.depth, &got.depth) {
+            (Some(e), Some(g)) => self.add(e, g),
+            _ => Err(ShapeMismatch("the frames have no depth".into())),
+        }
+    }
+
+    /// `Ok` when samples were compared, some were written by both, none by one side
+    /// only, and none differs by more than `max_ulps`.
+    pub fn check(&self, max_ulps: u64) -> Result<(), CompareError> {
+        if self.samples == 0 || self.both_written == 0 {
+            return Err(CompareError::Empty("depth"));
+        }
+        if self.one_written > 0 || self.max_ulps > max_ulps {
+            return Err(CompareError::Differs(format!(
+                "depth: more than {max_ulps} ULPs or one-sided writes: {self}"
+            )));
+        }
+        Ok(())
     }
 }
 
@@ -361,4 +489,169 @@ pub fn diff_image(coverage: &CoverageStats, expected: &Frame, got: &Frame) -> im
 /// Writes `img` as a PNG at `path`.
 pub fn write_png(img: &image::RgbaImage, path: &Path) -> Result<(), image::ImageError> {
     img.save_with_format(path, image::ImageFormat::Png)
+}
+
+#[cfg(test)]
+mod tests {
+    //! The comparison can fail: one injected difference of one sample, one unorm8 step
+    //! or one ULP is reported exactly, and frames that cannot be compared are errors.
+    use super::*;
+
+    /// A 5x3 frame at `samples` per pixel, every sample distinct, with depth.
+    fn frame(samples: u32) -> Frame {
+        let n = 5 * 3 * samples as usize;
+        Frame {
+            width: 5,
+            height: 3,
+            samples,
+            color: (0..n).map(|i| [i as u8, 2 * i as u8, 100, 255]).collect(),
+            resolved: (0..15).map(|i| [i as u8, 7, 9, 255]).collect(),
+            depth: Some((0..n).map(|i| 0.25 + i as f32 / 1000.0).collect()),
+        }
+    }
+
+    #[test]
+    fn identical_frames_agree() {
+        let (e, g) = (frame(4), frame(4));
+        let mut cov = CoverageStats::new(5, 3);
+        cov.add(&e, &g).unwrap();
+        assert_eq!(cov.check(), Ok(()));
+        let mut c = ColorStats::default();
+        c.add_samples(&e, &g).unwrap();
+        assert_eq!(c.exact_fraction(), Some(1.0));
+        assert_eq!(c.check("colour", 0), Ok(()));
+        let mut d = DepthStats::default();
+        d.add_frames(&e, &g).unwrap();
+        assert_eq!((d.max_ulps, d.differing, d.both_written), (0, 0, 60));
+        assert_eq!(d.check(0), Ok(()));
+    }
+
+    #[test]
+    fn one_sample_of_coverage_is_reported_exactly() {
+        let (e, mut g) = (frame(4), frame(4));
+        let i = g.index(3, 2, 1);
+        g.color[i][0] = g.color[i][0].wrapping_add(1);
+        let mut cov = CoverageStats::new(5, 3);
+        cov.add(&e, &g).unwrap();
+        assert_eq!(cov.differing_samples, 1);
+        assert_eq!(cov.mismatched_pixels(), 1);
+        assert!(cov.is_mismatched(3, 2));
+        assert_eq!(
+            cov.first,
+            [SampleMismatch {
+                draw: 0,
+                x: 3,
+                y: 2,
+                sample: 1,
+                expected: e.color[i][0],
+                got: g.color[i][0],
+            }]
+        );
+        assert!(matches!(cov.check(), Err(CompareError::Differs(_))));
+        // Every pixel of `frame` has a non-zero red channel but pixel 0's sample 0.
+        assert_eq!(cov.covered_pixels(), 15);
+        let mut empty = frame(1);
+        for c in &mut empty.color {
+            c[0] = 0;
+        }
+        let mut none = CoverageStats::new(5, 3);
+        none.add(&empty, &empty).unwrap();
+        assert_eq!((none.covered_pixels(), none.check()), (0, Ok(())));
+    }
+
+    #[test]
+    fn one_unit_in_one_channel_is_reported_exactly() {
+        let (e, mut g) = (frame(4), frame(4));
+        let i = g.index(1, 1, 3);
+        g.color[i][2] += 1;
+        let mut c = ColorStats::default();
+        c.add_samples(&e, &g).unwrap();
+        assert_eq!(c.max_diff, [0, 0, 1, 0]);
+        assert_eq!((c.exact, c.values), (59, 60));
+        assert_eq!((c.pixels_over_0, c.pixels_over_1, c.pixels), (1, 0, 15));
+        assert!(matches!(
+            c.check("colour", 0),
+            Err(CompareError::Differs(_))
+        ));
+        assert_eq!(c.check("colour", 1), Ok(()));
+
+        let mut r = ColorStats::default();
+        let mut g = frame(4);
+        g.resolved[14][0] -= 1;
+        r.add_resolved(&e, &g).unwrap();
+        assert_eq!(r.max_diff, [1, 0, 0, 0]);
+        assert_eq!((r.exact, r.values, r.pixels_over_0), (14, 15, 1));
+    }
+
+    #[test]
+    fn one_ulp_of_depth_is_reported_exactly() {
+        let (e, mut g) = (frame(1), frame(1));
+        let d = g.depth.as_mut().unwrap();
+        d[7] = f32::from_bits(d[7].to_bits() + 1);
+        let mut s = DepthStats::default();
+        s.add_frames(&e, &g).unwrap();
+        assert_eq!((s.max_ulps, s.differing, s.one_written), (1, 1, 0));
+        assert!(matches!(s.check(0), Err(CompareError::Differs(_))));
+        assert_eq!(s.check(1), Ok(()));
+    }
+
+    #[test]
+    fn a_sample_written_by_one_side_only_is_a_depth_failure() {
+        let (e, mut g) = (frame(1), frame(1));
+        g.depth.as_mut().unwrap()[4] = 1.0;
+        let mut s = DepthStats::default();
+        s.add_frames(&e, &g).unwrap();
+        assert_eq!((s.one_written, s.max_ulps), (1, 0));
+        assert!(matches!(s.check(u64::MAX), Err(CompareError::Differs(_))));
+    }
+
+    #[test]
+    fn frames_of_different_shapes_are_errors() {
+        let e = frame(4);
+        let one = frame(1);
+        assert!(CoverageStats::new(5, 3).add(&e, &one).is_err());
+        assert!(ColorStats::default().add_samples(&e, &one).is_err());
+        assert!(ColorStats::default()
+            .add(&e.color, &e.color[1..], 4)
+            .is_err());
+        assert!(ColorStats::default()
+            .add(&e.color[..6], &e.color[..6], 4)
+            .is_err());
+        assert!(DepthStats::default().add(&[0.5, 0.5], &[0.5]).is_err());
+        let mut no_depth = frame(4);
+        no_depth.depth = None;
+        assert!(DepthStats::default().add_frames(&e, &no_depth).is_err());
+        assert!(DepthStats::default()
+            .add_frames(&no_depth, &no_depth)
+            .is_err());
+        // Statistics of one size do not merge into another's.
+        let mut a = CoverageStats::new(5, 3);
+        assert!(a.merge(&CoverageStats::new(3, 5)).is_err());
+        // A frame of another size than the statistics.
+        let mut b = CoverageStats::new(6, 3);
+        assert!(b.add(&e, &frame(4)).is_err());
+        assert_eq!((b.samples, b.draws), (0, 0), "nothing added on error");
+    }
+
+    #[test]
+    fn an_empty_comparison_is_an_error_not_agreement() {
+        assert_eq!(
+            CoverageStats::new(5, 3).check(),
+            Err(CompareError::Empty("coverage"))
+        );
+        let c = ColorStats::default();
+        assert_eq!(c.exact_fraction(), None);
+        assert_eq!(c.check("flat", 0), Err(CompareError::Empty("flat")));
+        assert_eq!(c.to_string(), "nothing compared");
+        assert_eq!(
+            DepthStats::default().check(0),
+            Err(CompareError::Empty("depth"))
+        );
+        // Depth where neither side wrote anything compares samples but proves nothing.
+        let mut cleared = frame(1);
+        cleared.depth = Some(vec![1.0; 15]);
+        let mut s = DepthStats::default();
+        s.add_frames(&cleared, &cleared).unwrap();
+        assert_eq!(s.check(0), Err(CompareError::Empty("depth")));
+    }
 }

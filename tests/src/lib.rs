@@ -10,15 +10,37 @@ pub mod gltf_scene;
 pub mod lavapipe;
 pub mod refdraw;
 pub mod scene;
+pub mod skip;
 
 use engine::{Context, ContextDesc};
+
+/// Runs `f` like [`with_validated_context`], on lavapipe whatever `ENGINE_DEVICE` says,
+/// and panics unless the driver really is lavapipe (by driver ID and driver name): for
+/// tests whose expected values were measured on it.
+pub fn with_lavapipe_context<T>(name: &str, f: impl FnOnce(&Context) -> T) -> T {
+    with_context(ContextDesc::for_lavapipe_tests(name), name, |ctx| {
+        let info = ctx.info();
+        assert!(
+            info.is_lavapipe() && info.driver.starts_with("llvmpipe"),
+            "{name}: expected lavapipe, got {} [{}] ({:?})",
+            info.name,
+            info.driver,
+            info.driver_id
+        );
+        f(ctx)
+    })
+}
 
 /// Runs `f` with a validation-enabled context (synchronization validation on), destroys
 /// the context, and panics if the layer reported any error or warning, including leak
 /// reports made during destruction. Panics with the Debian package names if Vulkan or
 /// the layer is missing.
 pub fn with_validated_context<T>(name: &str, f: impl FnOnce(&Context) -> T) -> T {
-    let ctx = Context::new(&ContextDesc::for_tests(name)).unwrap_or_else(|e| {
+    with_context(ContextDesc::for_tests(name), name, f)
+}
+
+fn with_context<T>(desc: ContextDesc, name: &str, f: impl FnOnce(&Context) -> T) -> T {
+    let ctx = Context::new(&desc).unwrap_or_else(|e| {
         panic!("{name}: {e} (tests need the Debian packages mesa-vulkan-drivers and vulkan-validationlayers)")
     });
     let counter = ctx.validation();

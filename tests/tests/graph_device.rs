@@ -688,6 +688,7 @@ fn full_barrier_debug_mode_also_validates_clean() {
             &[(ExternalId(1), ImportRef::Image(&out))],
             CompileOptions {
                 full_barriers: true,
+                ..Default::default()
             },
         )
         .unwrap();

@@ -23,6 +23,10 @@ pub struct CompileOptions {
     /// barrier between every pair of passes (and before the trailing batch). Image layout
     /// transitions are kept (with the same full masks) since they are not optional.
     pub full_barriers: bool,
+    /// Test aid, never for real frames: drop the whole barrier batch before the pass of
+    /// this name, to show that synchronization validation reports the hazard that the
+    /// graph's barrier prevents. A name no scheduled pass has is a compile error.
+    pub drop_barriers_before: Option<&'static str>,
 }
 
 /// What compile derived about one resource.
@@ -503,6 +507,13 @@ pub fn compile(
             make_full(&mut sp.barriers, i > 0);
         }
         make_full(&mut final_barriers, !schedule.is_empty());
+    }
+    if let Some(name) = options.drop_barriers_before {
+        let sp = schedule
+            .iter_mut()
+            .find(|sp| passes[sp.pass.0 as usize].name == name)
+            .ok_or_else(|| GraphError::UnknownPass(name.to_owned()))?;
+        sp.barriers = BarrierBatch::default();
     }
 
     let culled = (0..np as u32)

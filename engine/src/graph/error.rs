@@ -121,6 +121,9 @@ pub enum GraphError {
         /// What is wrong.
         reason: &'static str,
     },
+    /// A compile option names a pass that is not scheduled (unknown or culled).
+    #[error("compile option names pass `{0}`, which is not scheduled (unknown or culled)")]
+    UnknownPass(String),
     /// A handle that does not belong to this graph (e.g. from another graph).
     #[error("pass `{pass}` uses a handle to resource #{id}, which this graph does not have")]
     UnknownResource {

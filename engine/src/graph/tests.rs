@@ -696,6 +696,7 @@ fn full_barriers_mode() {
             &mem(),
             CompileOptions {
                 full_barriers: true,
+                ..Default::default()
             },
         )
         .unwrap();
@@ -715,6 +716,40 @@ fn full_barriers_mode() {
         cg.final_barriers.images[0].new_layout,
         vk::ImageLayout::TRANSFER_SRC_OPTIMAL
     );
+}
+
+#[test]
+fn drop_barriers_before_empties_exactly_that_batch() {
+    let compile = |drop: Option<&'static str>| {
+        let (g, _) = write_then_sample();
+        g.compile(
+            &DeviceCaps::typical(),
+            &mem(),
+            CompileOptions {
+                drop_barriers_before: drop,
+                ..Default::default()
+            },
+        )
+    };
+    let normal = compile(None).unwrap();
+    let dropped = compile(Some("sample")).unwrap();
+    let at = |cg: &CompiledGraph, name: &str| {
+        cg.schedule
+            .iter()
+            .find(|sp| cg.passes[sp.pass.0 as usize].name == name)
+            .unwrap()
+            .barriers
+            .clone()
+    };
+    assert!(!at(&normal, "sample").images.is_empty());
+    assert_eq!(at(&dropped, "sample"), BarrierBatch::default());
+    // Every other batch is untouched.
+    assert_eq!(at(&dropped, "write"), at(&normal, "write"));
+    assert_eq!(dropped.final_barriers, normal.final_barriers);
+    assert!(matches!(
+        compile(Some("no such pass")),
+        Err(GraphError::UnknownPass(name)) if name == "no such pass"
+    ));
 }
 
 #[test]
@@ -1240,13 +1275,12 @@ fn dot_output_is_accepted_by_graphviz() {
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn();
-    let mut child = match child {
-        Ok(c) => c,
-        Err(e) => {
-            println!("skipping the graphviz check: `dot` not runnable ({e})");
-            return;
-        }
-    };
+    // Mandatory, not skipped: `scripts/setup.sh` installs it.
+    let mut child = child.unwrap_or_else(|e| {
+        panic!(
+            "`dot` not runnable ({e}): install the Debian package graphviz (scripts/setup.sh does)"
+        )
+    });
     {
         use std::io::Write;
         let mut stdin = child.stdin.take().unwrap();
@@ -1306,7 +1340,13 @@ mod props {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(128))]
+        // A fixed seed: a failure on one run reproduces on every run (proptest also records
+        // the failing case under proptest-regressions/, which is committed).
+        #![proptest_config(ProptestConfig {
+            cases: 128,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x67726170),
+            ..ProptestConfig::default()
+        })]
 
         /// Random graphs compile (or fail with a typed error, never a panic); the schedule
         /// respects every producer → consumer dependency; transients alive at the same

@@ -174,9 +174,15 @@ fn run(cli: &Cli, cpu: &str) -> Result<u8, Failure> {
         } else {
             Validation::Off
         },
-        device_name: std::env::var(engine::context::DEVICE_ENV)
-            .ok()
-            .filter(|s| !s.is_empty()),
+        // The reference follows lavapipe's rules, so lavapipe is the default device even
+        // on a machine with a GPU; ENGINE_DEVICE compares another driver against them.
+        device_name: Some(
+            std::env::var(engine::context::DEVICE_ENV)
+                .ok()
+                .filter(|s| !s.is_empty())
+                .unwrap_or_else(|| engine::context::LAVAPIPE_DEVICE.into()),
+        ),
+        ..ContextDesc::default()
     };
     let ctx = Context::new(&desc)
         .context("creating the Vulkan context")
