@@ -11,6 +11,7 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use std::ffi::{c_char, CStr, CString};
 use std::mem::ManuallyDrop;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
@@ -105,6 +106,8 @@ pub struct DeviceInfo {
     pub line_rasterization: bool,
     /// Whether the queue supports timestamps.
     pub timestamps: bool,
+    /// The core features the device supports (`vkGetPhysicalDeviceFeatures`).
+    pub features: vk::PhysicalDeviceFeatures,
 }
 
 impl DeviceInfo {
@@ -124,9 +127,94 @@ pub struct Shared {
     pub(crate) device: ash::Device,
     allocator: ManuallyDrop<Mutex<Allocator>>,
     validation: Arc<ValidationState>,
+    /// Vulkan objects and device memory the engine created (see [`ObjectCounts`]).
+    counters: Counters,
+    /// Serial of the newest submission, and the newest one known to have finished: while
+    /// they differ, GPU work may still use any object, so dropping one waits first.
+    submitted: AtomicU64,
+    completed: AtomicU64,
+    /// `VkQueue` needs external synchronisation: every submit, present and queue wait on
+    /// the context's queue holds this lock, so they are safe from several threads.
+    queue_lock: Mutex<()>,
+}
+
+/// Counts of what the engine created, for leak and per-frame-allocation checks.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ObjectCounts {
+    /// Vulkan objects created so far (images, buffers, views, memory, pools, sync objects,
+    /// pipelines, samplers, layouts, ...).
+    pub objects_created: u64,
+    /// Of those, destroyed so far.
+    pub objects_destroyed: u64,
+    /// Device memory allocated so far, in bytes (blocks and dedicated allocations).
+    pub bytes_allocated: u64,
+}
+
+impl ObjectCounts {
+    /// Objects alive now.
+    pub fn live(&self) -> u64 {
+        self.objects_created.saturating_sub(self.objects_destroyed)
+    }
+}
+
+#[derive(Default)]
+struct Counters {
+    created: AtomicU64,
+    destroyed: AtomicU64,
+    bytes: AtomicU64,
 }
 
 impl Shared {
+    /// Records that an object was created (and `bytes` of device memory allocated).
+    pub(crate) fn count_created(&self, bytes: u64) {
+        self.counters.created.fetch_add(1, Ordering::Relaxed);
+        self.counters.bytes.fetch_add(bytes, Ordering::Relaxed);
+    }
+
+    /// Records that an object was destroyed.
+    pub(crate) fn count_destroyed(&self) {
+        self.counters.destroyed.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// What the engine has created and destroyed so far.
+    pub fn object_counts(&self) -> ObjectCounts {
+        ObjectCounts {
+            objects_created: self.counters.created.load(Ordering::Relaxed),
+            objects_destroyed: self.counters.destroyed.load(Ordering::Relaxed),
+            bytes_allocated: self.counters.bytes.load(Ordering::Relaxed),
+        }
+    }
+
+    /// Takes the queue lock (see the field's docs). Poisoning is ignored: the guarded
+    /// state is the queue itself, which a panic elsewhere does not corrupt.
+    pub(crate) fn lock_queue(&self) -> MutexGuard<'_, ()> {
+        self.queue_lock.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// A new submission serial; call before submitting work that may outlive the call.
+    pub(crate) fn next_submission(&self) -> u64 {
+        self.submitted.fetch_add(1, Ordering::AcqRel) + 1
+    }
+
+    /// Records that the submission `serial` (and every earlier one) has finished.
+    pub(crate) fn mark_completed(&self, serial: u64) {
+        self.completed.fetch_max(serial, Ordering::AcqRel);
+    }
+
+    /// Waits for the device to go idle if a submission may still be running. Every owning
+    /// wrapper calls this before destroying its object, so dropping an object that an
+    /// in-flight frame uses is safe (it stalls instead of racing the GPU).
+    pub(crate) fn wait_if_in_flight(&self) {
+        let submitted = self.submitted.load(Ordering::Acquire);
+        if self.completed.load(Ordering::Acquire) < submitted {
+            let _queue = self.lock_queue();
+            // SAFETY: waiting has no preconditions; the queue lock keeps other threads'
+            // submissions out while the device drains.
+            let _ = unsafe { self.device.device_wait_idle() };
+            self.mark_completed(submitted);
+        }
+    }
+
     /// The logical device.
     pub fn device(&self) -> &ash::Device {
         &self.device
@@ -193,7 +281,8 @@ pub struct Context {
     pub queue: vk::Queue,
     /// Family index of [`Context::queue`].
     pub queue_family: u32,
-    command_pool: vk::CommandPool,
+    /// Command pools need external synchronisation: allocation and freeing lock it.
+    command_pool: Mutex<vk::CommandPool>,
     validation_enabled: bool,
 }
 
@@ -374,6 +463,10 @@ impl Context {
                     device,
                     allocator: ManuallyDrop::new(Mutex::new(allocator)),
                     validation,
+                    counters: Counters::default(),
+                    submitted: AtomicU64::new(0),
+                    completed: AtomicU64::new(0),
+                    queue_lock: Mutex::new(()),
                 });
                 Self::finish(shared, queue_family, line_raster, use_layer)
             }
@@ -422,7 +515,10 @@ impl Context {
             (props, (format!("{name} ({dinfo})"), driver.driver_id), ts)
         };
         let (driver, driver_id) = driver;
+        // SAFETY: a pure query on the chosen physical device.
+        let features = unsafe { instance.get_physical_device_features(shared.physical) };
         let info = DeviceInfo {
+            features,
             name: cstr_array(&props.device_name),
             device_type: props.device_type,
             driver,
@@ -439,7 +535,7 @@ impl Context {
             info,
             queue,
             queue_family,
-            command_pool,
+            command_pool: Mutex::new(command_pool),
             validation_enabled,
         })
     }
@@ -630,12 +726,12 @@ impl Context {
 
     /// Allocates a primary command buffer from the context's pool.
     pub fn allocate_command_buffer(&self, name: &str) -> Result<vk::CommandBuffer> {
+        let pool = self.lock_pool();
         let info = vk::CommandBufferAllocateInfo::default()
-            .command_pool(self.command_pool)
+            .command_pool(*pool)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
-        // SAFETY: the pool belongs to this device and is only used from this thread (&self
-        // methods of Context are not called concurrently: Context is not Sync-shared).
+        // SAFETY: the pool belongs to this device; its lock is held.
         let cmd = unsafe { self.device().allocate_command_buffers(&info) }
             .map_err(EngineError::vk("vkAllocateCommandBuffers"))?[0];
         self.set_name(cmd, name);
@@ -644,11 +740,19 @@ impl Context {
 
     /// Frees a command buffer allocated by [`Context::allocate_command_buffer`].
     pub fn free_command_buffer(&self, cmd: vk::CommandBuffer) {
-        // SAFETY: cmd came from this pool and is not pending (callers wait on its fence).
-        unsafe {
-            self.device()
-                .free_command_buffers(self.command_pool, &[cmd])
-        };
+        let pool = self.lock_pool();
+        // SAFETY: cmd came from this pool and is not pending (callers wait on its fence);
+        // the pool's lock is held.
+        unsafe { self.device().free_command_buffers(*pool, &[cmd]) };
+    }
+
+    fn lock_pool(&self) -> MutexGuard<'_, vk::CommandPool> {
+        self.command_pool.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// What the engine has created and destroyed so far (objects and device memory).
+    pub fn object_counts(&self) -> ObjectCounts {
+        self.shared.object_counts()
     }
 
     /// Records commands with `record`, submits them and waits (with [`FENCE_TIMEOUT`]).
@@ -676,13 +780,23 @@ impl Context {
             let fence = Fence::new(self, name)?;
             let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
             let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmd_infos)];
-            // SAFETY: the command buffer is executable; the fence is unsignalled.
-            unsafe { device.queue_submit2(self.queue, &submit, fence.raw) }
-                .map_err(EngineError::vk("vkQueueSubmit2"))?;
+            let serial = self.shared.next_submission();
+            {
+                let _queue = self.shared.lock_queue();
+                // SAFETY: the command buffer is executable; the fence is unsignalled; the
+                // queue lock is held.
+                unsafe { device.queue_submit2(self.queue, &submit, fence.raw) }
+                    .map_err(EngineError::vk("vkQueueSubmit2"))?;
+            }
             if let Err(e) = fence.wait(name) {
+                let _queue = self.shared.lock_queue();
                 // SAFETY: the fence and command buffer must not be destroyed while pending.
                 let _ = unsafe { device.queue_wait_idle(self.queue) };
                 return Err(e);
+            }
+            // Only this submission is known to be done, not later ones of other threads.
+            if self.shared.submitted.load(Ordering::Acquire) == serial {
+                self.shared.mark_completed(serial);
             }
             Ok(value)
         })();
@@ -696,9 +810,8 @@ impl Drop for Context {
         // SAFETY: wait for all work, then destroy the pool (which frees its command buffers).
         unsafe {
             let _ = self.shared.device.device_wait_idle();
-            self.shared
-                .device
-                .destroy_command_pool(self.command_pool, None);
+            let pool = *self.lock_pool();
+            self.shared.device.destroy_command_pool(pool, None);
         }
     }
 }

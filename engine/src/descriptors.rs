@@ -54,6 +54,66 @@ impl Binding<'_> {
     }
 }
 
+/// A descriptor set layout, for sets the renderer allocates per frame
+/// ([`Commands::bind_resources`](crate::commands::Commands::bind_resources)) and for
+/// pipeline layouts.
+pub struct DescriptorSetLayout {
+    shared: Arc<Shared>,
+    /// The layout.
+    pub raw: vk::DescriptorSetLayout,
+    /// `(binding, type)` of every binding, for sizing pools.
+    pub bindings: Vec<(u32, vk::DescriptorType)>,
+}
+
+impl DescriptorSetLayout {
+    /// A layout with one descriptor per `(binding, type)`, visible to `stages`.
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        stages: vk::ShaderStageFlags,
+        bindings: &[(u32, vk::DescriptorType)],
+    ) -> Result<Self> {
+        let vk_bindings: Vec<_> = bindings
+            .iter()
+            .map(|&(b, ty)| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b)
+                    .descriptor_type(ty)
+                    .descriptor_count(1)
+                    .stage_flags(stages)
+            })
+            .collect();
+        // SAFETY: valid create info; destroyed in Drop.
+        let raw = unsafe {
+            ctx.device().create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&vk_bindings),
+                None,
+            )
+        }
+        .map_err(EngineError::vk("vkCreateDescriptorSetLayout"))?;
+        ctx.shared().count_created(0);
+        ctx.set_name(raw, name);
+        Ok(Self {
+            shared: ctx.shared().clone(),
+            raw,
+            bindings: bindings.to_vec(),
+        })
+    }
+}
+
+impl Drop for DescriptorSetLayout {
+    fn drop(&mut self) {
+        self.shared.wait_if_in_flight();
+        // SAFETY: nothing pending uses the layout (waited above).
+        unsafe {
+            self.shared
+                .device
+                .destroy_descriptor_set_layout(self.raw, None)
+        };
+        self.shared.count_destroyed();
+    }
+}
+
 /// A descriptor set with its own layout and pool; bindings are numbered 0.. in order.
 pub struct DescriptorSet {
     shared: Arc<Shared>,
@@ -75,7 +135,9 @@ impl DescriptorSet {
         let kinds: Vec<_> = bindings.iter().map(Binding::kind).collect();
         let set = Self::with_kinds(ctx, name, stages, &kinds)?;
         for (i, b) in bindings.iter().enumerate() {
-            set.write(i as u32, *b);
+            // SAFETY: the caller hands views of live images (the same contract as `write`,
+            // which `Binding::sampled` meets by borrowing the image).
+            unsafe { set.write(i as u32, *b) };
         }
         Ok(set)
     }
@@ -154,8 +216,14 @@ impl DescriptorSet {
         Ok(this)
     }
 
-    /// Writes one binding. Must not be called while a submitted command buffer uses the set.
-    pub fn write(&self, binding: u32, b: Binding<'_>) {
+    /// Writes one binding.
+    ///
+    /// # Safety
+    /// The view in `b` (for image bindings) must be alive, and stay alive while any
+    /// command buffer that binds this set is recorded or pending. (Pending work that uses
+    /// the set is waited for before the write, so rewriting a set in use is safe.)
+    pub unsafe fn write(&self, binding: u32, b: Binding<'_>) {
+        self.shared.wait_if_in_flight();
         let image = match b {
             Binding::SampledImage {
                 view,
@@ -194,8 +262,15 @@ impl DescriptorSet {
         unsafe { self.shared.device.update_descriptor_sets(&[w], &[]) };
     }
 
-    /// Writes a storage buffer binding from a raw handle (e.g. a render-graph transient).
-    pub fn write_storage_buffer(&self, binding: u32, buffer: vk::Buffer) {
+    /// Writes a storage buffer binding from a raw handle.
+    ///
+    /// # Safety
+    /// `buffer` must be a live buffer of this device with `STORAGE_BUFFER` usage, alive
+    /// while any command buffer that binds this set is recorded or pending. Prefer
+    /// [`Commands::bind_resources`](crate::commands::Commands::bind_resources) for graph
+    /// buffers.
+    pub unsafe fn write_storage_buffer(&self, binding: u32, buffer: vk::Buffer) {
+        self.shared.wait_if_in_flight();
         let info = [vk::DescriptorBufferInfo {
             buffer,
             offset: 0,
@@ -213,7 +288,8 @@ impl DescriptorSet {
 
 impl Drop for DescriptorSet {
     fn drop(&mut self) {
-        // SAFETY: callers wait for GPU work that uses the set; destroying the pool frees it.
+        self.shared.wait_if_in_flight();
+        // SAFETY: nothing pending uses the set (waited above); destroying the pool frees it.
         unsafe {
             self.shared.device.destroy_descriptor_pool(self.pool, None);
             self.shared
@@ -272,7 +348,8 @@ impl Sampler {
 
 impl Drop for Sampler {
     fn drop(&mut self) {
-        // SAFETY: callers wait for GPU work using the sampler before dropping it.
+        self.shared.wait_if_in_flight();
+        // SAFETY: nothing pending uses the sampler (waited above).
         unsafe { self.shared.device.destroy_sampler(self.raw, None) };
     }
 }

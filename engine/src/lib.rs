@@ -16,6 +16,7 @@
 
 #![warn(missing_docs)]
 
+pub mod commands;
 pub mod context;
 pub mod descriptors;
 pub mod error;
@@ -23,12 +24,13 @@ pub mod executor;
 pub mod graph;
 pub mod pipeline;
 pub mod readback;
+pub mod renderer;
 pub mod resources;
 pub mod shaders;
 pub mod validation;
 
 pub use ash;
 pub use ash::vk;
-pub use context::{Context, ContextDesc, DeviceInfo};
+pub use context::{Context, ContextDesc, DeviceInfo, ObjectCounts};
 pub use error::{EngineError, Result};
 pub use glam;

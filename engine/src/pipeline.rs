@@ -131,6 +131,7 @@ pub struct Pipeline {
     pub raw: vk::Pipeline,
     /// Its layout.
     pub layout: vk::PipelineLayout,
+    bind_point: vk::PipelineBindPoint,
 }
 
 struct ShaderModule<'a> {
@@ -172,6 +173,7 @@ impl Pipeline {
             shared: ctx.shared().clone(),
             raw: vk::Pipeline::null(),
             layout,
+            bind_point: vk::PipelineBindPoint::GRAPHICS,
         };
 
         let vs = module(ctx, desc.vertex, &format!("{} vs", desc.name))?;
@@ -301,7 +303,8 @@ impl Pipeline {
 
 impl Drop for Pipeline {
     fn drop(&mut self) {
-        // SAFETY: callers wait for GPU work using the pipeline before dropping it.
+        self.shared.wait_if_in_flight();
+        // SAFETY: nothing pending uses the pipeline (waited above).
         unsafe {
             if self.raw != vk::Pipeline::null() {
                 self.shared.device.destroy_pipeline(self.raw, None);
@@ -314,6 +317,11 @@ impl Drop for Pipeline {
 }
 
 impl Pipeline {
+    /// `GRAPHICS` or `COMPUTE`: where descriptor sets for this pipeline bind.
+    pub fn bind_point(&self) -> vk::PipelineBindPoint {
+        self.bind_point
+    }
+
     /// Creates a compute pipeline.
     pub fn compute(
         ctx: &Context,
@@ -333,6 +341,7 @@ impl Pipeline {
             shared: ctx.shared().clone(),
             raw: vk::Pipeline::null(),
             layout,
+            bind_point: vk::PipelineBindPoint::COMPUTE,
         };
         let cs = module(ctx, code, &format!("{name} cs"))?;
         let stage = vk::PipelineShaderStageCreateInfo::default()

@@ -17,6 +17,8 @@ pub struct Buffer {
     pub raw: vk::Buffer,
     /// Size in bytes.
     pub size: u64,
+    /// Usage flags it was created with.
+    pub usage: vk::BufferUsageFlags,
     allocation: Option<Allocation>,
     name: String,
 }
@@ -37,11 +39,13 @@ impl Buffer {
         // SAFETY: valid create info; the buffer is destroyed in Drop.
         let raw = unsafe { shared.device.create_buffer(&info, None) }
             .map_err(EngineError::vk("vkCreateBuffer"))?;
+        shared.count_created(0);
         shared.set_name(raw, name);
         Ok(Self {
             shared,
             raw,
             size,
+            usage,
             allocation: None,
             name: name.to_owned(),
         })
@@ -86,6 +90,7 @@ impl Buffer {
             )
         }
         .map_err(EngineError::vk("vkBindBufferMemory"))?;
+        buffer.shared.count_created(allocation.size());
         buffer.allocation = Some(allocation);
         Ok(buffer)
     }
@@ -201,10 +206,13 @@ impl Buffer {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
-        // SAFETY: callers wait for GPU work that uses the buffer before dropping it.
+        self.shared.wait_if_in_flight();
+        // SAFETY: no submitted work is pending (waited above), so nothing uses the buffer.
         unsafe { self.shared.device.destroy_buffer(self.raw, None) };
+        self.shared.count_destroyed();
         if let Some(a) = self.allocation.take() {
             let _ = self.shared.allocator().free(a);
+            self.shared.count_destroyed();
         }
     }
 }
@@ -302,6 +310,7 @@ impl Image {
                 .bind_image_memory(raw, allocation.memory(), allocation.offset())
         }
         .map_err(EngineError::vk("vkBindImageMemory"))?;
+        image.shared.count_created(allocation.size());
         image.allocation = Some(allocation);
         image.create_view()?;
         Ok(image)
@@ -397,6 +406,7 @@ impl Image {
         // SAFETY: create info validated above; destroyed in Drop.
         let raw = unsafe { shared.device.create_image(&Self::create_info(desc), None) }
             .map_err(EngineError::vk("vkCreateImage"))?;
+        shared.count_created(0);
         shared.set_name(raw, name);
         Ok((shared, raw))
     }
@@ -448,14 +458,22 @@ impl Image {
         // SAFETY: the image is alive and the range lies within it (Vulkan validates the rest).
         let view = unsafe { self.shared.device.create_image_view(&info, None) }
             .map_err(EngineError::vk("vkCreateImageView"))?;
+        self.shared.count_created(0);
         self.shared.set_name(view, name);
         Ok(view)
     }
 
-    /// Destroys a view made by [`Image::create_subview`].
-    pub fn destroy_view(&self, view: vk::ImageView) {
-        // SAFETY: the caller owns the view and no pending work uses it.
+    /// Destroys a view made by [`Image::create_subview`] (waiting first if submitted
+    /// work may still use it).
+    ///
+    /// # Safety
+    /// `view` must come from this image's [`Image::create_subview`] and not be destroyed
+    /// already.
+    pub unsafe fn destroy_view(&self, view: vk::ImageView) {
+        self.shared.wait_if_in_flight();
+        // SAFETY: the caller owns the view (contract above); nothing pending uses it.
         unsafe { self.shared.device.destroy_image_view(view, None) };
+        self.shared.count_destroyed();
     }
 
     /// The full subresource range.
@@ -477,15 +495,19 @@ impl Image {
 
 impl Drop for Image {
     fn drop(&mut self) {
-        // SAFETY: callers wait for GPU work that uses the image before dropping it.
+        self.shared.wait_if_in_flight();
+        // SAFETY: no submitted work is pending (waited above), so nothing uses the image.
         unsafe {
             if self.view != vk::ImageView::null() {
                 self.shared.device.destroy_image_view(self.view, None);
+                self.shared.count_destroyed();
             }
             self.shared.device.destroy_image(self.raw, None);
         }
+        self.shared.count_destroyed();
         if let Some(a) = self.allocation.take() {
             let _ = self.shared.allocator().free(a);
+            self.shared.count_destroyed();
         }
     }
 }
@@ -533,6 +555,7 @@ impl MemoryBlock {
                 name: name.to_owned(),
                 source,
             })?;
+        shared.count_created(allocation.size());
         Ok(Self {
             shared,
             allocation: Some(allocation),
@@ -561,8 +584,10 @@ impl MemoryBlock {
 
 impl Drop for MemoryBlock {
     fn drop(&mut self) {
+        self.shared.wait_if_in_flight();
         if let Some(a) = self.allocation.take() {
             let _ = self.shared.allocator().free(a);
+            self.shared.count_destroyed();
         }
     }
 }

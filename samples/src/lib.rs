@@ -7,6 +7,8 @@
 
 #![warn(missing_docs)]
 
+pub mod frames;
+
 use anyhow::Context as _;
 use clap::Args;
 use engine::context::Validation;
@@ -287,39 +289,24 @@ pub fn report_graph(
 // ---------------------------------------------------------------------------------------
 // Learner samples (lines, polygon_fill, antialiasing): reading a graph image back.
 
-/// Adds a pass `name` to `graph` that copies the single-sample RGBA8 `image` (`width` x
-/// `height`, tightly packed) into the imported host-visible `buffer` and makes the copy
-/// visible to the host. The learner samples compare the driver's pixels with the
-/// textbook's, so each render target they draw gets one of these after its draw pass;
-/// the graph derives the layout transition and the draw-to-copy barrier.
+/// Adds a pass `name` to `graph` that copies the single-sample `image` (tightly packed)
+/// into the imported host-visible `buffer` and makes the copy visible to the host. The
+/// learner samples compare the driver's pixels with the textbook's, so each render target
+/// they draw gets one of these after its draw pass; the graph derives the layout
+/// transition and the draw-to-copy barrier.
 pub fn add_readback_pass(
     graph: &mut engine::executor::Graph<'_>,
     name: &str,
     image: engine::graph::ImageHandle,
     buffer: engine::graph::BufferHandle,
-    width: u32,
-    height: u32,
 ) -> anyhow::Result<()> {
     use engine::graph::AccessType;
-    use engine::vk;
     let mut pass = graph.add_pass(name);
     pass.read(image, AccessType::TransferSrc)?;
     pass.write_buffer(buffer, AccessType::TransferDst)?;
     // The buffer is read by the host after the graph, which the graph cannot see.
     pass.side_effect();
-    pass.record(move |pc| {
-        let extent = vk::Extent2D { width, height };
-        let (img, buf) = (pc.image(image), pc.buffer(buffer));
-        engine::readback::record_copy_raw(
-            &pc.device,
-            pc.cmd,
-            img,
-            vk::ImageAspectFlags::COLOR,
-            extent,
-            0,
-            buf,
-        );
-    });
+    pass.record(move |cmd| cmd.copy_image_to_buffer(image, buffer.into(), 0));
     Ok(())
 }
 

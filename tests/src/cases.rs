@@ -463,5 +463,18 @@ fn viewport(g: &mut Gen) -> Case {
     let mut case = soup(g);
     case.viewport = Some(vp);
     case.scissor = Some(scissor);
+    // A scissor that misses the viewport draws nothing, which proves nothing: scissor to
+    // the viewport's own pixels instead (no random draw, so other seeds are unchanged).
+    if case.drawable_pixels(w as u32, h as u32) == 0 {
+        let (x0, y0) = (vp.x.round() as u32, vp.y.round() as u32);
+        case.scissor = Some(Rect {
+            x: x0,
+            y: y0,
+            width: ((vp.x + vp.width).round() as u32).saturating_sub(x0).max(1),
+            height: ((vp.y + vp.height).round() as u32)
+                .saturating_sub(y0)
+                .max(1),
+        });
+    }
     case
 }

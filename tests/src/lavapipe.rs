@@ -331,17 +331,20 @@ impl<'a> Drawer<'a> {
             (1, depth.unwrap_or(stand_in)),
         ] {
             let view = image.view;
-            set.write(
-                binding,
-                Binding::SampledImage {
-                    view,
-                    layout,
-                    sampler: &sampler,
-                },
-            );
+            let b = Binding::SampledImage {
+                view,
+                layout,
+                sampler: &sampler,
+            };
+            // SAFETY: the view is the default view of an image the drawer owns for as long
+            // as it owns this set.
+            unsafe { set.write(binding, b) };
         }
-        set.write(2, Binding::Storage(&color_out));
-        set.write(3, Binding::Storage(&depth_out));
+        // SAFETY: buffer bindings borrow live buffers that the drawer keeps with the set.
+        unsafe {
+            set.write(2, Binding::Storage(&color_out));
+            set.write(3, Binding::Storage(&depth_out));
+        }
         let flags = color.is_some() as u32 | (depth.is_some() as u32) << 1;
         Ok(Unpack {
             pipeline,

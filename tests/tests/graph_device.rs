@@ -1,11 +1,12 @@
 //! Render graphs on lavapipe, with validation and synchronization validation: every
 //! access type the graph derives barriers for, checked by the pixels it produces.
 
-use engine::descriptors::{Binding, DescriptorSet, Sampler};
-use engine::executor::{execute, Graph, ImportRef, PassContext};
+use engine::commands::{Bind, RenderCommands};
+use engine::descriptors::{DescriptorSetLayout, Sampler};
+use engine::executor::{execute, Graph};
 use engine::graph::{
-    AccessType, ClearValue, CompileOptions, ExternalId, ImageDesc as GDesc, ImageHandle,
-    ImportedBuffer, ImportedImage, ResourceState, ShaderStage, SubresourceRange,
+    AccessType, ClearValue, CompileOptions, ImageDesc as GDesc, ImageHandle, ResourceState,
+    ShaderStage, SubresourceRange,
 };
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::{Buffer, Image, ImageDesc};
@@ -47,20 +48,17 @@ fn add_checker_pass<'cb>(
 ) -> ImageHandle {
     let mut pass = g.add_pass(name);
     let h = pass.color_attachment(target, clear).unwrap();
-    pass.record(move |pc| {
+    pass.render(move |cmd| {
         let push = CheckerPush {
             a: RED,
             b: BLUE,
             cell: 8.0,
             _pad: [0.0; 3],
         };
-        draw_triangle(
-            pc,
-            checker,
-            vk::ShaderStageFlags::FRAGMENT,
-            bytemuck::bytes_of(&push),
-            None,
-        );
+        cmd.bind_graphics_pipeline(checker);
+        cmd.push_constants(checker, vk::ShaderStageFlags::FRAGMENT, 0, &push);
+        cmd.draw(3, 1, 0, 0);
+        Ok(())
     });
     h
 }
@@ -83,34 +81,26 @@ impl FlatPush {
 }
 
 /// Draws one triangle with a `flat.vert`/`flat.frag` pipeline.
-fn draw_flat(pc: &PassContext, pipe: &Pipeline, push: &FlatPush) {
-    draw_triangle(pc, pipe, FLAT_STAGES, bytemuck::bytes_of(push), None);
+fn draw_flat(cmd: &mut RenderCommands<'_>, pipe: &Pipeline, push: &FlatPush) -> engine::Result<()> {
+    cmd.bind_graphics_pipeline(pipe);
+    cmd.push_constants(pipe, FLAT_STAGES, 0, push);
+    cmd.draw(3, 1, 0, 0);
+    Ok(())
 }
 
-/// Binds `pipe` (and `set`, if any), pushes `push` to `stages` and draws one triangle.
-fn draw_triangle(
-    pc: &PassContext,
+/// Draws a full-screen triangle with `pipe`, sampling the graph image `src` through a
+/// set of `layout` that the renderer builds for this frame.
+fn draw_sampling(
+    cmd: &mut RenderCommands<'_>,
     pipe: &Pipeline,
-    stages: vk::ShaderStageFlags,
-    push: &[u8],
-    set: Option<vk::DescriptorSet>,
-) {
-    // SAFETY: called from a pass's record callback, inside its rendering scope; the
-    // pipeline and set outlive the frame (execute waits before returning).
-    unsafe {
-        pc.device
-            .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-        if let Some(set) = set {
-            let bind = vk::PipelineBindPoint::GRAPHICS;
-            pc.device
-                .cmd_bind_descriptor_sets(pc.cmd, bind, pipe.layout, 0, &[set], &[]);
-        }
-        if !push.is_empty() {
-            pc.device
-                .cmd_push_constants(pc.cmd, pipe.layout, stages, 0, push);
-        }
-        pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
-    }
+    layout: &DescriptorSetLayout,
+    src: ImageHandle,
+    sampler: &Sampler,
+) -> engine::Result<()> {
+    cmd.bind_graphics_pipeline(pipe);
+    cmd.bind_resources(pipe, 0, layout, &[Bind::Sampled(0, src, sampler)])?;
+    cmd.draw(3, 1, 0, 0);
+    Ok(())
 }
 
 fn push_range<T>(stages: vk::ShaderStageFlags) -> Vec<vk::PushConstantRange> {
@@ -138,7 +128,7 @@ fn px(data: &[u8], x: u32, y: u32) -> [u8; 4] {
 struct Pipelines {
     checker: Pipeline,
     invert: Pipeline,
-    invert_set_layout: DescriptorSet,
+    invert_set_layout: DescriptorSetLayout,
 }
 
 fn pipelines(ctx: &Context, sampler: &Sampler) -> Pipelines {
@@ -148,18 +138,18 @@ fn pipelines(ctx: &Context, sampler: &Sampler) -> Pipelines {
     let mut d = GraphicsPipelineDesc::new("checker", &fullscreen, Some(&checker_fs), UNORM);
     d.push_constants = push_range::<CheckerPush>(vk::ShaderStageFlags::FRAGMENT);
     let checker = Pipeline::graphics(ctx, &d).unwrap();
-    // The set's layout is known up front; its image is written inside the pass, once the
-    // graph has created the transient it samples.
-    let set = DescriptorSet::with_kinds(
+    // The set's layout is known up front; the renderer builds a set per frame from the
+    // graph's view of the transient it samples.
+    let set = DescriptorSetLayout::new(
         ctx,
         "invert set",
         vk::ShaderStageFlags::FRAGMENT,
-        &[vk::DescriptorType::COMBINED_IMAGE_SAMPLER],
+        &[(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)],
     )
     .unwrap();
     let _ = sampler;
     let mut d = GraphicsPipelineDesc::new("invert", &fullscreen, Some(&invert_fs), UNORM);
-    d.set_layouts = vec![set.layout];
+    d.set_layouts = vec![set.raw];
     let invert = Pipeline::graphics(ctx, &d).unwrap();
     Pipelines {
         checker,
@@ -199,25 +189,19 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
         });
         d.push_constants = push_range::<FlatPush>(flat_stages);
         let depth_tested = Pipeline::graphics(ctx, &d).unwrap();
-        let compute_set = DescriptorSet::with_kinds(
+        let compute_set = DescriptorSetLayout::new(
             ctx,
             "copy set",
             vk::ShaderStageFlags::COMPUTE,
             &[
-                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                vk::DescriptorType::STORAGE_BUFFER,
+                (0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+                (1, vk::DescriptorType::STORAGE_BUFFER),
             ],
         )
         .unwrap();
         let copy_cs = shaders::spirv("sample_to_buffer.comp").unwrap();
-        let compute = Pipeline::compute(
-            ctx,
-            "sample to buffer",
-            &copy_cs,
-            &[compute_set.layout],
-            &[],
-        )
-        .unwrap();
+        let compute =
+            Pipeline::compute(ctx, "sample to buffer", &copy_cs, &[compute_set.raw], &[]).unwrap();
 
         let inverted = target(ctx, "inverted", UNORM, vk::SampleCountFlags::TYPE_1);
         let resolved = target(ctx, "resolved", UNORM, vk::SampleCountFlags::TYPE_1);
@@ -230,37 +214,12 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
         let texels = host_readable(ctx, "texels (host)", u64::from(N * N * 4));
 
         let mut g = Graph::new();
-        let ext = |i| ExternalId(i);
-        let out_state = |img: GDesc| {
-            ImportedImage::new(ext(0), img, ResourceState::UNDEFINED)
-                .with_final(ResourceState::TRANSFER_SRC)
-        };
+        let (undefined, transfer_src) = (ResourceState::UNDEFINED, ResourceState::TRANSFER_SRC);
         let gd = GDesc::new(UNORM, N, N);
-        let inverted_h = g.import_image(
-            "inverted",
-            ImportedImage {
-                external: ext(1),
-                ..out_state(gd)
-            },
-        );
-        let resolved_h = g.import_image(
-            "resolved",
-            ImportedImage {
-                external: ext(2),
-                ..out_state(gd)
-            },
-        );
-        let depth_out_h = g.import_image(
-            "depth-tested",
-            ImportedImage {
-                external: ext(3),
-                ..out_state(gd)
-            },
-        );
-        let texels_h = g.import_buffer(
-            "texels",
-            ImportedBuffer::new(ext(4), u64::from(N * N * 4), ResourceState::UNDEFINED),
-        );
+        let inverted_h = g.import_image_to("inverted", &inverted, undefined, transfer_src);
+        let resolved_h = g.import_image_to("resolved", &resolved, undefined, transfer_src);
+        let depth_out_h = g.import_image_to("depth-tested", &depth_out, undefined, transfer_src);
+        let texels_h = g.import_buffer("texels", &texels, undefined);
         let pattern = g.create_image("pattern", gd);
         let msaa = g.create_image("msaa", gd.samples(vk::SampleCountFlags::TYPE_4));
         let depth = g.create_image("depth", GDesc::new(vk::Format::D32_SFLOAT, N, N));
@@ -281,23 +240,7 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                 .unwrap();
             pass.color_attachment(inverted_h, None).unwrap();
             let (set, sampler, invert) = (&p.invert_set_layout, &sampler, &p.invert);
-            pass.record(move |pc| {
-                set.write(
-                    0,
-                    Binding::SampledImage {
-                        view: pc.view(pattern),
-                        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                        sampler,
-                    },
-                );
-                draw_triangle(
-                    pc,
-                    invert,
-                    vk::ShaderStageFlags::empty(),
-                    &[],
-                    Some(set.set),
-                );
-            });
+            pass.render(move |cmd| draw_sampling(cmd, invert, set, pattern, sampler));
         }
         // C: 4x MSAA triangle resolved into an imported image (resolve destination).
         {
@@ -307,7 +250,7 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                 .unwrap();
             pass.resolve(m, resolved_h).unwrap();
             let pipe = &flat_msaa;
-            pass.record(move |pc| {
+            pass.render(move |cmd| {
                 // Covers x > 32.5 px: in pixel 32, samples 1 and 3 (x offsets 0.875, 0.625)
                 // lie right of the edge and samples 0 and 2 (0.375, 0.125) left of it.
                 let e = (32.5 / N as f32) * 2.0 - 1.0;
@@ -319,7 +262,7 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                     ],
                     color: [1.0; 4],
                 };
-                draw_flat(pc, pipe, &push);
+                draw_flat(cmd, pipe, &push)
             });
         }
         // D: compute samples A and writes a transient storage buffer.
@@ -331,30 +274,14 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                 .write_buffer(scratch, AccessType::StorageWrite(ShaderStage::Compute))
                 .unwrap();
             let (set, sampler, pipe) = (&compute_set, &sampler, &compute);
-            pass.record(move |pc| {
-                set.write(
-                    0,
-                    Binding::SampledImage {
-                        view: pc.view(pattern),
-                        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                        sampler,
-                    },
-                );
-                set.write_storage_buffer(1, pc.buffer(scratch));
-                // SAFETY: outside any rendering scope (compute); the set is fully written.
-                unsafe {
-                    pc.device
-                        .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::COMPUTE, pipe.raw);
-                    pc.device.cmd_bind_descriptor_sets(
-                        pc.cmd,
-                        vk::PipelineBindPoint::COMPUTE,
-                        pipe.layout,
-                        0,
-                        &[set.set],
-                        &[],
-                    );
-                    pc.device.cmd_dispatch(pc.cmd, N / 8, N / 8, 1);
-                }
+            pass.record(move |cmd| {
+                cmd.bind_compute_pipeline(pipe);
+                let binds = [
+                    Bind::Sampled(0, pattern, sampler),
+                    Bind::StorageBuffer(1, out),
+                ];
+                cmd.bind_resources(pipe, 0, set, &binds)?;
+                cmd.dispatch(N / 8, N / 8, 1)
             });
             out
         };
@@ -365,13 +292,8 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
             let dst = pass
                 .write_buffer(texels_h, AccessType::TransferDst)
                 .unwrap();
-            pass.record(move |pc| {
-                let region = vk::BufferCopy::default().size(u64::from(N * N * 4));
-                // SAFETY: both buffers are N*N*4 bytes and alive for the frame.
-                unsafe {
-                    let (src, dst) = (pc.buffer(scratch), pc.buffer(dst));
-                    pc.device.cmd_copy_buffer(pc.cmd, src, dst, &[region]);
-                }
+            pass.record(move |cmd| {
+                cmd.copy_buffer(scratch.into(), dst.into(), u64::from(N * N * 4))
             });
         }
         // F: depth-only pass (depth attachment write), G: depth-tested colour (depth read).
@@ -387,7 +309,7 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                 )
                 .unwrap();
             let pipe = &depth_only;
-            pass.record(move |pc| {
+            pass.render(move |cmd| {
                 // A triangle at z = 0.5 over the centre.
                 let push = FlatPush {
                     positions: [
@@ -397,7 +319,7 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
                     ],
                     color: [0.0; 4],
                 };
-                draw_flat(pc, pipe, &push);
+                draw_flat(cmd, pipe, &push)
             });
             h
         };
@@ -407,10 +329,10 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
             pass.color_attachment(depth_out_h, Some(ClearValue::Color([0.0, 0.0, 0.0, 1.0])))
                 .unwrap();
             let pipe = &depth_tested;
-            pass.record(move |pc| {
+            pass.render(move |cmd| {
                 // A full-screen triangle at z = 0.75, green.
                 let push = FlatPush::fullscreen(0.75, [0.0, 1.0, 0.0, 1.0]);
-                draw_flat(pc, pipe, &push);
+                draw_flat(cmd, pipe, &push)
             });
         }
         // A pass whose output nobody reads: must be culled, never recorded.
@@ -419,16 +341,10 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
             let mut pass = g.add_pass("unused");
             pass.color_attachment(unused, Some(ClearValue::Color([0.0; 4])))
                 .unwrap();
-            pass.record(|_| panic!("a culled pass must not be recorded"));
+            pass.render(|_| panic!("a culled pass must not be recorded"));
         }
 
-        let imports = [
-            (ext(1), ImportRef::Image(&inverted)),
-            (ext(2), ImportRef::Image(&resolved)),
-            (ext(3), ImportRef::Image(&depth_out)),
-            (ext(4), ImportRef::Buffer(&texels)),
-        ];
-        let report = execute(ctx, g, &imports, CompileOptions::default()).unwrap();
+        let report = execute(ctx, g, CompileOptions::default()).unwrap();
         assert_eq!(
             report.compiled.schedule_names(),
             [
@@ -499,14 +415,11 @@ fn cube_faces_written_one_layer_per_pass() {
         d.cube = true;
         let cube = Image::new(ctx, "cube", d).unwrap();
         let mut g = Graph::new();
-        let mut h = g.import_image(
+        let mut h = g.import_image_to(
             "cube",
-            ImportedImage::new(
-                ExternalId(9),
-                GDesc::cube(UNORM, 16),
-                ResourceState::UNDEFINED,
-            )
-            .with_final(ResourceState::TRANSFER_SRC),
+            &cube,
+            ResourceState::UNDEFINED,
+            ResourceState::TRANSFER_SRC,
         );
         let colour = |face: u32| [face as f32 / 5.0, 1.0 - face as f32 / 5.0, 0.5, 1.0];
         for face in 0..6 {
@@ -519,13 +432,7 @@ fn cube_faces_written_one_layer_per_pass() {
                 )
                 .unwrap();
         }
-        let report = execute(
-            ctx,
-            g,
-            &[(ExternalId(9), ImportRef::Image(&cube))],
-            CompileOptions::default(),
-        )
-        .unwrap();
+        let report = execute(ctx, g, CompileOptions::default()).unwrap();
         for (i, sp) in report.compiled.schedule.iter().enumerate() {
             // Each face's pass transitions exactly its own layer, and nothing else.
             assert_eq!(sp.barriers.images.len(), 1, "face {i}: {:?}", sp.barriers);
@@ -555,28 +462,25 @@ fn aliased_chain_renders_correctly_in_less_memory() {
         let p = pipelines(ctx, &sampler);
         let fullscreen = shaders::spirv("fullscreen.vert").unwrap();
         let invert_fs = shaders::spirv("invert.frag").unwrap();
-        // One descriptor set per inverting pass: sets are written while recording.
-        let sets: Vec<DescriptorSet> = (0..4)
-            .map(|i| {
-                DescriptorSet::with_kinds(
-                    ctx,
-                    &format!("chain set {i}"),
-                    vk::ShaderStageFlags::FRAGMENT,
-                    &[vk::DescriptorType::COMBINED_IMAGE_SAMPLER],
-                )
-                .unwrap()
-            })
-            .collect();
+        // One layout; each inverting pass gets its own set for the frame.
+        let layout = DescriptorSetLayout::new(
+            ctx,
+            "chain set",
+            vk::ShaderStageFlags::FRAGMENT,
+            &[(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)],
+        )
+        .unwrap();
         let mut d = GraphicsPipelineDesc::new("invert chain", &fullscreen, Some(&invert_fs), UNORM);
-        d.set_layouts = vec![sets[0].layout];
+        d.set_layouts = vec![layout.raw];
         let invert = Pipeline::graphics(ctx, &d).unwrap();
         let out = target(ctx, "chain out", UNORM, vk::SampleCountFlags::TYPE_1);
         let gd = GDesc::new(UNORM, N, N);
         let mut g = Graph::new();
-        let out_h = g.import_image(
+        let out_h = g.import_image_to(
             "out",
-            ImportedImage::new(ExternalId(1), gd, ResourceState::UNDEFINED)
-                .with_final(ResourceState::TRANSFER_SRC),
+            &out,
+            ResourceState::UNDEFINED,
+            ResourceState::TRANSFER_SRC,
         );
         let mut prev = {
             let t = g.create_image("t0", gd);
@@ -588,7 +492,7 @@ fn aliased_chain_renders_correctly_in_less_memory() {
                 Some(ClearValue::Color([0.0; 4])),
             )
         };
-        for (i, set) in sets.iter().enumerate() {
+        for i in 0..4 {
             let dst = if i == 3 {
                 out_h
             } else {
@@ -598,33 +502,11 @@ fn aliased_chain_renders_correctly_in_less_memory() {
             pass.read(prev, AccessType::Sampled(ShaderStage::Fragment))
                 .unwrap();
             let next = pass.color_attachment(dst, None).unwrap();
-            let (src, invert, sampler) = (prev, &invert, &sampler);
-            pass.record(move |pc| {
-                set.write(
-                    0,
-                    Binding::SampledImage {
-                        view: pc.view(src),
-                        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                        sampler,
-                    },
-                );
-                draw_triangle(
-                    pc,
-                    invert,
-                    vk::ShaderStageFlags::empty(),
-                    &[],
-                    Some(set.set),
-                );
-            });
+            let (src, invert, sampler, layout) = (prev, &invert, &sampler, &layout);
+            pass.render(move |cmd| draw_sampling(cmd, invert, layout, src, sampler));
             prev = next;
         }
-        let report = execute(
-            ctx,
-            g,
-            &[(ExternalId(1), ImportRef::Image(&out))],
-            CompileOptions::default(),
-        )
-        .unwrap();
+        let report = execute(ctx, g, CompileOptions::default()).unwrap();
         let m = &report.compiled.memory;
         // Four same-size transients, each read only by the next pass: two live at a time.
         assert_eq!(m.aliased_bytes * 2, m.unaliased_bytes, "{m:?}");
@@ -651,10 +533,11 @@ fn full_barrier_debug_mode_also_validates_clean() {
         let out = target(ctx, "out", UNORM, vk::SampleCountFlags::TYPE_1);
         let gd = GDesc::new(UNORM, N, N);
         let mut g = Graph::new();
-        let out_h = g.import_image(
+        let out_h = g.import_image_to(
             "out",
-            ImportedImage::new(ExternalId(1), gd, ResourceState::UNDEFINED)
-                .with_final(ResourceState::TRANSFER_SRC),
+            &out,
+            ResourceState::UNDEFINED,
+            ResourceState::TRANSFER_SRC,
         );
         let t = g.create_image("pattern", gd);
         let t = add_checker_pass(&mut g, "checker", &p.checker, t, None);
@@ -664,28 +547,11 @@ fn full_barrier_debug_mode_also_validates_clean() {
                 .unwrap();
             pass.color_attachment(out_h, None).unwrap();
             let (set, invert, sampler) = (&p.invert_set_layout, &p.invert, &sampler);
-            pass.record(move |pc| {
-                set.write(
-                    0,
-                    Binding::SampledImage {
-                        view: pc.view(t),
-                        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                        sampler,
-                    },
-                );
-                draw_triangle(
-                    pc,
-                    invert,
-                    vk::ShaderStageFlags::empty(),
-                    &[],
-                    Some(set.set),
-                );
-            });
+            pass.render(move |cmd| draw_sampling(cmd, invert, set, t, sampler));
         }
         let report = execute(
             ctx,
             g,
-            &[(ExternalId(1), ImportRef::Image(&out))],
             CompileOptions {
                 full_barriers: true,
                 ..Default::default()
@@ -712,16 +578,9 @@ fn full_barrier_debug_mode_also_validates_clean() {
 fn device_capabilities_are_checked_at_compile_time() {
     with_validated_context("graph-device-caps", |ctx| {
         // lavapipe supports 1 and 4 samples: 8 must be refused, naming pass and resource.
-        let mut g = Graph::new();
         let out = target(ctx, "out", UNORM, vk::SampleCountFlags::TYPE_1);
-        let out_h = g.import_image(
-            "out",
-            ImportedImage::new(
-                ExternalId(1),
-                GDesc::new(UNORM, N, N),
-                ResourceState::UNDEFINED,
-            ),
-        );
+        let mut g = Graph::new();
+        let out_h = g.import_image("out", &out, ResourceState::UNDEFINED);
         let m = g.create_image(
             "msaa8",
             GDesc::new(UNORM, N, N).samples(vk::SampleCountFlags::TYPE_8),
@@ -733,13 +592,7 @@ fn device_capabilities_are_checked_at_compile_time() {
                 .unwrap();
             pass.resolve(m, out_h).unwrap();
         }
-        let err = execute(
-            ctx,
-            g,
-            &[(ExternalId(1), ImportRef::Image(&out))],
-            CompileOptions::default(),
-        )
-        .expect_err("8x must fail");
+        let err = execute(ctx, g, CompileOptions::default()).expect_err("8x must fail");
         let text = err.to_string();
         assert!(
             matches!(
@@ -764,7 +617,7 @@ fn device_capabilities_are_checked_at_compile_time() {
                 .unwrap();
             pass.side_effect();
         }
-        let err = execute(ctx, g, &[], CompileOptions::default()).expect_err("must fail");
+        let err = execute(ctx, g, CompileOptions::default()).expect_err("must fail");
         assert!(
             matches!(
                 err,
@@ -791,14 +644,11 @@ fn combined_depth_stencil_attachment_validates_clean() {
         let pipe = Pipeline::graphics(ctx, &d).unwrap();
         let out = target(ctx, "out", UNORM, vk::SampleCountFlags::TYPE_1);
         let mut g = Graph::new();
-        let out_h = g.import_image(
+        let out_h = g.import_image_to(
             "out",
-            ImportedImage::new(
-                ExternalId(1),
-                GDesc::new(UNORM, N, N),
-                ResourceState::UNDEFINED,
-            )
-            .with_final(ResourceState::TRANSFER_SRC),
+            &out,
+            ResourceState::UNDEFINED,
+            ResourceState::TRANSFER_SRC,
         );
         let ds = g.create_image(
             "depth-stencil",
@@ -817,18 +667,12 @@ fn combined_depth_stencil_attachment_validates_clean() {
             )
             .unwrap();
             let pipe = &pipe;
-            pass.record(move |pc| {
+            pass.render(move |cmd| {
                 let push = FlatPush::fullscreen(0.5, [1.0, 0.0, 1.0, 1.0]);
-                draw_flat(pc, pipe, &push);
+                draw_flat(cmd, pipe, &push)
             });
         }
-        execute(
-            ctx,
-            g,
-            &[(ExternalId(1), ImportRef::Image(&out))],
-            CompileOptions::default(),
-        )
-        .unwrap();
+        execute(ctx, g, CompileOptions::default()).unwrap();
         let data =
             readback::read_image(ctx, &out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
         assert_eq!(px(&data, 10, 10), [255, 0, 255, 255]);

@@ -6,13 +6,12 @@
 //! `ENGINE_SYNC_VALIDATION=off cargo test --release -p integration --test sync_hazard`
 //! runs it without synchronization validation; it must then fail.
 
-use engine::executor::{execute, Graph, ImportRef};
-use engine::graph::{AccessType, CompileOptions, ExternalId, ImportedBuffer, ResourceState};
+use engine::executor::{execute, Graph};
+use engine::graph::{AccessType, CompileOptions, ResourceState};
 use engine::{readback, vk, Context, ContextDesc};
 
 const SIZE: u64 = 64 * 1024;
 const FILL: u32 = 0x2a2a_2a2a;
-const HOST: ExternalId = ExternalId(1);
 
 /// Two transfer passes: "fill" writes a transient buffer, "copy" reads it into a
 /// host-visible import. Returns the validation messages and the bytes read back.
@@ -26,34 +25,18 @@ fn fill_then_copy(options: CompileOptions) -> (Vec<String>, Vec<u8>) {
     {
         let mut g = Graph::new();
         let scratch = g.create_buffer("scratch", SIZE);
-        let host_h = g.import_buffer(
-            "host copy",
-            ImportedBuffer::new(HOST, SIZE, ResourceState::UNDEFINED),
-        );
+        let host_h = g.import_buffer("host copy", &host, ResourceState::UNDEFINED);
         let scratch = {
             let mut pass = g.add_pass("fill");
             let out = pass.write_buffer(scratch, AccessType::TransferDst).unwrap();
-            pass.record(move |pc| {
-                // SAFETY: the buffer is SIZE bytes, alive for the frame, outside rendering.
-                unsafe {
-                    pc.device
-                        .cmd_fill_buffer(pc.cmd, pc.buffer(out), 0, SIZE, FILL)
-                };
-            });
+            pass.record(move |cmd| cmd.fill_buffer(out, FILL));
             out
         };
         let mut pass = g.add_pass("copy");
         pass.read_buffer(scratch, AccessType::TransferSrc).unwrap();
         let dst = pass.write_buffer(host_h, AccessType::TransferDst).unwrap();
-        pass.record(move |pc| {
-            let region = vk::BufferCopy::default().size(SIZE);
-            // SAFETY: both buffers are SIZE bytes and alive for the frame.
-            unsafe {
-                pc.device
-                    .cmd_copy_buffer(pc.cmd, pc.buffer(scratch), pc.buffer(dst), &[region])
-            };
-        });
-        execute(&ctx, g, &[(HOST, ImportRef::Buffer(&host))], options).expect("execute");
+        pass.record(move |cmd| cmd.copy_buffer(scratch.into(), dst.into(), SIZE));
+        execute(&ctx, g, options).expect("execute");
     }
     let bytes = host.mapped().expect("host-visible").to_vec();
     drop(host);

@@ -296,7 +296,7 @@ impl AccessType {
 
 /// Synchronization state of a resource outside the graph: the state an imported resource
 /// is in when the graph starts, or must be left in when it ends.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ResourceState {
     /// Stages that last accessed (initial) or will next access (final) the resource.
     pub stage: vk::PipelineStageFlags2,

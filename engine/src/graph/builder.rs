@@ -10,7 +10,7 @@ use super::resource::{
 };
 
 /// What a resource is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ResourceKind {
     /// An image.
     Image(ImageDesc),
@@ -19,7 +19,7 @@ pub enum ResourceKind {
 }
 
 /// How an imported resource enters and leaves the graph.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Import {
     /// Identity execution maps to the real object.
     pub external: ExternalId,
@@ -27,10 +27,15 @@ pub struct Import {
     pub initial: ResourceState,
     /// State to leave it in, if any.
     pub final_state: Option<ResourceState>,
+    /// Usage flags the real image was created with, when known: compile checks every
+    /// access against them ([`GraphError::MissingUsage`]).
+    pub image_usage: Option<vk::ImageUsageFlags>,
+    /// Usage flags the real buffer was created with, when known.
+    pub buffer_usage: Option<vk::BufferUsageFlags>,
 }
 
 /// A declared resource.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Hash)]
 pub struct ResourceDecl {
     /// Name used in errors, dumps and DOT.
     pub name: String,
@@ -58,7 +63,7 @@ impl ResourceDecl {
 }
 
 /// One access of a pass to a resource, as declared.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Hash)]
 pub struct AccessDecl {
     /// The resource.
     pub resource: ResourceId,
@@ -78,7 +83,7 @@ pub struct AccessDecl {
 }
 
 /// A declared pass.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Hash)]
 pub struct PassDecl {
     /// Name used in errors, dumps and DOT.
     pub name: String,
@@ -86,11 +91,14 @@ pub struct PassDecl {
     pub side_effect: bool,
     /// Accesses in declaration order (attachment order = colour attachment index order).
     pub accesses: Vec<AccessDecl>,
+    /// The pass records draws, which need a rendering scope: compile rejects it unless
+    /// the pass has an attachment ([`GraphError::DrawsWithoutAttachments`]).
+    pub draws: bool,
 }
 
 /// The pure-data part of a graph: everything compile looks at, and nothing it can't copy
 /// or compare. Record callbacks live beside it in [`RenderGraph`].
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, Hash)]
 pub struct GraphDecl {
     /// Resources by [`ResourceId`].
     pub resources: Vec<ResourceDecl>,
@@ -197,6 +205,8 @@ impl<'cb, C> RenderGraph<'cb, C> {
             external: image.external,
             initial: image.initial,
             final_state: image.final_state,
+            image_usage: image.usage,
+            buffer_usage: None,
         };
         let id = self.add_resource(name, ResourceKind::Image(image.desc), Some(import));
         ImageHandle { id, version: 0 }
@@ -208,6 +218,8 @@ impl<'cb, C> RenderGraph<'cb, C> {
             external: buffer.external,
             initial: buffer.initial,
             final_state: buffer.final_state,
+            image_usage: None,
+            buffer_usage: buffer.usage,
         };
         let id = self.add_resource(name, ResourceKind::Buffer(buffer.desc), Some(import));
         BufferHandle { id, version: 0 }
@@ -220,6 +232,7 @@ impl<'cb, C> RenderGraph<'cb, C> {
             name: name.to_owned(),
             side_effect: false,
             accesses: Vec::new(),
+            draws: false,
         });
         self.records.push(None);
         PassBuilder { graph: self, pass }
@@ -262,6 +275,12 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
     /// Sets the command recording callback, called by execution (never by compile).
     pub fn record(&mut self, f: impl FnOnce(&mut C) + 'cb) -> &mut Self {
         self.graph.records[self.pass.0 as usize] = Some(Box::new(f));
+        self
+    }
+
+    /// Declares that the pass's callback draws (so it needs an attachment).
+    pub fn draws(&mut self) -> &mut Self {
+        self.pass_decl_mut().draws = true;
         self
     }
 

@@ -35,6 +35,14 @@ impl DeviceCaps {
         self
     }
 
+    /// Adds every format of `other` (its sample counts replace these).
+    pub fn merge(&mut self, other: &DeviceCaps) {
+        self.format_features
+            .extend(other.format_features.iter().map(|(f, v)| (*f, *v)));
+        self.color_sample_counts = other.color_sample_counts;
+        self.depth_sample_counts = other.depth_sample_counts;
+    }
+
     /// Sets the supported framebuffer sample counts.
     pub fn with_sample_counts(
         mut self,

@@ -10,14 +10,14 @@ use super::barrier::{
     merge_ranges, BarrierBatch, BufferBarrier, ImageBarrier, MemoryBarrier, SubState, Transition,
     Use,
 };
-use super::builder::{AccessDecl, GraphDecl, PassDecl, RenderGraph, ResourceKind};
+use super::builder::{AccessDecl, GraphDecl, PassDecl, RenderGraph, ResourceDecl, ResourceKind};
 use super::caps::{DeviceCaps, MemoryModel};
 use super::error::GraphError;
 use super::memory::{self, HeapKind, Item, MemoryPlan};
 use super::resource::{ClearValue, ExternalId, PassId, ResourceId, SubresourceRange};
 
 /// Compile switches.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub struct CompileOptions {
     /// Debug aid for bisecting sync bugs: a full `ALL_COMMANDS`/`MEMORY_READ|WRITE` memory
     /// barrier between every pair of passes (and before the trailing batch). Image layout
@@ -364,9 +364,16 @@ pub fn compile(
         .collect();
     let mut sync = vec![(vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE); nr];
     for (pos, &p) in order.iter().enumerate() {
-        for a in &passes[p as usize].accesses {
+        let pass = &passes[p as usize];
+        if pass.draws && !pass.accesses.iter().any(|a| a.access.is_attachment()) {
+            return Err(GraphError::DrawsWithoutAttachments {
+                pass: pass.name.clone(),
+            });
+        }
+        for a in &pass.accesses {
             let i = a.access.info();
             let ri = a.resource.0 as usize;
+            check_usage(&resources[ri], pass, a.access)?;
             let info = &mut infos[ri];
             info.image_usage |= i.image_usage;
             info.buffer_usage |= i.buffer_usage;
@@ -905,6 +912,30 @@ fn apply_uses(
         i = j;
     }
     Ok(())
+}
+
+/// An access to an imported resource whose real usage flags are known must be covered by
+/// them: otherwise the barrier and layout would be valid and the object not.
+fn check_usage(res: &ResourceDecl, pass: &PassDecl, access: AccessType) -> Result<(), GraphError> {
+    let Some(import) = res.import else {
+        return Ok(());
+    };
+    let i = access.info();
+    let missing = match (import.image_usage, import.buffer_usage) {
+        (Some(have), _) if !have.contains(i.image_usage) => {
+            format!("{:?}", i.image_usage & !have)
+        }
+        (_, Some(have)) if !have.contains(i.buffer_usage) => {
+            format!("{:?}", i.buffer_usage & !have)
+        }
+        _ => return Ok(()),
+    };
+    Err(GraphError::MissingUsage {
+        pass: pass.name.clone(),
+        resource: res.name.clone(),
+        access,
+        missing,
+    })
 }
 
 /// Rewrites a batch for `full_barriers`: layout transitions only, with full masks, plus

@@ -121,6 +121,24 @@ pub enum GraphError {
         /// What is wrong.
         reason: &'static str,
     },
+    /// An imported resource lacks a usage flag that one of its accesses needs.
+    #[error("pass `{pass}`: imported `{resource}` lacks usage {missing} needed for {access:?}")]
+    MissingUsage {
+        /// Pass declaring the access.
+        pass: String,
+        /// The imported resource.
+        resource: String,
+        /// The declared access.
+        access: AccessType,
+        /// The missing flag(s), e.g. `SAMPLED`.
+        missing: String,
+    },
+    /// A pass that records draws has no colour or depth attachment (no rendering scope).
+    #[error("pass `{pass}` draws but declares no colour or depth attachment")]
+    DrawsWithoutAttachments {
+        /// The pass.
+        pass: String,
+    },
     /// A compile option names a pass that is not scheduled (unknown or culled).
     #[error("compile option names pass `{0}`, which is not scheduled (unknown or culled)")]
     UnknownPass(String),

@@ -41,7 +41,7 @@ pub struct ExternalId(pub u64);
 /// Description of an image: what a transient image is created from, and what the graph
 /// validates imported images against. Usage flags are not part of it: the graph derives
 /// them from the declared accesses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ImageDesc {
     /// Texel format.
     pub format: vk::Format,
@@ -143,14 +143,14 @@ impl ImageDesc {
 }
 
 /// Description of a buffer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct BufferDesc {
     /// Size in bytes.
     pub size: u64,
 }
 
 /// An existing image handed to the graph, e.g. a swapchain image or a readback target.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ImportedImage {
     /// Identity execution maps to the real image.
     pub external: ExternalId,
@@ -161,6 +161,8 @@ pub struct ImportedImage {
     /// State to leave every subresource in when the graph ends (a trailing barrier batch);
     /// `None` leaves it wherever the last pass left it.
     pub final_state: Option<ResourceState>,
+    /// The usage flags the real image has, when known: compile checks every access.
+    pub usage: Option<vk::ImageUsageFlags>,
 }
 
 impl ImportedImage {
@@ -171,7 +173,14 @@ impl ImportedImage {
             desc,
             initial,
             final_state: None,
+            usage: None,
         }
+    }
+
+    /// States the real image's usage flags, so compile can check every access.
+    pub fn with_usage(mut self, usage: vk::ImageUsageFlags) -> Self {
+        self.usage = Some(usage);
+        self
     }
 
     /// Requests a final state, e.g. [`ResourceState::TRANSFER_SRC`] for readback.
@@ -182,7 +191,7 @@ impl ImportedImage {
 }
 
 /// An existing buffer handed to the graph.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ImportedBuffer {
     /// Identity execution maps to the real buffer.
     pub external: ExternalId,
@@ -192,6 +201,8 @@ pub struct ImportedBuffer {
     pub initial: ResourceState,
     /// State to leave it in when the graph ends (layout ignored).
     pub final_state: Option<ResourceState>,
+    /// The usage flags the real buffer has, when known: compile checks every access.
+    pub usage: Option<vk::BufferUsageFlags>,
 }
 
 impl ImportedBuffer {
@@ -202,7 +213,14 @@ impl ImportedBuffer {
             desc: BufferDesc { size },
             initial,
             final_state: None,
+            usage: None,
         }
+    }
+
+    /// States the real buffer's usage flags, so compile can check every access.
+    pub fn with_usage(mut self, usage: vk::BufferUsageFlags) -> Self {
+        self.usage = Some(usage);
+        self
     }
 
     /// Requests a final state.
@@ -328,6 +346,7 @@ impl fmt::Display for SubresourceRange {
 /// Clear value of an attachment. Own type (not `vk::ClearValue`, a union) so compiled
 /// graphs stay comparable and printable.
 #[derive(Debug, Clone, Copy, PartialEq)]
+// Hash by bit pattern, for the compiled-graph cache key (equal values hash equally).
 pub enum ClearValue {
     /// Colour as four floats (converted by execution for integer formats if needed).
     Color([f32; 4]),
@@ -338,6 +357,21 @@ pub enum ClearValue {
         /// Stencil value.
         stencil: u32,
     },
+}
+
+impl std::hash::Hash for ClearValue {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        match *self {
+            ClearValue::Color(c) => {
+                0u8.hash(state);
+                c.map(f32::to_bits).hash(state);
+            }
+            ClearValue::DepthStencil { depth, stencil } => {
+                1u8.hash(state);
+                (depth.to_bits(), stencil).hash(state);
+            }
+        }
+    }
 }
 
 impl ClearValue {

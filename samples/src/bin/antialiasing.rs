@@ -9,11 +9,9 @@
 use algorithms::aa::{self, CoverageImage, MethodReport, Point, Scene};
 use anyhow::{Context as _, Result};
 use clap::Parser;
-use engine::executor::{self, FrameReport, Graph, ImportRef};
-use engine::graph::{
-    ClearValue, CompileOptions, ExternalId, ImageDesc as GraphImageDesc, ImportedBuffer,
-    ResourceState,
-};
+use engine::commands::RenderCommands;
+use engine::executor::{self, FrameReport, Graph};
+use engine::graph::{ClearValue, CompileOptions, ImageDesc as GraphImageDesc, ResourceState};
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
@@ -150,11 +148,7 @@ fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavap
     )?;
 
     // Line width: the pattern's, where the device allows widths other than 1.
-    // SAFETY: a pure query on the context's physical device.
-    let features = unsafe {
-        ctx.instance()
-            .get_physical_device_features(ctx.physical_device())
-    };
+    let features = ctx.info().features;
     let range = ctx.info().limits.line_width_range;
     let wanted = segments.first().map_or(1.0, |s| s.width as f32);
     let line_width = if features.wide_lines == vk::TRUE {
@@ -197,33 +191,29 @@ fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavap
         .collect::<engine::Result<_>>()?;
     let white = ColorPush { color: [1.0; 4] };
     let clear = Some(ClearValue::Color([0.0; 4]));
-    let vb = vbuf.raw;
+    let vb = &vbuf;
     // One draw: bind `pipeline` and draw `count` vertices from `first`.
-    let draw = move |pc: &executor::PassContext, pipeline: &Pipeline, first: u32, count: u32| {
-        // SAFETY: only called inside a pass's rendering scope; pipeline and buffer outlive it.
-        unsafe {
-            pc.device
-                .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
-            pc.device.cmd_bind_vertex_buffers(pc.cmd, 0, &[vb], &[0]);
-            pc.device.cmd_push_constants(
-                pc.cmd,
-                pipeline.layout,
-                vk::ShaderStageFlags::FRAGMENT,
-                0,
-                bytemuck::bytes_of(&white),
-            );
-            pc.device.cmd_draw(pc.cmd, count, 1, first, 0);
-        }
+    let draw = move |cmd: &mut RenderCommands<'_>,
+                     pipeline: &Pipeline,
+                     first: u32,
+                     count: u32|
+          -> engine::Result<()> {
+        cmd.bind_graphics_pipeline(pipeline);
+        cmd.bind_vertex_buffers(0, &[(vb.into(), 0)])?;
+        cmd.push_constants(pipeline, vk::ShaderStageFlags::FRAGMENT, 0, &white);
+        cmd.draw(count, 1, first, 0);
+        Ok(())
     };
 
     let mut graph = Graph::new();
     let host: Vec<_> = ROWS
         .iter()
-        .enumerate()
-        .map(|(i, (name, _))| {
+        .zip(&buffers)
+        .map(|((name, _), buffer)| {
             graph.import_buffer(
                 &format!("{name} pixels (host)"),
-                ImportedBuffer::new(ExternalId(i as u64), size, ResourceState::UNDEFINED),
+                buffer,
+                ResourceState::UNDEFINED,
             )
         })
         .collect();
@@ -233,10 +223,10 @@ fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavap
         let mut pass = graph.add_pass(ROWS[0].1);
         let t = pass.color_attachment(single, clear)?;
         let tri1 = &tri1;
-        pass.record(move |pc| draw(pc, tri1, 0, tri_verts));
+        pass.render(move |cmd| draw(cmd, tri1, 0, tri_verts));
         t
     };
-    samples::add_readback_pass(&mut graph, "read 1x", single, host[0], w, h)?;
+    samples::add_readback_pass(&mut graph, "read 1x", single, host[0])?;
     // 4x MSAA, resolved at the end of the pass into a single-sample image.
     let msaa = graph.create_image(
         "pattern msaa 4x",
@@ -248,10 +238,10 @@ fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavap
         let m = pass.color_attachment(msaa, clear)?;
         let r = pass.resolve(m, resolved)?;
         let tri4 = &tri4;
-        pass.record(move |pc| draw(pc, tri4, 0, tri_verts));
+        pass.render(move |cmd| draw(cmd, tri4, 0, tri_verts));
         r
     };
-    samples::add_readback_pass(&mut graph, "read msaa 4x", resolved, host[1], w, h)?;
+    samples::add_readback_pass(&mut graph, "read msaa 4x", resolved, host[1])?;
     // Smooth lines: spokes as 1x triangles, thin lines as smooth lines.
     if let Some(smooth) = &smooth {
         let target = graph.create_image("pattern smooth lines", GraphImageDesc::new(UNORM, w, h));
@@ -259,22 +249,16 @@ fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavap
             let mut pass = graph.add_pass(ROWS[2].1);
             let t = pass.color_attachment(target, clear)?;
             let tri1 = &tri1;
-            pass.record(move |pc| {
-                draw(pc, tri1, 0, spoke_verts);
-                draw(pc, smooth, tri_verts, line_verts);
+            pass.render(move |cmd| {
+                draw(cmd, tri1, 0, spoke_verts)?;
+                draw(cmd, smooth, tri_verts, line_verts)
             });
             t
         };
-        samples::add_readback_pass(&mut graph, "read smooth lines", target, host[2], w, h)?;
+        samples::add_readback_pass(&mut graph, "read smooth lines", target, host[2])?;
     }
-    // Every imported buffer must be given, even the smooth-lines one when no pass uses it.
-    let imports: Vec<_> = buffers
-        .iter()
-        .enumerate()
-        .map(|(i, b)| (ExternalId(i as u64), ImportRef::Buffer(b)))
-        .collect();
     let drawn = if smooth.is_some() { 3 } else { 2 };
-    let report = executor::execute(ctx, graph, &imports, CompileOptions::default())?;
+    let report = executor::execute(ctx, graph, CompileOptions::default())?;
 
     let mut rows = Vec::new();
     let mut msaa_image = CoverageImage::new(w, h);

@@ -10,11 +10,8 @@ use algorithms::lines::{self, Method};
 use algorithms::{image::fit_zoom, polygon::parse_point, Pixel, RgbaImage};
 use anyhow::{Context as _, Result};
 use clap::Parser;
-use engine::executor::{self, Graph, ImportRef};
-use engine::graph::{
-    ClearValue, CompileOptions, ExternalId, ImageDesc as GraphImageDesc, ImportedBuffer,
-    ResourceState,
-};
+use engine::executor::{self, Graph};
+use engine::graph::{ClearValue, CompileOptions, ImageDesc as GraphImageDesc, ResourceState};
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
@@ -182,52 +179,29 @@ fn driver_lines(
 
     let mut graph = Graph::new();
     let push = ColorPush { color: [1.0; 4] };
-    for (i, ((name, _), pipeline)) in MODES.iter().zip(&pipelines).enumerate() {
+    for (((name, _), pipeline), host) in MODES.iter().zip(&pipelines).zip(&buffers) {
         let target = graph.create_image(&format!("{name} line"), GraphImageDesc::new(UNORM, w, h));
         let target = {
             let mut pass = graph.add_pass(&format!("{name} line"));
             let target = pass.color_attachment(target, Some(ClearValue::Color([0.0; 4])))?;
-            let vbuf = vbuf.raw;
-            pass.record(move |pc| {
-                // SAFETY: inside the pass's rendering scope; pipeline and buffer outlive it.
-                unsafe {
-                    pc.device.cmd_bind_pipeline(
-                        pc.cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        pipeline.raw,
-                    );
-                    pc.device.cmd_bind_vertex_buffers(pc.cmd, 0, &[vbuf], &[0]);
-                    pc.device.cmd_push_constants(
-                        pc.cmd,
-                        pipeline.layout,
-                        vk::ShaderStageFlags::FRAGMENT,
-                        0,
-                        bytemuck::bytes_of(&push),
-                    );
-                    pc.device.cmd_draw(pc.cmd, 2, 1, 0, 0);
-                }
+            let vbuf = &vbuf;
+            pass.render(move |cmd| {
+                cmd.bind_graphics_pipeline(pipeline);
+                cmd.bind_vertex_buffers(0, &[(vbuf.into(), 0)])?;
+                cmd.push_constants(pipeline, vk::ShaderStageFlags::FRAGMENT, 0, &push);
+                cmd.draw(2, 1, 0, 0);
+                Ok(())
             });
             target
         };
         let buffer = graph.import_buffer(
             &format!("{name} pixels (host)"),
-            ImportedBuffer::new(ExternalId(i as u64), bytes, ResourceState::UNDEFINED),
+            host,
+            ResourceState::UNDEFINED,
         );
-        samples::add_readback_pass(
-            &mut graph,
-            &format!("{name} readback"),
-            target,
-            buffer,
-            w,
-            h,
-        )?;
+        samples::add_readback_pass(&mut graph, &format!("{name} readback"), target, buffer)?;
     }
-    let imports: Vec<_> = buffers
-        .iter()
-        .enumerate()
-        .map(|(i, b)| (ExternalId(i as u64), ImportRef::Buffer(b)))
-        .collect();
-    let report = executor::execute(ctx, graph, &imports, CompileOptions::default())?;
+    let report = executor::execute(ctx, graph, CompileOptions::default())?;
 
     let drawn = MODES
         .iter()

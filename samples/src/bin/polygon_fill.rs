@@ -10,11 +10,8 @@ use algorithms::polygon::{self, parse_polygon};
 use algorithms::{Pixel, RgbaImage};
 use anyhow::{bail, Context as _, Result};
 use clap::Parser;
-use engine::executor::{self, Graph, ImportRef};
-use engine::graph::{
-    ClearValue, CompileOptions, ExternalId, ImageDesc as GraphImageDesc, ImportedBuffer,
-    ResourceState,
-};
+use engine::executor::{self, Graph};
+use engine::graph::{ClearValue, CompileOptions, ImageDesc as GraphImageDesc, ResourceState};
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
@@ -144,7 +141,6 @@ fn driver_fill(ctx: &Context, poly: &[Pixel]) -> Result<(DriverFill, executor::F
         bytes,
         vk::BufferUsageFlags::TRANSFER_DST,
     )?;
-    const PIXELS: ExternalId = ExternalId(1);
     let mut graph = Graph::new();
     let target = graph.create_image("fan counts", GraphImageDesc::new(UNORM, w, h));
     let target = {
@@ -153,36 +149,19 @@ fn driver_fill(ctx: &Context, poly: &[Pixel]) -> Result<(DriverFill, executor::F
         let push = ColorPush {
             color: [1.0 / 255.0; 4],
         };
-        let (pipeline, vbuf) = (&pipeline, vbuf.raw);
-        pass.record(move |pc| {
-            // SAFETY: inside the pass's rendering scope; pipeline and buffer outlive it.
-            unsafe {
-                pc.device
-                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
-                pc.device.cmd_bind_vertex_buffers(pc.cmd, 0, &[vbuf], &[0]);
-                pc.device.cmd_push_constants(
-                    pc.cmd,
-                    pipeline.layout,
-                    vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytemuck::bytes_of(&push),
-                );
-                pc.device.cmd_draw(pc.cmd, 3 * triangles as u32, 1, 0, 0);
-            }
+        let (pipeline, vbuf) = (&pipeline, &vbuf);
+        pass.render(move |cmd| {
+            cmd.bind_graphics_pipeline(pipeline);
+            cmd.bind_vertex_buffers(0, &[(vbuf.into(), 0)])?;
+            cmd.push_constants(pipeline, vk::ShaderStageFlags::FRAGMENT, 0, &push);
+            cmd.draw(3 * triangles as u32, 1, 0, 0);
+            Ok(())
         });
         target
     };
-    let host = graph.import_buffer(
-        "fill pixels (host)",
-        ImportedBuffer::new(PIXELS, bytes, ResourceState::UNDEFINED),
-    );
-    samples::add_readback_pass(&mut graph, "fill readback", target, host, w, h)?;
-    let report = executor::execute(
-        ctx,
-        graph,
-        &[(PIXELS, ImportRef::Buffer(&buffer))],
-        CompileOptions::default(),
-    )?;
+    let host = graph.import_buffer("fill pixels (host)", &buffer, ResourceState::UNDEFINED);
+    samples::add_readback_pass(&mut graph, "fill readback", target, host)?;
+    let report = executor::execute(ctx, graph, CompileOptions::default())?;
     let rgba = buffer
         .mapped()
         .context("readback buffer is not host visible")?;

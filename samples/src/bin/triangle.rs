@@ -4,14 +4,13 @@
 
 use anyhow::Result;
 use clap::Parser;
-use engine::executor::{self, Graph, ImportRef};
-use engine::graph::{
-    AccessType, ClearValue, CompileOptions, ExternalId, ImageDesc as GraphImageDesc, ImportedImage,
-    ResourceState,
-};
+use engine::executor::Graph;
+use engine::graph::{AccessType, ClearValue, ResourceState};
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
+use engine::renderer::Renderer;
 use engine::resources::{Image, ImageDesc};
 use engine::{readback, shaders, vk, Context};
+use samples::frames::FrameArgs;
 use samples::CommonArgs;
 use std::process::ExitCode;
 
@@ -21,6 +20,8 @@ use std::process::ExitCode;
 struct Cli {
     #[command(flatten)]
     common: CommonArgs,
+    #[command(flatten)]
+    frames: FrameArgs,
 }
 
 /// The clear colour (linear), a dark blue-grey.
@@ -47,7 +48,42 @@ const PUSH: Push = Push {
     ],
 };
 
-fn render(ctx: &Context, args: &CommonArgs) -> Result<()> {
+/// The frame: one pass draws into the imported target; the last frame also copies it to
+/// the host. `first` says whether the target's contents are undefined (the first frame)
+/// or what the previous frame left (so this frame waits for that frame's writes).
+fn frame_graph<'a>(
+    target: &'a Image,
+    readback: &'a engine::resources::Buffer,
+    pipeline: &'a Pipeline,
+    first: bool,
+    read_back: bool,
+) -> Result<Graph<'a>> {
+    let mut graph = Graph::new();
+    let initial = if first {
+        ResourceState::UNDEFINED
+    } else {
+        ResourceState::of(AccessType::ColorAttachmentWrite)
+    };
+    let color = graph.import_image("target", target, initial);
+    let color = {
+        let mut pass = graph.add_pass("triangle");
+        let color = pass.color_attachment(color, Some(ClearValue::Color(CLEAR)))?;
+        pass.render(move |cmd| {
+            cmd.bind_graphics_pipeline(pipeline);
+            cmd.push_constants(pipeline, vk::ShaderStageFlags::VERTEX, 0, &PUSH);
+            cmd.draw(3, 1, 0, 0);
+            Ok(())
+        });
+        color
+    };
+    if read_back {
+        let host = graph.import_buffer("readback", readback, ResourceState::UNDEFINED);
+        samples::add_readback_pass(&mut graph, "readback", color, host)?;
+    }
+    Ok(graph)
+}
+
+fn render(ctx: &Context, args: &CommonArgs, frames: &FrameArgs) -> Result<()> {
     let (w, h) = (args.width, args.height);
     // sRGB target: the shader's linear colours are encoded on store (see README).
     let format = vk::Format::R8G8B8A8_SRGB;
@@ -67,49 +103,13 @@ fn render(ctx: &Context, args: &CommonArgs) -> Result<()> {
         .size(std::mem::size_of::<Push>() as u32)];
     let pipeline = Pipeline::graphics(ctx, &desc)?;
 
-    // The frame: one pass draws into the imported target, one copies it to the host.
-    const TARGET: ExternalId = ExternalId(1);
-    let mut graph = Graph::new();
-    let color = graph.import_image(
-        "target",
-        ImportedImage::new(
-            TARGET,
-            GraphImageDesc::new(format, w, h),
-            ResourceState::UNDEFINED,
-        ),
-    );
-    let color = {
-        let mut pass = graph.add_pass("triangle");
-        let color = pass.color_attachment(color, Some(ClearValue::Color(CLEAR)))?;
-        pass.record(|pc| {
-            // SAFETY: inside the pass's rendering scope; the pipeline outlives the frame.
-            unsafe {
-                pc.device
-                    .cmd_bind_pipeline(pc.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
-                pc.device.cmd_push_constants(
-                    pc.cmd,
-                    pipeline.layout,
-                    vk::ShaderStageFlags::VERTEX,
-                    0,
-                    bytemuck::bytes_of(&PUSH),
-                );
-                pc.device.cmd_draw(pc.cmd, 3, 1, 0, 0);
-            }
-        });
-        color
-    };
-    {
-        let mut pass = graph.add_pass("readback");
-        pass.read(color, AccessType::TransferSrc)?;
-        pass.side_effect();
-        pass.record(|pc| readback::record_copy_to_buffer(ctx, pc.cmd, &target, 0, &readback));
+    let mut renderer = Renderer::new(ctx, frames.renderer_desc())?;
+    let mut run = samples::frames::FrameLoop::new(frames);
+    while let Some(i) = run.next_frame(ctx) {
+        let graph = frame_graph(&target, &readback, &pipeline, i == 0, run.is_last(i))?;
+        run.render(ctx, &mut renderer, graph)?;
     }
-    let report = executor::execute(
-        ctx,
-        graph,
-        &[(TARGET, ImportRef::Image(&target))],
-        CompileOptions::default(),
-    )?;
+    let report = run.finish(ctx, &mut renderer)?;
     samples::report_graph(args, &report)?;
 
     let pixels = readback
@@ -170,7 +170,7 @@ fn main() -> ExitCode {
         "triangle",
         &cli.common,
         &soft,
-        |ctx| render(ctx, &cli.common),
+        |ctx| render(ctx, &cli.common, &cli.frames),
         || render_soft(&cli.common),
     )
 }

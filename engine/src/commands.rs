@@ -1,0 +1,614 @@
+//! Safe pass recording: what a pass's callback records through.
+//!
+//! Each method issues the `vkCmd*` its name mirrors (`bind_graphics_pipeline` is
+//! `vkCmdBindPipeline`, `draw_indexed` is `vkCmdDrawIndexed`, ...) so learners still see
+//! the Vulkan call, but it takes borrowed engine objects (so the borrow checker keeps them
+//! alive while the graph that records them exists) and graph handles (resolved to the real
+//! objects, with an error naming the pass and the resource when the pass did not declare
+//! them). Objects in flight are safe to drop: every owning wrapper waits for submitted
+//! work before destroying its object.
+//!
+//! [`Commands`] is what every pass gets. [`RenderCommands`], handed to passes declared
+//! with [`Pass::render`](crate::renderer::Pass::render), adds the draw calls: they only
+//! exist inside a rendering scope, so only passes with attachments can call them.
+
+use crate::context::Shared;
+use crate::descriptors::{DescriptorSet, DescriptorSetLayout, Sampler};
+use crate::error::{EngineError, Result};
+use crate::graph::{format_aspect, AccessType, BufferHandle, ImageHandle, SubresourceRange};
+use crate::pipeline::Pipeline;
+use crate::renderer::FrameState;
+use crate::resources::{Buffer, Image};
+use ash::vk;
+use std::cell::RefCell;
+use std::ops::{Deref, DerefMut};
+use std::rc::Rc;
+use std::sync::Arc;
+
+/// One declared access of the recording pass, as the renderer resolved it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct DeclaredAccess {
+    pub resource: u32,
+    pub access: AccessType,
+    pub range: SubresourceRange,
+}
+
+/// A buffer to bind or copy: an engine buffer, or a graph buffer the pass declared.
+#[derive(Clone, Copy)]
+pub enum BufferRef<'a> {
+    /// An engine buffer (kept alive by the borrow).
+    Buffer(&'a Buffer),
+    /// A graph buffer; the pass must declare an access to it.
+    Graph(BufferHandle),
+}
+
+impl<'a> From<&'a Buffer> for BufferRef<'a> {
+    fn from(b: &'a Buffer) -> Self {
+        BufferRef::Buffer(b)
+    }
+}
+
+impl From<BufferHandle> for BufferRef<'_> {
+    fn from(h: BufferHandle) -> Self {
+        BufferRef::Graph(h)
+    }
+}
+
+/// One descriptor of a set built for this frame by [`Commands::bind_resources`].
+#[derive(Clone, Copy)]
+pub enum Bind<'a> {
+    /// A graph image the pass declared as `Sampled`, with a sampler; bound with the layout
+    /// the graph chose and a view of the declared range (cube or array views for cube or
+    /// layered ranges, the depth aspect alone for depth/stencil formats).
+    Sampled(u32, ImageHandle, &'a Sampler),
+    /// A graph image the pass declared as a storage read or write (`GENERAL` layout).
+    StorageImage(u32, ImageHandle),
+    /// A graph buffer the pass declared as a storage read or write.
+    StorageBuffer(u32, BufferHandle),
+    /// A graph buffer the pass declared as `Uniform`.
+    UniformBuffer(u32, BufferHandle),
+    /// An engine image outside the graph (a static texture: its layout is the caller's,
+    /// `SHADER_READ_ONLY_OPTIMAL`), with a sampler.
+    Texture(u32, &'a Image, &'a Sampler),
+    /// An engine buffer outside the graph, as a uniform buffer.
+    Uniform(u32, &'a Buffer),
+}
+
+/// What every pass records through. See the module docs.
+pub struct Commands {
+    pub(crate) shared: Arc<Shared>,
+    pub(crate) cmd: vk::CommandBuffer,
+    pub(crate) pass: String,
+    pub(crate) accesses: Vec<DeclaredAccess>,
+    pub(crate) frame: Rc<RefCell<FrameState>>,
+    pub(crate) extent: Option<vk::Extent2D>,
+    pub(crate) result: Result<()>,
+}
+
+impl Commands {
+    fn device(&self) -> &ash::Device {
+        &self.shared.device
+    }
+
+    /// The pass's name.
+    pub fn pass_name(&self) -> &str {
+        &self.pass
+    }
+
+    /// The render area of an attachment pass (`None` for compute and transfer passes).
+    pub fn extent(&self) -> Option<vk::Extent2D> {
+        self.extent
+    }
+
+    fn not_in_rendering(&self, call: &str) -> Result<()> {
+        if self.extent.is_some() {
+            return Err(EngineError::InvalidArgument(format!(
+                "pass `{}`: {call} is not allowed inside a rendering scope (declare it in a pass without attachments)",
+                self.pass
+            )));
+        }
+        Ok(())
+    }
+
+    fn declared(&self, resource: u32, what: &str) -> Result<&DeclaredAccess> {
+        self.accesses
+            .iter()
+            .find(|a| a.resource == resource)
+            .ok_or_else(|| {
+                let name = self.frame.borrow().resource_name(resource);
+                EngineError::InvalidArgument(format!(
+                    "pass `{}` uses {what} `{name}`, which it did not declare",
+                    self.pass
+                ))
+            })
+    }
+
+    fn declared_as(
+        &self,
+        resource: u32,
+        what: &str,
+        ok: impl Fn(AccessType) -> bool,
+    ) -> Result<DeclaredAccess> {
+        self.declared(resource, what)?;
+        self.accesses
+            .iter()
+            .find(|a| a.resource == resource && ok(a.access))
+            .copied()
+            .ok_or_else(|| {
+                let name = self.frame.borrow().resource_name(resource);
+                EngineError::InvalidArgument(format!(
+                    "pass `{}` binds `{name}` as {what}, but declared it otherwise",
+                    self.pass
+                ))
+            })
+    }
+
+    /// The real image behind `h`; an error unless the pass declared it.
+    pub fn image(&self, h: ImageHandle) -> Result<vk::Image> {
+        self.declared(h.id.0, "image")?;
+        Ok(self.frame.borrow().image(h.id.0))
+    }
+
+    /// The real buffer behind `h`; an error unless the pass declared it.
+    pub fn buffer(&self, h: BufferHandle) -> Result<vk::Buffer> {
+        self.declared(h.id.0, "buffer")?;
+        Ok(self.frame.borrow().buffer(h.id.0))
+    }
+
+    /// A view of the range of `h` this pass declared (one cube face, one mip, ...); cube
+    /// and array views for sampled cube and layered ranges, the depth aspect alone for a
+    /// sampled depth/stencil image.
+    pub fn view(&self, h: ImageHandle) -> Result<vk::ImageView> {
+        let a = *self.declared(h.id.0, "image")?;
+        self.frame
+            .borrow_mut()
+            .view(&self.shared, a.resource, a.range, a.access)
+    }
+
+    fn raw_buffer(&self, b: BufferRef<'_>) -> Result<vk::Buffer> {
+        match b {
+            BufferRef::Buffer(b) => Ok(b.raw),
+            BufferRef::Graph(h) => self.buffer(h),
+        }
+    }
+
+    /// `vkCmdBindPipeline` with a graphics pipeline.
+    pub fn bind_graphics_pipeline(&mut self, pipeline: &Pipeline) {
+        // SAFETY: the pipeline is alive (borrowed); binding has no other precondition.
+        unsafe {
+            self.device()
+                .cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw)
+        };
+    }
+
+    /// `vkCmdBindPipeline` with a compute pipeline.
+    pub fn bind_compute_pipeline(&mut self, pipeline: &Pipeline) {
+        // SAFETY: as above.
+        unsafe {
+            self.device()
+                .cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw)
+        };
+    }
+
+    /// `vkCmdPushConstants`: `value` at `offset` for `stages` of `pipeline`'s layout.
+    pub fn push_constants<T: bytemuck::Pod>(
+        &mut self,
+        pipeline: &Pipeline,
+        stages: vk::ShaderStageFlags,
+        offset: u32,
+        value: &T,
+    ) {
+        // SAFETY: the layout is alive; Vulkan validation checks the range against it.
+        unsafe {
+            self.device().cmd_push_constants(
+                self.cmd,
+                pipeline.layout,
+                stages,
+                offset,
+                bytemuck::bytes_of(value),
+            )
+        };
+    }
+
+    /// `vkCmdBindVertexBuffers` from binding `first`.
+    pub fn bind_vertex_buffers(
+        &mut self,
+        first: u32,
+        buffers: &[(BufferRef<'_>, u64)],
+    ) -> Result<()> {
+        let mut raw = Vec::with_capacity(buffers.len());
+        let mut offsets = Vec::with_capacity(buffers.len());
+        for &(b, off) in buffers {
+            if let BufferRef::Graph(h) = b {
+                self.declared_as(h.id.0, "a vertex buffer", |a| a == AccessType::VertexBuffer)?;
+            }
+            raw.push(self.raw_buffer(b)?);
+            offsets.push(off);
+        }
+        // SAFETY: the buffers are alive (borrowed, or graph resources of this frame).
+        unsafe {
+            self.device()
+                .cmd_bind_vertex_buffers(self.cmd, first, &raw, &offsets)
+        };
+        Ok(())
+    }
+
+    /// `vkCmdBindIndexBuffer`.
+    pub fn bind_index_buffer(
+        &mut self,
+        buffer: BufferRef<'_>,
+        offset: u64,
+        index_type: vk::IndexType,
+    ) -> Result<()> {
+        if let BufferRef::Graph(h) = buffer {
+            self.declared_as(h.id.0, "an index buffer", |a| a == AccessType::IndexBuffer)?;
+        }
+        let raw = self.raw_buffer(buffer)?;
+        // SAFETY: the buffer is alive (borrowed, or a graph resource of this frame).
+        unsafe {
+            self.device()
+                .cmd_bind_index_buffer(self.cmd, raw, offset, index_type)
+        };
+        Ok(())
+    }
+
+    /// `vkCmdBindDescriptorSets` with one set built earlier ([`DescriptorSet`], e.g. a
+    /// static material), at `index` of `pipeline`'s layout.
+    pub fn bind_descriptor_set(&mut self, pipeline: &Pipeline, index: u32, set: &DescriptorSet) {
+        let point = pipeline.bind_point();
+        // SAFETY: the set and layout are alive (borrowed).
+        unsafe {
+            self.device().cmd_bind_descriptor_sets(
+                self.cmd,
+                point,
+                pipeline.layout,
+                index,
+                &[set.set],
+                &[],
+            )
+        };
+    }
+
+    /// Allocates a descriptor set of `layout` from this frame's pool, writes `binds` into
+    /// it (graph resources with the views and layouts the graph chose) and binds it at
+    /// `index` (`vkAllocateDescriptorSets`, `vkUpdateDescriptorSets`,
+    /// `vkCmdBindDescriptorSets`). Sets are per frame, so a set an earlier frame still
+    /// uses is never rewritten.
+    pub fn bind_resources(
+        &mut self,
+        pipeline: &Pipeline,
+        index: u32,
+        layout: &DescriptorSetLayout,
+        binds: &[Bind<'_>],
+    ) -> Result<()> {
+        let set = self.frame.borrow_mut().allocate_set(&self.shared, layout)?;
+        let mut images = Vec::with_capacity(binds.len());
+        let mut buffers = Vec::with_capacity(binds.len());
+        // First resolve everything (so errors come before any write), then write.
+        let mut writes: Vec<(u32, vk::DescriptorType, bool, usize)> = Vec::new();
+        for b in binds {
+            match *b {
+                Bind::Sampled(binding, h, sampler) => {
+                    let a = self.declared_as(h.id.0, "a sampled image", |a| {
+                        matches!(a, AccessType::Sampled(_))
+                    })?;
+                    let view = self.frame.borrow_mut().view(
+                        &self.shared,
+                        a.resource,
+                        a.range,
+                        a.access,
+                    )?;
+                    images.push(
+                        vk::DescriptorImageInfo::default()
+                            .sampler(sampler.raw)
+                            .image_view(view)
+                            .image_layout(a.access.info().layout),
+                    );
+                    writes.push((
+                        binding,
+                        vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                        true,
+                        images.len() - 1,
+                    ));
+                }
+                Bind::StorageImage(binding, h) => {
+                    let a = self.declared_as(h.id.0, "a storage image", |a| {
+                        matches!(a, AccessType::StorageRead(_) | AccessType::StorageWrite(_))
+                    })?;
+                    let view = self.frame.borrow_mut().view(
+                        &self.shared,
+                        a.resource,
+                        a.range,
+                        a.access,
+                    )?;
+                    images.push(
+                        vk::DescriptorImageInfo::default()
+                            .image_view(view)
+                            .image_layout(a.access.info().layout),
+                    );
+                    writes.push((
+                        binding,
+                        vk::DescriptorType::STORAGE_IMAGE,
+                        true,
+                        images.len() - 1,
+                    ));
+                }
+                Bind::StorageBuffer(binding, h) => {
+                    self.declared_as(h.id.0, "a storage buffer", |a| {
+                        matches!(a, AccessType::StorageRead(_) | AccessType::StorageWrite(_))
+                    })?;
+                    let buffer = self.frame.borrow().buffer(h.id.0);
+                    buffers.push(
+                        vk::DescriptorBufferInfo::default()
+                            .buffer(buffer)
+                            .range(vk::WHOLE_SIZE),
+                    );
+                    writes.push((
+                        binding,
+                        vk::DescriptorType::STORAGE_BUFFER,
+                        false,
+                        buffers.len() - 1,
+                    ));
+                }
+                Bind::UniformBuffer(binding, h) => {
+                    self.declared_as(h.id.0, "a uniform buffer", |a| {
+                        matches!(a, AccessType::Uniform(_))
+                    })?;
+                    let buffer = self.frame.borrow().buffer(h.id.0);
+                    buffers.push(
+                        vk::DescriptorBufferInfo::default()
+                            .buffer(buffer)
+                            .range(vk::WHOLE_SIZE),
+                    );
+                    writes.push((
+                        binding,
+                        vk::DescriptorType::UNIFORM_BUFFER,
+                        false,
+                        buffers.len() - 1,
+                    ));
+                }
+                Bind::Texture(binding, image, sampler) => {
+                    images.push(
+                        vk::DescriptorImageInfo::default()
+                            .sampler(sampler.raw)
+                            .image_view(image.view)
+                            .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                    );
+                    writes.push((
+                        binding,
+                        vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                        true,
+                        images.len() - 1,
+                    ));
+                }
+                Bind::Uniform(binding, buffer) => {
+                    buffers.push(
+                        vk::DescriptorBufferInfo::default()
+                            .buffer(buffer.raw)
+                            .range(vk::WHOLE_SIZE),
+                    );
+                    writes.push((
+                        binding,
+                        vk::DescriptorType::UNIFORM_BUFFER,
+                        false,
+                        buffers.len() - 1,
+                    ));
+                }
+            }
+        }
+        let vk_writes: Vec<vk::WriteDescriptorSet<'_>> = writes
+            .iter()
+            .map(|&(binding, ty, is_image, i)| {
+                let w = vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(binding)
+                    .descriptor_type(ty);
+                if is_image {
+                    w.image_info(std::slice::from_ref(&images[i]))
+                } else {
+                    w.buffer_info(std::slice::from_ref(&buffers[i]))
+                }
+            })
+            .collect();
+        // SAFETY: the set is fresh from this frame's pool (not in use); every view, sampler
+        // and buffer written is alive for the frame.
+        unsafe { self.device().update_descriptor_sets(&vk_writes, &[]) };
+        // SAFETY: the set and layout are alive.
+        unsafe {
+            self.device().cmd_bind_descriptor_sets(
+                self.cmd,
+                pipeline.bind_point(),
+                pipeline.layout,
+                index,
+                &[set],
+                &[],
+            )
+        };
+        Ok(())
+    }
+
+    /// `vkCmdSetViewport` (attachment passes start with the full render area).
+    pub fn set_viewport(&mut self, viewport: vk::Viewport) {
+        // SAFETY: dynamic state; no object is referenced.
+        unsafe { self.device().cmd_set_viewport(self.cmd, 0, &[viewport]) };
+    }
+
+    /// `vkCmdSetScissor`.
+    pub fn set_scissor(&mut self, scissor: vk::Rect2D) {
+        // SAFETY: dynamic state.
+        unsafe { self.device().cmd_set_scissor(self.cmd, 0, &[scissor]) };
+    }
+
+    /// `vkCmdSetDepthBias` (the pipeline must have depth bias enabled and dynamic).
+    pub fn set_depth_bias(&mut self, constant: f32, clamp: f32, slope: f32) {
+        // SAFETY: dynamic state.
+        unsafe {
+            self.device()
+                .cmd_set_depth_bias(self.cmd, constant, clamp, slope)
+        };
+    }
+
+    /// `vkCmdDispatch`; an error inside a rendering scope.
+    pub fn dispatch(&mut self, x: u32, y: u32, z: u32) -> Result<()> {
+        self.not_in_rendering("vkCmdDispatch")?;
+        // SAFETY: outside rendering; the bound pipeline is validated by the layer.
+        unsafe { self.device().cmd_dispatch(self.cmd, x, y, z) };
+        Ok(())
+    }
+
+    /// `vkCmdFillBuffer` over the whole graph buffer `dst` (declared `TransferDst`).
+    pub fn fill_buffer(&mut self, dst: BufferHandle, value: u32) -> Result<()> {
+        self.not_in_rendering("vkCmdFillBuffer")?;
+        self.declared_as(dst.id.0, "a transfer destination", |a| {
+            a == AccessType::TransferDst
+        })?;
+        let raw = self.frame.borrow().buffer(dst.id.0);
+        // SAFETY: outside rendering; the buffer is a live graph resource.
+        unsafe {
+            self.device()
+                .cmd_fill_buffer(self.cmd, raw, 0, vk::WHOLE_SIZE, value)
+        };
+        Ok(())
+    }
+
+    /// `vkCmdCopyBuffer`: `size` bytes from the start of `src` to the start of `dst`.
+    pub fn copy_buffer(&mut self, src: BufferRef<'_>, dst: BufferRef<'_>, size: u64) -> Result<()> {
+        self.not_in_rendering("vkCmdCopyBuffer")?;
+        if let BufferRef::Graph(h) = src {
+            self.declared_as(h.id.0, "a transfer source", |a| {
+                a == AccessType::TransferSrc
+            })?;
+        }
+        if let BufferRef::Graph(h) = dst {
+            self.declared_as(h.id.0, "a transfer destination", |a| {
+                a == AccessType::TransferDst
+            })?;
+        }
+        let (s, d) = (self.raw_buffer(src)?, self.raw_buffer(dst)?);
+        let region = vk::BufferCopy::default().size(size);
+        // SAFETY: outside rendering; both buffers are alive; the layer checks the size.
+        unsafe { self.device().cmd_copy_buffer(self.cmd, s, d, &[region]) };
+        Ok(())
+    }
+
+    /// `vkCmdCopyImageToBuffer`: mip 0, layer 0 of the graph image `src` (declared
+    /// `TransferSrc`), tightly packed into `dst` at `offset` — a readback.
+    pub fn copy_image_to_buffer(
+        &mut self,
+        src: ImageHandle,
+        dst: BufferRef<'_>,
+        offset: u64,
+    ) -> Result<()> {
+        self.not_in_rendering("vkCmdCopyImageToBuffer")?;
+        self.declared_as(src.id.0, "a transfer source", |a| {
+            a == AccessType::TransferSrc
+        })?;
+        if let BufferRef::Graph(h) = dst {
+            self.declared_as(h.id.0, "a transfer destination", |a| {
+                a == AccessType::TransferDst
+            })?;
+        }
+        let (image, desc) = {
+            let f = self.frame.borrow();
+            (f.image(src.id.0), f.image_desc(src.id.0))
+        };
+        let desc = desc.ok_or_else(|| EngineError::InvalidArgument("not an image".into()))?;
+        let buffer = self.raw_buffer(dst)?;
+        let mut aspect = format_aspect(desc.format);
+        if aspect.contains(vk::ImageAspectFlags::DEPTH) {
+            aspect = vk::ImageAspectFlags::DEPTH; // one aspect per copy region
+        }
+        let region = vk::BufferImageCopy::default()
+            .buffer_offset(offset)
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: aspect,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width: desc.extent.width,
+                height: desc.extent.height,
+                depth: 1,
+            });
+        // SAFETY: outside rendering; the graph put the image in TRANSFER_SRC_OPTIMAL for
+        // this pass; both objects are alive; the layer checks the buffer's size.
+        unsafe {
+            self.device().cmd_copy_image_to_buffer(
+                self.cmd,
+                image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                buffer,
+                &[region],
+            )
+        };
+        Ok(())
+    }
+
+    /// The escape hatch: the device and the command buffer, for calls this type lacks.
+    ///
+    /// # Safety
+    /// The caller must keep every object it records alive until the frame finishes, keep
+    /// the rendering scope balanced, and must not touch the graph's resources in ways its
+    /// declared accesses (and so its barriers) do not cover.
+    pub unsafe fn raw(&mut self) -> (&ash::Device, vk::CommandBuffer) {
+        (&self.shared.device, self.cmd)
+    }
+}
+
+/// [`Commands`] inside a rendering scope: adds the draw calls. See the module docs.
+pub struct RenderCommands<'a> {
+    pub(crate) inner: &'a mut Commands,
+}
+
+impl Deref for RenderCommands<'_> {
+    type Target = Commands;
+    fn deref(&self) -> &Commands {
+        self.inner
+    }
+}
+
+impl DerefMut for RenderCommands<'_> {
+    fn deref_mut(&mut self) -> &mut Commands {
+        self.inner
+    }
+}
+
+impl RenderCommands<'_> {
+    /// `vkCmdDraw`.
+    pub fn draw(&mut self, vertices: u32, instances: u32, first_vertex: u32, first_instance: u32) {
+        // SAFETY: inside the pass's rendering scope (the renderer only hands this type out
+        // there); the bound pipeline and buffers are checked by the layer.
+        unsafe {
+            self.inner.shared.device.cmd_draw(
+                self.inner.cmd,
+                vertices,
+                instances,
+                first_vertex,
+                first_instance,
+            )
+        };
+    }
+
+    /// `vkCmdDrawIndexed`.
+    pub fn draw_indexed(
+        &mut self,
+        indices: u32,
+        instances: u32,
+        first_index: u32,
+        vertex_offset: i32,
+        first_instance: u32,
+    ) {
+        // SAFETY: as for `draw`.
+        unsafe {
+            self.inner.shared.device.cmd_draw_indexed(
+                self.inner.cmd,
+                indices,
+                instances,
+                first_index,
+                vertex_offset,
+                first_instance,
+            )
+        };
+    }
+}
