@@ -22,6 +22,11 @@ passed=0 failed=0
 cargo fmt --all -- --check
 cargo clippy --release --workspace --all-targets -- -D warnings
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
+# Samples record through the engine's safe command types: no `unsafe` at all.
+if grep -rn unsafe samples/; then
+  echo "error: samples/ must not contain unsafe (record through engine::commands)" >&2
+  exit 1
+fi
 
 cargo build --release --workspace --all-targets
 cargo test --release --workspace --no-fail-fast

@@ -196,3 +196,97 @@ fn soft_backend_matches_lavapipe_coverage_exactly_and_colour_within_one() {
         a.len() / 4
     );
 }
+
+/// `memory: objects created after frame 3: K, bytes allocated after frame 3: B, resident
+/// KiB after frame 100: R1, after frame N: R2` as numbers (R1 absent below 100 frames).
+fn memory_line(stdout: &str) -> (u64, u64, Option<u64>, u64) {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("memory: "))
+        .unwrap_or_else(|| panic!("no memory line: {stdout}"));
+    // Each comma-separated part ends with its value.
+    let vals: Vec<Option<u64>> = line
+        .split(", ")
+        .map(|part| part.split_whitespace().last().and_then(|w| w.parse().ok()))
+        .collect();
+    assert_eq!(vals.len(), 4, "{line}");
+    (
+        vals[0].unwrap(),
+        vals[1].unwrap(),
+        vals[2],
+        vals[3].unwrap(),
+    )
+}
+
+#[test]
+fn two_thousand_frames_create_nothing_after_the_third_and_hold_memory_steady() {
+    let png = out_dir().join("frames.png");
+    let _ = std::fs::remove_file(&png);
+    let (code, stdout, stderr) = run(
+        env!("CARGO_BIN_EXE_triangle"),
+        &[
+            "--frames",
+            "2000",
+            "--validation",
+            "--out",
+            png.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert_eq!(
+        stdout.lines().last(),
+        Some("validation: 0 errors, 0 warnings"),
+        "{stdout}"
+    );
+    let (objects, bytes, rss_100, rss_end) = memory_line(&stdout);
+    println!("objects {objects}, bytes {bytes}, resident KiB after 100: {rss_100:?}, after 2000: {rss_end}");
+    assert_eq!((objects, bytes), (0, 0), "{stdout}");
+    let rss_100 = rss_100.expect("resident memory after frame 100");
+    assert!(
+        rss_end * 100 <= rss_100 * 105,
+        "resident memory grew from {rss_100} KiB (frame 100) to {rss_end} KiB (frame 2000)"
+    );
+    // The last frame is the same picture as a single-frame run.
+    let single = out_dir().join("single.png");
+    let (code, _, _) = run(
+        env!("CARGO_BIN_EXE_triangle"),
+        &["--out", single.to_str().unwrap()],
+    );
+    assert_eq!(code, 0);
+    assert_eq!(
+        image::open(&png).unwrap().to_rgba8(),
+        image::open(&single).unwrap().to_rgba8()
+    );
+}
+
+#[test]
+fn bench_prints_the_documented_statistics() {
+    let png = out_dir().join("bench.png");
+    let (code, stdout, stderr) = run(
+        env!("CARGO_BIN_EXE_triangle"),
+        &["--bench", "20", "--width", "64", "--height", "64", "--out", png.to_str().unwrap()],
+    );
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let lines: Vec<&str> = stdout.lines().collect();
+    let start = lines
+        .iter()
+        .position(|l| l.starts_with("bench: "))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert_eq!(lines[start], "bench: 20 frames after 5 warm-up, 2 frames in flight");
+    for (line, prefix) in lines[start + 1..].iter().zip([
+        "cpu frame ms: mean ",
+        "cpu wait ms: mean ",
+        "gpu frame ms: mean ",
+        "gpu pass ms: triangle ",
+        "fps: ",
+    ]) {
+        assert!(line.starts_with(prefix), "{line:?} should start with {prefix:?}");
+    }
+    let fps: f64 = lines[start + 5][5..].parse().unwrap();
+    assert!(fps > 0.0, "{stdout}");
+    for bad in [&["--bench", "0"][..], &["--frames", "0"], &["--frames-in-flight", "9"], &["--frames", "3", "--bench", "3"]] {
+        let (code, _, stderr) = run(env!("CARGO_BIN_EXE_triangle"), bad);
+        assert_eq!(code, 2, "{bad:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{bad:?}: {stderr}");
+    }
+}

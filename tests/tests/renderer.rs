@@ -1,0 +1,316 @@
+//! The persistent executor on lavapipe, with validation and synchronization validation:
+//! the compiled-graph cache, transient reuse across frames (no object created after the
+//! third frame), and the errors for bad declarations and undeclared handles.
+
+use engine::commands::Bind;
+use engine::descriptors::{DescriptorSetLayout, Sampler};
+use engine::executor::{execute, Graph};
+use engine::graph::{
+    AccessType, ClearValue, CompileOptions, GraphError, ImageDesc as GDesc, ResourceState,
+    ShaderStage,
+};
+use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
+use engine::renderer::{FrameSync, Renderer, RendererDesc};
+use engine::resources::{Image, ImageDesc};
+use engine::{readback, shaders, vk, Context, EngineError};
+use integration::with_validated_context;
+
+const N: u32 = 32;
+const UNORM: vk::Format = vk::Format::R8G8B8A8_UNORM;
+
+struct Fixture {
+    sampler: Sampler,
+    layout: DescriptorSetLayout,
+    fill: Pipeline,
+    invert: Pipeline,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct CheckerPush {
+    a: [f32; 4],
+    b: [f32; 4],
+    cell: f32,
+    _pad: [f32; 3],
+}
+
+fn fixture(ctx: &Context) -> Fixture {
+    let sampler = Sampler::new(
+        ctx,
+        "nearest",
+        vk::Filter::NEAREST,
+        vk::SamplerAddressMode::CLAMP_TO_EDGE,
+    )
+    .unwrap();
+    let layout = DescriptorSetLayout::new(
+        ctx,
+        "invert set",
+        vk::ShaderStageFlags::FRAGMENT,
+        &[(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)],
+    )
+    .unwrap();
+    let vs = shaders::spirv("fullscreen.vert").unwrap();
+    let checker = shaders::spirv("checker.frag").unwrap();
+    let invert = shaders::spirv("invert.frag").unwrap();
+    let mut d = GraphicsPipelineDesc::new("checker", &vs, Some(&checker), UNORM);
+    d.push_constants = vec![vk::PushConstantRange::default()
+        .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+        .size(std::mem::size_of::<CheckerPush>() as u32)];
+    let fill = Pipeline::graphics(ctx, &d).unwrap();
+    let mut d = GraphicsPipelineDesc::new("invert", &vs, Some(&invert), UNORM);
+    d.set_layouts = vec![layout.raw];
+    let invert = Pipeline::graphics(ctx, &d).unwrap();
+    Fixture {
+        sampler,
+        layout,
+        fill,
+        invert,
+    }
+}
+
+fn output(ctx: &Context, usage: vk::ImageUsageFlags) -> Image {
+    Image::new(ctx, "out", ImageDesc::new_2d(UNORM, N, N, usage)).unwrap()
+}
+
+/// A checkerboard into a transient, sampled and inverted into `out`; `first` says whether
+/// `out` holds nothing yet or the previous frame's result.
+fn frame<'a>(f: &'a Fixture, out: &'a Image, first: bool) -> Graph<'a> {
+    let mut g = Graph::new();
+    let initial = if first {
+        ResourceState::UNDEFINED
+    } else {
+        ResourceState::TRANSFER_SRC
+    };
+    let out_h = g.import_image_to("out", out, initial, ResourceState::TRANSFER_SRC);
+    let t = g.create_image("pattern", GDesc::new(UNORM, N, N));
+    let t = {
+        let mut p = g.add_pass("pattern");
+        let t = p
+            .color_attachment(t, Some(ClearValue::Color([0.0; 4])))
+            .unwrap();
+        let pipe = &f.fill;
+        p.render(move |cmd| {
+            let push = CheckerPush {
+                a: [1.0, 0.0, 0.0, 1.0],
+                b: [0.0, 0.0, 1.0, 1.0],
+                cell: 8.0,
+                _pad: [0.0; 3],
+            };
+            cmd.bind_graphics_pipeline(pipe);
+            cmd.push_constants(pipe, vk::ShaderStageFlags::FRAGMENT, 0, &push);
+            cmd.draw(3, 1, 0, 0);
+            Ok(())
+        });
+        t
+    };
+    let mut p = g.add_pass("invert");
+    p.read(t, AccessType::Sampled(ShaderStage::Fragment))
+        .unwrap();
+    p.color_attachment(out_h, None).unwrap();
+    let (pipe, layout, sampler) = (&f.invert, &f.layout, &f.sampler);
+    p.render(move |cmd| {
+        cmd.bind_graphics_pipeline(pipe);
+        cmd.bind_resources(pipe, 0, layout, &[Bind::Sampled(0, t, sampler)])?;
+        cmd.draw(3, 1, 0, 0);
+        Ok(())
+    });
+    g
+}
+
+#[test]
+fn frames_reuse_the_compiled_graph_and_transients_and_create_nothing_after_the_third() {
+    with_validated_context("renderer-reuse", |ctx| {
+        let f = fixture(ctx);
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+        let out = output(ctx, usage);
+        let mut r = Renderer::new(ctx, RendererDesc::default()).unwrap();
+        let mut after_third = None;
+        for i in 0..40 {
+            if i == 3 {
+                after_third = Some(ctx.object_counts());
+            }
+            r.render(ctx, frame(&f, &out, i == 0), &FrameSync::default())
+                .unwrap();
+        }
+        let report = r.wait_idle().unwrap().unwrap();
+        let (before, after) = (after_third.unwrap(), ctx.object_counts());
+        assert_eq!(
+            after.objects_created, before.objects_created,
+            "objects created after frame 3"
+        );
+        assert_eq!(after.bytes_allocated, before.bytes_allocated);
+        let s = r.stats();
+        // Frame 0 imports from UNDEFINED and frame 1 from TRANSFER_SRC: two structures,
+        // compiled once each; the other 38 frames hit the cache.
+        assert_eq!((s.frames, s.compile_misses, s.compile_hits), (40, 2, 38));
+        // One transient set per (structure, slot): frame 0 in slot 0; frames 1.. reuse
+        // one set per slot.
+        assert_eq!(s.transient_sets_created, 3, "{s:?}");
+        assert!(report.cache_hit);
+        // The last frame's pixels: the inverted checkerboard.
+        let data = readback::read_image(ctx, &out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0)
+            .unwrap();
+        assert_eq!(&data[0..4], &[0, 255, 255, 255]);
+        assert_eq!(&data[8 * 4..8 * 4 + 4], &[255, 255, 0, 255]);
+        drop(r);
+        // Everything the renderer made is gone with it.
+        let end = ctx.object_counts();
+        assert!(end.objects_destroyed > 0);
+    });
+}
+
+#[test]
+fn a_changed_graph_recompiles_and_an_unused_transient_set_is_freed() {
+    with_validated_context("renderer-recompile", |ctx| {
+        let f = fixture(ctx);
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+        let out = output(ctx, usage);
+        let desc = RendererDesc {
+            frames_in_flight: 1,
+            evict_after_frames: 2,
+            ..RendererDesc::default()
+        };
+        let mut r = Renderer::new(ctx, desc).unwrap();
+        r.render(ctx, frame(&f, &out, true), &FrameSync::default())
+            .unwrap();
+        r.render(ctx, frame(&f, &out, false), &FrameSync::default())
+            .unwrap();
+        r.render(ctx, frame(&f, &out, false), &FrameSync::default())
+            .unwrap();
+        assert_eq!((r.stats().compile_misses, r.stats().compile_hits), (2, 1));
+        // A different structure (a clear-only frame) compiles again...
+        for _ in 0..4 {
+            let mut g = Graph::new();
+            let h = g.import_image_to(
+                "out",
+                &out,
+                ResourceState::TRANSFER_SRC,
+                ResourceState::TRANSFER_SRC,
+            );
+            g.add_pass("clear")
+                .color_attachment(h, Some(ClearValue::Color([0.0; 4])))
+                .unwrap();
+            r.render(ctx, g, &FrameSync::default()).unwrap();
+        }
+        r.wait_idle().unwrap();
+        let s = r.stats();
+        assert_eq!((s.compile_misses, s.compile_hits), (3, 4));
+        // ...and the transient sets of the first structures, unused for more than two
+        // frames, were freed.
+        assert_eq!(s.transient_sets_evicted, 2, "{s:?}");
+    });
+}
+
+#[test]
+fn an_import_lacking_a_usage_flag_is_a_compile_error_naming_pass_resource_and_flag() {
+    with_validated_context("renderer-usage", |ctx| {
+        let f = fixture(ctx);
+        // No SAMPLED usage, yet the second graph samples it.
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+        let src = output(ctx, usage);
+        let out = output(ctx, usage);
+        let mut g = Graph::new();
+        let s = g.import_image("no-sampled source", &src, ResourceState::TRANSFER_SRC);
+        let o = g.import_image("out", &out, ResourceState::UNDEFINED);
+        let mut p = g.add_pass("samples it");
+        p.read(s, AccessType::Sampled(ShaderStage::Fragment))
+            .unwrap();
+        p.color_attachment(o, None).unwrap();
+        let (pipe, layout, sampler) = (&f.invert, &f.layout, &f.sampler);
+        p.render(move |cmd| {
+            cmd.bind_resources(pipe, 0, layout, &[Bind::Sampled(0, s, sampler)])?;
+            cmd.draw(3, 1, 0, 0);
+            Ok(())
+        });
+        let err = execute(ctx, g, CompileOptions::default()).expect_err("must fail");
+        match &err {
+            EngineError::Graph(GraphError::MissingUsage {
+                pass,
+                resource,
+                missing,
+                ..
+            }) => {
+                assert_eq!(pass, "samples it");
+                assert_eq!(resource, "no-sampled source");
+                assert_eq!(missing, "SAMPLED");
+            }
+            e => panic!("expected MissingUsage, got {e}"),
+        }
+        let text = err.to_string();
+        assert!(
+            text.contains("samples it") && text.contains("no-sampled source") && text.contains("SAMPLED"),
+            "{text}"
+        );
+    });
+}
+
+#[test]
+fn a_view_of_an_undeclared_handle_is_an_error_not_a_null_handle() {
+    with_validated_context("renderer-undeclared", |ctx| {
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+        let out = output(ctx, usage);
+        let mut g = Graph::new();
+        let o = g.import_image("out", &out, ResourceState::UNDEFINED);
+        let other = g.create_image("never declared here", GDesc::new(UNORM, N, N));
+        let other = g
+            .add_pass("writes other")
+            .color_attachment(other, Some(ClearValue::Color([0.0; 4])))
+            .unwrap();
+        // Keep "writes other" alive: a later pass reads it.
+        let mut p = g.add_pass("reads other");
+        p.read(other, AccessType::TransferSrc).unwrap();
+        p.side_effect();
+        let mut p = g.add_pass("asks for it");
+        p.color_attachment(o, Some(ClearValue::Color([0.0; 4])))
+            .unwrap();
+        p.render(move |cmd| {
+            cmd.view(other)?;
+            Ok(())
+        });
+        let err = execute(ctx, g, CompileOptions::default()).expect_err("must fail");
+        let text = err.to_string();
+        assert!(
+            text.contains("asks for it") && text.contains("never declared here"),
+            "{text}"
+        );
+    });
+}
+
+#[test]
+fn drawing_in_a_pass_without_attachments_is_a_compile_error() {
+    with_validated_context("renderer-draws", |ctx| {
+        let mut g = Graph::new();
+        let b = g.create_buffer("scratch", 256);
+        let mut p = g.add_pass("draws nowhere");
+        p.write_buffer(b, AccessType::TransferDst).unwrap();
+        p.side_effect();
+        p.render(|cmd| {
+            cmd.draw(3, 1, 0, 0);
+            Ok(())
+        });
+        let err = execute(ctx, g, CompileOptions::default()).expect_err("must fail");
+        assert!(
+            matches!(&err, EngineError::Graph(GraphError::DrawsWithoutAttachments { pass }) if pass == "draws nowhere"),
+            "{err}"
+        );
+    });
+}
+
+#[test]
+fn dispatch_inside_a_rendering_scope_is_an_error() {
+    with_validated_context("renderer-dispatch", |ctx| {
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+        let out = output(ctx, usage);
+        let mut g = Graph::new();
+        let o = g.import_image("out", &out, ResourceState::UNDEFINED);
+        let mut p = g.add_pass("renders");
+        p.color_attachment(o, Some(ClearValue::Color([0.0; 4])))
+            .unwrap();
+        p.render(|cmd| cmd.dispatch(1, 1, 1));
+        let err = execute(ctx, g, CompileOptions::default()).expect_err("must fail");
+        assert!(
+            err.to_string().contains("renders") && err.to_string().contains("vkCmdDispatch"),
+            "{err}"
+        );
+    });
+}
