@@ -11,6 +11,8 @@ PKGS=(
   glslang-dev             # glslang static libraries that shaderc_combined lacks on Debian
   spirv-tools             # libSPIRV-Tools{,-opt}.a
   graphviz                # `dot`, to check the render graph's DOT export in tests
+  xvfb                    # a virtual X display (`xvfb-run -a`) for the window/swapchain test
+  xauth                   # xvfb-run needs it to authorise clients on that display
 )
 
 missing=()

@@ -24,7 +24,11 @@ cargo clippy --release --workspace --all-targets -- -D warnings
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 cargo build --release --workspace --all-targets
-cargo test --release --workspace --no-fail-fast
+# The window test (tests/tests/window.rs) needs an X display: without one, give it a
+# virtual one (setup.sh installs xvfb). Without xvfb-run it records its cases as skipped.
+display_run=()
+if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null; then display_run=(xvfb-run -a); fi
+"${display_run[@]}" cargo test --release --workspace --no-fail-fast
 
 # Bit-exactness: the digest of every case family through every pipeline variant must
 # equal the committed baseline, on the FMA path and on the portable path alike.

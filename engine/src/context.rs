@@ -3,12 +3,17 @@
 //! Everything lives in one [`Shared`] value behind an `Arc`. Resources hold a clone of
 //! that `Arc`, so the device and instance can only be destroyed after the last buffer or
 //! image is gone: the validation layer has nothing left to report as leaked.
+//!
+//! Presentation is opt-in: with [`ContextDesc::display`] set, the instance gets the
+//! surface extensions that display needs and the device `VK_KHR_swapchain`, so
+//! [`crate::swapchain`] can draw into windows.
 
 use crate::error::{EngineError, Result};
 use crate::validation::{self, ValidationCounts, ValidationState};
 use ash::ext::debug_utils;
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use raw_window_handle::{HasDisplayHandle, RawDisplayHandle};
 use std::ffi::{c_char, CStr, CString};
 use std::mem::ManuallyDrop;
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -50,6 +55,9 @@ pub struct ContextDesc {
     /// Whether the layer also runs synchronization validation (hazard detection). On by
     /// default; tests turn it off only to show that the hazard test depends on it.
     pub sync_validation: bool,
+    /// The window system's display, to present to windows on it. `None` (the default)
+    /// makes a headless context: no surface extensions, no `VK_KHR_swapchain`.
+    pub display: Option<RawDisplayHandle>,
 }
 
 impl Default for ContextDesc {
@@ -59,6 +67,7 @@ impl Default for ContextDesc {
             validation: Validation::Off,
             device_name: None,
             sync_validation: true,
+            display: None,
         }
     }
 }
@@ -72,7 +81,20 @@ impl ContextDesc {
             validation: Validation::Required,
             device_name: std::env::var(DEVICE_ENV).ok().filter(|s| !s.is_empty()),
             sync_validation: std::env::var(SYNC_VALIDATION_ENV).as_deref() != Ok("off"),
+            display: None,
         }
+    }
+
+    /// These settings with presentation to windows of `display` (a winit event loop, for
+    /// instance) enabled. Fails with [`EngineError::NoDisplay`] if it has no handle.
+    pub fn with_display(self, display: &impl HasDisplayHandle) -> Result<Self> {
+        let handle = display
+            .display_handle()
+            .map_err(|e| EngineError::NoDisplay(format!("the display has no handle ({e})")))?;
+        Ok(Self {
+            display: Some(handle.as_raw()),
+            ..self
+        })
     }
 
     /// [`ContextDesc::for_tests`] on lavapipe whatever [`DEVICE_ENV`] says: for tests
@@ -116,7 +138,7 @@ impl DeviceInfo {
 
 /// The owned Vulkan objects shared by the context and every resource.
 pub struct Shared {
-    _entry: ash::Entry,
+    pub(crate) entry: ash::Entry,
     pub(crate) instance: ash::Instance,
     messenger: Option<(debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     pub(crate) debug: Option<debug_utils::Device>,
@@ -124,6 +146,18 @@ pub struct Shared {
     pub(crate) device: ash::Device,
     allocator: ManuallyDrop<Mutex<Allocator>>,
     validation: Arc<ValidationState>,
+    /// Present only when the context was created with a display.
+    pub(crate) presentation: Option<Presentation>,
+}
+
+/// What a context created with [`ContextDesc::display`] adds: the enabled surface
+/// extensions and their function tables.
+pub(crate) struct Presentation {
+    /// The instance extensions enabled for the display (`VK_KHR_surface` and the
+    /// platform's), so surfaces for other window systems can be refused, not crash.
+    pub(crate) instance_extensions: Vec<&'static CStr>,
+    pub(crate) surface: ash::khr::surface::Instance,
+    pub(crate) swapchain: ash::khr::swapchain::Device,
 }
 
 impl Shared {
@@ -249,6 +283,11 @@ impl Context {
         if has_debug_utils {
             extensions.push(debug_utils::NAME.as_ptr());
         }
+        let surface_extensions = match desc.display {
+            Some(display) => Self::surface_extensions(display, &inst_exts)?,
+            None => Vec::new(),
+        };
+        extensions.extend(surface_extensions.iter().map(|e| e.as_ptr()));
         let mut layer_names: Vec<*const c_char> = Vec::new();
         if use_layer {
             layer_names.push(validation::LAYER_NAME.as_ptr());
@@ -333,7 +372,8 @@ impl Context {
                 }
             };
 
-        let picked = match Self::pick_device(&instance, desc.device_name.as_deref()) {
+        let present = desc.display.is_some();
+        let picked = match Self::pick_device(&instance, desc.device_name.as_deref(), present) {
             Ok(p) => p,
             Err(e) => {
                 destroy_instance(&instance, messenger);
@@ -342,9 +382,14 @@ impl Context {
         };
         let (physical, queue_family, line_raster) = picked;
 
-        match Self::create_device(&instance, physical, queue_family, line_raster) {
+        match Self::create_device(&instance, physical, queue_family, line_raster, present) {
             Ok(device) => {
                 let debug = has_debug_utils.then(|| debug_utils::Device::new(&instance, &device));
+                let presentation = present.then(|| Presentation {
+                    instance_extensions: surface_extensions,
+                    surface: ash::khr::surface::Instance::new(&entry, &instance),
+                    swapchain: ash::khr::swapchain::Device::new(&instance, &device),
+                });
                 let allocator = Allocator::new(&AllocatorCreateDesc {
                     instance: instance.clone(),
                     device: device.clone(),
@@ -366,7 +411,7 @@ impl Context {
                     }
                 };
                 let shared = Arc::new(Shared {
-                    _entry: entry,
+                    entry,
                     instance,
                     messenger,
                     debug,
@@ -374,6 +419,7 @@ impl Context {
                     device,
                     allocator: ManuallyDrop::new(Mutex::new(allocator)),
                     validation,
+                    presentation,
                 });
                 Self::finish(shared, queue_family, line_raster, use_layer)
             }
@@ -444,10 +490,45 @@ impl Context {
         })
     }
 
+    /// The instance extensions `display` needs (`VK_KHR_surface` and the platform's),
+    /// checked against what the loader offers.
+    fn surface_extensions(
+        display: RawDisplayHandle,
+        available: &[vk::ExtensionProperties],
+    ) -> Result<Vec<&'static CStr>> {
+        let required = ash_window::enumerate_required_extensions(display).map_err(|_| {
+            EngineError::SurfaceUnsupported {
+                reason: format!("Vulkan has no surface extension for this display ({display:?})"),
+            }
+        })?;
+        required
+            .iter()
+            .map(|&ptr| {
+                // SAFETY: ash-window returns pointers to ash's static, NUL-terminated names.
+                let name: &'static CStr = unsafe { CStr::from_ptr(ptr) };
+                let offered = available
+                    .iter()
+                    .any(|e| e.extension_name_as_c_str() == Ok(name));
+                if offered {
+                    Ok(name)
+                } else {
+                    Err(EngineError::SurfaceUnsupported {
+                        reason: format!(
+                            "the Vulkan loader does not offer the instance extension {}",
+                            name.to_string_lossy()
+                        ),
+                    })
+                }
+            })
+            .collect()
+    }
+
     /// Lists devices, filters by name, ranks discrete > integrated > virtual > CPU.
+    /// With `present`, devices without `VK_KHR_swapchain` are rejected.
     fn pick_device(
         instance: &ash::Instance,
         wanted: Option<&str>,
+        present: bool,
     ) -> Result<(vk::PhysicalDevice, u32, bool)> {
         // SAFETY: enumeration on a valid instance.
         let devices = unsafe { instance.enumerate_physical_devices() }
@@ -493,9 +574,17 @@ impl Context {
             // SAFETY: enumeration query.
             let exts =
                 unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
-            let line = exts
-                .iter()
-                .any(|e| e.extension_name_as_c_str() == Ok(ash::ext::line_rasterization::NAME));
+            let has = |wanted: &CStr| {
+                exts.iter()
+                    .any(|e| e.extension_name_as_c_str() == Ok(wanted))
+            };
+            if present && !has(ash::khr::swapchain::NAME) {
+                rejected.push(format!(
+                    "{name}: no VK_KHR_swapchain, so it cannot present to a window"
+                ));
+                continue;
+            }
+            let line = has(ash::ext::line_rasterization::NAME);
             candidates.push((type_rank(props.device_type), pd, family as u32, line));
         }
         // Stable sort keeps enumeration order among equals.
@@ -525,6 +614,7 @@ impl Context {
         pd: vk::PhysicalDevice,
         family: u32,
         line_raster: bool,
+        present: bool,
     ) -> Result<ash::Device> {
         let priorities = [1.0f32];
         let queues = [vk::DeviceQueueCreateInfo::default()
@@ -566,6 +656,9 @@ impl Context {
         if line_raster {
             exts.push(ash::ext::line_rasterization::NAME.as_ptr());
         }
+        if present {
+            exts.push(ash::khr::swapchain::NAME.as_ptr());
+        }
         let mut f2 = vk::PhysicalDeviceFeatures2::default()
             .features(core)
             .push_next(&mut f13)
@@ -605,6 +698,38 @@ impl Context {
     /// Facts about the chosen device.
     pub fn info(&self) -> &DeviceInfo {
         &self.info
+    }
+
+    /// Whether the context was created with [`ContextDesc::display`], so it can present.
+    pub fn presentation_enabled(&self) -> bool {
+        self.shared.presentation.is_some()
+    }
+
+    /// Whether [`Context::queue`] can present to `surface`. A context without
+    /// presentation ([`ContextDesc::display`] unset) answers
+    /// [`EngineError::SurfaceUnsupported`].
+    pub fn queue_supports_present(&self, surface: &crate::swapchain::Surface) -> Result<bool> {
+        let presentation =
+            self.shared
+                .presentation
+                .as_ref()
+                .ok_or_else(|| EngineError::SurfaceUnsupported {
+                    reason: "the context was created without ContextDesc::display".into(),
+                })?;
+        if !surface.belongs_to(&self.shared) {
+            return Err(EngineError::InvalidArgument(
+                "the surface was created with another context".into(),
+            ));
+        }
+        // SAFETY: the surface belongs to this instance (checked above) and is alive.
+        unsafe {
+            presentation.surface.get_physical_device_surface_support(
+                self.shared.physical,
+                self.queue_family,
+                surface.raw(),
+            )
+        }
+        .map_err(EngineError::vk("vkGetPhysicalDeviceSurfaceSupportKHR"))
     }
 
     /// Whether the validation layer is active.

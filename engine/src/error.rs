@@ -91,6 +91,18 @@ pub enum EngineError {
     /// An argument given to the engine was out of range or inconsistent.
     #[error("invalid argument: {0}")]
     InvalidArgument(String),
+    /// There is no display to open a window on (no X server to connect to).
+    #[error("no display to open a window on: {0}")]
+    NoDisplay(String),
+    /// The context, device or surface cannot present to the window.
+    #[error("cannot present to the window: {reason}")]
+    SurfaceUnsupported {
+        /// What is missing.
+        reason: String,
+    },
+    /// The window system failed (a window's handles, the event loop).
+    #[error("window system: {0}")]
+    Window(String),
     /// The render graph rejected a declaration or failed to compile.
     #[error("render graph: {0}")]
     Graph(#[from] crate::graph::GraphError),

@@ -13,6 +13,8 @@
 //! - [`readback`] copies images to the host and writes PNG files atomically.
 //! - [`graph`] is the render graph: declared passes, derived barriers and layouts;
 //!   [`executor`] runs it on the device.
+//! - [`swapchain`] opens the path to the screen: window surfaces, swapchains, present
+//!   modes.
 
 #![warn(missing_docs)]
 
@@ -25,6 +27,7 @@ pub mod pipeline;
 pub mod readback;
 pub mod resources;
 pub mod shaders;
+pub mod swapchain;
 pub mod validation;
 
 pub use ash;
@@ -32,3 +35,6 @@ pub use ash::vk;
 pub use context::{Context, ContextDesc, DeviceInfo};
 pub use error::{EngineError, Result};
 pub use glam;
+pub use raw_window_handle;
+pub use swapchain::{Acquire, AcquiredImage, PresentMode, PresentOutcome, Surface, Swapchain};
+pub use winit;
