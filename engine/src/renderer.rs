@@ -253,6 +253,8 @@ pub struct RendererDesc {
     pub compile: CompileOptions,
     /// Cached transients (and compiled graphs) unused for this many frames are freed.
     pub evict_after_frames: u64,
+    /// Reuse compiled graphs across frames (off: compile every frame, for comparison).
+    pub cache_compiled: bool,
 }
 
 impl Default for RendererDesc {
@@ -261,6 +263,7 @@ impl Default for RendererDesc {
             frames_in_flight: 2,
             compile: CompileOptions::default(),
             evict_after_frames: 8,
+            cache_compiled: true,
         }
     }
 }
@@ -755,10 +758,11 @@ impl Renderer {
     ) -> Result<(Arc<CompiledGraph>, u64, bool)> {
         let decl = graph.decl();
         let key = structure_key(decl, &self.desc.compile);
+        let cached = self.desc.cache_compiled;
         if let Some(c) = self
             .graphs
             .iter_mut()
-            .find(|c| c.key == key && &c.decl == decl)
+            .find(|c| cached && c.key == key && &c.decl == decl)
         {
             c.last_used = self.frame;
             self.stats.compile_hits += 1;
@@ -778,6 +782,14 @@ impl Renderer {
         let compiled =
             Arc::new(graph.compile(&self.caps, &DeviceMemoryModel(ctx), self.desc.compile)?);
         self.stats.compile_misses += 1;
+        if let Some(c) = self.graphs.iter_mut().find(|c| c.key == key) {
+            // Uncached mode (or a hash collision): replace the entry, so the transients
+            // keyed by it stay valid for this structure.
+            c.decl = decl.clone();
+            c.compiled = compiled.clone();
+            c.last_used = self.frame;
+            return Ok((compiled, key, false));
+        }
         if self.graphs.len() >= MAX_CACHED_GRAPHS {
             let oldest = (0..self.graphs.len())
                 .min_by_key(|&i| self.graphs[i].last_used)
