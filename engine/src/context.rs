@@ -188,7 +188,6 @@ struct Counters {
     bytes: AtomicU64,
 }
 
-
 /// What a context created with [`ContextDesc::display`] adds: the enabled surface
 /// extensions and their function tables.
 pub(crate) struct Presentation {

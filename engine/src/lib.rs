@@ -30,6 +30,7 @@ pub mod renderer;
 pub mod resources;
 pub mod shaders;
 pub mod swapchain;
+pub mod sync;
 pub mod validation;
 
 pub use ash;

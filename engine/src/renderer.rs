@@ -26,6 +26,7 @@ use crate::graph::{
     SubresourceRange,
 };
 use crate::resources::{Buffer, Image, ImageDesc, MemoryBlock};
+use crate::swapchain::{AcquiredImage, Swapchain};
 use ash::vk;
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -45,6 +46,11 @@ enum ImportObject {
     },
     Buffer(vk::Buffer),
 }
+
+/// The stage a frame's submission must wait on the swapchain's acquire semaphore at:
+/// [`Graph::import_swapchain_image`] starts the image's first barrier there.
+pub const ACQUIRE_WAIT_STAGE: vk::PipelineStageFlags2 =
+    vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT;
 
 /// An image the engine does not own, for [`Graph::import_external_image`].
 #[derive(Debug, Clone, Copy)]
@@ -165,6 +171,47 @@ impl<'cb> Graph<'cb> {
             desc: image.desc,
         });
         self.inner.import_image(name, decl)
+    }
+
+    /// Imports the swapchain image `acquired` (of `swapchain`, which the graph borrows, so
+    /// it outlives the recording; recreating or dropping it waits for the device), from
+    /// `UNDEFINED` and left ready to present.
+    pub fn import_swapchain_image(
+        &mut self,
+        name: &str,
+        swapchain: &'cb Swapchain,
+        acquired: &AcquiredImage,
+    ) -> Result<ImageHandle> {
+        if !swapchain.owns(acquired) {
+            return Err(EngineError::InvalidArgument(format!(
+                "`{name}`: image {} is not an image of this swapchain (recreated since acquiring?)",
+                acquired.index
+            )));
+        }
+        let desc = GraphImageDesc::new(
+            acquired.format,
+            acquired.extent.width,
+            acquired.extent.height,
+        );
+        let image = ExternalImage {
+            image: acquired.image,
+            view: acquired.view,
+            desc,
+            usage: swapchain.image_usage(),
+        };
+        // The contents are discarded (UNDEFINED), but the first barrier's source stage is
+        // the one the acquire semaphore's wait names, so the layout transition waits for
+        // the presentation engine to release the image.
+        let initial = ResourceState {
+            stage: ACQUIRE_WAIT_STAGE,
+            access: vk::AccessFlags2::NONE,
+            layout: vk::ImageLayout::UNDEFINED,
+        };
+        // SAFETY: the swapchain is borrowed for the graph's lifetime and waits for the
+        // device before destroying its images; the description is the swapchain's own.
+        Ok(unsafe {
+            self.import_external_image(name, image, initial, Some(ResourceState::PRESENT))
+        })
     }
 
     /// Imports `buffer` in state `initial`; compile checks accesses against its usage.
@@ -565,6 +612,8 @@ pub struct Renderer {
     frame: u64,
     stats: RendererStats,
     last_report: Option<FrameReport>,
+    /// Time [`Renderer::wait_next_slot`] waited, reported with the frame that follows.
+    carried_wait_ms: f64,
 }
 
 /// Cached compiled graphs kept at most.
@@ -599,6 +648,7 @@ impl Renderer {
             frame: 0,
             stats: RendererStats::default(),
             last_report: None,
+            carried_wait_ms: 0.0,
         };
         for i in 0..desc.frames_in_flight {
             let slot = this.new_slot(ctx, i)?;
@@ -657,6 +707,15 @@ impl Renderer {
     /// The report of the newest frame known to have finished (GPU times included).
     pub fn last_report(&self) -> Option<&FrameReport> {
         self.last_report.as_ref()
+    }
+
+    /// Waits until the slot the next [`Renderer::render`] uses is free, and returns its
+    /// index: per-slot objects the caller keeps (a swapchain acquire semaphore) are then
+    /// safe to reuse.
+    pub fn wait_next_slot(&mut self) -> Result<usize> {
+        let slot = (self.frame % self.slots.len() as u64) as usize;
+        self.carried_wait_ms += self.finish_slot(slot)?;
+        Ok(slot)
     }
 
     /// Waits for every submitted frame and returns the newest one's report.
@@ -911,7 +970,7 @@ impl Renderer {
             ));
         }
         let slot = (self.frame % self.slots.len() as u64) as usize;
-        let wait_ms = self.finish_slot(slot)?;
+        let wait_ms = self.finish_slot(slot)? + std::mem::take(&mut self.carried_wait_ms);
         let started = Instant::now();
         let (compiled, key, cache_hit) = self.plan(ctx, &graph)?;
         let compile_ms = started.elapsed().as_secs_f64() * 1e3;

@@ -464,6 +464,21 @@ pub struct Swapchain {
 }
 
 impl Swapchain {
+    /// Whether `acquired` is an image of this swapchain as it is now (not of an older,
+    /// recreated one).
+    pub fn owns(&self, acquired: &AcquiredImage) -> bool {
+        self.chain.as_ref().is_some_and(|c| {
+            c.images
+                .get(acquired.index as usize)
+                .is_some_and(|i| i.image == acquired.image && i.view == acquired.view)
+        })
+    }
+
+    /// Usage flags of the swapchain's images.
+    pub fn image_usage(&self) -> vk::ImageUsageFlags {
+        IMAGE_USAGE
+    }
+
     /// Creates a swapchain of `extent` (use the window's inner size) presenting with
     /// `mode`, or FIFO when the surface does not support it (see
     /// [`Swapchain::fallback_note`]). A zero extent creates no images yet (see

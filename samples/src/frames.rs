@@ -121,6 +121,11 @@ impl FrameLoop {
         Some(i)
     }
 
+    /// Whether every frame has been started.
+    pub fn done(&self) -> bool {
+        self.next >= self.total
+    }
+
     /// Whether frame `i` is the last one (the one whose image is written).
     pub fn is_last(&self, i: u64) -> bool {
         i + 1 == self.total

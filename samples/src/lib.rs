@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 pub mod frames;
+pub mod window;
 
 use anyhow::Context as _;
 use clap::Args;
@@ -122,6 +123,7 @@ fn is_input_error(err: &anyhow::Error) -> bool {
                     | EngineError::LoaderMissing(_)
                     | EngineError::NoUsableDevice { .. }
                     | EngineError::InvalidArgument(_)
+                    | EngineError::NoDisplay(_)
                     | EngineError::Graph(_)
             )
         ) || e.downcast_ref::<InputError>().is_some()
@@ -163,7 +165,7 @@ fn say_device(line: &str) {
     }
 }
 
-fn print_device(ctx: &Context) {
+pub(crate) fn print_device(ctx: &Context) {
     let info = ctx.info();
     say_device(&format!(
         "{} ({:?}, driver {})",

@@ -264,7 +264,16 @@ fn bench_prints_the_documented_statistics() {
     let png = out_dir().join("bench.png");
     let (code, stdout, stderr) = run(
         env!("CARGO_BIN_EXE_triangle"),
-        &["--bench", "20", "--width", "64", "--height", "64", "--out", png.to_str().unwrap()],
+        &[
+            "--bench",
+            "20",
+            "--width",
+            "64",
+            "--height",
+            "64",
+            "--out",
+            png.to_str().unwrap(),
+        ],
     );
     assert_eq!(code, 0, "{stdout}{stderr}");
     let lines: Vec<&str> = stdout.lines().collect();
@@ -272,7 +281,10 @@ fn bench_prints_the_documented_statistics() {
         .iter()
         .position(|l| l.starts_with("bench: "))
         .unwrap_or_else(|| panic!("{stdout}"));
-    assert_eq!(lines[start], "bench: 20 frames after 5 warm-up, 2 frames in flight");
+    assert_eq!(
+        lines[start],
+        "bench: 20 frames after 5 warm-up, 2 frames in flight"
+    );
     for (line, prefix) in lines[start + 1..].iter().zip([
         "cpu frame ms: mean ",
         "cpu wait ms: mean ",
@@ -280,11 +292,19 @@ fn bench_prints_the_documented_statistics() {
         "gpu pass ms: triangle ",
         "fps: ",
     ]) {
-        assert!(line.starts_with(prefix), "{line:?} should start with {prefix:?}");
+        assert!(
+            line.starts_with(prefix),
+            "{line:?} should start with {prefix:?}"
+        );
     }
     let fps: f64 = lines[start + 5][5..].parse().unwrap();
     assert!(fps > 0.0, "{stdout}");
-    for bad in [&["--bench", "0"][..], &["--frames", "0"], &["--frames-in-flight", "9"], &["--frames", "3", "--bench", "3"]] {
+    for bad in [
+        &["--bench", "0"][..],
+        &["--frames", "0"],
+        &["--frames-in-flight", "9"],
+        &["--frames", "3", "--bench", "3"],
+    ] {
         let (code, _, stderr) = run(env!("CARGO_BIN_EXE_triangle"), bad);
         assert_eq!(code, 2, "{bad:?}: {stderr}");
         assert_eq!(stderr.lines().count(), 1, "{bad:?}: {stderr}");

@@ -148,8 +148,8 @@ fn frames_reuse_the_compiled_graph_and_transients_and_create_nothing_after_the_t
         assert_eq!(s.transient_sets_created, 3, "{s:?}");
         assert!(report.cache_hit);
         // The last frame's pixels: the inverted checkerboard.
-        let data = readback::read_image(ctx, &out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0)
-            .unwrap();
+        let data =
+            readback::read_image(ctx, &out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
         assert_eq!(&data[0..4], &[0, 255, 255, 255]);
         assert_eq!(&data[8 * 4..8 * 4 + 4], &[255, 255, 0, 255]);
         drop(r);
@@ -238,7 +238,9 @@ fn an_import_lacking_a_usage_flag_is_a_compile_error_naming_pass_resource_and_fl
         }
         let text = err.to_string();
         assert!(
-            text.contains("samples it") && text.contains("no-sampled source") && text.contains("SAMPLED"),
+            text.contains("samples it")
+                && text.contains("no-sampled source")
+                && text.contains("SAMPLED"),
             "{text}"
         );
     });

@@ -5,12 +5,13 @@
 use anyhow::Result;
 use clap::Parser;
 use engine::executor::Graph;
-use engine::graph::{AccessType, ClearValue, ResourceState};
+use engine::graph::{AccessType, ClearValue, ImageHandle, ResourceState};
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::renderer::Renderer;
 use engine::resources::{Image, ImageDesc};
 use engine::{readback, shaders, vk, Context};
 use samples::frames::FrameArgs;
+use samples::window::{OrbitCamera, WindowArgs, WindowScene};
 use samples::CommonArgs;
 use std::process::ExitCode;
 
@@ -22,6 +23,50 @@ struct Cli {
     common: CommonArgs,
     #[command(flatten)]
     frames: FrameArgs,
+    #[command(flatten)]
+    window: WindowArgs,
+}
+
+/// The triangle in a window: the same pass, its vertices seen through the orbit camera.
+struct Windowed {
+    pipeline: Pipeline,
+}
+
+impl WindowScene for Windowed {
+    fn frame<'a>(
+        &'a self,
+        graph: &mut Graph<'a>,
+        target: ImageHandle,
+        extent: vk::Extent2D,
+        camera: &OrbitCamera,
+    ) -> anyhow::Result<()> {
+        let view_proj = camera.view_proj(extent.width as f32 / extent.height.max(1) as f32);
+        let mut push = PUSH;
+        for p in &mut push.positions {
+            *p = (view_proj * engine::glam::Vec4::from(*p)).to_array();
+        }
+        let pipeline = &self.pipeline;
+        let mut pass = graph.add_pass("triangle");
+        pass.color_attachment(target, Some(ClearValue::Color(CLEAR)))?;
+        pass.render(move |cmd| {
+            cmd.bind_graphics_pipeline(pipeline);
+            cmd.push_constants(pipeline, vk::ShaderStageFlags::VERTEX, 0, &push);
+            cmd.draw(3, 1, 0, 0);
+            Ok(())
+        });
+        Ok(())
+    }
+}
+
+/// The triangle's pipeline for colour `format`.
+fn pipeline(ctx: &Context, format: vk::Format) -> Result<Pipeline> {
+    let vs = shaders::spirv("triangle.vert")?;
+    let fs = shaders::spirv("triangle.frag")?;
+    let mut desc = GraphicsPipelineDesc::new("triangle", &vs, Some(&fs), format);
+    desc.push_constants = vec![vk::PushConstantRange::default()
+        .stage_flags(vk::ShaderStageFlags::VERTEX)
+        .size(std::mem::size_of::<Push>() as u32)];
+    Ok(Pipeline::graphics(ctx, &desc)?)
 }
 
 /// The clear colour (linear), a dark blue-grey.
@@ -37,9 +82,9 @@ struct Push {
 
 const PUSH: Push = Push {
     positions: [
-        [0.0, -0.8, 0.0, 0.0],
-        [0.8, 0.8, 0.0, 0.0],
-        [-0.8, 0.8, 0.0, 0.0],
+        [0.0, -0.8, 0.0, 1.0],
+        [0.8, 0.8, 0.0, 1.0],
+        [-0.8, 0.8, 0.0, 1.0],
     ],
     colors: [
         [1.0, 0.0, 0.0, 0.0],
@@ -95,13 +140,7 @@ fn render(ctx: &Context, args: &CommonArgs, frames: &FrameArgs) -> Result<()> {
     )?;
     let readback = readback::readback_buffer(ctx, &target)?;
 
-    let vs = shaders::spirv("triangle.vert")?;
-    let fs = shaders::spirv("triangle.frag")?;
-    let mut desc = GraphicsPipelineDesc::new("triangle", &vs, Some(&fs), format);
-    desc.push_constants = vec![vk::PushConstantRange::default()
-        .stage_flags(vk::ShaderStageFlags::VERTEX)
-        .size(std::mem::size_of::<Push>() as u32)];
-    let pipeline = Pipeline::graphics(ctx, &desc)?;
+    let pipeline = pipeline(ctx, format)?;
 
     let mut renderer = Renderer::new(ctx, frames.renderer_desc())?;
     let mut run = samples::frames::FrameLoop::new(frames);
@@ -164,6 +203,19 @@ fn render_soft(args: &CommonArgs) -> Result<()> {
 fn main() -> ExitCode {
     samples::init_logging();
     let cli: Cli = samples::parse();
+    if cli.window.window {
+        return samples::window::run_window(
+            "triangle",
+            &cli.common,
+            &cli.window,
+            &cli.frames,
+            |ctx, format| {
+                Ok(Windowed {
+                    pipeline: pipeline(ctx, format)?,
+                })
+            },
+        );
+    }
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let soft = format!("software reference rasteriser (lavapipe rules, {threads} threads)");
     samples::run_with_fallback(

@@ -1,0 +1,472 @@
+//! The windowed viewer behind every drawing sample's `--window`: a winit 0.30 window, a
+//! swapchain, an orbit camera (drag to rotate, wheel to zoom), Esc to quit, and the frame
+//! time in the title. Each frame imports the acquired swapchain image into the sample's
+//! graph, renders through the same [`Renderer`] as headless runs and presents.
+//!
+//! Resizing recreates the swapchain; so do `VK_ERROR_OUT_OF_DATE_KHR` and
+//! `VK_SUBOPTIMAL_KHR`. A minimised (zero-extent) window has no swapchain: the loop then
+//! sleeps until the next window event instead of spinning.
+
+use crate::frames::{FrameArgs, FrameLoop};
+use crate::CommonArgs;
+use engine::executor::Graph;
+use engine::graph::ImageHandle;
+use engine::renderer::{FrameSync, Renderer, ACQUIRE_WAIT_STAGE};
+use engine::swapchain::{self, Acquire, PresentMode, PresentOutcome, Surface, Swapchain};
+use engine::sync::Semaphore;
+use engine::{glam, vk, Context};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::Instant;
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow};
+use winit::keyboard::{Key, NamedKey};
+use winit::window::{Window, WindowId};
+
+/// Window options.
+#[derive(Debug, Clone, clap::Args)]
+pub struct WindowArgs {
+    /// Render into a window (needs a display) instead of writing a PNG; with --frames N,
+    /// close after N frames.
+    #[arg(long)]
+    pub window: bool,
+    /// fifo, mailbox or immediate; an unsupported mode falls back to fifo, with a note.
+    #[arg(long, value_name = "MODE", default_value = "fifo", value_parser = parse_present_mode)]
+    pub present_mode: PresentMode,
+    /// Test aid: before frame N, resize the window to WxH (`N:WxH`).
+    #[arg(long, value_name = "N:WxH", hide = true, value_parser = parse_resize)]
+    pub resize_at: Option<(u64, u32, u32)>,
+    /// Test aid: before frame N, act as if minimised (zero extent) for 500 ms.
+    #[arg(long, value_name = "N", hide = true)]
+    pub minimise_at: Option<u64>,
+}
+
+fn parse_resize(s: &str) -> Result<(u64, u32, u32), String> {
+    let err = || format!("{s:?}: expected N:WxH, e.g. 100:400x288");
+    let (n, size) = s.split_once(':').ok_or_else(err)?;
+    let (w, h) = size.split_once('x').ok_or_else(err)?;
+    match (n.parse(), w.parse(), h.parse()) {
+        (Ok(n), Ok(w), Ok(h)) if w > 0 && h > 0 => Ok((n, w, h)),
+        _ => Err(err()),
+    }
+}
+
+/// CPU time this process has used (user + system), from `/proc/self/stat`.
+fn cpu_time() -> Option<std::time::Duration> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are the 12th and 13th.
+    let rest = stat.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: u64 = f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?;
+    // Linux reports clock ticks of 1/100 s (USER_HZ) on every architecture we run on.
+    Some(std::time::Duration::from_millis(ticks * 10))
+}
+
+fn parse_present_mode(s: &str) -> Result<PresentMode, String> {
+    s.parse().map_err(|e: engine::EngineError| e.to_string())
+}
+
+/// A camera on a sphere around the origin, looking at it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrbitCamera {
+    /// Rotation about the vertical axis, radians.
+    pub yaw: f32,
+    /// Elevation, radians (kept inside ±89°).
+    pub pitch: f32,
+    /// Distance from the origin.
+    pub distance: f32,
+}
+
+impl Default for OrbitCamera {
+    fn default() -> Self {
+        Self {
+            yaw: 0.0,
+            pitch: 0.0,
+            distance: 2.5,
+        }
+    }
+}
+
+impl OrbitCamera {
+    /// Rotates by a mouse drag of `(dx, dy)` pixels.
+    pub fn drag(&mut self, dx: f32, dy: f32) {
+        self.yaw += dx * 0.01;
+        let limit = 89f32.to_radians();
+        self.pitch = (self.pitch + dy * 0.01).clamp(-limit, limit);
+    }
+
+    /// Zooms by `steps` wheel notches (positive: closer).
+    pub fn zoom(&mut self, steps: f32) {
+        self.distance = (self.distance * 0.9f32.powf(steps)).clamp(0.5, 50.0);
+    }
+
+    /// Projection times view, for a viewport of `aspect` (width / height), with Vulkan's
+    /// clip conventions (y down, depth 0..1).
+    pub fn view_proj(&self, aspect: f32) -> glam::Mat4 {
+        let eye = glam::Vec3::new(
+            self.distance * self.pitch.cos() * self.yaw.sin(),
+            -self.distance * self.pitch.sin(),
+            -self.distance * self.pitch.cos() * self.yaw.cos(),
+        );
+        let view = glam::Mat4::look_at_rh(eye, glam::Vec3::ZERO, glam::Vec3::NEG_Y);
+        let proj = glam::Mat4::perspective_rh(45f32.to_radians(), aspect.max(1e-3), 0.05, 100.0);
+        proj * view
+    }
+}
+
+/// What a sample draws in its window.
+pub trait WindowScene {
+    /// Declares one frame's passes into `graph`, drawing into `target` (the acquired
+    /// swapchain image, `extent` pixels) as seen from `camera`.
+    fn frame<'a>(
+        &'a self,
+        graph: &mut Graph<'a>,
+        target: ImageHandle,
+        extent: vk::Extent2D,
+        camera: &OrbitCamera,
+    ) -> anyhow::Result<()>;
+}
+
+/// Runs `sample` in a window: opens it (exit status 2 with one sentence when there is no
+/// display), creates the context for it, builds the scene with `make` for the
+/// swapchain's format, and renders until Esc, closing, or `--frames N` frames.
+pub fn run_window<S: WindowScene>(
+    sample: &str,
+    common: &CommonArgs,
+    window: &WindowArgs,
+    frames: &FrameArgs,
+    make: impl FnOnce(&Context, vk::Format) -> anyhow::Result<S>,
+) -> ExitCode {
+    let event_loop = match swapchain::check_display().and_then(|()| swapchain::create_event_loop())
+    {
+        Ok(l) => l,
+        Err(e) => return crate::finish(Err(e.into()), None),
+    };
+    let ctx = match common
+        .context_desc(sample)
+        .with_display(&event_loop)
+        .and_then(|desc| Context::new(&desc))
+    {
+        Ok(ctx) => ctx,
+        Err(e) => return crate::finish(Err(e.into()), None),
+    };
+    crate::print_device(&ctx);
+    let counter = ctx.validation();
+    let enabled = ctx.validation_enabled();
+    let result = {
+        let mut app = App {
+            ctx: &ctx,
+            sample: sample.to_owned(),
+            present_mode: window.present_mode,
+            frames: frames.clone(),
+            resize_at: window.resize_at,
+            minimise_at: window.minimise_at,
+            suspended_since: None,
+            presented: 0,
+            limit: (frames.frames > 1 || frames.bench.is_some()).then(|| FrameLoop::new(frames)),
+            make: Some(make),
+            state: None,
+            result: Ok(()),
+        };
+        let run = event_loop.run_app(&mut app);
+        if let Some(v) = &app.state {
+            let e = v.swapchain.extent();
+            println!(
+                "window: {} frames presented, swapchain created {} times, last extent {}x{}",
+                app.presented,
+                v.swapchain.created_count(),
+                e.width,
+                e.height
+            );
+        }
+        let state = app.state.take();
+        let finished = match (state, app.result) {
+            (Some(mut s), Ok(())) => s.finish(&ctx),
+            (_, r) => r,
+        };
+        run.map_err(anyhow::Error::from).and(finished)
+    };
+    drop(ctx);
+    crate::finish(result, enabled.then(|| counter.counts()))
+}
+
+struct App<'c, S, F> {
+    ctx: &'c Context,
+    sample: String,
+    present_mode: PresentMode,
+    frames: FrameArgs,
+    /// Counts frames (and gathers `--bench` figures) when a frame count was given.
+    limit: Option<FrameLoop>,
+    make: Option<F>,
+    state: Option<Viewer<S>>,
+    result: anyhow::Result<()>,
+    resize_at: Option<(u64, u32, u32)>,
+    minimise_at: Option<u64>,
+    /// While a simulated minimise lasts: when it began and the CPU time then.
+    suspended_since: Option<(Instant, Option<std::time::Duration>)>,
+    presented: u64,
+}
+
+/// Everything that lives as long as the window. Field order is drop order: the renderer
+/// (waits for its frames) before the semaphores, the swapchain and the surface.
+struct Viewer<S> {
+    renderer: Renderer,
+    scene: S,
+    acquire: Vec<Semaphore>,
+    swapchain: Swapchain,
+    window: Arc<Window>,
+    camera: OrbitCamera,
+    drag_from: Option<(f64, f64)>,
+    dragging: bool,
+    frame_loop: FrameLoop,
+    counted: bool,
+    title_at: Instant,
+    frame_ms: f64,
+}
+
+impl<S> Viewer<S> {
+    fn finish(&mut self, ctx: &Context) -> anyhow::Result<()> {
+        if self.counted {
+            self.frame_loop.finish(ctx, &mut self.renderer)?;
+        } else {
+            self.renderer.wait_idle()?;
+        }
+        Ok(())
+    }
+}
+
+impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> App<'c, S, F> {
+    fn open(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
+        let attrs = Window::default_attributes()
+            .with_title(self.sample.clone())
+            .with_inner_size(winit::dpi::PhysicalSize::new(1280, 720));
+        let window = Arc::new(event_loop.create_window(attrs)?);
+        let surface = Surface::new(self.ctx, window.clone())?;
+        let size = window.inner_size();
+        let extent = vk::Extent2D {
+            width: size.width,
+            height: size.height,
+        };
+        let swapchain = Swapchain::new(self.ctx, &surface, extent, self.present_mode)?;
+        if let Some(note) = swapchain.fallback_note() {
+            eprintln!("note: {note}");
+        }
+        let make = self
+            .make
+            .take()
+            .ok_or_else(|| anyhow::anyhow!("scene built twice"))?;
+        let scene = make(self.ctx, swapchain.format())?;
+        let renderer = Renderer::new(self.ctx, self.frames.renderer_desc())?;
+        let acquire = (0..renderer.frames_in_flight())
+            .map(|i| Semaphore::new(self.ctx, &format!("acquire {i}")))
+            .collect::<engine::Result<Vec<_>>>()?;
+        let counted = self.limit.is_some();
+        self.state = Some(Viewer {
+            renderer,
+            scene,
+            acquire,
+            swapchain,
+            window,
+            camera: OrbitCamera::default(),
+            drag_from: None,
+            dragging: false,
+            frame_loop: self
+                .limit
+                .take()
+                .unwrap_or_else(|| FrameLoop::new(&self.frames)),
+            counted,
+            title_at: Instant::now(),
+            frame_ms: 0.0,
+        });
+        Ok(())
+    }
+
+    /// One frame: acquire, record the scene into the swapchain image, submit, present.
+    /// Returns whether the loop should stop (the frame count was reached).
+    fn redraw(&mut self) -> anyhow::Result<bool> {
+        let ctx = self.ctx;
+        let Some(v) = self.state.as_mut() else {
+            return Ok(false);
+        };
+        if v.counted && v.frame_loop.done() {
+            return Ok(true);
+        }
+        if self.resize_at.is_some_and(|(n, _, _)| n == self.presented) {
+            let (_, w, h) = self.resize_at.take().unwrap_or_default();
+            let _ = v
+                .window
+                .request_inner_size(winit::dpi::PhysicalSize::new(w, h));
+        }
+        if self.minimise_at == Some(self.presented) {
+            self.minimise_at = None;
+            v.swapchain.recreate(vk::Extent2D::default())?;
+            self.suspended_since = Some((Instant::now(), cpu_time()));
+        }
+        if v.swapchain.is_suspended() {
+            return Ok(false); // minimised: wait for a resize event
+        }
+        let started = Instant::now();
+        let slot = v.renderer.wait_next_slot()?;
+        let sem = v.acquire[slot].raw;
+        let image = match v.swapchain.acquire(sem)? {
+            Acquire::Image(i) => i,
+            Acquire::OutOfDate => {
+                recreate(v)?;
+                return Ok(false);
+            }
+        };
+        if v.counted {
+            v.frame_loop.next_frame(ctx);
+        }
+        let mut graph = Graph::new();
+        let target = graph.import_swapchain_image("swapchain", &v.swapchain, &image)?;
+        v.scene.frame(&mut graph, target, image.extent, &v.camera)?;
+        let sync = FrameSync {
+            wait: vec![(sem, ACQUIRE_WAIT_STAGE)],
+            signal: vec![image.render_finished],
+        };
+        v.frame_loop
+            .render_with(ctx, &mut v.renderer, graph, &sync)?;
+        let outcome = v
+            .swapchain
+            .present(ctx.queue, image.index, image.render_finished)?;
+        self.presented += 1;
+        if image.suboptimal || outcome != PresentOutcome::Presented {
+            recreate(v)?;
+        }
+        v.frame_ms = 0.9 * v.frame_ms + 0.1 * started.elapsed().as_secs_f64() * 1e3;
+        if v.title_at.elapsed().as_secs_f64() > 0.25 {
+            v.window
+                .set_title(&format!("{} — {:.2} ms/frame", self.sample, v.frame_ms));
+            v.title_at = Instant::now();
+        }
+        Ok(v.counted && v.frame_loop.done())
+    }
+}
+
+/// Recreates the swapchain at the window's current size (nothing at a zero size).
+fn recreate<S>(v: &mut Viewer<S>) -> anyhow::Result<()> {
+    let size = v.window.inner_size();
+    v.swapchain.recreate(vk::Extent2D {
+        width: size.width,
+        height: size.height,
+    })?;
+    Ok(())
+}
+
+impl<S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> ApplicationHandler
+    for App<'_, S, F>
+{
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.state.is_some() {
+            return;
+        }
+        if let Err(e) = self.open(event_loop) {
+            self.result = Err(e);
+            event_loop.exit();
+            return;
+        }
+        event_loop.set_control_flow(ControlFlow::Wait);
+        if let Some(v) = &self.state {
+            v.window.request_redraw();
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        // A simulated minimise: sleep in the event loop (no redraws) for 500 ms, then
+        // report the CPU time it used and restore the swapchain.
+        let Some((since, cpu0)) = self.suspended_since else {
+            return;
+        };
+        let until = since + std::time::Duration::from_millis(500);
+        if Instant::now() < until {
+            event_loop.set_control_flow(ControlFlow::WaitUntil(until));
+            return;
+        }
+        self.suspended_since = None;
+        event_loop.set_control_flow(ControlFlow::Wait);
+        let cpu = match (cpu0, cpu_time()) {
+            (Some(a), Some(b)) => format!("{} ms", b.saturating_sub(a).as_millis()),
+            _ => "n/a".into(),
+        };
+        println!(
+            "minimised for {} ms: cpu {cpu}",
+            since.elapsed().as_millis()
+        );
+        if let Some(v) = self.state.as_mut() {
+            if let Err(e) = recreate(v) {
+                self.result = Err(e);
+                event_loop.exit();
+                return;
+            }
+            v.window.request_redraw();
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let outcome: anyhow::Result<bool> = match &event {
+            WindowEvent::CloseRequested => Ok(true),
+            WindowEvent::KeyboardInput { event: key, .. }
+                if key.state == ElementState::Pressed
+                    && key.logical_key == Key::Named(NamedKey::Escape) =>
+            {
+                Ok(true)
+            }
+            WindowEvent::Resized(_) => match self.state.as_mut() {
+                Some(v) => recreate(v).map(|()| {
+                    v.window.request_redraw();
+                    false
+                }),
+                None => Ok(false),
+            },
+            WindowEvent::MouseInput {
+                state,
+                button: MouseButton::Left,
+                ..
+            } => {
+                if let Some(v) = self.state.as_mut() {
+                    v.dragging = *state == ElementState::Pressed;
+                    v.drag_from = None;
+                }
+                Ok(false)
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                if let Some(v) = self.state.as_mut().filter(|v| v.dragging) {
+                    if let Some((x, y)) = v.drag_from {
+                        v.camera
+                            .drag((position.x - x) as f32, (position.y - y) as f32);
+                    }
+                    v.drag_from = Some((position.x, position.y));
+                }
+                Ok(false)
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                if let Some(v) = self.state.as_mut() {
+                    let steps = match delta {
+                        MouseScrollDelta::LineDelta(_, y) => *y,
+                        MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                    };
+                    v.camera.zoom(steps);
+                }
+                Ok(false)
+            }
+            WindowEvent::RedrawRequested => self.redraw().inspect(|&stop| {
+                if !stop {
+                    if let Some(v) = self.state.as_ref().filter(|v| !v.swapchain.is_suspended()) {
+                        v.window.request_redraw();
+                    }
+                }
+            }),
+            _ => Ok(false),
+        };
+        match outcome {
+            Ok(false) => {}
+            Ok(true) => event_loop.exit(),
+            Err(e) => {
+                self.result = Err(e);
+                event_loop.exit();
+            }
+        }
+    }
+}
