@@ -302,6 +302,10 @@ pub struct RendererDesc {
     pub evict_after_frames: u64,
     /// Reuse compiled graphs across frames (off: compile every frame, for comparison).
     pub cache_compiled: bool,
+    /// Two GPU timestamps per pass, read back when the frame's slot is reused. Reading
+    /// them is not free on every driver: lavapipe 22.3 spends about 35 µs per query in
+    /// `vkGetQueryPoolResults`, so turn them off where CPU time per pass matters.
+    pub gpu_timings: bool,
 }
 
 impl Default for RendererDesc {
@@ -311,6 +315,7 @@ impl Default for RendererDesc {
             compile: CompileOptions::default(),
             evict_after_frames: 8,
             cache_compiled: true,
+            gpu_timings: true,
         }
     }
 }
@@ -322,6 +327,25 @@ pub struct FrameSync {
     pub wait: Vec<(vk::Semaphore, vk::PipelineStageFlags2)>,
     /// Binary semaphores to signal when the frame's commands finish.
     pub signal: Vec<vk::Semaphore>,
+}
+
+/// What [`Renderer::render`] did on the CPU for one frame (its GPU figures arrive later,
+/// in [`Renderer::last_report`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Submitted {
+    /// The frame's submission serial.
+    pub serial: u64,
+    /// Whether the compiled graph came from the cache.
+    pub cache_hit: bool,
+    /// Waiting for the frame slot (the GPU finishing an older frame), ms.
+    pub wait_ms: f64,
+    /// Planning: compile or cache look-up, ms.
+    pub plan_ms: f64,
+    /// Binding and recording the command buffer, ms.
+    pub record_ms: f64,
+    /// `vkQueueSubmit2`, ms. Drivers that execute at submission (lavapipe runs the
+    /// command buffer inside this call) put their whole GPU time here.
+    pub submit_ms: f64,
 }
 
 /// Counters of the renderer's caches.
@@ -639,7 +663,7 @@ impl Renderer {
             shared: shared.clone(),
             queue: ctx.queue,
             desc,
-            timestamps: ctx.info().timestamps,
+            timestamps: ctx.info().timestamps && desc.gpu_timings,
             timestamp_period: ctx.info().limits.timestamp_period as f64,
             caps: device_caps(ctx, []),
             known_formats: Vec::new(),
@@ -963,7 +987,12 @@ impl Renderer {
 
     /// Runs `graph` as the next frame: waits for the slot it reuses, plans, binds,
     /// records and submits without waiting for the GPU. Returns the frame's serial.
-    pub fn render(&mut self, ctx: &Context, mut graph: Graph<'_>, sync: &FrameSync) -> Result<u64> {
+    pub fn render(
+        &mut self,
+        ctx: &Context,
+        mut graph: Graph<'_>,
+        sync: &FrameSync,
+    ) -> Result<Submitted> {
         if !Arc::ptr_eq(&self.shared, ctx.shared()) {
             return Err(EngineError::InvalidArgument(
                 "the renderer belongs to another context".into(),
@@ -1043,7 +1072,9 @@ impl Renderer {
         s.descriptors = state.descriptors;
         let cpu_ms = recorded?;
 
+        let submit_start = Instant::now();
         let serial = self.submit(slot, sync)?;
+        let submit_ms = submit_start.elapsed().as_secs_f64() * 1e3;
         self.slots[slot].pending = Some(Pending {
             serial,
             compiled,
@@ -1059,7 +1090,14 @@ impl Renderer {
         let (frame, evict) = (self.frame, self.desc.evict_after_frames);
         self.graphs
             .retain(|g| frame.saturating_sub(g.last_used) <= evict.max(1) * 4);
-        Ok(serial)
+        Ok(Submitted {
+            serial,
+            cache_hit,
+            wait_ms,
+            plan_ms: compile_ms,
+            record_ms,
+            submit_ms,
+        })
     }
 
     fn ensure_queries(&mut self, slot: usize, passes: u32) -> Result<()> {

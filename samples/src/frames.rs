@@ -8,8 +8,14 @@
 //! bench: N frames after W warm-up, F frames in flight
 //! cpu frame ms: mean M median D p95 P
 //! cpu wait ms: mean M (waiting for the GPU to free a frame slot)
+//! cpu split ms: plan P record R submit S
 //! gpu frame ms: mean M (sum of the passes' timestamps)
 //! gpu pass ms: NAME M, NAME M, ...
+//! ```
+//!
+//! (the two gpu lines read `n/a (no timestamps)` with `--no-timestamps`), then
+//!
+//! ```text
 //! fps: R
 //! ```
 //!
@@ -41,6 +47,10 @@ pub struct FrameArgs {
     #[arg(long, value_name = "N", default_value_t = 2,
           value_parser = clap::value_parser!(u32).range(1..=8))]
     pub frames_in_flight: u32,
+    /// No GPU timestamps (the gpu lines of --bench then read n/a). Reading timestamps back
+    /// makes lavapipe 22.3 wait for its queue to drain, which hides CPU/GPU overlap.
+    #[arg(long)]
+    pub no_timestamps: bool,
 }
 
 impl FrameArgs {
@@ -48,6 +58,7 @@ impl FrameArgs {
     pub fn renderer_desc(&self) -> RendererDesc {
         RendererDesc {
             frames_in_flight: self.frames_in_flight,
+            gpu_timings: !self.no_timestamps,
             ..RendererDesc::default()
         }
     }
@@ -73,6 +84,7 @@ pub struct FrameLoop {
     next: u64,
     cpu_ms: Vec<f64>,
     wait_ms: Vec<f64>,
+    split_ms: Vec<[f64; 3]>,
     gpu_frame_ms: Vec<f64>,
     gpu_pass_ms: Vec<(String, f64, u32)>,
     seen_serial: u64,
@@ -93,6 +105,7 @@ impl FrameLoop {
             next: 0,
             cpu_ms: Vec::new(),
             wait_ms: Vec::new(),
+            split_ms: Vec::new(),
             gpu_frame_ms: Vec::new(),
             gpu_pass_ms: Vec::new(),
             seen_serial: 0,
@@ -150,10 +163,12 @@ impl FrameLoop {
         sync: &FrameSync,
     ) -> anyhow::Result<()> {
         let t0 = Instant::now();
-        renderer.render(ctx, graph, sync)?;
+        let s = renderer.render(ctx, graph, sync)?;
         let ms = t0.elapsed().as_secs_f64() * 1e3;
         if self.next > self.warm_up {
             self.cpu_ms.push(ms);
+            self.wait_ms.push(s.wait_ms);
+            self.split_ms.push([s.plan_ms, s.record_ms, s.submit_ms]);
             self.collect(renderer);
         }
         Ok(())
@@ -168,11 +183,12 @@ impl FrameLoop {
             return;
         }
         self.seen_serial = r.serial;
-        self.wait_ms.push(r.wait_ms);
         let mut frame = 0.0;
+        let mut timed = false;
         for t in &r.timings {
             let Some(g) = t.gpu_ms else { continue };
             frame += g;
+            timed = true;
             match self.gpu_pass_ms.iter_mut().find(|p| p.0 == t.name) {
                 Some(p) => {
                     p.1 += g;
@@ -181,7 +197,9 @@ impl FrameLoop {
                 None => self.gpu_pass_ms.push((t.name.clone(), g, 1)),
             }
         }
-        self.gpu_frame_ms.push(frame);
+        if timed {
+            self.gpu_frame_ms.push(frame);
+        }
     }
 
     /// Waits for the last frame, prints `--bench` statistics and the memory line, and
@@ -228,16 +246,31 @@ impl FrameLoop {
             "cpu wait ms: mean {:.3} (waiting for the GPU to free a frame slot)",
             stats(&self.wait_ms).0
         );
+        let split = |k: usize| stats(&self.split_ms.iter().map(|v| v[k]).collect::<Vec<_>>()).0;
         println!(
-            "gpu frame ms: mean {:.3} (sum of the passes' timestamps)",
-            stats(&self.gpu_frame_ms).0
+            "cpu split ms: plan {:.3} record {:.3} submit {:.3}",
+            split(0),
+            split(1),
+            split(2)
         );
+        if self.gpu_frame_ms.is_empty() {
+            println!("gpu frame ms: n/a (no timestamps)");
+        } else {
+            println!(
+                "gpu frame ms: mean {:.3} (sum of the passes' timestamps)",
+                stats(&self.gpu_frame_ms).0
+            );
+        }
         let passes: Vec<String> = self
             .gpu_pass_ms
             .iter()
             .map(|(name, sum, k)| format!("{name} {:.3}", sum / f64::from(*k)))
             .collect();
-        println!("gpu pass ms: {}", passes.join(", "));
+        if passes.is_empty() {
+            println!("gpu pass ms: n/a (no timestamps)");
+        } else {
+            println!("gpu pass ms: {}", passes.join(", "));
+        }
         let fps = if elapsed_s > 0.0 {
             n as f64 / elapsed_s
         } else {

@@ -288,6 +288,7 @@ fn bench_prints_the_documented_statistics() {
     for (line, prefix) in lines[start + 1..].iter().zip([
         "cpu frame ms: mean ",
         "cpu wait ms: mean ",
+        "cpu split ms: plan ",
         "gpu frame ms: mean ",
         "gpu pass ms: triangle ",
         "fps: ",
@@ -297,7 +298,7 @@ fn bench_prints_the_documented_statistics() {
             "{line:?} should start with {prefix:?}"
         );
     }
-    let fps: f64 = lines[start + 5][5..].parse().unwrap();
+    let fps: f64 = lines[start + 6][5..].parse().unwrap();
     assert!(fps > 0.0, "{stdout}");
     for bad in [
         &["--bench", "0"][..],
