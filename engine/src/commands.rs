@@ -31,6 +31,8 @@ pub(crate) struct DeclaredAccess {
     pub resource: u32,
     pub access: AccessType,
     pub range: SubresourceRange,
+    /// The layout the graph chose for the pass (what descriptors must name).
+    pub layout: vk::ImageLayout,
 }
 
 /// A buffer to bind or copy: an engine buffer, or a graph buffer the pass declared.
@@ -302,7 +304,7 @@ impl Commands {
                         vk::DescriptorImageInfo::default()
                             .sampler(sampler.raw)
                             .image_view(view)
-                            .image_layout(a.access.info().layout),
+                            .image_layout(a.layout),
                     );
                     writes.push((
                         binding,
@@ -324,7 +326,7 @@ impl Commands {
                     images.push(
                         vk::DescriptorImageInfo::default()
                             .image_view(view)
-                            .image_layout(a.access.info().layout),
+                            .image_layout(a.layout),
                     );
                     writes.push((
                         binding,

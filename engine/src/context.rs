@@ -726,7 +726,8 @@ impl Context {
             .depth_bias_clamp(supported.depth_bias_clamp == vk::TRUE)
             .wide_lines(supported.wide_lines == vk::TRUE)
             .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE)
-            .image_cube_array(supported.image_cube_array == vk::TRUE);
+            .image_cube_array(supported.image_cube_array == vk::TRUE)
+            .independent_blend(supported.independent_blend == vk::TRUE);
         let mut f13_supported = vk::PhysicalDeviceVulkan13Features::default();
         let mut q = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13_supported);
         // SAFETY: feature query with a correctly chained struct.

@@ -74,10 +74,19 @@ impl FrameReport {
 /// Device capabilities for the formats a graph uses.
 pub fn device_caps(ctx: &Context, formats: impl IntoIterator<Item = vk::Format>) -> DeviceCaps {
     let limits = &ctx.info().limits;
-    let mut caps = DeviceCaps::new().with_sample_counts(
-        limits.framebuffer_color_sample_counts,
-        limits.framebuffer_depth_sample_counts,
-    );
+    let mut resolve = vk::PhysicalDeviceDepthStencilResolveProperties::default();
+    let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut resolve);
+    // SAFETY: a pure query with a correctly chained struct (Vulkan 1.2 core).
+    unsafe {
+        ctx.instance()
+            .get_physical_device_properties2(ctx.physical_device(), &mut props)
+    };
+    let mut caps = DeviceCaps::new()
+        .with_sample_counts(
+            limits.framebuffer_color_sample_counts,
+            limits.framebuffer_depth_sample_counts,
+        )
+        .with_depth_resolve_modes(resolve.supported_depth_resolve_modes);
     for format in formats {
         let mut props3 = vk::FormatProperties3::default();
         let mut props2 = vk::FormatProperties2::default().push_next(&mut props3);

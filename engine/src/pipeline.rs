@@ -5,7 +5,7 @@ use crate::error::{EngineError, Result};
 use ash::vk;
 use std::sync::Arc;
 
-/// Colour blending of the (single) colour attachment.
+/// Colour blending of one colour attachment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Blend {
     /// Write the fragment colour.
@@ -15,6 +15,29 @@ pub enum Blend {
     Alpha,
     /// `src + dst` (one, one).
     Additive,
+}
+
+/// The attachment blend state of `b` (write mask set by the caller).
+fn blend_state(b: Blend) -> vk::PipelineColorBlendAttachmentState {
+    match b {
+        Blend::Off => vk::PipelineColorBlendAttachmentState::default(),
+        Blend::Alpha => vk::PipelineColorBlendAttachmentState::default()
+            .blend_enable(true)
+            .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+            .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+            .color_blend_op(vk::BlendOp::ADD)
+            .src_alpha_blend_factor(vk::BlendFactor::ONE)
+            .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+            .alpha_blend_op(vk::BlendOp::ADD),
+        Blend::Additive => vk::PipelineColorBlendAttachmentState::default()
+            .blend_enable(true)
+            .src_color_blend_factor(vk::BlendFactor::ONE)
+            .dst_color_blend_factor(vk::BlendFactor::ONE)
+            .color_blend_op(vk::BlendOp::ADD)
+            .src_alpha_blend_factor(vk::BlendFactor::ONE)
+            .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+            .alpha_blend_op(vk::BlendOp::ADD),
+    }
 }
 
 /// Depth test settings.
@@ -73,8 +96,13 @@ pub struct GraphicsPipelineDesc<'a> {
     pub depth_format: Option<vk::Format>,
     /// Depth test, if any.
     pub depth: Option<DepthState>,
-    /// Blending of every colour attachment.
+    /// Blending of every colour attachment (unless `attachment_blends` says otherwise).
     pub blend: Blend,
+    /// Blending per colour attachment, in `color_formats` order; empty: `blend` for all.
+    pub attachment_blends: Vec<Blend>,
+    /// Depth bias set per draw with `Commands::set_depth_bias` (dynamic state) instead of
+    /// from `depth.bias`.
+    pub dynamic_depth_bias: bool,
     /// Colour write mask; empty disables colour writes.
     pub color_write_mask: vk::ColorComponentFlags,
     /// Samples per pixel.
@@ -115,6 +143,8 @@ impl<'a> GraphicsPipelineDesc<'a> {
             depth_format: None,
             depth: None,
             blend: Blend::Off,
+            attachment_blends: Vec::new(),
+            dynamic_depth_bias: false,
             color_write_mask: vk::ColorComponentFlags::RGBA,
             samples: vk::SampleCountFlags::TYPE_1,
             sample_shading: None,
@@ -206,6 +236,9 @@ impl Pipeline {
             .cull_mode(desc.cull)
             .front_face(desc.front_face)
             .line_width(desc.line_width);
+        if desc.dynamic_depth_bias {
+            raster = raster.depth_bias_enable(true);
+        }
         if let Some(d) = desc.depth {
             raster = raster.depth_clamp_enable(d.clamp);
             if let Some((constant, slope)) = d.bias {
@@ -243,29 +276,36 @@ impl Pipeline {
             .depth_test_enable(desc.depth.is_some())
             .depth_write_enable(desc.depth.is_some() && depth.write)
             .depth_compare_op(depth.compare);
-        let attachment = match desc.blend {
-            Blend::Off => vk::PipelineColorBlendAttachmentState::default(),
-            Blend::Alpha => vk::PipelineColorBlendAttachmentState::default()
-                .blend_enable(true)
-                .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
-                .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
-                .color_blend_op(vk::BlendOp::ADD)
-                .src_alpha_blend_factor(vk::BlendFactor::ONE)
-                .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
-                .alpha_blend_op(vk::BlendOp::ADD),
-            Blend::Additive => vk::PipelineColorBlendAttachmentState::default()
-                .blend_enable(true)
-                .src_color_blend_factor(vk::BlendFactor::ONE)
-                .dst_color_blend_factor(vk::BlendFactor::ONE)
-                .color_blend_op(vk::BlendOp::ADD)
-                .src_alpha_blend_factor(vk::BlendFactor::ONE)
-                .dst_alpha_blend_factor(vk::BlendFactor::ONE)
-                .alpha_blend_op(vk::BlendOp::ADD),
+        let blends = if desc.attachment_blends.is_empty() {
+            vec![desc.blend; desc.color_formats.len()]
+        } else if desc.attachment_blends.len() == desc.color_formats.len() {
+            desc.attachment_blends.clone()
+        } else {
+            return Err(EngineError::InvalidArgument(format!(
+                "pipeline '{}': {} attachment blends for {} colour attachments",
+                desc.name,
+                desc.attachment_blends.len(),
+                desc.color_formats.len()
+            )));
+        };
+        if blends.windows(2).any(|w| w[0] != w[1])
+            && ctx.info().features.independent_blend != vk::TRUE
+        {
+            return Err(EngineError::InvalidArgument(format!(
+                "pipeline '{}': different blends per attachment need the independentBlend feature, which {} lacks",
+                desc.name,
+                ctx.info().name
+            )));
         }
-        .color_write_mask(desc.color_write_mask);
-        let attachments = vec![attachment; desc.color_formats.len()];
+        let attachments: Vec<_> = blends
+            .iter()
+            .map(|b| blend_state(*b).color_write_mask(desc.color_write_mask))
+            .collect();
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachments);
-        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let mut dynamic_states = vec![vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        if desc.dynamic_depth_bias {
+            dynamic_states.push(vk::DynamicState::DEPTH_BIAS);
+        }
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
         let depth_format = desc.depth_format.unwrap_or(vk::Format::UNDEFINED);
         let stencil_format = if crate::resources::format_aspect(depth_format)

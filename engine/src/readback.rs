@@ -27,28 +27,43 @@ pub fn texel_size(format: vk::Format) -> Option<u32> {
 
 /// Records a copy of mip 0 / `layer` of `image` (which must be in `TRANSFER_SRC_OPTIMAL`
 /// and single-sampled) into `buffer`, followed by a barrier that makes it host-visible.
-pub fn record_copy_to_buffer(
+///
+/// # Safety
+/// `cmd` must be a command buffer of this device in the recording state, outside a
+/// rendering scope, and `image` and `buffer` must stay alive until its submission has
+/// finished. Inside a render graph, use
+/// [`Commands::copy_image_to_buffer`](crate::commands::Commands::copy_image_to_buffer).
+pub unsafe fn record_copy_to_buffer(
     ctx: &Context,
     cmd: vk::CommandBuffer,
     image: &Image,
     layer: u32,
     buffer: &Buffer,
 ) {
-    record_copy_raw(
-        ctx.device(),
-        cmd,
-        image.raw,
-        image.desc.aspect(),
-        image.desc.extent,
-        layer,
-        buffer.raw,
-    );
+    // SAFETY: the handles come from live engine objects; the rest is the caller's contract.
+    unsafe {
+        record_copy_raw(
+            ctx.device(),
+            cmd,
+            image.raw,
+            image.desc.aspect(),
+            image.desc.extent,
+            layer,
+            buffer.raw,
+        )
+    };
 }
 
 /// [`record_copy_to_buffer`] on raw handles, for images a render graph created: copies
 /// mip 0 / `layer` (in `TRANSFER_SRC_OPTIMAL`, tightly packed rows) and makes the copy
 /// visible to the host.
-pub fn record_copy_raw(
+///
+/// # Safety
+/// `cmd` must be a command buffer of `device` in the recording state, outside a
+/// rendering scope; `image` (in `TRANSFER_SRC_OPTIMAL`, single-sampled, with `aspect`
+/// and `extent`) and `buffer` (large enough) must be live objects of `device` until the
+/// submission has finished.
+pub unsafe fn record_copy_raw(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
     image: vk::Image,
@@ -145,7 +160,9 @@ pub fn read_image(
                 &vk::DependencyInfo::default().image_memory_barriers(&barrier),
             )
         };
-        record_copy_to_buffer(ctx, cmd, image, layer, &buffer);
+        // SAFETY: `cmd` is recording (submit_and_wait), outside rendering; the image and
+        // buffer outlive the wait.
+        unsafe { record_copy_to_buffer(ctx, cmd, image, layer, &buffer) };
         Ok(())
     })?;
     Ok(buffer

@@ -1202,10 +1202,12 @@ impl Renderer {
                     accesses: pass
                         .accesses
                         .iter()
-                        .map(|a| DeclaredAccess {
+                        .zip(&sp.access_layouts)
+                        .map(|(a, &layout)| DeclaredAccess {
                             resource: a.resource.0,
                             access: a.access,
                             range: a.range,
+                            layout,
                         })
                         .collect(),
                     frame: state.clone(),

@@ -598,7 +598,8 @@ impl<'a> Drawer<'a> {
                 );
             }
             if let (Some(r), Some(buf)) = (&self.resolve, &self.color_readback) {
-                readback::record_copy_to_buffer(self.ctx, cmd, r, 0, buf);
+                // SAFETY: recording outside rendering; self owns both until the wait ends.
+                unsafe { readback::record_copy_to_buffer(self.ctx, cmd, r, 0, buf) };
             }
         } else {
             let barriers =
@@ -610,11 +611,15 @@ impl<'a> Drawer<'a> {
                     &vk::DependencyInfo::default().image_memory_barriers(&barriers),
                 )
             };
-            if let (Some(c), Some(buf)) = (&self.color, &self.color_readback) {
-                readback::record_copy_to_buffer(self.ctx, cmd, c, 0, buf);
-            }
-            if let (Some(d), Some(buf)) = (&self.depth, &self.depth_readback) {
-                readback::record_copy_to_buffer(self.ctx, cmd, d, 0, buf);
+            // SAFETY: recording outside rendering; self owns the images and buffers until
+            // the wait ends.
+            unsafe {
+                if let (Some(c), Some(buf)) = (&self.color, &self.color_readback) {
+                    readback::record_copy_to_buffer(self.ctx, cmd, c, 0, buf);
+                }
+                if let (Some(d), Some(buf)) = (&self.depth, &self.depth_readback) {
+                    readback::record_copy_to_buffer(self.ctx, cmd, d, 0, buf);
+                }
             }
         }
     }

@@ -36,6 +36,10 @@ pub enum AccessType {
     DepthAttachmentRead,
     /// Single-sample image that receives the MSAA resolve of a colour attachment.
     ResolveDestination,
+    /// Single-sample depth image that receives the MSAA resolve of a depth attachment
+    /// (Vulkan 1.2 depth/stencil resolve; the mode must be in the device's
+    /// `supportedDepthResolveModes`).
+    DepthResolveDestination,
     /// Image sampled (or texel-fetched) in a shader stage.
     Sampled(ShaderStage),
     /// Storage image or storage buffer read in a shader stage.
@@ -143,6 +147,17 @@ impl AccessType {
                 none_b,
                 F::DEPTH_STENCIL_ATTACHMENT,
                 false,
+            ),
+            // Resolves run in the colour-attachment-output stage with colour-attachment
+            // access, depth/stencil ones included (the spec's resolve rules).
+            AccessType::DepthResolveDestination => (
+                S::COLOR_ATTACHMENT_OUTPUT,
+                A::COLOR_ATTACHMENT_WRITE,
+                L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                none_b,
+                F::DEPTH_STENCIL_ATTACHMENT,
+                true,
             ),
             // Dynamic-rendering resolves run in the colour-attachment-output stage.
             AccessType::ResolveDestination => (
@@ -266,6 +281,7 @@ impl AccessType {
                 | AccessType::DepthAttachmentWrite
                 | AccessType::DepthAttachmentRead
                 | AccessType::ResolveDestination
+                | AccessType::DepthResolveDestination
         )
     }
 
@@ -280,6 +296,7 @@ impl AccessType {
             | AccessType::DepthAttachmentWrite
             | AccessType::DepthAttachmentRead
             | AccessType::ResolveDestination
+            | AccessType::DepthResolveDestination
             | AccessType::Sampled(_)
             | AccessType::Present => Applies::Image,
             AccessType::Uniform(_)

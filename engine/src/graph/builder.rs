@@ -80,6 +80,8 @@ pub struct AccessDecl {
     /// For `ResolveDestination`: index (in this pass's accesses) of the MSAA colour
     /// attachment resolved into this image.
     pub resolve_src: Option<usize>,
+    /// For `DepthResolveDestination`: the resolve mode.
+    pub resolve_mode: Option<vk::ResolveModeFlags>,
 }
 
 /// A declared pass.
@@ -253,11 +255,23 @@ pub struct PassBuilder<'g, 'cb, C> {
     pass: PassId,
 }
 
+impl Default for AccessArgs {
+    fn default() -> Self {
+        AccessArgs {
+            range: SubresourceRange::ALL,
+            clear: None,
+            resolve_src: None,
+            resolve_mode: None,
+        }
+    }
+}
+
 /// What a declared access needs beyond the handle.
 struct AccessArgs {
     range: SubresourceRange,
     clear: Option<ClearValue>,
     resolve_src: Option<usize>,
+    resolve_mode: Option<vk::ResolveModeFlags>,
 }
 
 impl<'cb, C> PassBuilder<'_, 'cb, C> {
@@ -298,8 +312,7 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
     ) -> Result<(), GraphError> {
         let args = AccessArgs {
             range,
-            clear: None,
-            resolve_src: None,
+            ..AccessArgs::default()
         };
         self.declare(image.id, image.version, access, false, true, args)
             .map(|_| ())
@@ -323,8 +336,7 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
     ) -> Result<ImageHandle, GraphError> {
         let args = AccessArgs {
             range,
-            clear: None,
-            resolve_src: None,
+            ..AccessArgs::default()
         };
         let version = self.declare(image.id, image.version, access, true, true, args)?;
         Ok(ImageHandle {
@@ -353,7 +365,7 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         let args = AccessArgs {
             range,
             clear,
-            resolve_src: None,
+            ..AccessArgs::default()
         };
         let access = AccessType::ColorAttachmentWrite;
         let version = self.declare(image.id, image.version, access, true, true, args)?;
@@ -370,10 +382,21 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         image: ImageHandle,
         clear: Option<ClearValue>,
     ) -> Result<ImageHandle, GraphError> {
+        self.depth_attachment_range(image, SubresourceRange::mip(0), clear)
+    }
+
+    /// Renders depth into one mip and some layers of `image` (e.g. one face of a cube
+    /// shadow map). Returns the new version.
+    pub fn depth_attachment_range(
+        &mut self,
+        image: ImageHandle,
+        range: SubresourceRange,
+        clear: Option<ClearValue>,
+    ) -> Result<ImageHandle, GraphError> {
         let args = AccessArgs {
-            range: SubresourceRange::mip(0),
+            range,
             clear,
-            resolve_src: None,
+            ..AccessArgs::default()
         };
         let access = AccessType::DepthAttachmentWrite;
         let version = self.declare(image.id, image.version, access, true, true, args)?;
@@ -385,14 +408,48 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
 
     /// Uses `image` (mip 0) as read-only depth attachment (depth test, no writes).
     pub fn depth_read(&mut self, image: ImageHandle) -> Result<(), GraphError> {
+        self.depth_read_range(image, SubresourceRange::mip(0))
+    }
+
+    /// Uses one mip and some layers of `image` as read-only depth attachment.
+    pub fn depth_read_range(
+        &mut self,
+        image: ImageHandle,
+        range: SubresourceRange,
+    ) -> Result<(), GraphError> {
         let args = AccessArgs {
-            range: SubresourceRange::mip(0),
-            clear: None,
-            resolve_src: None,
+            range,
+            ..AccessArgs::default()
         };
         let access = AccessType::DepthAttachmentRead;
         self.declare(image.id, image.version, access, false, true, args)
             .map(|_| ())
+    }
+
+    /// Resolves the multisampled depth attachment `msaa` — the handle this pass got back
+    /// from [`depth_attachment`](Self::depth_attachment) — into mip 0 of the
+    /// single-sample `dst` with `mode` (`SAMPLE_ZERO`, `MIN` or `MAX`; compile checks it
+    /// against the device). Returns `dst`'s new version.
+    pub fn resolve_depth(
+        &mut self,
+        msaa: ImageHandle,
+        dst: ImageHandle,
+        mode: vk::ResolveModeFlags,
+    ) -> Result<ImageHandle, GraphError> {
+        let src_index =
+            self.resolve_source(msaa, dst, AccessType::DepthAttachmentWrite, "depth")?;
+        let args = AccessArgs {
+            range: SubresourceRange::mip(0),
+            resolve_src: Some(src_index),
+            resolve_mode: Some(mode),
+            ..AccessArgs::default()
+        };
+        let access = AccessType::DepthResolveDestination;
+        let version = self.declare(dst.id, dst.version, access, true, true, args)?;
+        Ok(ImageHandle {
+            id: dst.id,
+            version,
+        })
     }
 
     /// Resolves (`AVERAGE`) the multisampled colour attachment `msaa` — the handle this pass
@@ -403,52 +460,12 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         msaa: ImageHandle,
         dst: ImageHandle,
     ) -> Result<ImageHandle, GraphError> {
-        let pass = &self.graph.decl.passes[self.pass.0 as usize];
-        let src_index = pass.accesses.iter().position(|a| {
-            a.resource == msaa.id
-                && a.new_version == Some(msaa.version)
-                && a.access == AccessType::ColorAttachmentWrite
-        });
-        let Some(src_index) = src_index else {
-            let err = GraphError::InvalidResolve {
-                pass: pass.name.clone(),
-                resource: self.resource_name(dst.id),
-                reason: "the source is not a colour attachment written by this pass",
-            };
-            return Err(self.fail(err));
-        };
-        let src_desc = self.graph.decl.resources[msaa.id.0 as usize]
-            .image_desc()
-            .copied();
-        let dst_desc = self
-            .graph
-            .decl
-            .resources
-            .get(dst.id.0 as usize)
-            .and_then(|r| r.image_desc().copied());
-        if let (Some(s), Some(d)) = (src_desc, dst_desc) {
-            let reason = if s.samples == vk::SampleCountFlags::TYPE_1 {
-                Some("the source is single-sampled")
-            } else if d.samples != vk::SampleCountFlags::TYPE_1 {
-                Some("the destination is multisampled")
-            } else if s.format != d.format {
-                Some("source and destination formats differ")
-            } else {
-                None
-            };
-            if let Some(reason) = reason {
-                let err = GraphError::InvalidResolve {
-                    pass: pass.name.clone(),
-                    resource: self.resource_name(dst.id),
-                    reason,
-                };
-                return Err(self.fail(err));
-            }
-        }
+        let src_index =
+            self.resolve_source(msaa, dst, AccessType::ColorAttachmentWrite, "colour")?;
         let args = AccessArgs {
             range: SubresourceRange::mip(0),
-            clear: None,
             resolve_src: Some(src_index),
+            ..AccessArgs::default()
         };
         let access = AccessType::ResolveDestination;
         let version = self.declare(dst.id, dst.version, access, true, true, args)?;
@@ -456,6 +473,59 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
             id: dst.id,
             version,
         })
+    }
+
+    /// Index of `msaa`'s `src_access` attachment in this pass, checked against `dst`
+    /// (multisampled source, single-sampled destination of the same format).
+    fn resolve_source(
+        &mut self,
+        msaa: ImageHandle,
+        dst: ImageHandle,
+        src_access: AccessType,
+        kind: &'static str,
+    ) -> Result<usize, GraphError> {
+        let pass = &self.graph.decl.passes[self.pass.0 as usize];
+        let src_index = pass.accesses.iter().position(|a| {
+            a.resource == msaa.id && a.new_version == Some(msaa.version) && a.access == src_access
+        });
+        let reason = match (src_index, kind) {
+            (None, "depth") => Some("the source is not a depth attachment written by this pass"),
+            (None, _) => Some("the source is not a colour attachment written by this pass"),
+            (Some(_), _) => {
+                let src_desc = self.graph.decl.resources[msaa.id.0 as usize]
+                    .image_desc()
+                    .copied();
+                let dst_desc = self
+                    .graph
+                    .decl
+                    .resources
+                    .get(dst.id.0 as usize)
+                    .and_then(|r| r.image_desc().copied());
+                match (src_desc, dst_desc) {
+                    (Some(s), _) if s.samples == vk::SampleCountFlags::TYPE_1 => {
+                        Some("the source is single-sampled")
+                    }
+                    (_, Some(d)) if d.samples != vk::SampleCountFlags::TYPE_1 => {
+                        Some("the destination is multisampled")
+                    }
+                    (Some(s), Some(d)) if s.format != d.format => {
+                        Some("source and destination formats differ")
+                    }
+                    _ => None,
+                }
+            }
+        };
+        match (src_index, reason) {
+            (Some(i), None) => Ok(i),
+            (_, reason) => {
+                let err = GraphError::InvalidResolve {
+                    pass: pass.name.clone(),
+                    resource: self.resource_name(dst.id),
+                    reason: reason.unwrap_or("invalid resolve"),
+                };
+                Err(self.fail(err))
+            }
+        }
     }
 
     /// Reads a buffer.
@@ -466,8 +536,7 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
     ) -> Result<(), GraphError> {
         let args = AccessArgs {
             range: SubresourceRange::single(0, 0),
-            clear: None,
-            resolve_src: None,
+            ..AccessArgs::default()
         };
         self.declare(buffer.id, buffer.version, access, false, false, args)
             .map(|_| ())
@@ -481,8 +550,7 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
     ) -> Result<BufferHandle, GraphError> {
         let args = AccessArgs {
             range: SubresourceRange::single(0, 0),
-            clear: None,
-            resolve_src: None,
+            ..AccessArgs::default()
         };
         let version = self.declare(buffer.id, buffer.version, access, true, false, args)?;
         Ok(BufferHandle {
@@ -542,6 +610,7 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
                     range,
                     clear: args.clear,
                     resolve_src: args.resolve_src,
+                    resolve_mode: args.resolve_mode,
                 });
                 Ok(new_version.unwrap_or(version))
             }

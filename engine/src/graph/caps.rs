@@ -17,6 +17,8 @@ pub struct DeviceCaps {
     pub color_sample_counts: vk::SampleCountFlags,
     /// `framebufferDepthSampleCounts`.
     pub depth_sample_counts: vk::SampleCountFlags,
+    /// `supportedDepthResolveModes` (Vulkan 1.2); empty when depth resolve is unsupported.
+    pub depth_resolve_modes: vk::ResolveModeFlags,
 }
 
 impl DeviceCaps {
@@ -26,7 +28,14 @@ impl DeviceCaps {
             format_features: HashMap::new(),
             color_sample_counts: vk::SampleCountFlags::TYPE_1,
             depth_sample_counts: vk::SampleCountFlags::TYPE_1,
+            depth_resolve_modes: vk::ResolveModeFlags::empty(),
         }
+    }
+
+    /// Sets the supported depth resolve modes.
+    pub fn with_depth_resolve_modes(mut self, modes: vk::ResolveModeFlags) -> Self {
+        self.depth_resolve_modes = modes;
+        self
     }
 
     /// Adds (or replaces) the features of a format.
@@ -41,6 +50,7 @@ impl DeviceCaps {
             .extend(other.format_features.iter().map(|(f, v)| (*f, *v)));
         self.color_sample_counts = other.color_sample_counts;
         self.depth_sample_counts = other.depth_sample_counts;
+        self.depth_resolve_modes = other.depth_resolve_modes;
     }
 
     /// Sets the supported framebuffer sample counts.
@@ -107,7 +117,11 @@ impl DeviceCaps {
                 FF::DEPTH_STENCIL_ATTACHMENT | FF::SAMPLED_IMAGE | transfer,
             );
         }
-        caps
+        caps.with_depth_resolve_modes(
+            vk::ResolveModeFlags::SAMPLE_ZERO
+                | vk::ResolveModeFlags::MIN
+                | vk::ResolveModeFlags::MAX,
+        )
     }
 }
 

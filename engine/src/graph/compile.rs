@@ -70,7 +70,7 @@ pub struct ResolveTarget {
     pub range: SubresourceRange,
     /// Layout during rendering.
     pub layout: vk::ImageLayout,
-    /// Always `AVERAGE` for colour.
+    /// `AVERAGE` for colour; the declared mode for depth.
     pub mode: vk::ResolveModeFlags,
 }
 
@@ -116,6 +116,9 @@ pub struct ScheduledPass {
     pub barriers: BarrierBatch,
     /// `Some` for passes with attachments.
     pub rendering: Option<RenderingInfo>,
+    /// Per declared access of the pass (same order): the image layout during the pass
+    /// (`UNDEFINED` for buffers).
+    pub access_layouts: Vec<vk::ImageLayout>,
 }
 
 /// The result of compiling: pure data, inspectable without a device or any callback.
@@ -237,6 +240,7 @@ fn access_kind_bit(a: AccessType) -> u32 {
         AccessType::TransferSrc => 19,
         AccessType::TransferDst => 20,
         AccessType::Present => 21,
+        AccessType::DepthResolveDestination => 22,
     };
     1 << i
 }
@@ -476,10 +480,24 @@ pub fn compile(
             }
             r
         });
+        // The layout each access sees during the pass, for bindings (sampled images are
+        // bound in the layout the tracker chose, which a mixed use may have changed).
+        let access_layouts = pass
+            .accesses
+            .iter()
+            .map(|a| match &resources[a.resource.0 as usize].kind {
+                ResourceKind::Image(d) => {
+                    let sub = a.range.base_mip * d.array_layers + a.range.base_layer;
+                    states[a.resource.0 as usize][sub as usize].layout
+                }
+                ResourceKind::Buffer(_) => vk::ImageLayout::UNDEFINED,
+            })
+            .collect();
         schedule.push(ScheduledPass {
             pass: PassId(p),
             barriers: batch,
             rendering,
+            access_layouts,
         });
     }
 
@@ -709,7 +727,9 @@ fn validate_pass(decl: &GraphDecl, p: &PassDecl, caps: &DeviceCaps) -> Result<()
         let aspect = d.aspect();
         let is_depth_access = matches!(
             a.access,
-            AccessType::DepthAttachmentWrite | AccessType::DepthAttachmentRead
+            AccessType::DepthAttachmentWrite
+                | AccessType::DepthAttachmentRead
+                | AccessType::DepthResolveDestination
         );
         let color_only = matches!(
             a.access,
@@ -749,7 +769,20 @@ fn validate_pass(decl: &GraphDecl, p: &PassDecl, caps: &DeviceCaps) -> Result<()
                 samples: d.samples,
             });
         }
-        if a.access != AccessType::ResolveDestination {
+        if let (AccessType::DepthResolveDestination, Some(mode)) = (a.access, a.resolve_mode) {
+            if !caps.depth_resolve_modes.contains(mode) {
+                return Err(GraphError::UnsupportedResolveMode {
+                    pass: p.name.clone(),
+                    resource: r.name.clone(),
+                    mode,
+                    supported: caps.depth_resolve_modes,
+                });
+            }
+        }
+        if !matches!(
+            a.access,
+            AccessType::ResolveDestination | AccessType::DepthResolveDestination
+        ) {
             match samples {
                 None => samples = Some(d.samples),
                 Some(s) if s != d.samples => {
@@ -1004,12 +1037,17 @@ fn rendering_info(
         let resolve = pass
             .accesses
             .iter()
-            .find(|x| x.access == AccessType::ResolveDestination && x.resolve_src == Some(ai))
+            .find(|x| {
+                matches!(
+                    x.access,
+                    AccessType::ResolveDestination | AccessType::DepthResolveDestination
+                ) && x.resolve_src == Some(ai)
+            })
             .map(|x| ResolveTarget {
                 resource: x.resource,
                 range: x.range,
                 layout: x.access.info().layout,
-                mode: vk::ResolveModeFlags::AVERAGE,
+                mode: x.resolve_mode.unwrap_or(vk::ResolveModeFlags::AVERAGE),
             });
         let att = AttachmentInfo {
             resource: a.resource,

@@ -133,6 +133,18 @@ pub enum GraphError {
         /// The missing flag(s), e.g. `SAMPLED`.
         missing: String,
     },
+    /// The device cannot resolve depth with the declared mode.
+    #[error("pass `{pass}`: depth resolve into `{resource}` with {mode:?} is not supported (supported: {supported:?})")]
+    UnsupportedResolveMode {
+        /// Pass declaring the resolve.
+        pass: String,
+        /// Resolve destination.
+        resource: String,
+        /// The declared mode.
+        mode: vk::ResolveModeFlags,
+        /// `supportedDepthResolveModes` of the device.
+        supported: vk::ResolveModeFlags,
+    },
     /// A pass that records draws has no colour or depth attachment (no rendering scope).
     #[error("pass `{pass}` draws but declares no colour or depth attachment")]
     DrawsWithoutAttachments {

@@ -192,6 +192,7 @@ fn cycle_in_hand_built_declaration_is_an_error() {
             range: SubresourceRange::single(0, 0),
             clear: None,
             resolve_src: None,
+            resolve_mode: None,
         });
     }
     let err = compile(
@@ -1404,4 +1405,52 @@ mod props {
             prop_assert!(cg.memory.aliased_bytes <= cg.memory.unaliased_bytes);
         }
     }
+}
+
+#[test]
+fn depth_resolve_checks_its_source_and_the_devices_modes() {
+    let build = |mode: vk::ResolveModeFlags| {
+        let mut g = Graph::new();
+        let msaa = g.create_image(
+            "msaa depth",
+            ImageDesc::new(DEPTH, 64, 64).samples(vk::SampleCountFlags::TYPE_4),
+        );
+        let dst = g.import_image(
+            "resolved",
+            ImportedImage::new(
+                ExternalId(1),
+                ImageDesc::new(DEPTH, 64, 64),
+                ResourceState::UNDEFINED,
+            ),
+        );
+        let mut p = g.add_pass("depth");
+        let m = p.depth_attachment(msaa, None).unwrap();
+        p.resolve_depth(m, dst, mode).unwrap();
+        g.compile(&DeviceCaps::typical(), &mem(), CompileOptions::default())
+    };
+    let cg = build(vk::ResolveModeFlags::MIN).unwrap();
+    let r = cg.schedule[0].rendering.as_ref().unwrap();
+    let t = r.depth_attachment.as_ref().unwrap().resolve.unwrap();
+    assert_eq!(t.mode, vk::ResolveModeFlags::MIN);
+    assert_eq!(t.layout, vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL);
+    // `typical` caps resolve depth with SAMPLE_ZERO, MIN and MAX only.
+    match build(vk::ResolveModeFlags::AVERAGE) {
+        Err(GraphError::UnsupportedResolveMode { pass, resource, .. }) => {
+            assert_eq!((pass.as_str(), resource.as_str()), ("depth", "resolved"));
+        }
+        other => panic!("expected UnsupportedResolveMode, got {other:?}"),
+    }
+    // A colour attachment is not a depth resolve source.
+    let mut g = Graph::new();
+    let c = g.create_image(
+        "colour",
+        ImageDesc::new(RGBA, 64, 64).samples(vk::SampleCountFlags::TYPE_4),
+    );
+    let dst = g.create_image("dst", ImageDesc::new(DEPTH, 64, 64));
+    let mut p = g.add_pass("wrong source");
+    let c = p.color_attachment(c, None).unwrap();
+    let err = p
+        .resolve_depth(c, dst, vk::ResolveModeFlags::SAMPLE_ZERO)
+        .unwrap_err();
+    assert!(matches!(err, GraphError::InvalidResolve { .. }), "{err}");
 }
