@@ -113,36 +113,44 @@ impl Commands {
     }
 
     fn declared(&self, resource: u32, what: &str) -> Result<&DeclaredAccess> {
-        self.accesses
-            .iter()
-            .find(|a| a.resource == resource)
-            .ok_or_else(|| {
-                let name = self.frame.borrow().resource_name(resource);
-                EngineError::InvalidArgument(format!(
-                    "pass `{}` uses {what} `{name}`, which it did not declare",
-                    self.pass
-                ))
-            })
+        self.declared_as(resource, what, |_| true)
     }
 
+    /// The pass's access to `resource` that `ok` accepts; the error says whether the pass
+    /// did not declare the resource at all or declared it for another use.
     fn declared_as(
         &self,
         resource: u32,
         what: &str,
         ok: impl Fn(AccessType) -> bool,
-    ) -> Result<DeclaredAccess> {
-        self.declared(resource, what)?;
-        self.accesses
-            .iter()
-            .find(|a| a.resource == resource && ok(a.access))
-            .copied()
-            .ok_or_else(|| {
-                let name = self.frame.borrow().resource_name(resource);
-                EngineError::InvalidArgument(format!(
-                    "pass `{}` binds `{name}` as {what}, but declared it otherwise",
-                    self.pass
-                ))
-            })
+    ) -> Result<&DeclaredAccess> {
+        let mut mine = self.accesses.iter().filter(|a| a.resource == resource);
+        let any = mine.clone().next().is_some();
+        mine.find(|a| ok(a.access)).ok_or_else(|| {
+            let name = self.frame.borrow().resource_name(resource);
+            let problem = if any {
+                format!("binds `{name}` as {what}, but declared it otherwise")
+            } else {
+                format!("uses {what} `{name}`, which it did not declare")
+            };
+            EngineError::InvalidArgument(format!("pass `{}` {problem}", self.pass))
+        })
+    }
+
+    /// The view and layout of graph image `h`, declared by this pass with an access `ok`
+    /// accepts.
+    fn graph_view(
+        &self,
+        h: ImageHandle,
+        what: &str,
+        ok: impl Fn(AccessType) -> bool,
+    ) -> Result<(vk::ImageView, vk::ImageLayout)> {
+        let a = *self.declared_as(h.id.0, what, ok)?;
+        let view = self
+            .frame
+            .borrow_mut()
+            .view(&self.shared, a.resource, a.range, a.access)?;
+        Ok((view, a.layout))
     }
 
     /// The real image behind `h`; an error unless the pass declared it.
@@ -288,114 +296,63 @@ impl Commands {
         let mut buffers = Vec::with_capacity(binds.len());
         // First resolve everything (so errors come before any write), then write.
         let mut writes: Vec<(u32, vk::DescriptorType, bool, usize)> = Vec::new();
+        let storage =
+            |a: AccessType| matches!(a, AccessType::StorageRead(_) | AccessType::StorageWrite(_));
         for b in binds {
-            match *b {
+            use vk::DescriptorType as T;
+            // (binding, type, image info or buffer info)
+            let (binding, ty, image, buffer) = match *b {
                 Bind::Sampled(binding, h, sampler) => {
-                    let a = self.declared_as(h.id.0, "a sampled image", |a| {
+                    let (view, layout) = self.graph_view(h, "a sampled image", |a| {
                         matches!(a, AccessType::Sampled(_))
                     })?;
-                    let view = self.frame.borrow_mut().view(
-                        &self.shared,
-                        a.resource,
-                        a.range,
-                        a.access,
-                    )?;
-                    images.push(
-                        vk::DescriptorImageInfo::default()
-                            .sampler(sampler.raw)
-                            .image_view(view)
-                            .image_layout(a.layout),
-                    );
-                    writes.push((
-                        binding,
-                        vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                        true,
-                        images.len() - 1,
-                    ));
+                    let info = vk::DescriptorImageInfo::default()
+                        .sampler(sampler.raw)
+                        .image_view(view)
+                        .image_layout(layout);
+                    (binding, T::COMBINED_IMAGE_SAMPLER, Some(info), None)
                 }
                 Bind::StorageImage(binding, h) => {
-                    let a = self.declared_as(h.id.0, "a storage image", |a| {
-                        matches!(a, AccessType::StorageRead(_) | AccessType::StorageWrite(_))
-                    })?;
-                    let view = self.frame.borrow_mut().view(
-                        &self.shared,
-                        a.resource,
-                        a.range,
-                        a.access,
-                    )?;
-                    images.push(
-                        vk::DescriptorImageInfo::default()
-                            .image_view(view)
-                            .image_layout(a.layout),
-                    );
-                    writes.push((
-                        binding,
-                        vk::DescriptorType::STORAGE_IMAGE,
-                        true,
-                        images.len() - 1,
-                    ));
+                    let (view, layout) = self.graph_view(h, "a storage image", storage)?;
+                    let info = vk::DescriptorImageInfo::default()
+                        .image_view(view)
+                        .image_layout(layout);
+                    (binding, T::STORAGE_IMAGE, Some(info), None)
                 }
                 Bind::StorageBuffer(binding, h) => {
-                    self.declared_as(h.id.0, "a storage buffer", |a| {
-                        matches!(a, AccessType::StorageRead(_) | AccessType::StorageWrite(_))
-                    })?;
+                    self.declared_as(h.id.0, "a storage buffer", storage)?;
                     let buffer = self.frame.borrow().buffer(h.id.0);
-                    buffers.push(
-                        vk::DescriptorBufferInfo::default()
-                            .buffer(buffer)
-                            .range(vk::WHOLE_SIZE),
-                    );
-                    writes.push((
-                        binding,
-                        vk::DescriptorType::STORAGE_BUFFER,
-                        false,
-                        buffers.len() - 1,
-                    ));
+                    (binding, T::STORAGE_BUFFER, None, Some(buffer))
                 }
                 Bind::UniformBuffer(binding, h) => {
                     self.declared_as(h.id.0, "a uniform buffer", |a| {
                         matches!(a, AccessType::Uniform(_))
                     })?;
                     let buffer = self.frame.borrow().buffer(h.id.0);
-                    buffers.push(
-                        vk::DescriptorBufferInfo::default()
-                            .buffer(buffer)
-                            .range(vk::WHOLE_SIZE),
-                    );
-                    writes.push((
-                        binding,
-                        vk::DescriptorType::UNIFORM_BUFFER,
-                        false,
-                        buffers.len() - 1,
-                    ));
+                    (binding, T::UNIFORM_BUFFER, None, Some(buffer))
                 }
                 Bind::Texture(binding, image, sampler) => {
-                    images.push(
-                        vk::DescriptorImageInfo::default()
-                            .sampler(sampler.raw)
-                            .image_view(image.view)
-                            .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-                    );
-                    writes.push((
-                        binding,
-                        vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                        true,
-                        images.len() - 1,
-                    ));
+                    let info = vk::DescriptorImageInfo::default()
+                        .sampler(sampler.raw)
+                        .image_view(image.view)
+                        .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+                    (binding, T::COMBINED_IMAGE_SAMPLER, Some(info), None)
                 }
                 Bind::Uniform(binding, buffer) => {
-                    buffers.push(
-                        vk::DescriptorBufferInfo::default()
-                            .buffer(buffer.raw)
-                            .range(vk::WHOLE_SIZE),
-                    );
-                    writes.push((
-                        binding,
-                        vk::DescriptorType::UNIFORM_BUFFER,
-                        false,
-                        buffers.len() - 1,
-                    ));
+                    (binding, T::UNIFORM_BUFFER, None, Some(buffer.raw))
                 }
+            };
+            if let Some(info) = image {
+                images.push(info);
+                writes.push((binding, ty, true, images.len() - 1));
+            }
+            if let Some(buffer) = buffer {
+                buffers.push(
+                    vk::DescriptorBufferInfo::default()
+                        .buffer(buffer)
+                        .range(vk::WHOLE_SIZE),
+                );
+                writes.push((binding, ty, false, buffers.len() - 1));
             }
         }
         let vk_writes: Vec<vk::WriteDescriptorSet<'_>> = writes

@@ -11,6 +11,7 @@ use engine::graph::{
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::{Buffer, Image, ImageDesc};
 use engine::{readback, shaders, vk, Context};
+use integration::fixtures::{invert_pipeline, nearest_sampler, CheckerPush, FlatPush, FLAT_STAGES};
 use integration::with_validated_context;
 
 fn host_readable(ctx: &Context, name: &str, size: u64) -> Buffer {
@@ -21,22 +22,6 @@ const N: u32 = 64;
 const UNORM: vk::Format = vk::Format::R8G8B8A8_UNORM;
 const RED: [f32; 4] = [1.0, 0.0, 0.0, 1.0];
 const BLUE: [f32; 4] = [0.0, 0.0, 1.0, 1.0];
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct CheckerPush {
-    a: [f32; 4],
-    b: [f32; 4],
-    cell: f32,
-    _pad: [f32; 3],
-}
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct FlatPush {
-    positions: [[f32; 4]; 3],
-    color: [f32; 4],
-}
 
 /// Adds a pass `name` drawing the red/blue checkerboard of 8-pixel cells into `target`.
 fn add_checker_pass<'cb>(
@@ -49,35 +34,13 @@ fn add_checker_pass<'cb>(
     let mut pass = g.add_pass(name);
     let h = pass.color_attachment(target, clear).unwrap();
     pass.render(move |cmd| {
-        let push = CheckerPush {
-            a: RED,
-            b: BLUE,
-            cell: 8.0,
-            _pad: [0.0; 3],
-        };
+        let push = CheckerPush::new(RED, BLUE, 8.0);
         cmd.bind_graphics_pipeline(checker);
         cmd.push_constants(checker, vk::ShaderStageFlags::FRAGMENT, 0, &push);
         cmd.draw(3, 1, 0, 0);
         Ok(())
     });
     h
-}
-
-/// Stages that read [`FlatPush`].
-const FLAT_STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
-    vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
-);
-
-impl FlatPush {
-    /// A triangle covering the whole viewport at depth `z`.
-    fn fullscreen(z: f32, color: [f32; 4]) -> Self {
-        let positions = [
-            [-1.0, -1.0, z, 0.0],
-            [3.0, -1.0, z, 0.0],
-            [-1.0, 3.0, z, 0.0],
-        ];
-        FlatPush { positions, color }
-    }
 }
 
 /// Draws one triangle with a `flat.vert`/`flat.frag` pipeline.
@@ -134,23 +97,13 @@ struct Pipelines {
 fn pipelines(ctx: &Context, sampler: &Sampler) -> Pipelines {
     let fullscreen = shaders::spirv("fullscreen.vert").unwrap();
     let checker_fs = shaders::spirv("checker.frag").unwrap();
-    let invert_fs = shaders::spirv("invert.frag").unwrap();
     let mut d = GraphicsPipelineDesc::new("checker", &fullscreen, Some(&checker_fs), UNORM);
     d.push_constants = push_range::<CheckerPush>(vk::ShaderStageFlags::FRAGMENT);
     let checker = Pipeline::graphics(ctx, &d).unwrap();
     // The set's layout is known up front; the renderer builds a set per frame from the
     // graph's view of the transient it samples.
-    let set = DescriptorSetLayout::new(
-        ctx,
-        "invert set",
-        vk::ShaderStageFlags::FRAGMENT,
-        &[(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)],
-    )
-    .unwrap();
     let _ = sampler;
-    let mut d = GraphicsPipelineDesc::new("invert", &fullscreen, Some(&invert_fs), UNORM);
-    d.set_layouts = vec![set.raw];
-    let invert = Pipeline::graphics(ctx, &d).unwrap();
+    let (set, invert) = invert_pipeline(ctx, "invert", UNORM);
     Pipelines {
         checker,
         invert,
@@ -161,13 +114,7 @@ fn pipelines(ctx: &Context, sampler: &Sampler) -> Pipelines {
 #[test]
 fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
     with_validated_context("graph-every-access", |ctx| {
-        let sampler = Sampler::new(
-            ctx,
-            "nearest",
-            vk::Filter::NEAREST,
-            vk::SamplerAddressMode::CLAMP_TO_EDGE,
-        )
-        .unwrap();
+        let sampler = nearest_sampler(ctx);
         let p = pipelines(ctx, &sampler);
         let flat_vs = shaders::spirv("flat.vert").unwrap();
         let flat_fs = shaders::spirv("flat.frag").unwrap();
@@ -452,13 +399,7 @@ fn cube_faces_written_one_layer_per_pass() {
 #[test]
 fn aliased_chain_renders_correctly_in_less_memory() {
     with_validated_context("graph-aliasing", |ctx| {
-        let sampler = Sampler::new(
-            ctx,
-            "nearest",
-            vk::Filter::NEAREST,
-            vk::SamplerAddressMode::CLAMP_TO_EDGE,
-        )
-        .unwrap();
+        let sampler = nearest_sampler(ctx);
         let p = pipelines(ctx, &sampler);
         let fullscreen = shaders::spirv("fullscreen.vert").unwrap();
         let invert_fs = shaders::spirv("invert.frag").unwrap();
@@ -522,13 +463,7 @@ fn aliased_chain_renders_correctly_in_less_memory() {
 #[test]
 fn full_barrier_debug_mode_also_validates_clean() {
     with_validated_context("graph-full-barriers", |ctx| {
-        let sampler = Sampler::new(
-            ctx,
-            "nearest",
-            vk::Filter::NEAREST,
-            vk::SamplerAddressMode::CLAMP_TO_EDGE,
-        )
-        .unwrap();
+        let sampler = nearest_sampler(ctx);
         let p = pipelines(ctx, &sampler);
         let out = target(ctx, "out", UNORM, vk::SampleCountFlags::TYPE_1);
         let gd = GDesc::new(UNORM, N, N);

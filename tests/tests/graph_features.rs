@@ -4,7 +4,6 @@
 //! and a depth-stencil image sampled through its depth aspect.
 
 use engine::commands::{Bind, RenderCommands};
-use engine::descriptors::{DescriptorSetLayout, Sampler};
 use engine::executor::{execute, Graph};
 use engine::graph::{
     AccessType, ClearValue, CompileOptions, ImageDesc as GDesc, ResourceState, ShaderStage,
@@ -13,22 +12,12 @@ use engine::graph::{
 use engine::pipeline::{Blend, DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::{Image, ImageDesc};
 use engine::{readback, shaders, vk, Context};
+use integration::fixtures::{invert_pipeline, nearest_sampler, FlatPush, FLAT_STAGES};
 use integration::with_validated_context;
 
 const N: u32 = 32;
 const UNORM: vk::Format = vk::Format::R8G8B8A8_UNORM;
 const D32: vk::Format = vk::Format::D32_SFLOAT;
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct FlatPush {
-    positions: [[f32; 4]; 3],
-    color: [f32; 4],
-}
-
-const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
-    vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
-);
 
 /// A triangle covering the left half of the target (x < 0 in clip space) at depth `z`.
 fn left_half(z: f32, color: [f32; 4]) -> FlatPush {
@@ -56,7 +45,7 @@ fn flat_pipeline(
     d.color_formats = colors;
     d.samples = samples;
     d.push_constants = vec![vk::PushConstantRange::default()
-        .stage_flags(STAGES)
+        .stage_flags(FLAT_STAGES)
         .size(std::mem::size_of::<FlatPush>() as u32)];
     let _ = ctx;
     d
@@ -64,7 +53,7 @@ fn flat_pipeline(
 
 fn draw(cmd: &mut RenderCommands<'_>, pipe: &Pipeline, push: &FlatPush) -> engine::Result<()> {
     cmd.bind_graphics_pipeline(pipe);
-    cmd.push_constants(pipe, STAGES, 0, push);
+    cmd.push_constants(pipe, FLAT_STAGES, 0, push);
     cmd.draw(3, 1, 0, 0);
     Ok(())
 }
@@ -207,25 +196,8 @@ fn a_depth_stencil_image_is_sampled_through_its_depth_aspect() {
         d.depth_format = Some(DS);
         d.depth = Some(DepthState::default());
         let depth = Pipeline::graphics(ctx, &d).unwrap();
-        let layout = DescriptorSetLayout::new(
-            ctx,
-            "depth texture",
-            vk::ShaderStageFlags::FRAGMENT,
-            &[(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)],
-        )
-        .unwrap();
-        let vs = shaders::spirv("fullscreen.vert").unwrap();
-        let fs = shaders::spirv("invert.frag").unwrap();
-        let mut d = GraphicsPipelineDesc::new("show depth", &vs, Some(&fs), UNORM);
-        d.set_layouts = vec![layout.raw];
-        let show = Pipeline::graphics(ctx, &d).unwrap();
-        let sampler = Sampler::new(
-            ctx,
-            "nearest",
-            vk::Filter::NEAREST,
-            vk::SamplerAddressMode::CLAMP_TO_EDGE,
-        )
-        .unwrap();
+        let (layout, show) = invert_pipeline(ctx, "show depth", UNORM);
+        let sampler = nearest_sampler(ctx);
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
         let out = Image::new(ctx, "out", ImageDesc::new_2d(UNORM, N, N, usage)).unwrap();
 

@@ -13,6 +13,7 @@ use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::renderer::{FrameSync, Renderer, RendererDesc};
 use engine::resources::{Image, ImageDesc};
 use engine::{readback, shaders, vk, Context, EngineError};
+use integration::fixtures::{invert_pipeline, nearest_sampler, CheckerPush};
 use integration::with_validated_context;
 
 const N: u32 = 32;
@@ -25,41 +26,16 @@ struct Fixture {
     invert: Pipeline,
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct CheckerPush {
-    a: [f32; 4],
-    b: [f32; 4],
-    cell: f32,
-    _pad: [f32; 3],
-}
-
 fn fixture(ctx: &Context) -> Fixture {
-    let sampler = Sampler::new(
-        ctx,
-        "nearest",
-        vk::Filter::NEAREST,
-        vk::SamplerAddressMode::CLAMP_TO_EDGE,
-    )
-    .unwrap();
-    let layout = DescriptorSetLayout::new(
-        ctx,
-        "invert set",
-        vk::ShaderStageFlags::FRAGMENT,
-        &[(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)],
-    )
-    .unwrap();
+    let sampler = nearest_sampler(ctx);
+    let (layout, invert) = invert_pipeline(ctx, "invert", UNORM);
     let vs = shaders::spirv("fullscreen.vert").unwrap();
     let checker = shaders::spirv("checker.frag").unwrap();
-    let invert = shaders::spirv("invert.frag").unwrap();
     let mut d = GraphicsPipelineDesc::new("checker", &vs, Some(&checker), UNORM);
     d.push_constants = vec![vk::PushConstantRange::default()
         .stage_flags(vk::ShaderStageFlags::FRAGMENT)
         .size(std::mem::size_of::<CheckerPush>() as u32)];
     let fill = Pipeline::graphics(ctx, &d).unwrap();
-    let mut d = GraphicsPipelineDesc::new("invert", &vs, Some(&invert), UNORM);
-    d.set_layouts = vec![layout.raw];
-    let invert = Pipeline::graphics(ctx, &d).unwrap();
     Fixture {
         sampler,
         layout,
