@@ -11,7 +11,7 @@ use ash::vk;
 use std::fmt::Write as _;
 use std::sync::Arc;
 
-pub use crate::renderer::{execute, graph_desc, Graph, Pass};
+pub use crate::renderer::{execute, Graph, Pass};
 
 /// GPU and CPU time of one pass.
 #[derive(Debug, Clone, PartialEq)]

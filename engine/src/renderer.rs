@@ -25,7 +25,7 @@ use crate::graph::{
     ImportedBuffer, ImportedImage, PassBuilder, RenderGraph, ResourceKind, ResourceState,
     SubresourceRange,
 };
-use crate::resources::{Buffer, Image, ImageDesc, MemoryBlock};
+use crate::resources::{Buffer, Image, MemoryBlock};
 use crate::swapchain::{AcquiredImage, Swapchain};
 use ash::vk;
 use std::cell::RefCell;
@@ -79,18 +79,6 @@ impl Default for Graph<'_> {
     }
 }
 
-/// The engine's image description as the graph's (usage is the graph's to derive).
-pub fn graph_desc(d: &ImageDesc) -> GraphImageDesc {
-    let mut g = GraphImageDesc::new(d.format, d.extent.width, d.extent.height)
-        .samples(d.samples)
-        .mips(d.mip_levels)
-        .layers(d.array_layers);
-    if d.cube {
-        g.flags |= vk::ImageCreateFlags::CUBE_COMPATIBLE;
-    }
-    g
-}
-
 impl<'cb> Graph<'cb> {
     /// An empty graph.
     pub fn new() -> Self {
@@ -136,9 +124,9 @@ impl<'cb> Graph<'cb> {
         initial: ResourceState,
         final_state: Option<ResourceState>,
     ) -> ImageHandle {
-        let desc = graph_desc(&image.desc);
+        let desc = image.desc;
         let mut decl =
-            ImportedImage::new(self.next_external(), desc, initial).with_usage(image.desc.usage);
+            ImportedImage::new(self.next_external(), desc, initial).with_usage(image.usage);
         decl.final_state = final_state;
         self.imports.push(ImportObject::Image {
             image: image.raw,
@@ -932,15 +920,6 @@ impl Renderer {
             let block = &blocks[alloc.heap];
             match &decl.resources[i].kind {
                 ResourceKind::Image(d) => {
-                    let desc = ImageDesc {
-                        format: d.format,
-                        extent: d.extent,
-                        mip_levels: d.mip_levels,
-                        array_layers: d.array_layers,
-                        samples: d.samples,
-                        usage: res.image_usage,
-                        cube: d.flags.contains(vk::ImageCreateFlags::CUBE_COMPATIBLE),
-                    };
                     // SAFETY: the plan placed this image at an offset aligned to its
                     // requirements inside a block sized and typed for it; the block
                     // outlives the image (TransientSet drops images first).
@@ -948,7 +927,8 @@ impl Renderer {
                         Image::new_bound(
                             ctx,
                             &res.name,
-                            desc,
+                            *d,
+                            res.image_usage,
                             block.memory(),
                             block.offset() + alloc.offset,
                         )

@@ -217,44 +217,10 @@ impl Drop for Buffer {
     }
 }
 
-/// Description of a 2D (array / cube) image.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ImageDesc {
-    /// Texel format.
-    pub format: vk::Format,
-    /// Width and height.
-    pub extent: vk::Extent2D,
-    /// Mip levels (>= 1).
-    pub mip_levels: u32,
-    /// Array layers (6 for a cube map).
-    pub array_layers: u32,
-    /// Samples per texel.
-    pub samples: vk::SampleCountFlags,
-    /// Usage flags.
-    pub usage: vk::ImageUsageFlags,
-    /// Create the image cube-compatible (array_layers must be a multiple of 6).
-    pub cube: bool,
-}
-
-impl ImageDesc {
-    /// A single-sample, single-mip 2D image.
-    pub fn new_2d(format: vk::Format, width: u32, height: u32, usage: vk::ImageUsageFlags) -> Self {
-        Self {
-            format,
-            extent: vk::Extent2D { width, height },
-            mip_levels: 1,
-            array_layers: 1,
-            samples: vk::SampleCountFlags::TYPE_1,
-            usage,
-            cube: false,
-        }
-    }
-
-    /// The aspect a view of this format covers.
-    pub fn aspect(&self) -> vk::ImageAspectFlags {
-        format_aspect(self.format)
-    }
-}
+/// What an image is: the render graph's description, one type for graph transients and
+/// engine images alike. Usage flags are separate ([`Image::new`] takes them; the graph
+/// derives them for transients).
+pub use crate::graph::ImageDesc;
 
 pub use crate::graph::format_aspect;
 
@@ -268,16 +234,23 @@ pub struct Image {
     pub raw: vk::Image,
     /// View of the whole image (2D, 2D array or cube).
     pub view: vk::ImageView,
-    /// How it was created.
+    /// What it is.
     pub desc: ImageDesc,
+    /// The usage flags it was created with.
+    pub usage: vk::ImageUsageFlags,
     allocation: Option<Allocation>,
     name: String,
 }
 
 impl Image {
-    /// Creates an image with its own memory in `location`.
-    pub fn new(ctx: &Context, name: &str, desc: ImageDesc) -> Result<Self> {
-        let (shared, raw) = Self::create_raw(ctx, name, &desc)?;
+    /// Creates an image described by `desc` with `usage`, with its own device memory.
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        desc: ImageDesc,
+        usage: vk::ImageUsageFlags,
+    ) -> Result<Self> {
+        let (shared, raw) = Self::create_raw(ctx, name, &desc, usage)?;
         // SAFETY: raw was just created on this device.
         let requirements = unsafe { shared.device.get_image_memory_requirements(raw) };
         let mut image = Self {
@@ -285,6 +258,7 @@ impl Image {
             raw,
             view: vk::ImageView::null(),
             desc,
+            usage,
             allocation: None,
             name: name.to_owned(),
         };
@@ -326,15 +300,17 @@ impl Image {
         ctx: &Context,
         name: &str,
         desc: ImageDesc,
+        usage: vk::ImageUsageFlags,
         memory: vk::DeviceMemory,
         offset: u64,
     ) -> Result<Self> {
-        let (shared, raw) = Self::create_raw(ctx, name, &desc)?;
+        let (shared, raw) = Self::create_raw(ctx, name, &desc, usage)?;
         let mut image = Self {
             shared,
             raw,
             view: vk::ImageView::null(),
             desc,
+            usage,
             allocation: None,
             name: name.to_owned(),
         };
@@ -346,8 +322,12 @@ impl Image {
     }
 
     /// Memory requirements of an image with `desc`, without creating it.
-    pub fn memory_requirements(ctx: &Context, desc: &ImageDesc) -> vk::MemoryRequirements {
-        let info = Self::create_info(desc);
+    pub fn memory_requirements(
+        ctx: &Context,
+        desc: &ImageDesc,
+        usage: vk::ImageUsageFlags,
+    ) -> vk::MemoryRequirements {
+        let info = desc.to_create_info(usage);
         let query = vk::DeviceImageMemoryRequirements::default().create_info(&info);
         let mut out = vk::MemoryRequirements2::default();
         // SAFETY: a pure query (Vulkan 1.3 core) with a valid create info.
@@ -358,30 +338,13 @@ impl Image {
         out.memory_requirements
     }
 
-    fn create_info(desc: &ImageDesc) -> vk::ImageCreateInfo<'static> {
-        vk::ImageCreateInfo::default()
-            .flags(if desc.cube {
-                vk::ImageCreateFlags::CUBE_COMPATIBLE
-            } else {
-                vk::ImageCreateFlags::empty()
-            })
-            .image_type(vk::ImageType::TYPE_2D)
-            .format(desc.format)
-            .extent(vk::Extent3D {
-                width: desc.extent.width,
-                height: desc.extent.height,
-                depth: 1,
-            })
-            .mip_levels(desc.mip_levels)
-            .array_layers(desc.array_layers)
-            .samples(desc.samples)
-            .tiling(vk::ImageTiling::OPTIMAL)
-            .usage(desc.usage)
-            .sharing_mode(vk::SharingMode::EXCLUSIVE)
-            .initial_layout(vk::ImageLayout::UNDEFINED)
-    }
-
-    fn create_raw(ctx: &Context, name: &str, desc: &ImageDesc) -> Result<(Arc<Shared>, vk::Image)> {
+    fn create_raw(
+        ctx: &Context,
+        name: &str,
+        desc: &ImageDesc,
+        usage: vk::ImageUsageFlags,
+    ) -> Result<(Arc<Shared>, vk::Image)> {
+        let cube = desc.flags.contains(vk::ImageCreateFlags::CUBE_COMPATIBLE);
         let limit = ctx.info().limits.max_image_dimension2_d;
         if desc.extent.width == 0
             || desc.extent.height == 0
@@ -393,19 +356,20 @@ impl Image {
                 desc.extent.width, desc.extent.height
             )));
         }
-        if desc.mip_levels == 0
-            || desc.array_layers == 0
-            || (desc.cube && desc.array_layers % 6 != 0)
-        {
+        if desc.mip_levels == 0 || desc.array_layers == 0 || (cube && desc.array_layers % 6 != 0) {
             return Err(EngineError::InvalidArgument(format!(
                 "image '{name}': {} mips, {} layers (cube: {}) is not a valid shape",
-                desc.mip_levels, desc.array_layers, desc.cube
+                desc.mip_levels, desc.array_layers, cube
             )));
         }
         let shared = ctx.shared().clone();
         // SAFETY: create info validated above; destroyed in Drop.
-        let raw = unsafe { shared.device.create_image(&Self::create_info(desc), None) }
-            .map_err(EngineError::vk("vkCreateImage"))?;
+        let raw = unsafe {
+            shared
+                .device
+                .create_image(&desc.to_create_info(usage), None)
+        }
+        .map_err(EngineError::vk("vkCreateImage"))?;
         shared.count_created(0);
         shared.set_name(raw, name);
         Ok((shared, raw))
@@ -413,9 +377,10 @@ impl Image {
 
     fn create_view(&mut self) -> Result<()> {
         let d = &self.desc;
-        let view_type = if d.cube && d.array_layers == 6 {
+        let cube = d.flags.contains(vk::ImageCreateFlags::CUBE_COMPATIBLE);
+        let view_type = if cube && d.array_layers == 6 {
             vk::ImageViewType::CUBE
-        } else if d.cube {
+        } else if cube {
             vk::ImageViewType::CUBE_ARRAY
         } else if d.array_layers > 1 {
             vk::ImageViewType::TYPE_2D_ARRAY

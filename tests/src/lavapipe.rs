@@ -195,10 +195,8 @@ impl<'a> Drawer<'a> {
             Some(Image::new(
                 ctx,
                 "agreement colour",
-                ImageDesc {
-                    samples,
-                    ..ImageDesc::new_2d(COLOR_FORMAT, w, h, usage)
-                },
+                ImageDesc::new(COLOR_FORMAT, w, h).samples(samples),
+                usage,
             )?)
         } else {
             None
@@ -208,7 +206,8 @@ impl<'a> Drawer<'a> {
             Some(Image::new(
                 ctx,
                 "agreement resolve",
-                ImageDesc::new_2d(COLOR_FORMAT, w, h, usage),
+                ImageDesc::new(COLOR_FORMAT, w, h),
+                usage,
             )?)
         } else {
             None
@@ -223,10 +222,8 @@ impl<'a> Drawer<'a> {
             Some(Image::new(
                 ctx,
                 "agreement depth",
-                ImageDesc {
-                    samples,
-                    ..ImageDesc::new_2d(DEPTH_FORMAT, w, h, usage)
-                },
+                ImageDesc::new(DEPTH_FORMAT, w, h).samples(samples),
+                usage,
             )?)
         } else {
             None

@@ -9,7 +9,7 @@ use engine::graph::{
     ShaderStage, SubresourceRange,
 };
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
-use engine::resources::{Buffer, Image, ImageDesc};
+use engine::resources::{Buffer, Image};
 use engine::{readback, shaders, vk, Context};
 use integration::fixtures::{invert_pipeline, nearest_sampler, CheckerPush, FlatPush, FLAT_STAGES};
 use integration::with_validated_context;
@@ -73,14 +73,8 @@ fn push_range<T>(stages: vk::ShaderStageFlags) -> Vec<vk::PushConstantRange> {
 }
 
 fn target(ctx: &Context, name: &str, format: vk::Format, samples: vk::SampleCountFlags) -> Image {
-    let mut d = ImageDesc::new_2d(
-        format,
-        N,
-        N,
-        vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-    );
-    d.samples = samples;
-    Image::new(ctx, name, d).unwrap()
+    let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+    Image::new(ctx, name, GDesc::new(format, N, N).samples(samples), usage).unwrap()
 }
 
 fn px(data: &[u8], x: u32, y: u32) -> [u8; 4] {
@@ -350,17 +344,10 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
 #[test]
 fn cube_faces_written_one_layer_per_pass() {
     with_validated_context("graph-cube-faces", |ctx| {
-        let mut d = ImageDesc::new_2d(
-            UNORM,
-            16,
-            16,
-            vk::ImageUsageFlags::COLOR_ATTACHMENT
-                | vk::ImageUsageFlags::TRANSFER_SRC
-                | vk::ImageUsageFlags::SAMPLED,
-        );
-        d.array_layers = 6;
-        d.cube = true;
-        let cube = Image::new(ctx, "cube", d).unwrap();
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
+            | vk::ImageUsageFlags::TRANSFER_SRC
+            | vk::ImageUsageFlags::SAMPLED;
+        let cube = Image::new(ctx, "cube", GDesc::cube(UNORM, 16), usage).unwrap();
         let mut g = Graph::new();
         let mut h = g.import_image_to(
             "cube",

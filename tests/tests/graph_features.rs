@@ -10,7 +10,7 @@ use engine::graph::{
     SubresourceRange,
 };
 use engine::pipeline::{Blend, DepthState, GraphicsPipelineDesc, Pipeline};
-use engine::resources::{Image, ImageDesc};
+use engine::resources::Image;
 use engine::{readback, shaders, vk, Context};
 use integration::fixtures::{invert_pipeline, nearest_sampler, FlatPush, FLAT_STAGES};
 use integration::with_validated_context;
@@ -76,12 +76,8 @@ fn depth_renders_into_one_cube_layer_and_resolves_from_4x() {
 
         let usage =
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-        let mut cube_desc = ImageDesc::new_2d(D32, N, N, usage);
-        cube_desc.array_layers = 6;
-        cube_desc.cube = true;
-        let cube = Image::new(ctx, "depth cube", cube_desc).unwrap();
-        let resolved =
-            Image::new(ctx, "resolved depth", ImageDesc::new_2d(D32, N, N, usage)).unwrap();
+        let cube = Image::new(ctx, "depth cube", GDesc::cube(D32, N), usage).unwrap();
+        let resolved = Image::new(ctx, "resolved depth", GDesc::new(D32, N, N), usage).unwrap();
 
         let mut g = Graph::new();
         let (undefined, src) = (ResourceState::UNDEFINED, ResourceState::TRANSFER_SRC);
@@ -152,8 +148,8 @@ fn each_colour_attachment_blends_its_own_way() {
         assert!(err.to_string().contains("two outputs"), "{err}");
 
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-        let a = Image::new(ctx, "a", ImageDesc::new_2d(UNORM, N, N, usage)).unwrap();
-        let b = Image::new(ctx, "b", ImageDesc::new_2d(UNORM, N, N, usage)).unwrap();
+        let a = Image::new(ctx, "a", GDesc::new(UNORM, N, N), usage).unwrap();
+        let b = Image::new(ctx, "b", GDesc::new(UNORM, N, N), usage).unwrap();
         let mut g = Graph::new();
         let (undefined, src) = (ResourceState::UNDEFINED, ResourceState::TRANSFER_SRC);
         let ah = g.import_image_to("a", &a, undefined, src);
@@ -199,7 +195,7 @@ fn a_depth_stencil_image_is_sampled_through_its_depth_aspect() {
         let (layout, show) = invert_pipeline(ctx, "show depth", UNORM);
         let sampler = nearest_sampler(ctx);
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-        let out = Image::new(ctx, "out", ImageDesc::new_2d(UNORM, N, N, usage)).unwrap();
+        let out = Image::new(ctx, "out", GDesc::new(UNORM, N, N), usage).unwrap();
 
         let mut g = Graph::new();
         let out_h = g.import_image_to(

@@ -11,7 +11,7 @@ use engine::graph::{
 };
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::renderer::{FrameSync, Renderer, RendererDesc};
-use engine::resources::{Image, ImageDesc};
+use engine::resources::Image;
 use engine::{readback, shaders, vk, Context, EngineError};
 use integration::fixtures::{invert_pipeline, nearest_sampler, CheckerPush};
 use integration::with_validated_context;
@@ -45,7 +45,7 @@ fn fixture(ctx: &Context) -> Fixture {
 }
 
 fn output(ctx: &Context, usage: vk::ImageUsageFlags) -> Image {
-    Image::new(ctx, "out", ImageDesc::new_2d(UNORM, N, N, usage)).unwrap()
+    Image::new(ctx, "out", GDesc::new(UNORM, N, N), usage).unwrap()
 }
 
 /// A checkerboard into a transient, sampled and inverted into `out`; `first` says whether

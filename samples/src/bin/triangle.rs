@@ -133,11 +133,7 @@ fn render(ctx: &Context, args: &CommonArgs, frames: &FrameArgs) -> Result<()> {
     // sRGB target: the shader's linear colours are encoded on store (see README).
     let format = vk::Format::R8G8B8A8_SRGB;
     let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-    let target = Image::new(
-        ctx,
-        "triangle target",
-        ImageDesc::new_2d(format, w, h, usage),
-    )?;
+    let target = Image::new(ctx, "triangle target", ImageDesc::new(format, w, h), usage)?;
     let readback = readback::readback_buffer(ctx, &target)?;
 
     let pipeline = pipeline(ctx, format)?;
