@@ -14,19 +14,20 @@ use std::sync::Arc;
 /// One binding's resource.
 #[derive(Clone, Copy)]
 pub enum Binding<'a> {
-    /// A combined image sampler: image view in `layout`, sampled with `sampler`.
+    /// A combined image sampler: the image's default view in `layout`, sampled with
+    /// `sampler`.
     SampledImage {
-        /// The view to sample.
-        view: vk::ImageView,
+        /// The image to sample (borrowed, so it outlives the write).
+        image: &'a Image,
         /// Its layout while sampled (usually SHADER_READ_ONLY_OPTIMAL).
         layout: vk::ImageLayout,
         /// The sampler.
         sampler: &'a Sampler,
     },
-    /// A storage image in GENERAL layout.
+    /// A storage image (its default view) in GENERAL layout.
     StorageImage {
-        /// The view.
-        view: vk::ImageView,
+        /// The image (borrowed).
+        image: &'a Image,
     },
     /// A uniform buffer, whole.
     Uniform(&'a Buffer),
@@ -34,7 +35,7 @@ pub enum Binding<'a> {
     Storage(&'a Buffer),
 }
 
-impl Binding<'_> {
+impl<'a> Binding<'a> {
     fn kind(&self) -> vk::DescriptorType {
         match self {
             Binding::SampledImage { .. } => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
@@ -45,9 +46,9 @@ impl Binding<'_> {
     }
 
     /// A sampled image in SHADER_READ_ONLY_OPTIMAL (its default view).
-    pub fn sampled<'a>(image: &Image, sampler: &'a Sampler) -> Binding<'a> {
+    pub fn sampled(image: &'a Image, sampler: &'a Sampler) -> Binding<'a> {
         Binding::SampledImage {
-            view: image.view,
+            image,
             layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
             sampler,
         }
@@ -135,9 +136,7 @@ impl DescriptorSet {
         let kinds: Vec<_> = bindings.iter().map(Binding::kind).collect();
         let set = Self::with_kinds(ctx, name, stages, &kinds)?;
         for (i, b) in bindings.iter().enumerate() {
-            // SAFETY: the caller hands views of live images (the same contract as `write`,
-            // which `Binding::sampled` meets by borrowing the image).
-            unsafe { set.write(i as u32, *b) };
+            set.write(i as u32, *b);
         }
         Ok(set)
     }
@@ -216,27 +215,24 @@ impl DescriptorSet {
         Ok(this)
     }
 
-    /// Writes one binding.
-    ///
-    /// # Safety
-    /// The view in `b` (for image bindings) must be alive, and stay alive while any
-    /// command buffer that binds this set is recorded or pending. (Pending work that uses
-    /// the set is waited for before the write, so rewriting a set in use is safe.)
-    pub unsafe fn write(&self, binding: u32, b: Binding<'_>) {
+    /// Writes one binding. Pending work that uses the set is waited for first, so
+    /// rewriting a set in use is safe; the objects in `b` must outlive the set's use
+    /// (they are borrowed here; dropping one waits for pending work too).
+    pub fn write(&self, binding: u32, b: Binding<'_>) {
         self.shared.wait_if_in_flight();
         let image = match b {
             Binding::SampledImage {
-                view,
+                image,
                 layout,
                 sampler,
             } => [vk::DescriptorImageInfo {
                 sampler: sampler.raw,
-                image_view: view,
+                image_view: image.view,
                 image_layout: layout,
             }],
-            Binding::StorageImage { view } => [vk::DescriptorImageInfo {
+            Binding::StorageImage { image } => [vk::DescriptorImageInfo {
                 sampler: vk::Sampler::null(),
-                image_view: view,
+                image_view: image.view,
                 image_layout: vk::ImageLayout::GENERAL,
             }],
             _ => [vk::DescriptorImageInfo::default()],

@@ -327,21 +327,15 @@ impl<'a> Drawer<'a> {
             (0, color.unwrap_or(stand_in)),
             (1, depth.unwrap_or(stand_in)),
         ] {
-            let view = image.view;
             let b = Binding::SampledImage {
-                view,
+                image,
                 layout,
                 sampler: &sampler,
             };
-            // SAFETY: the view is the default view of an image the drawer owns for as long
-            // as it owns this set.
-            unsafe { set.write(binding, b) };
+            set.write(binding, b);
         }
-        // SAFETY: buffer bindings borrow live buffers that the drawer keeps with the set.
-        unsafe {
-            set.write(2, Binding::Storage(&color_out));
-            set.write(3, Binding::Storage(&depth_out));
-        }
+        set.write(2, Binding::Storage(&color_out));
+        set.write(3, Binding::Storage(&depth_out));
         let flags = color.is_some() as u32 | (depth.is_some() as u32) << 1;
         Ok(Unpack {
             pipeline,
