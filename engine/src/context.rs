@@ -850,9 +850,15 @@ impl Context {
         self.shared.set_name(handle, name)
     }
 
-    /// Allocates a primary command buffer from the context's pool.
+    /// Allocates a primary command buffer from the context's pool. Command buffers share
+    /// their pool's external synchronisation: record it while no other thread uses this
+    /// context's pool (as [`Context::submit_and_wait`] does, holding the pool's lock), or
+    /// give each recording thread its own [`crate::renderer::Renderer`].
     pub fn allocate_command_buffer(&self, name: &str) -> Result<vk::CommandBuffer> {
-        let pool = self.lock_pool();
+        self.allocate_in(&self.lock_pool(), name)
+    }
+
+    fn allocate_in(&self, pool: &vk::CommandPool, name: &str) -> Result<vk::CommandBuffer> {
         let info = vk::CommandBufferAllocateInfo::default()
             .command_pool(*pool)
             .level(vk::CommandBufferLevel::PRIMARY)
@@ -866,9 +872,12 @@ impl Context {
 
     /// Frees a command buffer allocated by [`Context::allocate_command_buffer`].
     pub fn free_command_buffer(&self, cmd: vk::CommandBuffer) {
-        let pool = self.lock_pool();
+        self.free_in(&self.lock_pool(), cmd);
+    }
+
+    fn free_in(&self, pool: &vk::CommandPool, cmd: vk::CommandBuffer) {
         // SAFETY: cmd came from this pool and is not pending (callers wait on its fence);
-        // the pool's lock is held.
+        // the pool's lock is held by the caller.
         unsafe { self.device().free_command_buffers(*pool, &[cmd]) };
     }
 
@@ -882,14 +891,18 @@ impl Context {
     }
 
     /// Records commands with `record`, submits them and waits (with [`FENCE_TIMEOUT`]).
-    /// The region is wrapped in a debug label named `name`.
+    /// The region is wrapped in a debug label named `name`. Safe from several threads:
+    /// the pool's lock is held from allocation to free (recording included, since a
+    /// command buffer shares its pool's synchronisation), so calls from several threads
+    /// run one after another.
     pub fn submit_and_wait<T>(
         &self,
         name: &str,
         record: impl FnOnce(vk::CommandBuffer) -> Result<T>,
     ) -> Result<T> {
         let device = self.device();
-        let cmd = self.allocate_command_buffer(name)?;
+        let pool = self.lock_pool();
+        let cmd = self.allocate_in(&pool, name)?;
         let result = (|| {
             let begin = vk::CommandBufferBeginInfo::default()
                 .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
@@ -926,7 +939,7 @@ impl Context {
             }
             Ok(value)
         })();
-        self.free_command_buffer(cmd);
+        self.free_in(&pool, cmd);
         result
     }
 }

@@ -68,3 +68,57 @@ fn unknown_device_is_a_typed_error() {
         Ok(_) => panic!("expected DeviceNotFound, got a context"),
     }
 }
+
+/// `Context` is shared between threads by design.
+fn assert_send_sync<T: Send + Sync>() {}
+
+#[test]
+fn submissions_from_several_threads_are_externally_synchronised() {
+    assert_send_sync::<Context>();
+    let ctx = Context::new(&ContextDesc::for_tests("validation-threads")).unwrap();
+    let counter = ctx.validation();
+    let buffers: Vec<_> = (0..4)
+        .map(|i| {
+            engine::readback::host_buffer(
+                &ctx,
+                &format!("thread {i}"),
+                4096,
+                vk::BufferUsageFlags::TRANSFER_DST,
+            )
+            .unwrap()
+        })
+        .collect();
+    // Four threads submit and wait at once; the layer's thread-safety checks report any
+    // unsynchronised use of the queue or the command pool.
+    std::thread::scope(|s| {
+        for (i, b) in buffers.iter().enumerate() {
+            let ctx = &ctx;
+            s.spawn(move || {
+                for k in 0..25u32 {
+                    ctx.submit_and_wait("fill", |cmd| {
+                        // SAFETY: `cmd` is recording, outside rendering; the buffer
+                        // outlives the wait.
+                        unsafe {
+                            ctx.device().cmd_fill_buffer(
+                                cmd,
+                                b.raw,
+                                0,
+                                vk::WHOLE_SIZE,
+                                i as u32 * 100 + k,
+                            )
+                        };
+                        Ok(())
+                    })
+                    .unwrap();
+                }
+            });
+        }
+    });
+    for (i, b) in buffers.iter().enumerate() {
+        let word = u32::from_le_bytes(b.mapped().unwrap()[0..4].try_into().unwrap());
+        assert_eq!(word, i as u32 * 100 + 24);
+    }
+    drop(buffers);
+    drop(ctx);
+    assert_eq!(counter.counts().total(), 0, "{:?}", counter.messages());
+}
