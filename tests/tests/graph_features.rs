@@ -240,3 +240,64 @@ fn a_depth_stencil_image_is_sampled_through_its_depth_aspect() {
         assert_eq!(red(28), 0, "sampled depth 1.0, inverted");
     });
 }
+
+#[test]
+fn a_sampled_cube_gets_a_cube_view() {
+    with_validated_context("graph-sample-cube", |ctx| {
+        let layout = engine::descriptors::DescriptorSetLayout::new(
+            ctx,
+            "cube probe set",
+            vk::ShaderStageFlags::FRAGMENT,
+            &[(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)],
+        )
+        .unwrap();
+        let vs = shaders::spirv("fullscreen.vert").unwrap();
+        let fs = shaders::spirv("cube_probe.frag").unwrap();
+        let mut d = GraphicsPipelineDesc::new("cube probe", &vs, Some(&fs), UNORM);
+        d.set_layouts = vec![layout.raw];
+        let probe = Pipeline::graphics(ctx, &d).unwrap();
+        let sampler = nearest_sampler(ctx);
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+        let out = Image::new(ctx, "probe", GDesc::new(UNORM, 6, 1), usage).unwrap();
+
+        let colour = |face: u32| [face as f32 / 5.0, 1.0 - face as f32 / 5.0, 0.25, 1.0];
+        let mut g = Graph::new();
+        let out_h = g.import_image_to(
+            "probe",
+            &out,
+            ResourceState::UNDEFINED,
+            ResourceState::TRANSFER_SRC,
+        );
+        // A transient cube, one clear pass per face.
+        let mut cube = g.create_image("cube", GDesc::cube(UNORM, 8));
+        for face in 0..6 {
+            let mut p = g.add_pass(&format!("face {face}"));
+            cube = p
+                .color_attachment_range(
+                    cube,
+                    SubresourceRange::single(0, face),
+                    Some(ClearValue::Color(colour(face))),
+                )
+                .unwrap();
+        }
+        let mut p = g.add_pass("probe");
+        p.read(cube, AccessType::Sampled(ShaderStage::Fragment))
+            .unwrap();
+        p.color_attachment(out_h, None).unwrap();
+        let (pipe, layout, sampler) = (&probe, &layout, &sampler);
+        p.render(move |cmd| {
+            cmd.bind_graphics_pipeline(pipe);
+            cmd.bind_resources(pipe, 0, layout, &[Bind::Sampled(0, cube, sampler)])?;
+            cmd.draw(3, 1, 0, 0);
+            Ok(())
+        });
+        execute(ctx, g, CompileOptions::default()).unwrap();
+        let data =
+            readback::read_image(ctx, &out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0).unwrap();
+        for face in 0..6u32 {
+            let want = colour(face).map(|c| (c * 255.0).round() as u8);
+            let i = face as usize * 4;
+            assert_eq!(&data[i..i + 4], &want, "direction of face {face}");
+        }
+    });
+}
