@@ -63,6 +63,39 @@ fn cpu_time() -> Option<std::time::Duration> {
     Some(std::time::Duration::from_millis(ticks * 10))
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The default camera shows the world as the headless frames do: world x right,
+    /// world -y up (Vulkan clip space is y-down), the origin in the centre.
+    #[test]
+    fn default_camera_keeps_the_headless_orientation() {
+        let m = OrbitCamera::default().view_proj(1.0);
+        let ndc = |p: glam::Vec3| {
+            let c = m * p.extend(1.0);
+            (c.x / c.w, c.y / c.w)
+        };
+        let (cx, cy) = ndc(glam::Vec3::ZERO);
+        assert!(cx.abs() < 1e-6 && cy.abs() < 1e-6);
+        let (rx, _) = ndc(glam::Vec3::X);
+        assert!(rx > 0.1, "world +x is to the right: {rx}");
+        let (_, ty) = ndc(glam::Vec3::NEG_Y);
+        assert!(ty < -0.1, "world -y is at the top (negative clip y): {ty}");
+    }
+
+    #[test]
+    fn drag_and_zoom_stay_in_range() {
+        let mut c = OrbitCamera::default();
+        c.drag(0.0, 1e6);
+        assert!(c.pitch <= 89f32.to_radians());
+        c.zoom(1e3);
+        assert_eq!(c.distance, 0.5);
+        c.zoom(-1e3);
+        assert_eq!(c.distance, 50.0);
+    }
+}
+
 fn parse_present_mode(s: &str) -> Result<PresentMode, String> {
     s.parse().map_err(|e: engine::EngineError| e.to_string())
 }
@@ -89,6 +122,15 @@ impl Default for OrbitCamera {
 }
 
 impl OrbitCamera {
+    /// Where the camera is, in world space.
+    pub fn eye(&self) -> glam::Vec3 {
+        glam::Vec3::new(
+            self.distance * self.pitch.cos() * self.yaw.sin(),
+            -self.distance * self.pitch.sin(),
+            -self.distance * self.pitch.cos() * self.yaw.cos(),
+        )
+    }
+
     /// Rotates by a mouse drag of `(dx, dy)` pixels.
     pub fn drag(&mut self, dx: f32, dy: f32) {
         self.yaw += dx * 0.01;
@@ -104,14 +146,12 @@ impl OrbitCamera {
     /// Projection times view, for a viewport of `aspect` (width / height), with Vulkan's
     /// clip conventions (y down, depth 0..1).
     pub fn view_proj(&self, aspect: f32) -> glam::Mat4 {
-        let eye = glam::Vec3::new(
-            self.distance * self.pitch.cos() * self.yaw.sin(),
-            -self.distance * self.pitch.sin(),
-            -self.distance * self.pitch.cos() * self.yaw.cos(),
-        );
+        let eye = self.eye();
+        // World -y is up on screen, as in Vulkan's clip space (y down); glam's projection
+        // maps view +y to clip +y, so flip it to land at the top of the image.
         let view = glam::Mat4::look_at_rh(eye, glam::Vec3::ZERO, glam::Vec3::NEG_Y);
         let proj = glam::Mat4::perspective_rh(45f32.to_radians(), aspect.max(1e-3), 0.05, 100.0);
-        proj * view
+        glam::Mat4::from_scale(glam::Vec3::new(1.0, -1.0, 1.0)) * proj * view
     }
 }
 
