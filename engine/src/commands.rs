@@ -175,10 +175,14 @@ impl Commands {
             .view(&self.shared, a.resource, a.range, a.access)
     }
 
-    fn raw_buffer(&self, b: BufferRef<'_>) -> Result<vk::Buffer> {
+    /// The raw buffer behind `b`; a graph buffer must be declared by this pass as `access`.
+    fn raw_buffer(&self, b: BufferRef<'_>, what: &str, access: AccessType) -> Result<vk::Buffer> {
         match b {
             BufferRef::Buffer(b) => Ok(b.raw),
-            BufferRef::Graph(h) => self.buffer(h),
+            BufferRef::Graph(h) => {
+                self.declared_as(h.id.0, what, |a| a == access)?;
+                Ok(self.frame.borrow().buffer(h.id.0))
+            }
         }
     }
 
@@ -229,10 +233,7 @@ impl Commands {
         let mut raw = Vec::with_capacity(buffers.len());
         let mut offsets = Vec::with_capacity(buffers.len());
         for &(b, off) in buffers {
-            if let BufferRef::Graph(h) = b {
-                self.declared_as(h.id.0, "a vertex buffer", |a| a == AccessType::VertexBuffer)?;
-            }
-            raw.push(self.raw_buffer(b)?);
+            raw.push(self.raw_buffer(b, "a vertex buffer", AccessType::VertexBuffer)?);
             offsets.push(off);
         }
         // SAFETY: the buffers are alive (borrowed, or graph resources of this frame).
@@ -250,10 +251,7 @@ impl Commands {
         offset: u64,
         index_type: vk::IndexType,
     ) -> Result<()> {
-        if let BufferRef::Graph(h) = buffer {
-            self.declared_as(h.id.0, "an index buffer", |a| a == AccessType::IndexBuffer)?;
-        }
-        let raw = self.raw_buffer(buffer)?;
+        let raw = self.raw_buffer(buffer, "an index buffer", AccessType::IndexBuffer)?;
         // SAFETY: the buffer is alive (borrowed, or a graph resource of this frame).
         unsafe {
             self.device()
@@ -433,17 +431,8 @@ impl Commands {
     /// `vkCmdCopyBuffer`: `size` bytes from the start of `src` to the start of `dst`.
     pub fn copy_buffer(&mut self, src: BufferRef<'_>, dst: BufferRef<'_>, size: u64) -> Result<()> {
         self.not_in_rendering("vkCmdCopyBuffer")?;
-        if let BufferRef::Graph(h) = src {
-            self.declared_as(h.id.0, "a transfer source", |a| {
-                a == AccessType::TransferSrc
-            })?;
-        }
-        if let BufferRef::Graph(h) = dst {
-            self.declared_as(h.id.0, "a transfer destination", |a| {
-                a == AccessType::TransferDst
-            })?;
-        }
-        let (s, d) = (self.raw_buffer(src)?, self.raw_buffer(dst)?);
+        let s = self.raw_buffer(src, "a transfer source", AccessType::TransferSrc)?;
+        let d = self.raw_buffer(dst, "a transfer destination", AccessType::TransferDst)?;
         let region = vk::BufferCopy::default().size(size);
         // SAFETY: outside rendering; both buffers are alive; the layer checks the size.
         unsafe { self.device().cmd_copy_buffer(self.cmd, s, d, &[region]) };
@@ -462,17 +451,12 @@ impl Commands {
         self.declared_as(src.id.0, "a transfer source", |a| {
             a == AccessType::TransferSrc
         })?;
-        if let BufferRef::Graph(h) = dst {
-            self.declared_as(h.id.0, "a transfer destination", |a| {
-                a == AccessType::TransferDst
-            })?;
-        }
+        let buffer = self.raw_buffer(dst, "a transfer destination", AccessType::TransferDst)?;
         let (image, desc) = {
             let f = self.frame.borrow();
             (f.image(src.id.0), f.image_desc(src.id.0))
         };
         let desc = desc.ok_or_else(|| EngineError::InvalidArgument("not an image".into()))?;
-        let buffer = self.raw_buffer(dst)?;
         let mut aspect = format_aspect(desc.format);
         if aspect.contains(vk::ImageAspectFlags::DEPTH) {
             aspect = vk::ImageAspectFlags::DEPTH; // one aspect per copy region

@@ -241,13 +241,7 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
         let depth = {
             let mut pass = g.add_pass("F depth");
             let h = pass
-                .depth_attachment(
-                    depth,
-                    Some(ClearValue::DepthStencil {
-                        depth: 1.0,
-                        stencil: 0,
-                    }),
-                )
+                .depth_attachment(depth, Some(ClearValue::depth(1.0)))
                 .unwrap();
             let pipe = &depth_only;
             pass.render(move |cmd| {
@@ -580,14 +574,8 @@ fn combined_depth_stencil_attachment_validates_clean() {
             let mut pass = g.add_pass("draw");
             pass.color_attachment(out_h, Some(ClearValue::Color([0.0, 0.0, 0.0, 1.0])))
                 .unwrap();
-            pass.depth_attachment(
-                ds,
-                Some(ClearValue::DepthStencil {
-                    depth: 1.0,
-                    stencil: 0,
-                }),
-            )
-            .unwrap();
+            pass.depth_attachment(ds, Some(ClearValue::depth(1.0)))
+                .unwrap();
             let pipe = &pipe;
             pass.render(move |cmd| {
                 let push = FlatPush::fullscreen(0.5, [1.0, 0.0, 1.0, 1.0]);

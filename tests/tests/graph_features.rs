@@ -83,10 +83,7 @@ fn depth_renders_into_one_cube_layer_and_resolves_from_4x() {
         let (undefined, src) = (ResourceState::UNDEFINED, ResourceState::TRANSFER_SRC);
         let cube_h = g.import_image_to("depth cube", &cube, undefined, src);
         let resolved_h = g.import_image_to("resolved depth", &resolved, undefined, src);
-        let clear = Some(ClearValue::DepthStencil {
-            depth: 1.0,
-            stencil: 0,
-        });
+        let clear = Some(ClearValue::depth(1.0));
         // Every face cleared to 1.0; face 3 also gets the half-screen triangle at 0.25.
         let mut h = cube_h;
         for face in 0..6 {
@@ -208,13 +205,7 @@ fn a_depth_stencil_image_is_sampled_through_its_depth_aspect() {
         let ds = {
             let mut p = g.add_pass("depth");
             let h = p
-                .depth_attachment(
-                    ds,
-                    Some(ClearValue::DepthStencil {
-                        depth: 1.0,
-                        stencil: 0,
-                    }),
-                )
+                .depth_attachment(ds, Some(ClearValue::depth(1.0)))
                 .unwrap();
             let pipe = &depth;
             p.render(move |cmd| draw(cmd, pipe, &left_half(0.25, [0.0; 4])));

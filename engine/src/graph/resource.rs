@@ -375,6 +375,11 @@ impl std::hash::Hash for ClearValue {
 }
 
 impl ClearValue {
+    /// Depth `depth`, stencil 0: the usual depth clear (1.0 for a `LESS` test).
+    pub const fn depth(depth: f32) -> ClearValue {
+        ClearValue::DepthStencil { depth, stencil: 0 }
+    }
+
     /// The Vulkan clear value.
     pub fn to_vk(self) -> vk::ClearValue {
         match self {
