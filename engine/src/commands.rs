@@ -204,24 +204,30 @@ impl Commands {
         };
     }
 
-    /// `vkCmdPushConstants`: `value` at `offset` for `stages` of `pipeline`'s layout.
+    /// `vkCmdPushConstants`: `value` at `offset` for `stages` of `pipeline`'s layout; an
+    /// error unless the layout's push constant ranges cover it exactly as Vulkan requires.
     pub fn push_constants<T: bytemuck::Pod>(
         &mut self,
         pipeline: &Pipeline,
         stages: vk::ShaderStageFlags,
         offset: u32,
         value: &T,
-    ) {
-        // SAFETY: the layout is alive; Vulkan validation checks the range against it.
+    ) -> Result<()> {
+        let bytes = bytemuck::bytes_of(value);
+        if !pipeline.push_fits(stages, offset, bytes.len() as u32) {
+            return Err(EngineError::InvalidArgument(format!(
+                "pass `{}`: {} push-constant bytes at offset {offset} for {stages:?} do not match the pipeline layout's ranges",
+                self.pass,
+                bytes.len()
+            )));
+        }
+        // SAFETY: the layout is alive and its ranges cover the bytes for these stages
+        // (checked above).
         unsafe {
-            self.device().cmd_push_constants(
-                self.cmd,
-                pipeline.layout,
-                stages,
-                offset,
-                bytemuck::bytes_of(value),
-            )
+            self.device()
+                .cmd_push_constants(self.cmd, pipeline.layout, stages, offset, bytes)
         };
+        Ok(())
     }
 
     /// `vkCmdBindVertexBuffers` from binding `first`.

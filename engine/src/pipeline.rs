@@ -162,6 +162,7 @@ pub struct Pipeline {
     /// Its layout.
     pub layout: vk::PipelineLayout,
     bind_point: vk::PipelineBindPoint,
+    push_ranges: Vec<vk::PushConstantRange>,
 }
 
 struct ShaderModule<'a> {
@@ -204,6 +205,7 @@ impl Pipeline {
             raw: vk::Pipeline::null(),
             layout,
             bind_point: vk::PipelineBindPoint::GRAPHICS,
+            push_ranges: desc.push_constants.clone(),
         };
 
         let vs = module(ctx, desc.vertex, &format!("{} vs", desc.name))?;
@@ -357,6 +359,24 @@ impl Drop for Pipeline {
 }
 
 impl Pipeline {
+    /// Whether pushing `size` bytes at `offset` for `stages` follows the layout's push
+    /// constant ranges: every byte lies in a range for each of `stages`, and `stages`
+    /// covers every stage of each range that overlaps it.
+    pub fn push_fits(&self, stages: vk::ShaderStageFlags, offset: u32, size: u32) -> bool {
+        let end = offset as u64 + size as u64;
+        size > 0
+            && (offset..offset.saturating_add(size)).all(|byte| {
+                let over = self.push_ranges.iter().filter(|r| {
+                    byte >= r.offset && (byte as u64) < r.offset as u64 + r.size as u64
+                });
+                let covered = over
+                    .clone()
+                    .fold(vk::ShaderStageFlags::empty(), |acc, r| acc | r.stage_flags);
+                covered.contains(stages) && over.clone().all(|r| stages.contains(r.stage_flags))
+            })
+            && end <= u32::MAX as u64
+    }
+
     /// `GRAPHICS` or `COMPUTE`: where descriptor sets for this pipeline bind.
     pub fn bind_point(&self) -> vk::PipelineBindPoint {
         self.bind_point
@@ -382,6 +402,7 @@ impl Pipeline {
             raw: vk::Pipeline::null(),
             layout,
             bind_point: vk::PipelineBindPoint::COMPUTE,
+            push_ranges: push_constants.to_vec(),
         };
         let cs = module(ctx, code, &format!("{name} cs"))?;
         let stage = vk::PipelineShaderStageCreateInfo::default()

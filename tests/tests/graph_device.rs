@@ -36,7 +36,7 @@ fn add_checker_pass<'cb>(
     pass.render(move |cmd| {
         let push = CheckerPush::new(RED, BLUE, 8.0);
         cmd.bind_graphics_pipeline(checker);
-        cmd.push_constants(checker, vk::ShaderStageFlags::FRAGMENT, 0, &push);
+        cmd.push_constants(checker, vk::ShaderStageFlags::FRAGMENT, 0, &push)?;
         cmd.draw(3, 1, 0, 0);
         Ok(())
     });
@@ -46,7 +46,7 @@ fn add_checker_pass<'cb>(
 /// Draws one triangle with a `flat.vert`/`flat.frag` pipeline.
 fn draw_flat(cmd: &mut RenderCommands<'_>, pipe: &Pipeline, push: &FlatPush) -> engine::Result<()> {
     cmd.bind_graphics_pipeline(pipe);
-    cmd.push_constants(pipe, FLAT_STAGES, 0, push);
+    cmd.push_constants(pipe, FLAT_STAGES, 0, push)?;
     cmd.draw(3, 1, 0, 0);
     Ok(())
 }

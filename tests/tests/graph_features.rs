@@ -53,7 +53,7 @@ fn flat_pipeline(
 
 fn draw(cmd: &mut RenderCommands<'_>, pipe: &Pipeline, push: &FlatPush) -> engine::Result<()> {
     cmd.bind_graphics_pipeline(pipe);
-    cmd.push_constants(pipe, FLAT_STAGES, 0, push);
+    cmd.push_constants(pipe, FLAT_STAGES, 0, push)?;
     cmd.draw(3, 1, 0, 0);
     Ok(())
 }

@@ -73,7 +73,7 @@ fn frame<'a>(f: &'a Fixture, out: &'a Image, first: bool) -> Graph<'a> {
                 _pad: [0.0; 3],
             };
             cmd.bind_graphics_pipeline(pipe);
-            cmd.push_constants(pipe, vk::ShaderStageFlags::FRAGMENT, 0, &push);
+            cmd.push_constants(pipe, vk::ShaderStageFlags::FRAGMENT, 0, &push)?;
             cmd.draw(3, 1, 0, 0);
             Ok(())
         });
@@ -290,5 +290,42 @@ fn dispatch_inside_a_rendering_scope_is_an_error() {
             err.to_string().contains("renders") && err.to_string().contains("vkCmdDispatch"),
             "{err}"
         );
+    });
+}
+
+#[test]
+fn push_constants_outside_the_layouts_ranges_are_an_error() {
+    with_validated_context("renderer-push", |ctx| {
+        let f = fixture(ctx);
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+        let out = output(ctx, usage);
+        // The checker pipeline has one 48-byte FRAGMENT range.
+        let cases: [(&str, vk::ShaderStageFlags, u32); 3] = [
+            ("wrong stage", vk::ShaderStageFlags::VERTEX, 0),
+            ("past the end", vk::ShaderStageFlags::FRAGMENT, 16),
+            ("fits", vk::ShaderStageFlags::FRAGMENT, 0),
+        ];
+        for (name, stages, offset) in cases {
+            let mut g = Graph::new();
+            let o = g.import_image("out", &out, ResourceState::UNDEFINED);
+            let mut p = g.add_pass(name);
+            p.color_attachment(o, Some(ClearValue::Color([0.0; 4])))
+                .unwrap();
+            let pipe = &f.fill;
+            p.render(move |cmd| {
+                cmd.bind_graphics_pipeline(pipe);
+                let push = CheckerPush::new([1.0; 4], [0.0; 4], 4.0);
+                cmd.push_constants(pipe, stages, offset, &push)?;
+                cmd.draw(3, 1, 0, 0);
+                Ok(())
+            });
+            let result = execute(ctx, g, CompileOptions::default());
+            if name == "fits" {
+                result.unwrap();
+            } else {
+                let err = result.expect_err(name).to_string();
+                assert!(err.contains(name) && err.contains("push-constant"), "{err}");
+            }
+        }
     });
 }

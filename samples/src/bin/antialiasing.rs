@@ -200,7 +200,7 @@ fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavap
           -> engine::Result<()> {
         cmd.bind_graphics_pipeline(pipeline);
         cmd.bind_vertex_buffers(0, &[(vb.into(), 0)])?;
-        cmd.push_constants(pipeline, vk::ShaderStageFlags::FRAGMENT, 0, &white);
+        cmd.push_constants(pipeline, vk::ShaderStageFlags::FRAGMENT, 0, &white)?;
         cmd.draw(count, 1, first, 0);
         Ok(())
     };

@@ -188,7 +188,7 @@ fn driver_lines(
             pass.render(move |cmd| {
                 cmd.bind_graphics_pipeline(pipeline);
                 cmd.bind_vertex_buffers(0, &[(vbuf.into(), 0)])?;
-                cmd.push_constants(pipeline, vk::ShaderStageFlags::FRAGMENT, 0, &push);
+                cmd.push_constants(pipeline, vk::ShaderStageFlags::FRAGMENT, 0, &push)?;
                 cmd.draw(2, 1, 0, 0);
                 Ok(())
             });

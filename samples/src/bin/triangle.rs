@@ -50,7 +50,7 @@ impl WindowScene for Windowed {
         pass.color_attachment(target, Some(ClearValue::Color(CLEAR)))?;
         pass.render(move |cmd| {
             cmd.bind_graphics_pipeline(pipeline);
-            cmd.push_constants(pipeline, vk::ShaderStageFlags::VERTEX, 0, &push);
+            cmd.push_constants(pipeline, vk::ShaderStageFlags::VERTEX, 0, &push)?;
             cmd.draw(3, 1, 0, 0);
             Ok(())
         });
@@ -115,7 +115,7 @@ fn frame_graph<'a>(
         let color = pass.color_attachment(color, Some(ClearValue::Color(CLEAR)))?;
         pass.render(move |cmd| {
             cmd.bind_graphics_pipeline(pipeline);
-            cmd.push_constants(pipeline, vk::ShaderStageFlags::VERTEX, 0, &PUSH);
+            cmd.push_constants(pipeline, vk::ShaderStageFlags::VERTEX, 0, &PUSH)?;
             cmd.draw(3, 1, 0, 0);
             Ok(())
         });
