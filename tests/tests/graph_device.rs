@@ -382,19 +382,8 @@ fn aliased_chain_renders_correctly_in_less_memory() {
     with_validated_context("graph-aliasing", |ctx| {
         let sampler = nearest_sampler(ctx);
         let p = pipelines(ctx, &sampler);
-        let fullscreen = shaders::spirv("fullscreen.vert").unwrap();
-        let invert_fs = shaders::spirv("invert.frag").unwrap();
         // One layout; each inverting pass gets its own set for the frame.
-        let layout = DescriptorSetLayout::new(
-            ctx,
-            "chain set",
-            vk::ShaderStageFlags::FRAGMENT,
-            &[(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)],
-        )
-        .unwrap();
-        let mut d = GraphicsPipelineDesc::new("invert chain", &fullscreen, Some(&invert_fs), UNORM);
-        d.set_layouts = vec![layout.raw];
-        let invert = Pipeline::graphics(ctx, &d).unwrap();
+        let (layout, invert) = invert_pipeline(ctx, "invert chain", UNORM);
         let out = target(ctx, "chain out", UNORM, vk::SampleCountFlags::TYPE_1);
         let gd = GDesc::new(UNORM, N, N);
         let mut g = Graph::new();

@@ -45,15 +45,7 @@ impl WindowScene for Windowed {
         for p in &mut push.positions {
             *p = (view_proj * engine::glam::Vec4::from(*p)).to_array();
         }
-        let pipeline = &self.pipeline;
-        let mut pass = graph.add_pass("triangle");
-        pass.color_attachment(target, Some(ClearValue::Color(CLEAR)))?;
-        pass.render(move |cmd| {
-            cmd.bind_graphics_pipeline(pipeline);
-            cmd.push_constants(pipeline, vk::ShaderStageFlags::VERTEX, 0, &push)?;
-            cmd.draw(3, 1, 0, 0);
-            Ok(())
-        });
+        add_triangle_pass(graph, target, &self.pipeline, push)?;
         Ok(())
     }
 }
@@ -93,6 +85,25 @@ const PUSH: Push = Push {
     ],
 };
 
+/// The triangle pass, headless and windowed alike: clear `target`, draw the triangle with
+/// `push` (its clip-space vertices and colours). Returns the target's new version.
+fn add_triangle_pass<'a>(
+    graph: &mut Graph<'a>,
+    target: ImageHandle,
+    pipeline: &'a Pipeline,
+    push: Push,
+) -> Result<ImageHandle> {
+    let mut pass = graph.add_pass("triangle");
+    let color = pass.color_attachment(target, Some(ClearValue::Color(CLEAR)))?;
+    pass.render(move |cmd| {
+        cmd.bind_graphics_pipeline(pipeline);
+        cmd.push_constants(pipeline, vk::ShaderStageFlags::VERTEX, 0, &push)?;
+        cmd.draw(3, 1, 0, 0);
+        Ok(())
+    });
+    Ok(color)
+}
+
 /// The frame: one pass draws into the imported target; the last frame also copies it to
 /// the host. `first` says whether the target's contents are undefined (the first frame)
 /// or what the previous frame left (so this frame waits for that frame's writes).
@@ -110,17 +121,7 @@ fn frame_graph<'a>(
         ResourceState::of(AccessType::ColorAttachmentWrite)
     };
     let color = graph.import_image("target", target, initial);
-    let color = {
-        let mut pass = graph.add_pass("triangle");
-        let color = pass.color_attachment(color, Some(ClearValue::Color(CLEAR)))?;
-        pass.render(move |cmd| {
-            cmd.bind_graphics_pipeline(pipeline);
-            cmd.push_constants(pipeline, vk::ShaderStageFlags::VERTEX, 0, &PUSH)?;
-            cmd.draw(3, 1, 0, 0);
-            Ok(())
-        });
-        color
-    };
+    let color = add_triangle_pass(&mut graph, color, pipeline, PUSH)?;
     if read_back {
         let host = graph.import_buffer("readback", readback, ResourceState::UNDEFINED);
         samples::add_readback_pass(&mut graph, "readback", color, host)?;
