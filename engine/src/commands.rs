@@ -434,6 +434,29 @@ impl Commands {
         Ok(())
     }
 
+    /// `vkCmdUpdateBuffer`: writes `data` (a multiple of 4 bytes, at most 65536) at the
+    /// start of the graph buffer `dst` (declared `TransferDst`). The bytes travel inside
+    /// the command buffer, so per-frame constants (a frame's uniform block) need no
+    /// host-visible buffer per frame in flight.
+    pub fn update_buffer(&mut self, dst: BufferHandle, data: &[u8]) -> Result<()> {
+        self.not_in_rendering("vkCmdUpdateBuffer")?;
+        if data.is_empty() || data.len() % 4 != 0 || data.len() > 65536 {
+            return Err(EngineError::InvalidArgument(format!(
+                "pass `{}`: vkCmdUpdateBuffer takes 4 to 65536 bytes in multiples of 4, not {}",
+                self.pass,
+                data.len()
+            )));
+        }
+        self.declared_as(dst.id.0, "a transfer destination", |a| {
+            a == AccessType::TransferDst
+        })?;
+        let raw = self.frame.borrow().buffer(dst.id.0);
+        // SAFETY: outside rendering; the buffer is a live graph resource; the size rules
+        // were checked above (the layer checks it fits the buffer).
+        unsafe { self.device().cmd_update_buffer(self.cmd, raw, 0, data) };
+        Ok(())
+    }
+
     /// `vkCmdCopyBuffer`: `size` bytes from the start of `src` to the start of `dst`.
     pub fn copy_buffer(&mut self, src: BufferRef<'_>, dst: BufferRef<'_>, size: u64) -> Result<()> {
         self.not_in_rendering("vkCmdCopyBuffer")?;

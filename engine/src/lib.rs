@@ -15,6 +15,8 @@
 //!   [`executor`] runs it on the device.
 //! - [`swapchain`] opens the path to the screen: window surfaces, swapchains, present
 //!   modes.
+//! - [`scene`] holds scenes on the host (meshes, materials, textures, a node hierarchy,
+//!   cameras, lights) and loads them from glTF 2.0 files.
 
 #![warn(missing_docs)]
 
@@ -28,6 +30,7 @@ pub mod pipeline;
 pub mod readback;
 pub mod renderer;
 pub mod resources;
+pub mod scene;
 pub mod shaders;
 pub mod swapchain;
 pub mod sync;

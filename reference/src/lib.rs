@@ -65,6 +65,7 @@ pub mod clip;
 pub mod color;
 mod error;
 pub mod fixed;
+pub mod gpu_math;
 pub mod interp;
 pub mod pipeline;
 pub mod raster;

@@ -44,6 +44,14 @@ pub struct Fragment<const N: usize> {
     pub frag_coord: [f32; 4],
     /// Perspective-corrected varyings at the pixel centre.
     pub varyings: [f32; N],
+    /// Coarse screen-space derivatives of the varyings along x and y, as llvmpipe takes
+    /// them for implicit texture LOD: per 2x2 quad, from its top-left pixel to its
+    /// top-right (x) and bottom-left (y) neighbours, each evaluated like `varyings`
+    /// (whether or not those pixels are covered). Zero unless the shader sets
+    /// [`FragmentShader::USES_DERIVATIVES`].
+    pub ddx: [f32; N],
+    /// See [`Fragment::ddx`].
+    pub ddy: [f32; N],
     /// Whether the triangle is front-facing.
     pub front_facing: bool,
     /// Index of the input triangle (`gl_PrimitiveID`); clipped pieces share it.
@@ -62,6 +70,11 @@ pub trait FragmentShader<const N: usize>: Sync {
     const USES_VARYINGS: bool = true;
     /// False when the shader ignores `frag_coord` (then its z and w are left at 0).
     const USES_FRAG_COORD: bool = true;
+    /// True when the shader reads [`Fragment::ddx`] / [`Fragment::ddy`] (texture LOD).
+    const USES_DERIVATIVES: bool = false;
+    /// The varyings whose derivatives are computed (the others stay 0): texture
+    /// coordinates, typically, so a shader with many varyings pays only for those.
+    const DERIVATIVE_VARYINGS: std::ops::Range<usize> = 0..N;
     /// True when the result depends only on `primitive_id` and `front_facing` (not on
     /// the position, coverage, varyings or `frag_coord`). The shader is then called once
     /// per triangle and tile, and its colour stored to every covered sample directly.
@@ -838,6 +851,8 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
             y: y0 as u32,
             frag_coord: [x0 as f32 + 0.5, y0 as f32 + 0.5, 0.0, 0.0],
             varyings: [0.0; N],
+            ddx: [0.0; N],
+            ddy: [0.0; N],
             front_facing: t.front,
             primitive_id: t.prim,
             coverage: 0,
@@ -1052,6 +1067,22 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
                     *v = t.vary[k].eval(cx, cy) * rcp;
                 }
             }
+            let (mut ddx, mut ddy) = ([0.0f32; N], [0.0f32; N]);
+            if S::USES_VARYINGS && S::USES_DERIVATIVES {
+                // The quad's top-left pixel and its right and lower neighbours.
+                let (qx, qy) = ((px & !1) as f32, (py & !1) as f32);
+                let off = if SAMPLES == 1 { 0.0 } else { 0.5 };
+                let range = S::DERIVATIVE_VARYINGS;
+                let range = range.start.min(N)..range.end.min(N);
+                let at = |x: f32, y: f32, k: usize, rcp: f32| t.vary[k].eval(x + off, y + off) * rcp;
+                let rcp = |x: f32, y: f32| 1.0 / t.w.eval(x + off, y + off);
+                let (r0, rx, ry) = (rcp(qx, qy), rcp(qx + 1.0, qy), rcp(qx, qy + 1.0));
+                for k in range {
+                    let v0 = at(qx, qy, k, r0);
+                    ddx[k] = at(qx + 1.0, qy, k, rx) - v0;
+                    ddy[k] = at(qx, qy + 1.0, k, ry) - v0;
+                }
+            }
             let zc = if S::USES_FRAG_COORD {
                 (t.z.eval(cx, cy) + t.bias)
                     .max(ctx.depth_lo)
@@ -1064,6 +1095,8 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
                 y: py as u32,
                 frag_coord: [fx + 0.5, fy + 0.5, zc, w],
                 varyings,
+                ddx,
+                ddy,
                 front_facing: t.front,
                 primitive_id: t.prim,
                 coverage: mask,

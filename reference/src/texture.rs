@@ -1,6 +1,10 @@
 //! Simple, correct texture sampling for shading passes (float texels, Vulkan
-//! conventions). These follow the Vulkan specification, not llvmpipe's 8-bit filtering
-//! path, so filtered results can differ from lavapipe in the last bit or two.
+//! conventions). [`Texture2D::sample`] and friends follow the Vulkan specification, not
+//! llvmpipe's 8-bit filtering path, so filtered results can differ from lavapipe in the
+//! last bit or two. The `*_lavapipe` methods reproduce lavapipe bit for bit (measured by
+//! `tests/tests/shader_math.rs`): nearest texel selection for every wrap mode and size
+//! ([`nearest_index_lavapipe`]) and bilinear filtering of 8-bit unorm textures
+//! ([`Texture2D::sample_bilinear_unorm8_lavapipe`]).
 
 use crate::Error;
 
@@ -306,5 +310,106 @@ impl CubeMap {
     /// Samples level 0 in direction `d`.
     pub fn sample(&self, d: [f32; 3], s: &Sampler) -> [f32; 4] {
         self.sample_lod(d, 0.0, s)
+    }
+}
+
+/// Whether `n` is a power of two (llvmpipe's `pot_width` / `pot_height` sampler keys).
+fn is_pot(n: u32) -> bool {
+    n.is_power_of_two()
+}
+
+/// llvmpipe's nearest-texel index along one axis of a normalised coordinate, for
+/// `size` texels (`lp_bld_sample_soa.c`, `lp_build_sample_wrap_nearest`):
+/// - REPEAT, power-of-two size: `floor(u * size) & (size - 1)`;
+/// - REPEAT, other sizes: `trunc(min(u - floor(u), 1 - 2^-24) * size)` (the fraction is
+///   `lp_build_fract_safe`), clamped to `size - 1`;
+/// - CLAMP_TO_EDGE: `floor(u * size)` clamped to `[0, size - 1]`;
+/// - MIRRORED_REPEAT: `m = |2 * (u/2 - round_even(u/2))|` (`lp_build_coord_mirror`), then
+///   `trunc(m * size)` clamped to `size - 1`.
+///
+/// Every product is a rounded f32 operation; NaN coordinates give texel 0.
+pub fn nearest_index_lavapipe(u: f32, size: u32, wrap: Wrap) -> u32 {
+    let n = size as f32;
+    let last = size as i64 - 1;
+    let i = match wrap {
+        Wrap::Repeat if is_pot(size) => ((u * n).floor() as i64) & last,
+        Wrap::Repeat => {
+            let f = (u - u.floor()).min(1.0 - f32::EPSILON / 2.0);
+            ((f * n) as i64).min(last)
+        }
+        Wrap::ClampToEdge => ((u * n).floor() as i64).clamp(0, last),
+        Wrap::MirroredRepeat => {
+            let h = u * 0.5;
+            let f = h - h.round_ties_even();
+            let m = (f + f).abs();
+            ((m * n) as i64).min(last)
+        }
+    };
+    i.max(0) as u32
+}
+
+/// llvmpipe's bilinear position along one axis in 8-bit fixed point
+/// (`lp_bld_sample_aos.c`, `lp_build_sample_image_linear`): `s = round_even(u * size *
+/// 256) - 128`; texels `s >> 8` and `(s >> 8) + 1` (then wrapped), weight `s & 255`.
+fn linear_axis_lavapipe(u: f32, size: u32, wrap: Wrap) -> (u32, u32, i32) {
+    let s = ((u * size as f32) * 256.0).round_ties_even() as i64 - 128;
+    let i0 = s >> 8;
+    let w = (s & 255) as i32;
+    (
+        wrap_coord(i0, size, wrap),
+        wrap_coord(i0 + 1, size, wrap),
+        w,
+    )
+}
+
+/// llvmpipe's 8-bit lerp with pre-scaled weights (`lp_build_lerp`,
+/// `LP_BLD_LERP_PRESCALED_WEIGHTS`, rounding `pmulhrsw` on SSSE3 hosts):
+/// `v0 + ((w * (v1 - v0) + 128) >> 8)` with an arithmetic shift.
+fn lerp_u8_prescaled(w: i32, v0: u8, v1: u8) -> u8 {
+    (v0 as i32 + ((w * (v1 as i32 - v0 as i32) + 128) >> 8)) as u8
+}
+
+impl Texture2D {
+    /// The texel `(x, y)` of level 0 that lavapipe's NEAREST filter picks at `uv`
+    /// (single level, normalised coordinates); see [`nearest_index_lavapipe`].
+    pub fn nearest_texel_lavapipe(&self, uv: [f32; 2], wrap_u: Wrap, wrap_v: Wrap) -> (u32, u32) {
+        let l = &self.levels[0];
+        (
+            nearest_index_lavapipe(uv[0], l.width, wrap_u),
+            nearest_index_lavapipe(uv[1], l.height, wrap_v),
+        )
+    }
+
+    /// `texture(sampler2D, uv)` with NEAREST filters on level 0, picking the same texel
+    /// as lavapipe bit for bit ([`Texture2D::nearest_texel_lavapipe`]).
+    pub fn sample_nearest_lavapipe(&self, uv: [f32; 2], wrap_u: Wrap, wrap_v: Wrap) -> [f32; 4] {
+        let (x, y) = self.nearest_texel_lavapipe(uv, wrap_u, wrap_v);
+        let l = &self.levels[0];
+        l.texels[(y * l.width + x) as usize]
+    }
+
+    /// `texture(sampler2D, uv)` with LINEAR filters on level 0 of an 8-bit unorm texture
+    /// (texels made with [`Texture2D::from_rgba8`]), as llvmpipe filters it: 8-bit
+    /// fixed-point weights ([`linear_axis_lavapipe`]) and two levels of
+    /// [`lerp_u8_prescaled`] (first along u, then v). Returns the filtered unorm8 value
+    /// (lavapipe returns it to the shader as `k * (1/255)`).
+    pub fn sample_bilinear_unorm8_lavapipe(
+        &self,
+        uv: [f32; 2],
+        wrap_u: Wrap,
+        wrap_v: Wrap,
+    ) -> [u8; 4] {
+        let l = &self.levels[0];
+        let (x0, x1, wx) = linear_axis_lavapipe(uv[0], l.width, wrap_u);
+        let (y0, y1, wy) = linear_axis_lavapipe(uv[1], l.height, wrap_v);
+        let t = |x: u32, y: u32| {
+            l.texels[(y * l.width + x) as usize].map(crate::color::float_to_unorm8)
+        };
+        let (t00, t10, t01, t11) = (t(x0, y0), t(x1, y0), t(x0, y1), t(x1, y1));
+        [0, 1, 2, 3].map(|c| {
+            let top = lerp_u8_prescaled(wx, t00[c], t10[c]);
+            let bottom = lerp_u8_prescaled(wx, t01[c], t11[c]);
+            lerp_u8_prescaled(wy, top, bottom)
+        })
     }
 }

@@ -8,6 +8,9 @@
 #![warn(missing_docs)]
 
 pub mod frames;
+pub mod procedural;
+pub mod scene_app;
+pub mod scene_pass;
 pub mod window;
 
 use anyhow::Context as _;

@@ -1,14 +1,14 @@
 //! Loads the triangles of a glTF 2.0 model (.gltf with external or embedded buffers, or
-//! .glb) and frames them with an automatic camera.
+//! .glb) with `engine::scene::load` and frames them with an automatic camera.
 //!
 //! Skinned meshes are drawn in their bind pose: with every joint at its bind transform,
 //! `joint global * inverse bind = identity`, so the stored positions are the bind pose,
 //! and the spec says a skinned mesh node's own transform is ignored. Other meshes get
-//! their node's global transform.
+//! their node's global transform (both as `Scene::draw_items` gives them).
 
 use crate::cases::Case;
 use crate::scene::Triangle;
-use anyhow::{anyhow, bail, Context as _};
+use anyhow::bail;
 use glam::{Mat4, Vec3, Vec4};
 use std::path::Path;
 
@@ -26,95 +26,6 @@ pub struct Model {
     pub colors: Vec<[f32; 4]>,
 }
 
-/// Decodes standard base64 (padding optional, whitespace ignored).
-fn base64_decode(text: &str) -> anyhow::Result<Vec<u8>> {
-    let mut out = Vec::with_capacity(text.len() * 3 / 4);
-    let mut acc = 0u32;
-    let mut bits = 0u32;
-    for c in text.bytes() {
-        let v = match c {
-            b'A'..=b'Z' => c - b'A',
-            b'a'..=b'z' => c - b'a' + 26,
-            b'0'..=b'9' => c - b'0' + 52,
-            b'+' | b'-' => 62,
-            b'/' | b'_' => 63,
-            b'=' => break,
-            b' ' | b'\n' | b'\r' | b'\t' => continue,
-            _ => bail!("invalid base64 character {:?} in a data URI", c as char),
-        };
-        acc = (acc << 6) | v as u32;
-        bits += 6;
-        if bits >= 8 {
-            bits -= 8;
-            out.push((acc >> bits) as u8);
-            acc &= (1 << bits) - 1;
-        }
-    }
-    Ok(out)
-}
-
-/// Decodes `%XX` escapes in a relative URI.
-fn percent_decode(uri: &str) -> String {
-    let bytes = uri.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            if let Ok(v) = u8::from_str_radix(&uri[i + 1..i + 3], 16) {
-                out.push(v);
-                i += 3;
-                continue;
-            }
-        }
-        out.push(bytes[i]);
-        i += 1;
-    }
-    String::from_utf8_lossy(&out).into_owned()
-}
-
-fn load_buffers(
-    doc: &gltf::Document,
-    blob: Option<Vec<u8>>,
-    base: &Path,
-) -> anyhow::Result<Vec<Vec<u8>>> {
-    let mut blob = blob;
-    let mut buffers = Vec::new();
-    for buffer in doc.buffers() {
-        let mut data = match buffer.source() {
-            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
-                anyhow!(
-                    "buffer {} refers to a missing GLB binary chunk",
-                    buffer.index()
-                )
-            })?,
-            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
-                let (_, payload) = uri
-                    .split_once(";base64,")
-                    .ok_or_else(|| anyhow!("buffer {}: data URI is not base64", buffer.index()))?;
-                base64_decode(payload)?
-            }
-            gltf::buffer::Source::Uri(uri) => {
-                let path = base.join(percent_decode(uri));
-                std::fs::read(&path).with_context(|| {
-                    format!("buffer {}: reading {}", buffer.index(), path.display())
-                })?
-            }
-        };
-        if data.len() < buffer.length() {
-            bail!(
-                "buffer {} holds {} bytes, less than its declared {}",
-                buffer.index(),
-                data.len(),
-                buffer.length()
-            );
-        }
-        // GLB chunks are padded to 4 bytes; the declared length is what accessors see.
-        data.truncate(buffer.length());
-        buffers.push(data);
-    }
-    Ok(buffers)
-}
-
 /// A stable pseudo-random colour for triangle `i` (so flat colours differ between
 /// neighbours and stay the same between runs).
 fn triangle_color(i: usize) -> [f32; 4] {
@@ -127,12 +38,14 @@ fn triangle_color(i: usize) -> [f32; 4] {
 }
 
 /// Loads `path` (.gltf or .glb).
+///
+/// Triangles come in `Scene::draw_items` order (the hierarchy depth first, children in
+/// their listed order); strips and fans are triangle lists already. A primitive counts
+/// as having vertex colours unless every vertex colour is the loader's default white
+/// (the engine's `Vertex` always has one).
 pub fn load(path: &Path) -> anyhow::Result<Model> {
-    let bytes = std::fs::read(path).with_context(|| "cannot read the file".to_string())?;
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| anyhow!("not a valid glTF file: {e}"))?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    let gltf::Gltf { document, blob } = gltf;
-    let buffers = load_buffers(&document, blob, base)?;
+    // The error says which file, where in it and what: "CesiumMan.gltf: buffers[0].uri: ..."
+    let scene = engine::scene::load(path)?;
     let mut model = Model {
         name: path
             .file_name()
@@ -142,33 +55,9 @@ pub fn load(path: &Path) -> anyhow::Result<Model> {
         positions: Vec::new(),
         colors: Vec::new(),
     };
-    let roots: Vec<gltf::Node> = match document
-        .default_scene()
-        .or_else(|| document.scenes().next())
-    {
-        Some(scene) => scene.nodes().collect(),
-        None => document.nodes().collect(),
-    };
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> =
-        roots.into_iter().map(|n| (n, Mat4::IDENTITY, 0)).collect();
-    while let Some((node, parent, depth)) = stack.pop() {
-        if depth > 256 {
-            bail!("node hierarchy deeper than 256 levels (a cycle?)");
-        }
-        let global = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
-        if let Some(mesh) = node.mesh() {
-            let transform = if node.skin().is_some() {
-                Mat4::IDENTITY
-            } else {
-                global
-            };
-            for primitive in mesh.primitives() {
-                add_primitive(&mut model, &primitive, &buffers, transform)?;
-            }
-        }
-        for child in node.children() {
-            stack.push((child, global, depth + 1));
-        }
+    for item in scene.draw_items() {
+        let primitive = &scene.meshes[item.mesh].primitives[item.primitive];
+        add_primitive(&mut model, primitive, item.world);
     }
     if model.positions.is_empty() {
         bail!("the model has no triangles");
@@ -176,61 +65,20 @@ pub fn load(path: &Path) -> anyhow::Result<Model> {
     Ok(model)
 }
 
-fn add_primitive(
-    model: &mut Model,
-    primitive: &gltf::Primitive,
-    buffers: &[Vec<u8>],
-    transform: Mat4,
-) -> anyhow::Result<()> {
-    use gltf::mesh::Mode;
-    let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
-    let Some(positions) = reader.read_positions() else {
-        return Ok(());
-    };
-    let positions: Vec<Vec3> = positions
-        .map(|p| transform.transform_point3(Vec3::from(p)))
-        .collect();
-    let colors: Option<Vec<[f32; 4]>> = reader.read_colors(0).map(|c| c.into_rgba_f32().collect());
-    let indices: Vec<u32> = match reader.read_indices() {
-        Some(i) => i.into_u32().collect(),
-        None => (0..positions.len() as u32).collect(),
-    };
-    let triangles: Vec<[u32; 3]> = match primitive.mode() {
-        Mode::Triangles => indices
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect(),
-        Mode::TriangleStrip => (2..indices.len())
-            .map(|i| {
-                if i % 2 == 0 {
-                    [indices[i - 2], indices[i - 1], indices[i]]
-                } else {
-                    [indices[i - 1], indices[i - 2], indices[i]]
-                }
-            })
-            .collect(),
-        Mode::TriangleFan => (2..indices.len())
-            .map(|i| [indices[0], indices[i - 1], indices[i]])
-            .collect(),
-        _ => return Ok(()), // points and lines are not part of this comparison
-    };
-    for tri in triangles {
+fn add_primitive(model: &mut Model, primitive: &engine::scene::Primitive, transform: Mat4) {
+    let vertices = &primitive.vertices;
+    let has_colors = vertices.iter().any(|v| v.color != [1.0; 4]);
+    for t in 0..primitive.draw_count() as usize / 3 {
         let flat = triangle_color(model.positions.len() / 3);
-        for &i in &tri {
-            let p = *positions
-                .get(i as usize)
-                .ok_or_else(|| anyhow!("index {i} out of range ({} vertices)", positions.len()))?;
-            model.positions.push(p);
-            model.colors.push(
-                colors
-                    .as_ref()
-                    .and_then(|c| c.get(i as usize).copied())
-                    .unwrap_or(flat),
-            );
+        for i in primitive.triangle(t) {
+            let v = &vertices[i as usize];
+            model
+                .positions
+                .push(transform.transform_point3(Vec3::from(v.position)));
+            model.colors.push(if has_colors { v.color } else { flat });
         }
     }
     model.primitives += 1;
-    Ok(())
 }
 
 impl Model {
@@ -285,24 +133,5 @@ impl Model {
             viewport: None,
             scissor: None,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn base64_round_values() {
-        assert_eq!(base64_decode("TWFu").unwrap(), b"Man");
-        assert_eq!(base64_decode("TWE=").unwrap(), b"Ma");
-        assert_eq!(base64_decode("TQ==").unwrap(), b"M");
-        assert!(base64_decode("T*==").is_err());
-    }
-
-    #[test]
-    fn percent_escapes() {
-        assert_eq!(percent_decode("a%20b.bin"), "a b.bin");
-        assert_eq!(percent_decode("100%"), "100%");
     }
 }

@@ -1,0 +1,204 @@
+//! `gltf_viewer`: loads a glTF 2.0 model (`.gltf` with files, embedded, or `.glb`) and
+//! draws it with the normal-mapped Phong pass, framed from its bounds unless the file
+//! gives a camera, lit by the file's lights or a four-light rig.
+//! See samples/gltf_viewer/README.md.
+
+use anyhow::{Context as _, Result};
+use clap::Parser;
+use engine::executor::Graph;
+use engine::graph::ImageHandle;
+use engine::scene::{DrawItem, Scene};
+use engine::{vk, Context};
+use samples::frames::FrameArgs;
+use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use samples::scene_pass::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
+use samples::window::WindowArgs;
+use samples::{CommonArgs, InputError};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Views a glTF model.
+#[derive(Parser, Debug)]
+#[command(about = "Draws a glTF 2.0 model with the normal-mapped Phong pass and writes a PNG")]
+struct Cli {
+    #[command(flatten)]
+    common: CommonArgs,
+    #[command(flatten)]
+    frames: FrameArgs,
+    #[command(flatten)]
+    window: WindowArgs,
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// The model: .gltf or .glb.
+    #[arg(long, value_name = "PATH")]
+    model: PathBuf,
+    /// Turn the default view about the vertical axis by DEGREES.
+    #[arg(
+        long,
+        value_name = "DEGREES",
+        default_value_t = 30.0,
+        allow_hyphen_values = true
+    )]
+    yaw: f32,
+}
+
+/// The background, linear.
+const CLEAR: [f32; 4] = [0.05, 0.06, 0.08, 0.0];
+/// Ambient light, linear.
+const AMBIENT: [f32; 3] = [0.08, 0.08, 0.1];
+
+/// What both backends share: the model, its draws, lights and the view for an aspect.
+struct Model {
+    scene: Scene,
+    items: Vec<DrawItem>,
+    lights: Vec<SceneLight>,
+    yaw: f32,
+}
+
+impl Model {
+    fn load(cli: &Cli) -> Result<Model> {
+        // A bad file is bad input (exit status 2), with the loader's file and glTF path.
+        let scene = engine::scene::load(&cli.model).map_err(|e| InputError(e.to_string()))?;
+        for note in &scene.notes {
+            eprintln!("note: {}: {note}", cli.model.display());
+        }
+        let items = scene.draw_items();
+        if items.is_empty() {
+            return Err(InputError(format!(
+                "{}: the default scene draws no meshes",
+                cli.model.display()
+            ))
+            .into());
+        }
+        let mut lights = sp::scene_lights(&scene);
+        if lights.is_empty() {
+            lights = sp::default_lights(&scene);
+        }
+        Ok(Model {
+            items,
+            lights,
+            scene,
+            yaw: cli.yaw.to_radians(),
+        })
+    }
+
+    fn frame_data(&self, extent: vk::Extent2D, time: FrameTime) -> Result<shading::FrameData> {
+        let aspect = extent.width as f32 / extent.height.max(1) as f32;
+        let view = match time.orbit {
+            Some(o) => View::framing(
+                &self.scene,
+                aspect,
+                self.yaw + o.yaw,
+                -o.pitch,
+                o.distance / 2.5,
+            ),
+            None => View::from_scene_camera(&self.scene, aspect)
+                .unwrap_or_else(|| View::framing(&self.scene, aspect, self.yaw, 0.25, 1.0)),
+        };
+        sp::frame_data(&view, AMBIENT, &self.lights)
+    }
+}
+
+struct Vulkan<'m> {
+    model: &'m Model,
+    pass: PhongPass,
+    gpu: VkScene,
+    format: vk::Format,
+    msaa: u32,
+}
+
+impl VkFrame for Vulkan<'_> {
+    fn declare<'a>(
+        &'a self,
+        graph: &mut Graph<'a>,
+        target: ImageHandle,
+        extent: vk::Extent2D,
+        time: FrameTime,
+    ) -> Result<ImageHandle> {
+        let block =
+            sp::add_frame_block_pass(graph, "frame block", self.model.frame_data(extent, time)?)?;
+        let m = self.model;
+        sp::add_scene_pass(
+            graph,
+            "model",
+            target,
+            self.format,
+            extent,
+            self.msaa,
+            CLEAR,
+            block,
+            &[],
+            move |cmd| {
+                sp::record_scene(
+                    cmd, &self.pass, &self.gpu, &m.scene, block, &m.items, self.msaa, None,
+                )
+            },
+        )
+    }
+}
+
+struct Soft<'m> {
+    model: &'m Model,
+    soft: SoftScene,
+    msaa: u32,
+}
+
+impl SoftFrame for Soft<'_> {
+    fn render(
+        &self,
+        width: u32,
+        height: u32,
+        time: FrameTime,
+        passes: &mut PassTimes,
+    ) -> Result<Vec<u8>> {
+        let frame = self
+            .model
+            .frame_data(vk::Extent2D { width, height }, time)?;
+        let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
+        passes.time("model", || {
+            sp::draw_scene_soft(
+                &mut target,
+                &self.model.scene,
+                &self.soft,
+                &frame,
+                &self.model.items,
+                true,
+                None,
+            )
+        })?;
+        passes.time("resolve", || Ok(sp::resolve_srgb(&target)))
+    }
+}
+
+fn main() -> ExitCode {
+    samples::init_logging();
+    let cli: Cli = samples::parse();
+    let model = match Model::load(&cli) {
+        Ok(m) => m,
+        Err(e) => return samples::finish(Err(e), None),
+    };
+    let msaa = cli.scene.msaa;
+    scene_app::run(
+        "gltf_viewer",
+        &cli.common,
+        &cli.frames,
+        &cli.window,
+        &cli.scene,
+        |ctx: &Context, format| {
+            Ok(Vulkan {
+                model: &model,
+                pass: PhongPass::new(ctx, format, &[msaa])?,
+                gpu: VkScene::upload(ctx, &model.scene, true)?,
+                format,
+                msaa,
+            })
+        },
+        || {
+            Ok(Soft {
+                model: &model,
+                soft: SoftScene::new(&model.scene).context("preparing textures")?,
+                msaa,
+            })
+        },
+    )
+}

@@ -1,0 +1,863 @@
+//! The Phong pass shared by the scene samples (`gltf_viewer`, `normal_mapping`, `msaa`,
+//! `render_to_texture`), on both backends:
+//!
+//! - [`View`] and [`frame_data`] turn a camera and placed lights into the frame block
+//!   ([`shading::FrameData`]) that both backends read, computed once on the CPU;
+//! - [`PhongPass`] + [`VkScene`] record the pass on Vulkan (`shaders/phong.*`): one
+//!   pipeline per (sample count, culling), materials as static descriptor sets, the frame
+//!   block per frame slot;
+//! - [`SoftScene`] draws the same draws on the reference rasteriser with the Rust twins
+//!   (`shading::phong`).
+
+use anyhow::{anyhow, Context as _, Result};
+use engine::commands::{Bind, RenderCommands};
+use engine::descriptors::{Binding, DescriptorSet, DescriptorSetLayout};
+use engine::executor::Graph;
+use engine::glam::{Mat4, Vec3};
+use engine::graph::{AccessType, BufferHandle, ShaderStage};
+use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
+use engine::resources::Buffer;
+use engine::scene::gpu::{GpuScene, TextureUse};
+use engine::scene::{DrawItem, LightKind, Material, Placed, Scene, Vertex};
+use engine::{shaders, vk, Context};
+use shading::uniforms::light_kind;
+use shading::{DrawPush, FrameData, LightData, MaterialData, MAX_LIGHTS};
+use std::collections::HashMap;
+
+/// Colour format of every scene target: linear shading, sRGB encoding on store.
+pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+/// Depth format (the reference's `D32Float`).
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// A camera: where it is and what it projects.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// View from world.
+    pub view: Mat4,
+    /// Clip from view, Vulkan conventions (y down, depth 0..1).
+    pub proj: Mat4,
+    /// Eye position in world space.
+    pub eye: Vec3,
+}
+
+/// Clip y points down in Vulkan; glam's projections point it up. This flip, applied to
+/// every projection here, is the one place the engine's samples reconcile the two.
+pub fn vulkan_projection(proj_gl_like: Mat4) -> Mat4 {
+    Mat4::from_scale(Vec3::new(1.0, -1.0, 1.0)) * proj_gl_like
+}
+
+impl View {
+    /// Looks from `eye` at `target` (+Y up) with a vertical field of view `fov_y`.
+    pub fn look_at(eye: Vec3, target: Vec3, fov_y: f32, aspect: f32, near: f32, far: f32) -> View {
+        View {
+            view: Mat4::look_at_rh(eye, target, Vec3::Y),
+            proj: vulkan_projection(Mat4::perspective_rh(fov_y, aspect, near, far)),
+            eye,
+        }
+    }
+
+    /// Frames `scene`'s bounds: from the front (+Z) and a little above, at a distance
+    /// that fits the bounding sphere in a 40-degree vertical field of view, orbited by
+    /// `yaw` and `pitch` (radians) and scaled by `zoom` (1: fit).
+    pub fn framing(scene: &Scene, aspect: f32, yaw: f32, pitch: f32, zoom: f32) -> View {
+        let b = scene.bounds();
+        let (center, radius) = if b.is_empty() {
+            (Vec3::ZERO, 1.0)
+        } else {
+            (b.center(), ((b.max - b.min).length() * 0.5).max(1e-3))
+        };
+        let fov = 40f32.to_radians();
+        let fit = radius / (fov * 0.5).sin() / aspect.min(1.0).max(0.25);
+        let dist = fit * zoom;
+        let dir = Vec3::new(
+            pitch.cos() * yaw.sin(),
+            pitch.sin(),
+            pitch.cos() * yaw.cos(),
+        );
+        let eye = center + dir * dist;
+        View::look_at(
+            eye,
+            center,
+            fov,
+            aspect,
+            (dist - radius * 1.5).max(dist * 0.01),
+            dist + radius * 1.5,
+        )
+    }
+
+    /// The file's first camera, if it has one.
+    pub fn from_scene_camera(scene: &Scene, aspect: f32) -> Option<View> {
+        let placed = scene.placed_cameras().into_iter().next()?;
+        let camera = scene.cameras.get(placed.index)?;
+        let view = placed.world.inverse();
+        let proj = match camera.projection {
+            engine::scene::Projection::Perspective {
+                yfov,
+                aspect: a,
+                znear,
+                zfar,
+            } => {
+                let a = a.unwrap_or(aspect);
+                match zfar {
+                    Some(f) => Mat4::perspective_rh(yfov, a, znear, f),
+                    None => Mat4::perspective_infinite_rh(yfov, a, znear),
+                }
+            }
+            engine::scene::Projection::Orthographic {
+                xmag,
+                ymag,
+                znear,
+                zfar,
+            } => Mat4::orthographic_rh(-xmag, xmag, -ymag, ymag, znear, zfar),
+        };
+        Some(View {
+            view,
+            proj: vulkan_projection(proj),
+            eye: placed.world.w_axis.truncate(),
+        })
+    }
+
+    /// Clip from world.
+    pub fn view_proj(&self) -> Mat4 {
+        self.proj * self.view
+    }
+}
+
+/// A light with its world placement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneLight {
+    /// The light.
+    pub light: engine::scene::Light,
+    /// World from light (it shines along -Z).
+    pub world: Mat4,
+}
+
+/// The scene's lights placed in the world.
+pub fn scene_lights(scene: &Scene) -> Vec<SceneLight> {
+    scene
+        .placed_lights()
+        .iter()
+        .filter_map(|p: &Placed| {
+            Some(SceneLight {
+                light: scene.lights.get(p.index)?.clone(),
+                world: p.world,
+            })
+        })
+        .collect()
+}
+
+/// The frame block: camera, ambient light and up to [`MAX_LIGHTS`] lights (more is an
+/// error, so nothing is dropped silently).
+pub fn frame_data(view: &View, ambient: [f32; 3], lights: &[SceneLight]) -> Result<FrameData> {
+    if lights.len() > MAX_LIGHTS {
+        return Err(anyhow!(
+            "{} lights; the Phong pass takes at most {MAX_LIGHTS}",
+            lights.len()
+        ));
+    }
+    let mut f = FrameData {
+        view_proj: view.view_proj().to_cols_array_2d(),
+        camera_pos: view.eye.extend(1.0).to_array(),
+        ambient: [ambient[0], ambient[1], ambient[2], 0.0],
+        counts: [lights.len() as u32, 0, 0, 0],
+        ..FrameData::default()
+    };
+    for (out, l) in f.lights.iter_mut().zip(lights) {
+        let pos = l.world.w_axis.truncate();
+        let dir = l.world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
+        let (kind, cone) = match l.light.kind {
+            LightKind::Directional => (light_kind::DIRECTIONAL, [0.0, 0.0]),
+            LightKind::Point => (light_kind::POINT, [0.0, 0.0]),
+            LightKind::Spot {
+                inner_cone,
+                outer_cone,
+            } => {
+                let (ci, co) = (inner_cone.cos(), outer_cone.cos());
+                (light_kind::SPOT, [co, 1.0 / (ci - co).max(1e-4)])
+            }
+        };
+        let c = l.light.color;
+        let k = l.light.intensity;
+        *out = LightData {
+            position: [pos.x, pos.y, pos.z, kind],
+            direction: [dir.x, dir.y, dir.z, l.light.range.unwrap_or(0.0)],
+            color: [c[0] * k, c[1] * k, c[2] * k, 0.0],
+            cone: [cone[0], cone[1], 0.0, 0.0],
+        };
+    }
+    Ok(f)
+}
+
+/// Push constants for a draw with world transform `world`.
+pub fn draw_push(world: Mat4) -> DrawPush {
+    DrawPush {
+        model: world.to_cols_array_2d(),
+        normal: world.inverse().transpose().to_cols_array_2d(),
+    }
+}
+
+/// The material block for `material` (the glTF default when `None`) via
+/// [`Material::phong`]; `normal_maps` off ignores normal textures (`--no-normal-map`).
+pub fn material_data(material: Option<&Material>, normal_maps: bool) -> MaterialData {
+    let default = Material::default();
+    let m = material.unwrap_or(&default);
+    let p = m.phong();
+    let cutoff = match m.alpha_mode {
+        engine::scene::AlphaMode::Mask(c) => c.max(1e-6),
+        _ => 0.0,
+    };
+    let normal = m.normal_texture.filter(|_| normal_maps);
+    MaterialData {
+        diffuse: p.diffuse,
+        params: [p.specular, p.shininess, m.normal_scale, cutoff],
+        emissive: [p.emissive[0], p.emissive[1], p.emissive[2], 0.0],
+        flags: [
+            m.base_color_texture.is_some() as u32,
+            normal.is_some() as u32,
+            m.base_color_texture.map_or(0, |t| t.tex_coord.min(1)),
+            normal.map_or(0, |t| t.tex_coord.min(1)),
+        ],
+        options: [m.unlit as u32, 0, 0, 0],
+    }
+}
+
+/// Whether a draw culls back faces (single-sided materials do).
+fn culls(scene: &Scene, item: &DrawItem) -> bool {
+    let p = &scene.meshes[item.mesh].primitives[item.primitive];
+    p.material
+        .and_then(|m| scene.materials.get(m))
+        .is_none_or(|m| !m.double_sided)
+}
+
+// ---------------------------------------------------------------------------------------
+// Vulkan
+
+/// Pipelines and layouts of the Phong pass.
+pub struct PhongPass {
+    frame_layout: DescriptorSetLayout,
+    material_layout: DescriptorSetLayout,
+    pipelines: HashMap<(u32, bool), Pipeline>,
+}
+
+fn material_bindings() -> [(u32, vk::DescriptorType); 3] {
+    [
+        (0, vk::DescriptorType::UNIFORM_BUFFER),
+        (1, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+        (2, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+    ]
+}
+
+const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
+    vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
+);
+
+impl PhongPass {
+    /// Builds the pipelines for `color_format` targets with each of `sample_counts`
+    /// samples, with and without back-face culling.
+    pub fn new(
+        ctx: &Context,
+        color_format: vk::Format,
+        sample_counts: &[u32],
+    ) -> Result<PhongPass> {
+        let frame_layout = DescriptorSetLayout::new(
+            ctx,
+            "phong frame",
+            STAGES,
+            &[(0, vk::DescriptorType::UNIFORM_BUFFER)],
+        )?;
+        let material_layout =
+            DescriptorSetLayout::new(ctx, "phong material", STAGES, &material_bindings())?;
+        let vs = shaders::spirv("phong.vert")?;
+        let fs = shaders::spirv("phong.frag")?;
+        let mut pipelines = HashMap::new();
+        for &samples in sample_counts {
+            for cull in [false, true] {
+                let mut d = GraphicsPipelineDesc::new("phong", &vs, Some(&fs), color_format);
+                d.vertex_bindings = vec![vk::VertexInputBindingDescription::default()
+                    .binding(0)
+                    .stride(Vertex::STRIDE)
+                    .input_rate(vk::VertexInputRate::VERTEX)];
+                d.vertex_attributes = Vertex::ATTRIBUTES
+                    .iter()
+                    .map(|a| {
+                        vk::VertexInputAttributeDescription::default()
+                            .location(a.location)
+                            .binding(0)
+                            .format(match a.components {
+                                2 => vk::Format::R32G32_SFLOAT,
+                                3 => vk::Format::R32G32B32_SFLOAT,
+                                _ => vk::Format::R32G32B32A32_SFLOAT,
+                            })
+                            .offset(a.offset)
+                    })
+                    .collect();
+                d.cull = if cull {
+                    vk::CullModeFlags::BACK
+                } else {
+                    vk::CullModeFlags::NONE
+                };
+                d.front_face = vk::FrontFace::COUNTER_CLOCKWISE;
+                d.depth_format = Some(DEPTH_FORMAT);
+                d.depth = Some(DepthState::default());
+                d.samples = vk::SampleCountFlags::from_raw(samples);
+                d.set_layouts = vec![frame_layout.raw, material_layout.raw];
+                d.push_constants = vec![vk::PushConstantRange::default()
+                    .stage_flags(vk::ShaderStageFlags::VERTEX)
+                    .size(std::mem::size_of::<DrawPush>() as u32)];
+                let name = format!("phong {samples}x{}", if cull { " cull" } else { "" });
+                d.name = &name;
+                pipelines.insert((samples, cull), Pipeline::graphics(ctx, &d)?);
+            }
+        }
+        Ok(PhongPass {
+            frame_layout,
+            material_layout,
+            pipelines,
+        })
+    }
+
+    fn pipeline(&self, samples: u32, cull: bool) -> Result<&Pipeline> {
+        self.pipelines
+            .get(&(samples, cull))
+            .ok_or_else(|| anyhow!("no Phong pipeline for {samples} samples"))
+    }
+}
+
+/// A scene on the device: geometry, textures and one descriptor set per material (plus
+/// one for the default material).
+pub struct VkScene {
+    /// Buffers and textures.
+    pub gpu: GpuScene,
+    materials: Vec<(Buffer, DescriptorSet)>,
+}
+
+impl VkScene {
+    /// Uploads `scene`; `normal_maps` off binds no normal map (`--no-normal-map`).
+    pub fn upload(ctx: &Context, scene: &Scene, normal_maps: bool) -> Result<VkScene> {
+        let gpu =
+            GpuScene::upload(ctx, scene).with_context(|| format!("uploading {}", scene.source))?;
+        let mut materials = Vec::new();
+        let all: Vec<Option<&Material>> = scene
+            .materials
+            .iter()
+            .map(Some)
+            .chain(std::iter::once(None))
+            .collect();
+        for (i, m) in all.into_iter().enumerate() {
+            let data = material_data(m, normal_maps);
+            let ubo = Buffer::with_data(
+                ctx,
+                &format!("material {i}"),
+                bytemuck::bytes_of(&data),
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+            )?;
+            let base = gpu.texture(
+                scene,
+                m.and_then(|m| m.base_color_texture).map(|t| t.texture),
+                TextureUse::Color,
+            );
+            let normal = gpu.texture(
+                scene,
+                m.and_then(|m| m.normal_texture)
+                    .filter(|_| normal_maps)
+                    .map(|t| t.texture),
+                TextureUse::Data,
+            );
+            let set = DescriptorSet::new(
+                ctx,
+                &format!("material {i}"),
+                STAGES,
+                &[
+                    Binding::Uniform(&ubo),
+                    Binding::sampled(base.0, base.1),
+                    Binding::sampled(normal.0, normal.1),
+                ],
+            )?;
+            materials.push((ubo, set));
+        }
+        Ok(VkScene { gpu, materials })
+    }
+}
+
+/// Adds the pass that writes this frame's block into a transient graph buffer
+/// (`vkCmdUpdateBuffer`: the bytes travel in the command buffer, so frames in flight
+/// never share a block) and returns the buffer, for the Phong pass to read as `Uniform`.
+pub fn add_frame_block_pass(
+    graph: &mut Graph<'_>,
+    name: &str,
+    data: FrameData,
+) -> Result<BufferHandle> {
+    let block = graph.create_buffer(name, std::mem::size_of::<FrameData>() as u64);
+    let mut pass = graph.add_pass(&format!("{name} upload"));
+    let block = pass.write_buffer(block, AccessType::TransferDst)?;
+    pass.record(move |cmd| cmd.update_buffer(block, bytemuck::bytes_of(&data)));
+    Ok(block)
+}
+
+/// Declares that the current pass reads `block` as the Phong pass's frame block.
+pub fn read_frame_block(
+    pass: &mut engine::renderer::Pass<'_, '_>,
+    block: BufferHandle,
+) -> Result<()> {
+    pass.read_buffer(block, AccessType::Uniform(ShaderStage::Vertex))?;
+    pass.read_buffer(block, AccessType::Uniform(ShaderStage::Fragment))?;
+    Ok(())
+}
+
+/// A material whose base-colour texture is an image rendered earlier in the same frame
+/// (render to texture): the pass that draws with it declares `image` sampled, and the
+/// material's set is built per frame with the graph's view and layout.
+#[derive(Clone, Copy)]
+pub struct LiveTexture<'a> {
+    /// The material (index into `Scene::materials`).
+    pub material: usize,
+    /// The graph image, as the reading pass declared it.
+    pub image: engine::graph::ImageHandle,
+    /// How to sample it.
+    pub sampler: &'a engine::descriptors::Sampler,
+}
+
+/// Records every draw of `items` with the Phong pipelines for `samples`; `live` replaces
+/// one material's base-colour texture with a graph image.
+#[allow(clippy::too_many_arguments)]
+pub fn record_scene(
+    cmd: &mut RenderCommands<'_>,
+    pass: &PhongPass,
+    vk_scene: &VkScene,
+    scene: &Scene,
+    frame: BufferHandle,
+    items: &[DrawItem],
+    samples: u32,
+    live: Option<LiveTexture<'_>>,
+) -> engine::Result<()> {
+    let mut bound: Option<(bool, Option<usize>)> = None;
+    let default_material = vk_scene.materials.len() - 1;
+    for item in items {
+        let prim = &scene.meshes[item.mesh].primitives[item.primitive];
+        let gp = vk_scene.gpu.primitives[item.mesh][item.primitive];
+        let cull = culls(scene, item);
+        let pipeline = pass
+            .pipeline(samples, cull)
+            .map_err(|e| engine::EngineError::InvalidArgument(e.to_string()))?;
+        if bound.map(|b| b.0) != Some(cull) {
+            cmd.bind_graphics_pipeline(pipeline);
+            cmd.bind_resources(
+                pipeline,
+                0,
+                &pass.frame_layout,
+                &[Bind::UniformBuffer(0, frame)],
+            )?;
+            cmd.bind_vertex_buffers(0, &[((&vk_scene.gpu.vertices).into(), 0)])?;
+            cmd.bind_index_buffer((&vk_scene.gpu.indices).into(), 0, vk::IndexType::UINT32)?;
+            bound = Some((cull, None));
+        }
+        let material = prim
+            .material
+            .filter(|&m| m < default_material)
+            .unwrap_or(default_material);
+        if bound.and_then(|b| b.1) != Some(material) {
+            match live.filter(|l| l.material == material) {
+                Some(l) => {
+                    let g = &vk_scene.gpu;
+                    let binds = [
+                        Bind::Uniform(0, &vk_scene.materials[material].0),
+                        Bind::Sampled(1, l.image, l.sampler),
+                        Bind::Texture(2, &g.flat_normal, &g.default_sampler),
+                    ];
+                    cmd.bind_resources(pipeline, 1, &pass.material_layout, &binds)?;
+                }
+                None => cmd.bind_descriptor_set(pipeline, 1, &vk_scene.materials[material].1),
+            }
+            bound = Some((cull, Some(material)));
+        }
+        cmd.push_constants(
+            pipeline,
+            vk::ShaderStageFlags::VERTEX,
+            0,
+            &draw_push(item.world),
+        )?;
+        if gp.indexed {
+            cmd.draw_indexed(gp.count, 1, gp.first_index, gp.first_vertex as i32, 0);
+        } else {
+            cmd.draw(gp.count, 1, gp.first_vertex, 0);
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// Software reference
+
+/// Reference-rasteriser copies of a scene's textures (decoded to the values the shader
+/// reads: sRGB to linear for colour textures) with mip chains where the sampler wants
+/// them.
+pub struct SoftScene {
+    textures: HashMap<(usize, TextureUse), SoftTexture>,
+    white: SoftTexture,
+    flat: SoftTexture,
+}
+
+fn soft_sampler(s: &engine::scene::SamplerDesc) -> reference::Sampler {
+    use engine::scene::{Filter, Wrap};
+    let f = |f: Filter| match f {
+        Filter::Nearest => reference::Filter::Nearest,
+        Filter::Linear => reference::Filter::Linear,
+    };
+    let w = |w: Wrap| match w {
+        Wrap::Repeat => reference::Wrap::Repeat,
+        Wrap::MirroredRepeat => reference::Wrap::MirroredRepeat,
+        Wrap::ClampToEdge => reference::Wrap::ClampToEdge,
+    };
+    reference::Sampler {
+        mag: f(s.mag),
+        min: f(s.min),
+        mipmap: f(s.mipmap.unwrap_or(Filter::Nearest)),
+        wrap_u: w(s.wrap_u),
+        wrap_v: w(s.wrap_v),
+    }
+}
+
+/// A texture prepared for the reference rasteriser: level 0 as stored and the decoded
+/// values (with mips when `mipmapped`); see `shading::phong::BoundTexture`.
+pub struct SoftTexture {
+    raw: reference::Texture2D,
+    decoded: reference::Texture2D,
+    srgb: bool,
+    sampler: reference::Sampler,
+    mipmapped: bool,
+}
+
+impl SoftTexture {
+    /// Prepares RGBA8 texels of `usage` sampled with `sampler`.
+    pub fn new(
+        width: u32,
+        height: u32,
+        rgba8: &[u8],
+        usage: TextureUse,
+        sampler: &engine::scene::SamplerDesc,
+    ) -> Result<SoftTexture> {
+        let texels: Vec<[u8; 4]> = rgba8
+            .chunks_exact(4)
+            .map(|p| [p[0], p[1], p[2], p[3]])
+            .collect();
+        let raw = reference::Texture2D::from_rgba8(width, height, &texels)?;
+        let srgb = usage == TextureUse::Color;
+        let decoded: Vec<[f32; 4]> = texels
+            .iter()
+            .map(|p| {
+                if srgb {
+                    let d = shading::srgb::fetch;
+                    [d(p[0]), d(p[1]), d(p[2]), p[3] as f32 / 255.0]
+                } else {
+                    p.map(|b| b as f32 / 255.0)
+                }
+            })
+            .collect();
+        let mut decoded = reference::Texture2D::new(width, height, decoded)?;
+        let mipmapped = sampler.mipmap.is_some();
+        if mipmapped {
+            decoded.generate_mipmaps();
+        }
+        Ok(SoftTexture {
+            raw,
+            decoded,
+            srgb,
+            sampler: soft_sampler(sampler),
+            mipmapped,
+        })
+    }
+
+    /// As the twin shader binds it.
+    pub fn bound(&self) -> shading::phong::BoundTexture<'_> {
+        shading::phong::BoundTexture {
+            raw: &self.raw,
+            decoded: &self.decoded,
+            srgb: self.srgb,
+            sampler: self.sampler,
+            mipmapped: self.mipmapped,
+        }
+    }
+}
+
+impl SoftScene {
+    /// Prepares `scene`'s textures for the reference rasteriser.
+    pub fn new(scene: &Scene) -> Result<SoftScene> {
+        let mut textures = HashMap::new();
+        for m in &scene.materials {
+            for (t, usage) in [
+                (m.base_color_texture, TextureUse::Color),
+                (m.normal_texture, TextureUse::Data),
+            ] {
+                let Some(t) = t else { continue };
+                let tex = scene
+                    .textures
+                    .get(t.texture)
+                    .ok_or_else(|| anyhow!("texture {} does not exist", t.texture))?;
+                if textures.contains_key(&(t.texture, usage)) {
+                    continue;
+                }
+                let img = scene
+                    .images
+                    .get(tex.image)
+                    .ok_or_else(|| anyhow!("image {} does not exist", tex.image))?;
+                textures.insert(
+                    (t.texture, usage),
+                    SoftTexture::new(img.width, img.height, &img.rgba8, usage, &tex.sampler)?,
+                );
+            }
+        }
+        let nearest = engine::scene::SamplerDesc {
+            mag: engine::scene::Filter::Nearest,
+            min: engine::scene::Filter::Nearest,
+            mipmap: None,
+            ..engine::scene::SamplerDesc::default()
+        };
+        Ok(SoftScene {
+            textures,
+            white: SoftTexture::new(1, 1, &[255; 4], TextureUse::Color, &nearest)?,
+            flat: SoftTexture::new(1, 1, &[128, 128, 255, 255], TextureUse::Data, &nearest)?,
+        })
+    }
+
+    fn bound(&self, texture: Option<usize>, usage: TextureUse) -> shading::phong::BoundTexture<'_> {
+        match texture.and_then(|t| self.textures.get(&(t, usage))) {
+            Some(t) => t.bound(),
+            None if usage == TextureUse::Color => self.white.bound(),
+            None => self.flat.bound(),
+        }
+    }
+}
+
+/// A reference target with the scene pass's formats, cleared to `clear` (linear) and
+/// depth 1.
+pub fn soft_target(
+    width: u32,
+    height: u32,
+    samples: u32,
+    clear: [f32; 4],
+) -> Result<reference::Target> {
+    let s = if samples == 4 {
+        reference::Samples::X4
+    } else {
+        reference::Samples::X1
+    };
+    let mut t = reference::Target::new(width, height, s)?;
+    t.clear_color(clear_bytes(clear));
+    t.clear_depth(1.0);
+    Ok(t)
+}
+
+/// The bytes an `R8G8B8A8_SRGB` clear to linear `c` stores.
+pub fn clear_bytes(c: [f32; 4]) -> [u8; 4] {
+    let e = shading::srgb::store;
+    [
+        e(c[0]),
+        e(c[1]),
+        e(c[2]),
+        (c[3].clamp(0.0, 1.0) * 255.0).round() as u8,
+    ]
+}
+
+/// Draws `items` of `scene` into `target` with the twin shaders: the same vertices,
+/// transforms, materials and frame block as [`record_scene`]; `live` replaces one
+/// material's base-colour texture (render to texture).
+pub fn draw_scene_soft(
+    target: &mut reference::Target,
+    scene: &Scene,
+    soft: &SoftScene,
+    frame: &FrameData,
+    items: &[DrawItem],
+    normal_maps: bool,
+    live: Option<(usize, shading::phong::BoundTexture<'_>)>,
+) -> Result<()> {
+    use reference::{
+        ClipVertex, CompareOp, CullMode, DepthState as SoftDepth, FrontFace, Viewport,
+    };
+    let mut pipeline = reference::Pipeline::new(Viewport::full(target.width(), target.height()));
+    pipeline.samples = target.samples();
+    pipeline.front_face = FrontFace::CounterClockwise;
+    pipeline.depth = Some(SoftDepth {
+        compare: CompareOp::Less,
+        write: true,
+    });
+    for item in items {
+        let prim = &scene.meshes[item.mesh].primitives[item.primitive];
+        let material = prim.material.and_then(|m| scene.materials.get(m));
+        pipeline.cull = if culls(scene, item) {
+            CullMode::Back
+        } else {
+            CullMode::None
+        };
+        let push = draw_push(item.world);
+        let vertices: Vec<ClipVertex<{ shading::phong::VARYINGS }>> = prim
+            .vertices
+            .iter()
+            .map(|v| {
+                let floats: &[f32; 18] = bytemuck::cast_ref(v);
+                let out = shading::phong::vertex(frame, &push, floats);
+                ClipVertex::new(out.clip, out.varyings)
+            })
+            .collect();
+        let live_base = live.filter(|l| Some(l.0) == prim.material).map(|l| l.1);
+        let shader = shading::phong::PhongShader {
+            frame,
+            material: shading::phong::MaterialBinding {
+                data: material_data(material, normal_maps),
+                base: live_base.unwrap_or_else(|| {
+                    soft.bound(
+                        material
+                            .and_then(|m| m.base_color_texture)
+                            .map(|t| t.texture),
+                        TextureUse::Color,
+                    )
+                }),
+                normal: soft.bound(
+                    material
+                        .and_then(|m| m.normal_texture)
+                        .filter(|_| normal_maps)
+                        .map(|t| t.texture),
+                    TextureUse::Data,
+                ),
+            },
+        };
+        reference::draw(
+            target,
+            &pipeline,
+            &vertices,
+            prim.indices.as_deref(),
+            &shader,
+        )
+        .with_context(|| format!("drawing mesh {} primitive {}", item.mesh, item.primitive))?;
+    }
+    Ok(())
+}
+
+/// Declares a scene pass `name` drawing into the single-sample `target` (`format`,
+/// `extent`) with `samples` per pixel: at 1x it renders into `target` with a transient
+/// depth buffer; at 4x into transient 4x colour and depth, resolved into `target` at the
+/// end of the pass by the graph. `draw` records the draws (it reads the frame `block`
+/// and samples the images in `sampled`).
+/// Returns `target`'s new version.
+#[allow(clippy::too_many_arguments)]
+pub fn add_scene_pass<'a>(
+    graph: &mut Graph<'a>,
+    name: &str,
+    target: engine::graph::ImageHandle,
+    format: vk::Format,
+    extent: vk::Extent2D,
+    samples: u32,
+    clear: [f32; 4],
+    block: BufferHandle,
+    sampled: &[engine::graph::ImageHandle],
+    draw: impl FnOnce(&mut RenderCommands<'_>) -> engine::Result<()> + 'a,
+) -> Result<engine::graph::ImageHandle> {
+    use engine::graph::{ClearValue, ImageDesc};
+    let count = vk::SampleCountFlags::from_raw(samples);
+    let desc = |f| ImageDesc {
+        samples: count,
+        ..ImageDesc::new(f, extent.width, extent.height)
+    };
+    let depth = graph.create_image(&format!("{name} depth {samples}x"), desc(DEPTH_FORMAT));
+    let msaa = (samples > 1)
+        .then(|| graph.create_image(&format!("{name} colour {samples}x"), desc(format)));
+    let mut pass = graph.add_pass(name);
+    let out = match msaa {
+        None => pass.color_attachment(target, Some(ClearValue::Color(clear)))?,
+        Some(color) => {
+            let c = pass.color_attachment(color, Some(ClearValue::Color(clear)))?;
+            pass.resolve(c, target)?
+        }
+    };
+    pass.depth_attachment(depth, Some(ClearValue::depth(1.0)))?;
+    read_frame_block(&mut pass, block)?;
+    for &image in sampled {
+        pass.read(image, AccessType::Sampled(ShaderStage::Fragment))?;
+    }
+    pass.render(draw);
+    Ok(out)
+}
+
+/// The default light rig when a file brings none: four lights of the three kinds (a warm
+/// directional key, a cool point fill, a spot rim from behind, a dim directional from
+/// below), placed around `scene`'s bounds.
+pub fn default_lights(scene: &Scene) -> Vec<SceneLight> {
+    use engine::scene::Light;
+    let b = scene.bounds();
+    let (c, r) = if b.is_empty() {
+        (Vec3::ZERO, 1.0)
+    } else {
+        (b.center(), (b.max - b.min).length() * 0.5)
+    };
+    let aim = |from: Vec3| {
+        Mat4::look_at_rh(
+            from,
+            c,
+            if (from - c).cross(Vec3::Y).length() < 1e-4 {
+                Vec3::Z
+            } else {
+                Vec3::Y
+            },
+        )
+        .inverse()
+    };
+    let light = |name: &str, kind, color: [f32; 3], intensity| Light {
+        name: name.into(),
+        kind,
+        color,
+        intensity,
+        range: None,
+    };
+    vec![
+        SceneLight {
+            light: light("key", LightKind::Directional, [1.0, 0.95, 0.85], 2.2),
+            world: aim(c + Vec3::new(1.0, 1.5, 2.0) * r),
+        },
+        SceneLight {
+            light: light("fill", LightKind::Point, [0.6, 0.7, 1.0], 2.0 * r * r),
+            world: aim(c + Vec3::new(-2.0, 0.5, 1.5) * r),
+        },
+        SceneLight {
+            light: light(
+                "rim",
+                LightKind::Spot {
+                    inner_cone: 0.35,
+                    outer_cone: 0.6,
+                },
+                [1.0, 1.0, 1.0],
+                6.0 * r * r,
+            ),
+            world: aim(c + Vec3::new(0.5, 1.5, -2.0) * r),
+        },
+        SceneLight {
+            light: light("bounce", LightKind::Directional, [0.3, 0.25, 0.2], 0.6),
+            world: aim(c + Vec3::new(0.0, -2.0, 0.5) * r),
+        },
+    ]
+}
+
+/// The resolved image of a reference target holding `R8G8B8A8_SRGB` samples, as
+/// lavapipe resolves that format: each sample's colour decoded to linear, the four
+/// averaged as floats (sum times 0.25), encoded back to sRGB; alpha (linear) as for
+/// UNORM. Single-sample targets are returned as stored.
+pub fn resolve_srgb(target: &reference::Target) -> Vec<u8> {
+    if target.samples() == reference::Samples::X1 {
+        return target.resolve().into_iter().flatten().collect();
+    }
+    let decode: Vec<f32> = (0..=255u8).map(shading::srgb::fetch).collect();
+    let images: Vec<Vec<[u8; 4]>> = (0..4).map(|s| target.sample_image(s)).collect();
+    let mut out = Vec::with_capacity(images[0].len() * 4);
+    for i in 0..images[0].len() {
+        let s = [images[0][i], images[1][i], images[2][i], images[3][i]];
+        for c in 0..3 {
+            // Summed in sample order, as lavapipe's resolve adds them.
+            let sum = ((decode[s[0][c] as usize] + decode[s[1][c] as usize])
+                + decode[s[2][c] as usize])
+                + decode[s[3][c] as usize];
+            out.push(shading::srgb::store(sum * 0.25));
+        }
+        let a = (((s[0][3] as f32 / 255.0) + s[1][3] as f32 / 255.0) + s[2][3] as f32 / 255.0)
+            + s[3][3] as f32 / 255.0;
+        out.push(reference::color::float_to_unorm8(a * 0.25));
+    }
+    out
+}

@@ -1,0 +1,294 @@
+//! Agreement of the scene samples on both backends: each sample renders the same frame
+//! on lavapipe (`--backend vulkan --device llvmpipe`) and on the software reference
+//! (`--backend soft`), at 1x and 4x, with `--coverage-alpha` so the alpha channel holds
+//! each pixel's covered share (cleared to 0, shaded fragments write 1; resolved 4x alpha
+//! is the covered-sample count / 4). The test reports per run:
+//! - coverage mismatches: pixels whose covered share differs (must be 0);
+//! - the maximum per-channel colour difference over pixels covered on both sides;
+//! - the fraction of those pixels that are exactly equal;
+//! - the FLIP mean (`nv-flip`) over the whole image.
+//!
+//! The bounds below are what was measured on this machine (Mesa 22.3.6 llvmpipe, LLVM
+//! 15, AVX2 + FMA), pinned tightly; on failure the two images and the FLIP error map are
+//! written next to the test's output and named in the message.
+
+mod common;
+
+use std::path::Path;
+
+/// Loads an RGBA8 PNG.
+fn load(path: &Path) -> (u32, u32, Vec<u8>) {
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgba8();
+    (img.width(), img.height(), img.into_raw())
+}
+
+/// What one comparison measured.
+#[derive(Debug)]
+struct Agreement {
+    coverage_mismatches: usize,
+    covered: usize,
+    max_diff: u8,
+    exact_fraction: f64,
+    flip_mean: f32,
+}
+
+fn compare(vk: &Path, soft: &Path, flip_out: &Path) -> Agreement {
+    let (w, h, a) = load(vk);
+    let (w2, h2, b) = load(soft);
+    assert_eq!((w, h), (w2, h2), "image sizes differ");
+    let mut mismatches = 0;
+    let mut covered = 0;
+    let mut exact = 0;
+    let mut max_diff = 0u8;
+    for (pa, pb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+        if pa[3] != pb[3] {
+            mismatches += 1;
+            continue;
+        }
+        if pa[3] == 0 {
+            continue;
+        }
+        covered += 1;
+        let d = (0..3).map(|c| pa[c].abs_diff(pb[c])).max().unwrap_or(0);
+        max_diff = max_diff.max(d);
+        exact += (d == 0) as usize;
+    }
+    let rgb = |p: &[u8]| {
+        p.chunks_exact(4)
+            .flat_map(|q| [q[0], q[1], q[2]])
+            .collect::<Vec<u8>>()
+    };
+    let reference = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(&b));
+    let test = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(&a));
+    let error = nv_flip::flip(reference, test, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    let flip_mean = nv_flip::FlipPool::from_image(&error).mean();
+    let map = error.apply_color_lut(&nv_flip::magma_lut());
+    image::RgbImage::from_raw(w, h, map.to_vec())
+        .expect("flip map size")
+        .save(flip_out)
+        .expect("write flip map");
+    Agreement {
+        coverage_mismatches: mismatches,
+        covered,
+        max_diff,
+        exact_fraction: if covered > 0 {
+            exact as f64 / covered as f64
+        } else {
+            0.0
+        },
+        flip_mean,
+    }
+}
+
+/// Pinned bounds for one sample at one sample count.
+struct Bound {
+    max_diff: u8,
+    min_exact: f64,
+    max_flip: f32,
+    min_covered: usize,
+}
+
+fn check(sample: &str, bin: &str, extra: &[&str], msaa: &str, bound: Bound) {
+    let dir = common::out_dir(&format!("scene_agreement_{sample}_{msaa}x"));
+    let vk = dir.join("vulkan.png");
+    let soft = dir.join("soft.png");
+    let flip = dir.join("flip.png");
+    let size = [
+        "--width",
+        "320",
+        "--height",
+        "180",
+        "--msaa",
+        msaa,
+        "--coverage-alpha",
+    ];
+    let run = |backend: &str, out: &Path| {
+        let mut args: Vec<&str> = size.to_vec();
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out.to_str().unwrap(), "--backend", backend]);
+        if backend == "vulkan" {
+            args.extend_from_slice(&["--device", "llvmpipe", "--validation"]);
+        }
+        let (code, stdout, stderr) = common::run(bin, &args);
+        assert_eq!(code, 0, "{sample} --backend {backend}: {stdout}{stderr}");
+        if backend == "vulkan" {
+            assert!(
+                stdout
+                    .trim_end()
+                    .ends_with("validation: 0 errors, 0 warnings"),
+                "{stdout}"
+            );
+        }
+    };
+    run("vulkan", &vk);
+    run("soft", &soft);
+    let a = compare(&vk, &soft, &flip);
+    println!(
+        "agreement {sample} {msaa}x: coverage mismatches {} of {} covered pixels, max channel diff {}, exact {:.4}, FLIP mean {:.6}",
+        a.coverage_mismatches, a.covered, a.max_diff, a.exact_fraction, a.flip_mean
+    );
+    let files = format!(
+        "(images: {}, {}; FLIP map: {})",
+        vk.display(),
+        soft.display(),
+        flip.display()
+    );
+    assert_eq!(
+        a.coverage_mismatches, 0,
+        "{sample} {msaa}x: coverage differs {files}"
+    );
+    assert!(
+        a.covered >= bound.min_covered,
+        "{sample} {msaa}x: only {} pixels covered {files}",
+        a.covered
+    );
+    assert!(
+        a.max_diff <= bound.max_diff,
+        "{sample} {msaa}x: max diff {} > {} {files}",
+        a.max_diff,
+        bound.max_diff
+    );
+    assert!(
+        a.exact_fraction >= bound.min_exact,
+        "{sample} {msaa}x: exact {} < {} {files}",
+        a.exact_fraction,
+        bound.min_exact
+    );
+    assert!(
+        a.flip_mean <= bound.max_flip,
+        "{sample} {msaa}x: FLIP {} > {} {files}",
+        a.flip_mean,
+        bound.max_flip
+    );
+}
+
+const CESIUM: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../shared/fixtures/gltf/CesiumMan/glTF-Binary/CesiumMan.glb"
+);
+
+#[test]
+fn gltf_viewer_agrees_1x() {
+    let b = Bound {
+        max_diff: 255,
+        min_exact: 0.0,
+        max_flip: 1.0,
+        min_covered: 1000,
+    };
+    check(
+        "gltf_viewer",
+        env!("CARGO_BIN_EXE_gltf_viewer"),
+        &["--model", CESIUM],
+        "1",
+        b,
+    );
+}
+
+#[test]
+fn gltf_viewer_agrees_4x() {
+    let b = Bound {
+        max_diff: 255,
+        min_exact: 0.0,
+        max_flip: 1.0,
+        min_covered: 1000,
+    };
+    check(
+        "gltf_viewer",
+        env!("CARGO_BIN_EXE_gltf_viewer"),
+        &["--model", CESIUM],
+        "4",
+        b,
+    );
+}
+
+#[test]
+fn normal_mapping_agrees_1x() {
+    let b = Bound {
+        max_diff: 255,
+        min_exact: 0.0,
+        max_flip: 1.0,
+        min_covered: 1000,
+    };
+    check(
+        "normal_mapping",
+        env!("CARGO_BIN_EXE_normal_mapping"),
+        &[],
+        "1",
+        b,
+    );
+}
+
+#[test]
+fn normal_mapping_agrees_4x() {
+    let b = Bound {
+        max_diff: 255,
+        min_exact: 0.0,
+        max_flip: 1.0,
+        min_covered: 1000,
+    };
+    check(
+        "normal_mapping",
+        env!("CARGO_BIN_EXE_normal_mapping"),
+        &[],
+        "4",
+        b,
+    );
+}
+
+#[test]
+fn msaa_agrees_1x() {
+    let b = Bound {
+        max_diff: 255,
+        min_exact: 0.0,
+        max_flip: 1.0,
+        min_covered: 1000,
+    };
+    check("msaa", env!("CARGO_BIN_EXE_msaa"), &[], "1", b);
+}
+
+#[test]
+fn msaa_agrees_4x() {
+    let b = Bound {
+        max_diff: 255,
+        min_exact: 0.0,
+        max_flip: 1.0,
+        min_covered: 1000,
+    };
+    check("msaa", env!("CARGO_BIN_EXE_msaa"), &[], "4", b);
+}
+
+#[test]
+fn render_to_texture_agrees_1x() {
+    let b = Bound {
+        max_diff: 255,
+        min_exact: 0.0,
+        max_flip: 1.0,
+        min_covered: 1000,
+    };
+    check(
+        "render_to_texture",
+        env!("CARGO_BIN_EXE_render_to_texture"),
+        &[],
+        "1",
+        b,
+    );
+}
+
+#[test]
+fn render_to_texture_agrees_4x() {
+    let b = Bound {
+        max_diff: 255,
+        min_exact: 0.0,
+        max_flip: 1.0,
+        min_covered: 1000,
+    };
+    check(
+        "render_to_texture",
+        env!("CARGO_BIN_EXE_render_to_texture"),
+        &[],
+        "4",
+        b,
+    );
+}

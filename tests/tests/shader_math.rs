@@ -1,0 +1,991 @@
+//! How lavapipe evaluates shader maths, sRGB conversions and texture sampling, measured
+//! on the driver and checked against `reference::gpu_math` and `reference::texture`.
+//!
+//! Every probe writes inputs to a storage buffer, evaluates them in the shader stage the
+//! engine's passes use (fragment; vertex for position transforms), reads the results
+//! back from R32G32B32A32_SFLOAT (or 8-bit) colour attachments and compares bit for bit.
+
+use engine::descriptors::{Binding, DescriptorSet, Sampler};
+use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
+use engine::readback;
+use engine::resources::{Buffer, Image, ImageDesc};
+use engine::{shaders, vk, Context};
+use integration::with_lavapipe_context;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use reference::gpu_math as gm;
+use reference::Wrap;
+
+/// Probe target size: one item per pixel.
+const W: u32 = 128;
+const H: u32 = 64;
+const N: usize = (W * H) as usize;
+const F32X4: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
+    vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
+);
+
+/// One input of `probe_ops.glsl` (std430 layout).
+#[repr(C)]
+#[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+struct Item {
+    m: [[f32; 4]; 4],
+    a: [f32; 4],
+    b: [f32; 4],
+    c: [f32; 4],
+}
+
+/// Which stage evaluates `probe_ops`.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Stage {
+    Vertex,
+    Fragment,
+}
+
+/// Renders W x H with `vs`/`fs` into attachments of `formats` (cleared to `clear`) and
+/// returns each attachment's bytes.
+#[allow(clippy::too_many_arguments)]
+fn render(
+    ctx: &Context,
+    vs: &str,
+    fs: &str,
+    topology: vk::PrimitiveTopology,
+    vertices: u32,
+    formats: &[vk::Format],
+    bindings: &[Binding<'_>],
+    push: &[u8],
+) -> Vec<Vec<u8>> {
+    let set = DescriptorSet::new(ctx, "probe set", STAGES, bindings).unwrap();
+    let vs_code = shaders::spirv(vs).unwrap();
+    let fs_code = shaders::spirv(fs).unwrap();
+    let mut d = GraphicsPipelineDesc::new("probe", &vs_code, Some(&fs_code), formats[0]);
+    d.color_formats = formats.to_vec();
+    d.topology = topology;
+    d.set_layouts = vec![set.layout];
+    d.push_constants = vec![vk::PushConstantRange {
+        stage_flags: STAGES,
+        offset: 0,
+        size: push.len() as u32,
+    }];
+    let pipe = Pipeline::graphics(ctx, &d).unwrap();
+    let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+    let images: Vec<Image> = formats
+        .iter()
+        .map(|&f| Image::new(ctx, "probe target", ImageDesc::new(f, W, H), usage).unwrap())
+        .collect();
+    let bufs: Vec<Buffer> = images
+        .iter()
+        .map(|i| readback::readback_buffer(ctx, i).unwrap())
+        .collect();
+    let device = ctx.device();
+    ctx.submit_and_wait("shader probe", |cmd| {
+        let to_attachment: Vec<_> = images
+            .iter()
+            .map(|img| {
+                vk::ImageMemoryBarrier2::default()
+                    .dst_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
+                    .dst_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
+                    .old_layout(vk::ImageLayout::UNDEFINED)
+                    .new_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .image(img.raw)
+                    .subresource_range(img.full_range())
+            })
+            .collect();
+        let to_copy: Vec<_> = images
+            .iter()
+            .map(|img| {
+                vk::ImageMemoryBarrier2::default()
+                    .src_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
+                    .src_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
+                    .dst_stage_mask(vk::PipelineStageFlags2::COPY)
+                    .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
+                    .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+                    .image(img.raw)
+                    .subresource_range(img.full_range())
+            })
+            .collect();
+        let attachments: Vec<_> = images
+            .iter()
+            .map(|img| {
+                vk::RenderingAttachmentInfo::default()
+                    .image_view(img.view)
+                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .clear_value(vk::ClearValue {
+                        color: vk::ClearColorValue {
+                            float32: [-7.0, -7.0, -7.0, -7.0],
+                        },
+                    })
+            })
+            .collect();
+        let extent = vk::Extent2D {
+            width: W,
+            height: H,
+        };
+        let rendering = vk::RenderingInfo::default()
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D { x: 0, y: 0 },
+                extent,
+            })
+            .layer_count(1)
+            .color_attachments(&attachments);
+        // SAFETY: every handle is alive until submit_and_wait returns; the images are in
+        // the layouts the barriers establish.
+        unsafe {
+            device.cmd_pipeline_barrier2(
+                cmd,
+                &vk::DependencyInfo::default().image_memory_barriers(&to_attachment),
+            );
+            device.cmd_begin_rendering(cmd, &rendering);
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
+            device.cmd_set_viewport(
+                cmd,
+                0,
+                &[vk::Viewport {
+                    x: 0.0,
+                    y: 0.0,
+                    width: W as f32,
+                    height: H as f32,
+                    min_depth: 0.0,
+                    max_depth: 1.0,
+                }],
+            );
+            device.cmd_set_scissor(
+                cmd,
+                0,
+                &[vk::Rect2D {
+                    offset: vk::Offset2D { x: 0, y: 0 },
+                    extent,
+                }],
+            );
+            device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                pipe.layout,
+                0,
+                &[set.set],
+                &[],
+            );
+            device.cmd_push_constants(cmd, pipe.layout, STAGES, 0, push);
+            device.cmd_draw(cmd, vertices, 1, 0, 0);
+            device.cmd_end_rendering(cmd);
+            device.cmd_pipeline_barrier2(
+                cmd,
+                &vk::DependencyInfo::default().image_memory_barriers(&to_copy),
+            );
+            for (img, buf) in images.iter().zip(&bufs) {
+                readback::record_copy_to_buffer(ctx, cmd, img, 0, buf);
+            }
+        }
+        Ok(())
+    })
+    .unwrap();
+    bufs.iter().map(|b| b.mapped().unwrap().to_vec()).collect()
+}
+
+fn floats(bytes: &[u8]) -> Vec<[f32; 4]> {
+    bytemuck::cast_slice::<u8, [f32; 4]>(bytes).to_vec()
+}
+
+/// Evaluates `op` of `probe_ops.glsl` on `items` (at most W*H) in `stage`.
+fn run_ops(ctx: &Context, stage: Stage, op: u32, items: &[Item]) -> Vec<([f32; 4], [f32; 4])> {
+    assert!(items.len() <= N);
+    let mut all = items.to_vec();
+    all.resize(N, Item::default());
+    let buf = Buffer::with_data(
+        ctx,
+        "probe items",
+        bytemuck::cast_slice(&all),
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+    )
+    .unwrap();
+    let push: Vec<u8> = [op, W, H, 0].iter().flat_map(|v| v.to_le_bytes()).collect();
+    let bindings = [Binding::Storage(&buf)];
+    let out = match stage {
+        Stage::Fragment => render(
+            ctx,
+            "probe_fullscreen.vert",
+            "probe_math.frag",
+            vk::PrimitiveTopology::TRIANGLE_LIST,
+            3,
+            &[F32X4, F32X4],
+            &bindings,
+            &push,
+        ),
+        Stage::Vertex => render(
+            ctx,
+            "probe_math.vert",
+            "probe_flat.frag",
+            vk::PrimitiveTopology::POINT_LIST,
+            N as u32,
+            &[F32X4, F32X4],
+            &bindings,
+            &push,
+        ),
+    };
+    let (o0, o1) = (floats(&out[0]), floats(&out[1]));
+    (0..items.len()).map(|i| (o0[i], o1[i])).collect()
+}
+
+/// A random float with a random sign and magnitude in [2^lo, 2^hi).
+fn rand_mag(rng: &mut ChaCha8Rng, lo: i32, hi: i32) -> f32 {
+    let e = rng.gen_range(lo..hi);
+    let m: f32 = rng.gen_range(1.0..2.0);
+    let s = if rng.gen::<bool>() { -1.0 } else { 1.0 };
+    s * m * (e as f32).exp2()
+}
+
+fn rand4(rng: &mut ChaCha8Rng, lo: i32, hi: i32) -> [f32; 4] {
+    [0; 4].map(|_| rand_mag(rng, lo, hi))
+}
+
+fn same(a: f32, b: f32) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+fn mat_items(seed: u64) -> Vec<Item> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..N)
+        .map(|_| Item {
+            m: [0; 4].map(|_| rand4(&mut rng, -8, 8)),
+            a: rand4(&mut rng, -8, 8),
+            b: rand4(&mut rng, -8, 8),
+            c: rand4(&mut rng, -8, 8),
+        })
+        .collect()
+}
+
+/// A sampled image with `levels` (level 0 first, RGBA8 bytes, each half the previous size),
+/// uploaded and left in SHADER_READ_ONLY_OPTIMAL.
+fn upload_texture(ctx: &Context, format: vk::Format, w: u32, h: u32, levels: &[Vec<u8>]) -> Image {
+    let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
+    let desc = ImageDesc::new(format, w, h).mips(levels.len() as u32);
+    let image = Image::new(ctx, "probe texture", desc, usage).unwrap();
+    let bytes: Vec<u8> = levels.concat();
+    let staging = Buffer::with_data(
+        ctx,
+        "probe texels",
+        &bytes,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+    )
+    .unwrap();
+    let mut regions = Vec::new();
+    let mut offset = 0u64;
+    for (i, l) in levels.iter().enumerate() {
+        let (lw, lh) = ((w >> i).max(1), (h >> i).max(1));
+        assert_eq!(l.len() as u32, lw * lh * 4);
+        regions.push(
+            vk::BufferImageCopy::default()
+                .buffer_offset(offset)
+                .image_subresource(vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::COLOR,
+                    mip_level: i as u32,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                })
+                .image_extent(vk::Extent3D {
+                    width: lw,
+                    height: lh,
+                    depth: 1,
+                }),
+        );
+        offset += l.len() as u64;
+    }
+    ctx.submit_and_wait("upload probe texture", |cmd| {
+        let range = image.full_range();
+        let to_dst = [vk::ImageMemoryBarrier2::default()
+            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
+            .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .old_layout(vk::ImageLayout::UNDEFINED)
+            .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+            .image(image.raw)
+            .subresource_range(range)];
+        let to_read = [vk::ImageMemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::COPY)
+            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
+            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)
+            .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+            .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+            .image(image.raw)
+            .subresource_range(range)];
+        let device = ctx.device();
+        // SAFETY: image and staging buffer are alive until the wait; layouts as barriered.
+        unsafe {
+            device.cmd_pipeline_barrier2(
+                cmd,
+                &vk::DependencyInfo::default().image_memory_barriers(&to_dst),
+            );
+            device.cmd_copy_buffer_to_image(
+                cmd,
+                staging.raw,
+                image.raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &regions,
+            );
+            device.cmd_pipeline_barrier2(
+                cmd,
+                &vk::DependencyInfo::default().image_memory_barriers(&to_read),
+            );
+        }
+        Ok(())
+    })
+    .unwrap();
+    image
+}
+
+fn sampler(
+    ctx: &Context,
+    filter: vk::Filter,
+    mip: vk::SamplerMipmapMode,
+    address: vk::SamplerAddressMode,
+) -> Sampler {
+    Sampler::with_info(
+        ctx,
+        "probe sampler",
+        &vk::SamplerCreateInfo::default()
+            .min_filter(filter)
+            .mag_filter(filter)
+            .mipmap_mode(mip)
+            .address_mode_u(address)
+            .address_mode_v(address)
+            .address_mode_w(address)
+            .max_lod(vk::LOD_CLAMP_NONE),
+    )
+    .unwrap()
+}
+
+/// Where `probe_tex.frag` takes its uvs from.
+enum UvSource<'a> {
+    /// Pixel (x, y) samples at `uvs[y * W + x]`.
+    PerPixel(&'a [[f32; 2]]),
+}
+
+/// Samples `image` with `sampler` at every pixel, into an attachment of `out_format`.
+fn run_tex(
+    ctx: &Context,
+    image: &Image,
+    sampler: &Sampler,
+    uv: UvSource<'_>,
+    out_format: vk::Format,
+) -> Vec<u8> {
+    let (mode, scale, offset, data) = match uv {
+        UvSource::PerPixel(uvs) => {
+            let mut d: Vec<[f32; 4]> = uvs.iter().map(|u| [u[0], u[1], 0.0, 0.0]).collect();
+            d.resize(N, [0.0; 4]);
+            (0u32, [0.0f32; 2], [0.0f32; 2], d)
+        }
+    };
+    let buf = Buffer::with_data(
+        ctx,
+        "probe uvs",
+        bytemuck::cast_slice(&data),
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+    )
+    .unwrap();
+    let mut push: Vec<u8> = [mode, W, 0, 0]
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    for f in scale.iter().chain(offset.iter()) {
+        push.extend_from_slice(&f.to_le_bytes());
+    }
+    let bindings = [Binding::Storage(&buf), Binding::sampled(image, sampler)];
+    let mut out = render(
+        ctx,
+        "probe_fullscreen.vert",
+        "probe_tex.frag",
+        vk::PrimitiveTopology::TRIANGLE_LIST,
+        3,
+        &[out_format],
+        &bindings,
+        &push,
+    );
+    out.remove(0)
+}
+
+/// Encodes `values` (as rgb and alpha) through an R8G8B8A8_SRGB colour attachment.
+fn srgb_store(ctx: &Context, values: &[f32]) -> Vec<[u8; 4]> {
+    let items: Vec<Item> = values
+        .iter()
+        .map(|&v| Item {
+            a: [v, v, v, v],
+            ..Item::default()
+        })
+        .collect();
+    let mut all = items.clone();
+    all.resize(N, Item::default());
+    let buf = Buffer::with_data(
+        ctx,
+        "probe items",
+        bytemuck::cast_slice(&all),
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+    )
+    .unwrap();
+    let push: Vec<u8> = [5u32, W, H, 0]
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    let out = render(
+        ctx,
+        "probe_fullscreen.vert",
+        "probe_math.frag",
+        vk::PrimitiveTopology::TRIANGLE_LIST,
+        3,
+        &[vk::Format::R8G8B8A8_SRGB, F32X4],
+        &[Binding::Storage(&buf)],
+        &push,
+    );
+    out[0]
+        .chunks_exact(4)
+        .take(values.len())
+        .map(|c| [c[0], c[1], c[2], c[3]])
+        .collect()
+}
+
+fn id_texels(w: u32, h: u32) -> Vec<u8> {
+    (0..h)
+        .flat_map(|y| {
+            (0..w).flat_map(move |x| [x as u8, y as u8, ((x * 7 + y * 13) & 255) as u8, 255])
+        })
+        .collect()
+}
+
+fn boundary_uvs(rng: &mut ChaCha8Rng, w: u32, h: u32, n: usize) -> Vec<[f32; 2]> {
+    let pick = |rng: &mut ChaCha8Rng, size: u32| -> f32 {
+        match rng.gen_range(0..4) {
+            0 => rng.gen_range(-3.0f32..3.0),
+            1 => {
+                let k = rng.gen_range(-3 * size as i32..=3 * size as i32);
+                let v = k as f32 / size as f32;
+                let d = rng.gen_range(-2i32..=2);
+                f32::from_bits((v.to_bits() as i32 + d) as u32)
+            }
+            2 => {
+                let k = rng.gen_range(-3 * size as i32..=3 * size as i32);
+                (k as f32 + 0.5) / size as f32
+            }
+            _ => {
+                rng.gen_range(-3i32..=3) as f32
+                    + [0.0f32, 1e-7, -1e-7, 1e-6, -1e-6][rng.gen_range(0..5)]
+            }
+        }
+    };
+    (0..n).map(|_| [pick(rng, w), pick(rng, h)]).collect()
+}
+
+fn wrap_of(mode: vk::SamplerAddressMode) -> Wrap {
+    match mode {
+        vk::SamplerAddressMode::REPEAT => Wrap::Repeat,
+        vk::SamplerAddressMode::MIRRORED_REPEAT => Wrap::MirroredRepeat,
+        _ => Wrap::ClampToEdge,
+    }
+}
+
+const MODES: [vk::SamplerAddressMode; 3] = [
+    vk::SamplerAddressMode::REPEAT,
+    vk::SamplerAddressMode::CLAMP_TO_EDGE,
+    vk::SamplerAddressMode::MIRRORED_REPEAT,
+];
+
+/// Counts lanes where `got` and `want` differ in bits (NaN equals NaN).
+fn count_diff(pairs: impl Iterator<Item = (f32, f32)>) -> (usize, usize) {
+    let (mut n, mut bad) = (0, 0);
+    for (g, w) in pairs {
+        n += 1;
+        bad += !same(g, w) as usize;
+    }
+    (bad, n)
+}
+
+/// Item 1a: `mat4 * vec4`, `mat3 * vec3`, `fma()` and `a * b + c`, fragment and vertex.
+#[test]
+fn matrix_products_and_fma_are_unfused_and_ordered() {
+    with_lavapipe_context("shader-math-matrix", |ctx| {
+        let mut items = mat_items(1);
+        // Edge rows: identity, w = 1 positions, zeros and exact cancellations.
+        items[0].m = [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ];
+        items[1].a = [3.0, -3.0, 0.0, 1.0];
+        items[2].m[1] = [-0.0; 4];
+        for it in items.iter_mut().skip(3).step_by(2) {
+            it.a[3] = 1.0;
+        }
+        for stage in [Stage::Fragment, Stage::Vertex] {
+            let out = run_ops(ctx, stage, 0, &items);
+            let (bad4, n4) = count_diff(items.iter().zip(&out).flat_map(|(it, (o0, _))| {
+                let r = gm::mat4_mul_vec4(&it.m, it.a);
+                (0..4).map(move |k| (o0[k], r[k]))
+            }));
+            let (bad3, n3) = count_diff(items.iter().zip(&out).flat_map(|(it, (_, o1))| {
+                let r = gm::mat3_mul_vec3(&gm::mat3_from_mat4(&it.m), [it.a[0], it.a[1], it.a[2]]);
+                (0..3).map(move |k| (o1[k], r[k]))
+            }));
+            let out = run_ops(ctx, stage, 1, &items);
+            let (bad_fma, nf) = count_diff(items.iter().zip(&out).flat_map(|(it, (o0, _))| {
+                (0..4).map(move |k| (o0[k], gm::fma_glsl(it.a[k], it.b[k], it.c[k])))
+            }));
+            let (bad_mad, _) = count_diff(items.iter().zip(&out).flat_map(|(it, (_, o1))| {
+                (0..4).map(move |k| (o1[k], it.a[k] * it.b[k] + it.c[k]))
+            }));
+            let (fused_fma, _) = count_diff(items.iter().zip(&out).flat_map(|(it, (o0, _))| {
+                (0..4).map(move |k| (o0[k], it.a[k].mul_add(it.b[k], it.c[k])))
+            }));
+            println!(
+                "item 1 {stage:?}: mat4*vec4 {bad4}/{n4} lanes differ, mat3*vec3 {bad3}/{n3}, \
+                 fma() vs unfused {bad_fma}/{nf}, a*b+c vs unfused {bad_mad}/{nf}, \
+                 fma() vs a true FMA {fused_fma}/{nf}"
+            );
+            assert_eq!((bad4, bad3, bad_fma, bad_mad), (0, 0, 0, 0), "{stage:?}");
+            // fma() really is not fused: a true FMA differs in many lanes.
+            assert!(fused_fma > nf / 10, "{stage:?}: {fused_fma}");
+        }
+    });
+}
+
+fn alu_items(seed: u64) -> Vec<Item> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut items: Vec<Item> = (0..N)
+        .map(|_| Item {
+            m: [[0.0; 4]; 4],
+            a: rand4(&mut rng, -8, 8),
+            b: rand4(&mut rng, -8, 8),
+            c: rand4(&mut rng, -8, 8),
+        })
+        .collect();
+    // Signed zeros and equal operands for max/min/clamp, ties for smoothstep.
+    for (i, it) in items.iter_mut().enumerate().take(512) {
+        let z = [0.0f32, -0.0, 1.0, -1.0][i % 4];
+        it.a[3] = z;
+        it.b[3] = [0.0f32, -0.0, 1.0, -1.0][(i / 4) % 4];
+        it.c[3] = [0.0f32, -0.0, 1.0, 0.5, 2.0, -3.0][i % 6];
+        it.a[2] = if i % 3 == 0 { it.a[0] } else { it.a[1] };
+    }
+    items
+}
+
+/// Item 1b: dot/length/normalize/inversesqrt/sqrt/division/min/max/clamp/mix/smoothstep.
+#[test]
+fn vector_and_scalar_functions_match_gpu_math() {
+    with_lavapipe_context("shader-math-alu", |ctx| {
+        let items = alu_items(2);
+        let pos: Vec<Item> = items
+            .iter()
+            .map(|it| Item {
+                a: it.a.map(f32::abs),
+                b: it.b.map(f32::abs),
+                ..*it
+            })
+            .collect();
+        for stage in [Stage::Fragment, Stage::Vertex] {
+            let mut report = Vec::new();
+            let out = run_ops(ctx, stage, 2, &pos);
+            let mut pairs: Vec<(&str, f32, f32)> = Vec::new();
+            for (it, (o0, o1)) in pos.iter().zip(&out) {
+                let (a3, b3) = ([it.a[0], it.a[1], it.a[2]], [it.b[0], it.b[1], it.b[2]]);
+                let n = gm::normalize3(a3);
+                pairs.extend([
+                    ("normalize", o0[0], n[0]),
+                    ("normalize", o0[1], n[1]),
+                    ("normalize", o0[2], n[2]),
+                    ("dot", o0[3], gm::dot3(a3, b3)),
+                    ("length", o1[0], gm::length3(a3)),
+                    ("inversesqrt", o1[1], gm::inversesqrt(it.a[3])),
+                    ("sqrt", o1[2], it.b[3].sqrt()),
+                    ("1/x", o1[3], 1.0 / it.c[3]),
+                ]);
+            }
+            let out = run_ops(ctx, stage, 4, &items);
+            for (it, (o0, o1)) in items.iter().zip(&out) {
+                let (a, b, c) = (it.a, it.b, it.c);
+                pairs.extend([
+                    ("smoothstep", o0[0], gm::smoothstep(a[0], a[1], a[2])),
+                    ("clamp", o0[1], gm::clamp(b[0], b[1], b[2])),
+                    ("mix", o0[2], gm::mix(c[0], c[1], c[2])),
+                    ("max", o0[3], gm::max(a[3], b[3])),
+                    ("min", o1[0], gm::min(a[3], b[3])),
+                    ("clamp01", o1[1], gm::clamp(c[3], 0.0, 1.0)),
+                    ("div", o1[2], a[0] / b[0]),
+                    ("a*b-c", o1[3], a[1] * b[1] - c[1]),
+                ]);
+            }
+            let mut names: Vec<&str> = pairs.iter().map(|p| p.0).collect();
+            names.dedup();
+            names.sort();
+            names.dedup();
+            let mut total_bad = 0;
+            for name in names {
+                let (bad, n) = count_diff(pairs.iter().filter(|p| p.0 == name).map(|p| (p.1, p.2)));
+                total_bad += bad;
+                report.push(format!("{name} {bad}/{n}"));
+            }
+            println!(
+                "item 1 {stage:?} functions (differing/total): {}",
+                report.join(", ")
+            );
+            assert_eq!(total_bad, 0, "{stage:?}");
+        }
+    });
+}
+
+/// Picks (driver result, reference result) for one item and its two outputs.
+type LaneFn = dyn Fn(&Item, &[f32; 4], &[f32; 4]) -> (f32, f32);
+
+/// Item 1c: pow/exp2/log2/exp/log (llvmpipe's polynomial approximations).
+#[test]
+fn transcendentals_match_llvmpipe_polynomials() {
+    with_lavapipe_context("shader-math-transcendental", |ctx| {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut items: Vec<Item> = (0..N)
+            .map(|_| Item {
+                m: [[0.0; 4]; 4],
+                a: [0; 4].map(|_| rand_mag(&mut rng, -10, 10).abs()),
+                b: [0; 4].map(|_| rng.gen_range(0.5f32..256.0)),
+                c: [
+                    rng.gen_range(-140.0f32..140.0),
+                    rand_mag(&mut rng, -60, 60).abs(),
+                    rng.gen_range(-90.0f32..90.0),
+                    rand_mag(&mut rng, -60, 60).abs(),
+                ],
+            })
+            .collect();
+        // Edges: pow(0, s), pow(1, s), pow(x, 1), integer exp2 arguments, log2 of powers
+        // of two, clamp limits.
+        for (i, it) in items.iter_mut().enumerate().take(64) {
+            it.a[0] = [0.0, 1.0, 0.5, 2.0][i % 4];
+            it.b[1] = 1.0;
+            it.c[0] = [0.0, 1.0, -1.0, 127.0, 128.0, -126.0, -127.0, 200.0][i % 8];
+            it.c[1] = (i as f32 - 32.0).exp2();
+        }
+        let mut report = Vec::new();
+        for stage in [Stage::Fragment, Stage::Vertex] {
+            let out = run_ops(ctx, stage, 3, &items);
+            let funcs: [(&str, Box<LaneFn>); 5] = [
+                (
+                    "pow",
+                    Box::new(|it, o0, _| (o0[0], gm::pow(it.a[0], it.b[0]))),
+                ),
+                ("exp2", Box::new(|it, _, o1| (o1[0], gm::exp2(it.c[0])))),
+                ("log2", Box::new(|it, _, o1| (o1[1], gm::log2(it.c[1])))),
+                ("exp", Box::new(|it, _, o1| (o1[2], gm::exp(it.c[2])))),
+                ("log", Box::new(|it, _, o1| (o1[3], gm::log(it.c[3])))),
+            ];
+            let mut pow_lanes = 0;
+            for (name, f) in &funcs {
+                let (bad, n) =
+                    count_diff(items.iter().zip(&out).map(|(it, (o0, o1))| f(it, o0, o1)));
+                assert_eq!(bad, 0, "{stage:?} {name}");
+                report.push(format!("{stage:?} {name} {bad}/{n}"));
+            }
+            // pow on all four lanes (shininess-like exponents).
+            let (bad, n) =
+                count_diff(items.iter().zip(&out).flat_map(|(it, (o0, _))| {
+                    (1..4).map(move |k| (o0[k], gm::pow(it.a[k], it.b[k])))
+                }));
+            pow_lanes += n;
+            assert_eq!(bad, 0, "{stage:?} pow lanes");
+            report.push(format!("{stage:?} pow(x, [0.5, 256)) {bad}/{pow_lanes}"));
+        }
+        println!(
+            "item 1 transcendentals (differing/total): {}",
+            report.join(", ")
+        );
+    });
+}
+
+/// Item 1d: sRGB store (encode) to an R8G8B8A8_SRGB attachment and sRGB texture decode.
+#[test]
+fn srgb_encode_and_decode_match_gpu_math() {
+    with_lavapipe_context("shader-math-srgb", |ctx| {
+        // Re-measure the encode thresholds by bisection and compare with the table.
+        let mut lo = vec![0u32; 256];
+        let mut hi = vec![1.0f32.to_bits(); 256];
+        for _ in 0..31 {
+            let mids: Vec<f32> = (0..256)
+                .map(|k| f32::from_bits(lo[k] + (hi[k] - lo[k]) / 2))
+                .collect();
+            let codes = srgb_store(ctx, &mids);
+            for k in 1..256 {
+                if hi[k] - lo[k] > 1 {
+                    let m = lo[k] + (hi[k] - lo[k]) / 2;
+                    if codes[k][0] as usize >= k {
+                        hi[k] = m
+                    } else {
+                        lo[k] = m
+                    }
+                }
+            }
+        }
+        let table = gm::srgb_encode_thresholds();
+        let table_bad = (1..256)
+            .filter(|&k| f32::from_bits(hi[k]) != table[k - 1])
+            .count();
+        // Random and edge values through the attachment.
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut values: Vec<f32> = Vec::new();
+        for t in table {
+            values.extend([
+                t,
+                f32::from_bits(t.to_bits() - 1),
+                f32::from_bits(t.to_bits() + 1),
+            ]);
+        }
+        values.extend([
+            0.0,
+            -0.0,
+            -1.0,
+            1.0,
+            2.0,
+            f32::NAN,
+            f32::INFINITY,
+            0.0031308,
+            1e-30,
+            0.5,
+        ]);
+        let mut encode_bad = 0;
+        let mut encode_max = 0;
+        let mut exact_off = 0;
+        let mut n = 0;
+        let mut alpha_bad = 0;
+        for round in 0..4 {
+            let mut batch: Vec<f32> = if round == 0 {
+                values.clone()
+            } else {
+                Vec::new()
+            };
+            while batch.len() < N {
+                batch.push(if rng.gen::<bool>() {
+                    rng.gen_range(0.0f32..1.0)
+                } else {
+                    rng.gen_range(0.0f32..0.01)
+                });
+            }
+            let codes = srgb_store(ctx, &batch);
+            for (v, c) in batch.iter().zip(&codes) {
+                n += 1;
+                let d = (c[0] as i32 - gm::linear_to_srgb8(*v) as i32).abs();
+                encode_bad += (d != 0) as usize;
+                encode_max = encode_max.max(d);
+                alpha_bad += (c[3] != reference::color::float_to_unorm8(*v)) as usize;
+                if v.is_finite() && (0.0..=1.0).contains(v) {
+                    let x = *v as f64;
+                    let e = if x <= 0.0031308 {
+                        x * 12.92
+                    } else {
+                        1.055 * x.powf(1.0 / 2.4) - 0.055
+                    };
+                    exact_off += (c[0] != (e * 255.0).round() as u8) as usize;
+                }
+            }
+        }
+        // Decode: every code through a NEAREST fetch of an sRGB texture.
+        let texels: Vec<u8> = (0..256u32)
+            .flat_map(|k| [k as u8, k as u8, k as u8, k as u8])
+            .collect();
+        let img = upload_texture(ctx, vk::Format::R8G8B8A8_SRGB, 256, 1, &[texels]);
+        let s = sampler(
+            ctx,
+            vk::Filter::NEAREST,
+            vk::SamplerMipmapMode::NEAREST,
+            vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        );
+        let uvs: Vec<[f32; 2]> = (0..256).map(|k| [(k as f32 + 0.5) / 256.0, 0.5]).collect();
+        let out = floats(&run_tex(ctx, &img, &s, UvSource::PerPixel(&uvs), F32X4));
+        let decode_bad = (0..256)
+            .filter(|&k| out[k][0].to_bits() != gm::srgb8_to_linear(k as u8).to_bits())
+            .count();
+        let alpha_decode_bad = (0..256)
+            .filter(|&k| out[k][3] != reference::color::unorm8_to_float(k as u8))
+            .count();
+        let max_decode_err = (0..256)
+            .map(|k| {
+                let c = k as f64 / 255.0;
+                let e = if c <= 0.04045 {
+                    c / 12.92
+                } else {
+                    ((c + 0.055) / 1.055).powf(2.4)
+                };
+                (out[k][0] as f64 - e).abs()
+            })
+            .fold(0.0, f64::max);
+        println!(
+            "item 1 sRGB: encode thresholds re-measured {table_bad}/255 differ; encode {encode_bad}/{n} \
+             differ from linear_to_srgb8 by at most {encode_max} ({exact_off} differ by one from exact sRGB rounding), \
+             alpha {alpha_bad}/{n}; decode {decode_bad}/256 differ from srgb8_to_linear, alpha \
+             {alpha_decode_bad}/256; decode max |error| vs exact curve {max_decode_err:.2e}"
+        );
+        assert_eq!(
+            (table_bad, alpha_bad, decode_bad, alpha_decode_bad),
+            (0, 0, 0, 0)
+        );
+        // The encode is not monotonic near a few thresholds (rsqrtps-based approximation):
+        // the threshold table is off by one for about 0.13% of random inputs.
+        assert!(
+            encode_max <= 1 && encode_bad * 500 <= n,
+            "{encode_bad}/{n} max {encode_max}"
+        );
+    });
+}
+
+/// Item 2: which texel NEAREST picks, for power-of-two and other sizes, every wrap mode,
+/// unorm and sRGB formats.
+#[test]
+fn nearest_texel_selection_matches_reference() {
+    with_lavapipe_context("shader-math-nearest", |ctx| {
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let (mut total, mut bad, mut spec_bad) = (0usize, 0usize, 0usize);
+        for (w, h, fmt) in [
+            (64u32, 64u32, vk::Format::R8G8B8A8_UNORM),
+            (37, 23, vk::Format::R8G8B8A8_UNORM),
+            (256, 1, vk::Format::R8G8B8A8_UNORM),
+            (5, 200, vk::Format::R8G8B8A8_UNORM),
+            (64, 37, vk::Format::R8G8B8A8_SRGB),
+        ] {
+            let bytes = id_texels(w, h);
+            let img = upload_texture(ctx, fmt, w, h, std::slice::from_ref(&bytes));
+            let reference = reference::Texture2D::from_rgba8(
+                w,
+                h,
+                &bytes
+                    .chunks_exact(4)
+                    .map(|c| [c[0], c[1], c[2], c[3]])
+                    .collect::<Vec<_>>(),
+            )
+            .unwrap();
+            for mode in MODES {
+                let s = sampler(
+                    ctx,
+                    vk::Filter::NEAREST,
+                    vk::SamplerMipmapMode::NEAREST,
+                    mode,
+                );
+                let uvs = boundary_uvs(&mut rng, w, h, N);
+                // Texel ids survive sRGB decode + unorm8 store only for unorm; for sRGB
+                // compare the decoded value of the chosen texel instead.
+                let out = run_tex(ctx, &img, &s, UvSource::PerPixel(&uvs), F32X4);
+                let out = floats(&out);
+                let wr = wrap_of(mode);
+                for (i, uv) in uvs.iter().enumerate() {
+                    let (x, y) = reference.nearest_texel_lavapipe(*uv, wr, wr);
+                    let t = &bytes[((y * w + x) * 4) as usize..][..4];
+                    let want: [f32; 4] = if fmt == vk::Format::R8G8B8A8_SRGB {
+                        [
+                            gm::srgb8_to_linear(t[0]),
+                            gm::srgb8_to_linear(t[1]),
+                            gm::srgb8_to_linear(t[2]),
+                            reference::color::unorm8_to_float(t[3]),
+                        ]
+                    } else {
+                        reference.sample_nearest_lavapipe(*uv, wr, wr)
+                    };
+                    total += 1;
+                    bad += (0..4).any(|c| !same(out[i][c], want[c])) as usize;
+                    // The Vulkan-spec selection (floor(u * size), then wrap) for comparison.
+                    let spec = reference.fetch(
+                        0,
+                        (uv[0] * w as f32).floor() as i64,
+                        (uv[1] * h as f32).floor() as i64,
+                        wr,
+                        wr,
+                    );
+                    let (sx, sy) = (spec[0], spec[1]);
+                    let chosen = reference.sample_nearest_lavapipe(*uv, wr, wr);
+                    spec_bad += (sx != chosen[0] || sy != chosen[1]) as usize;
+                }
+            }
+        }
+        println!(
+            "item 2 nearest: {bad}/{total} uvs pick a different texel than nearest_texel_lavapipe \
+             (the Vulkan-spec floor(u*size) rule would differ at {spec_bad})"
+        );
+        assert_eq!(bad, 0);
+        assert!(total >= 100_000);
+    });
+}
+
+/// Item 3: bilinear (LINEAR, single level) on unorm8 textures.
+#[test]
+fn bilinear_unorm8_matches_reference() {
+    with_lavapipe_context("shader-math-bilinear", |ctx| {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut lines = Vec::new();
+        let mut exact_bad = 0;
+        for (w, h) in [(64u32, 64u32), (37, 23)] {
+            let bytes: Vec<u8> = (0..w * h * 4).map(|_| rng.gen()).collect();
+            let texels: Vec<[u8; 4]> = bytes
+                .chunks_exact(4)
+                .map(|c| [c[0], c[1], c[2], c[3]])
+                .collect();
+            let reference = reference::Texture2D::from_rgba8(w, h, &texels).unwrap();
+            let img = upload_texture(ctx, vk::Format::R8G8B8A8_UNORM, w, h, &[bytes]);
+            for mode in MODES {
+                let s = sampler(
+                    ctx,
+                    vk::Filter::LINEAR,
+                    vk::SamplerMipmapMode::NEAREST,
+                    mode,
+                );
+                // NaN coordinates (from the boundary generator's bit nudges) are left out.
+                let mut uvs: Vec<[f32; 2]> = boundary_uvs(&mut rng, w, h, N)
+                    .into_iter()
+                    .filter(|uv| !uv[0].is_nan() && !uv[1].is_nan())
+                    .take(N / 2)
+                    .collect();
+                uvs.extend(
+                    (0..N / 2).map(|_| [rng.gen_range(0.0f32..1.0), rng.gen_range(0.0f32..1.0)]),
+                );
+                let out = run_tex(
+                    ctx,
+                    &img,
+                    &s,
+                    UvSource::PerPixel(&uvs),
+                    vk::Format::R8G8B8A8_UNORM,
+                );
+                let wr = wrap_of(mode);
+                let (mut bad, mut maxd, mut spec_bad, mut spec_max) = (0usize, 0i32, 0usize, 0i32);
+                let sp = reference::Sampler {
+                    mag: reference::Filter::Linear,
+                    min: reference::Filter::Linear,
+                    mipmap: reference::Filter::Nearest,
+                    wrap_u: wr,
+                    wrap_v: wr,
+                };
+                for (i, uv) in uvs.iter().enumerate() {
+                    let r = reference.sample_bilinear_unorm8_lavapipe(*uv, wr, wr);
+                    let spec = reference::color::color_to_unorm8(reference.sample(*uv, &sp));
+                    for c in 0..4 {
+                        let g = out[i * 4 + c] as i32;
+                        let d = (r[c] as i32 - g).abs();
+                        bad += (d != 0) as usize;
+                        maxd = maxd.max(d);
+                        let ds = (spec[c] as i32 - g).abs();
+                        spec_bad += (ds != 0) as usize;
+                        spec_max = spec_max.max(ds);
+                    }
+                }
+                if mode == vk::SamplerAddressMode::MIRRORED_REPEAT {
+                    // Not reproduced: off by one in about 18% of channels (measured 6043
+                    // and 5918 of 32768), never more.
+                    assert!(
+                        maxd <= 1 && bad * 5 <= uvs.len() * 4,
+                        "{w}x{h} mirror {bad} max {maxd}"
+                    );
+                } else if mode == vk::SamplerAddressMode::REPEAT && !w.is_power_of_two() {
+                    // Non-power-of-two REPEAT: measured 1 channel of 32768 off by one.
+                    assert!(maxd <= 1 && bad <= 4, "{w}x{h} repeat {bad} max {maxd}");
+                } else {
+                    exact_bad += bad;
+                }
+                lines.push(format!("{w}x{h} {mode:?}: {bad}/{} channels differ (max {maxd}); float spec filter {spec_bad} (max {spec_max})", uvs.len() * 4));
+            }
+        }
+        println!("item 3 bilinear unorm8: {}", lines.join("; "));
+        assert_eq!(exact_bad, 0);
+    });
+}
