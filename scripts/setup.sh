@@ -13,6 +13,7 @@ PKGS=(
   graphviz                # `dot`, to check the render graph's DOT export in tests
   xvfb                    # a virtual X display (`xvfb-run -a`) for the window/swapchain test
   xauth                   # xvfb-run needs it to authorise clients on that display
+  g++                     # nv-flip (the FLIP metric of the agreement tests) builds its C++ core
 )
 
 missing=()

@@ -57,6 +57,8 @@ fi
 check_digest "portable path, REFERENCE_NO_FMA=1" REFERENCE_NO_FMA=1
 
 if [ -x ../shared/tools/check-samples ]; then
+  # gltf_viewer needs a model: the Khronos fixture beside the project.
+  export CHECK_ARGS_gltf_viewer="--model ../shared/fixtures/gltf/CesiumMan/glTF-Binary/CesiumMan.glb"
   if ../shared/tools/check-samples "$CARGO_TARGET_DIR/release"; then
     passed=$((passed + 1))
   else

@@ -4,7 +4,7 @@
 mod doc_builder;
 
 use doc_builder::{data_uri, png_2x2, Doc, PNG_TEXELS, QUAD, QUAD_INDICES};
-use engine::glam::{Mat4, Vec3};
+use engine::glam::Vec3;
 use engine::scene::{
     self, AlphaMode, Filter, LightKind, Projection, SamplerDesc, Scene, TextureRef, Wrap,
 };
@@ -59,10 +59,17 @@ fn cesium_man_loads_the_same_from_all_three_containers() {
         assert_eq!(p.vertices.len(), 3273);
         assert_eq!(p.indices.as_ref().map(Vec::len), Some(14016));
         assert_eq!(p.material, Some(0));
-        // The skinned mesh is drawn once, in bind pose.
+        // The skinned mesh is drawn once, in bind pose, placed by its first joint: the
+        // file's Z-up-to-Y-up rotation (skin z becomes world y, skin y becomes world -z... up
+        // to rounding: x -> z, y -> x, z -> y).
         let items = s.draw_items();
         assert_eq!(items.len(), 1);
-        assert_eq!(items[0].world, Mat4::IDENTITY);
+        let w = items[0].world;
+        let close = |a: Vec3, b: Vec3| (a - b).length() < 1e-6;
+        assert!(close(w.transform_vector3(Vec3::Z), Vec3::Y), "{w:?}");
+        assert!(close(w.transform_vector3(Vec3::X), Vec3::Z), "{w:?}");
+        assert!(close(w.transform_point3(Vec3::ZERO), Vec3::ZERO), "{w:?}");
+        assert_eq!(s.nodes[2].bind_pose, Some(w));
         assert_eq!(s.nodes.len(), 22);
         assert_eq!(s.roots, vec![0]);
         assert!(s.nodes[2].skinned);
@@ -108,8 +115,9 @@ fn cesium_man_loads_the_same_from_all_three_containers() {
         );
         assert_eq!((s.images[0].width, s.images[0].height), (1024, 1024));
         assert_eq!(s.images[0].rgba8.len(), 1024 * 1024 * 4);
-        // Bounds: the accessor's min/max (z up in the file; the mesh is in bind pose).
-        let b = s.bounds();
+        // Bounds: the accessor's min/max in the skin's space (z up in the file), and in
+        // the world (y up, after the bind-pose placement).
+        let b = p.bounds;
         assert!(
             close3(b.min.to_array(), [-0.131, -0.569_137_1, 0.0]),
             "{b:?}"
@@ -118,7 +126,15 @@ fn cesium_man_loads_the_same_from_all_three_containers() {
             close3(b.max.to_array(), [0.180_954, 0.569_136_9, 1.50655]),
             "{b:?}"
         );
-        assert_eq!(p.bounds, b);
+        let w = s.bounds();
+        assert!(
+            close3(w.min.to_array(), [-0.569_137_1, 0.0, -0.131]),
+            "{w:?}"
+        );
+        assert!(
+            close3(w.max.to_array(), [0.569_136_9, 1.50655, 0.180_954]),
+            "{w:?}"
+        );
         // The first vertex, as in the file; the tangent from MikkTSpace.
         let v = p.vertices[0];
         assert_eq!(v.position, [0.093_429_2, 0.048_714_57, 0.973_575]);

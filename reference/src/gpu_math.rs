@@ -24,6 +24,7 @@
 
 /// GLSL `fma(a, b, c)` on lavapipe: *not* fused (`lower_ffma32`), a rounded multiply then
 /// a rounded add — the same bits as writing `a * b + c`.
+#[inline]
 pub fn fma_glsl(a: f32, b: f32, c: f32) -> f32 {
     a * b + c
 }
@@ -32,34 +33,40 @@ pub fn fma_glsl(a: f32, b: f32, c: f32) -> f32 {
 /// `OpMatrixTimesVector`: per row, `((m[3] * v.w + m[2] * v.z) + m[1] * v.y) + m[0] * v.x`
 /// with every product and sum rounded separately (`vtn_alu.c` `matrix_multiply`, then
 /// `lower_ffma32`). Bit-exact in fragment and vertex shaders.
+#[inline]
 pub fn mat4_mul_vec4(m: &[[f32; 4]; 4], v: [f32; 4]) -> [f32; 4] {
     [0, 1, 2, 3].map(|r| ((m[3][r] * v[3] + m[2][r] * v[2]) + m[1][r] * v[1]) + m[0][r] * v[0])
 }
 
 /// `m * v` for a column-major `mat3`: `(m[2] * v.z + m[1] * v.y) + m[0] * v.x` per row,
 /// unfused (same rule as [`mat4_mul_vec4`]).
+#[inline]
 pub fn mat3_mul_vec3(m: &[[f32; 3]; 3], v: [f32; 3]) -> [f32; 3] {
     [0, 1, 2].map(|r| (m[2][r] * v[2] + m[1][r] * v[1]) + m[0][r] * v[0])
 }
 
 /// `mat3(m4)`: the upper-left 3x3 of a column-major `mat4`.
+#[inline]
 pub fn mat3_from_mat4(m: &[[f32; 4]; 4]) -> [[f32; 3]; 3] {
     [0, 1, 2].map(|c| [m[c][0], m[c][1], m[c][2]])
 }
 
 /// GLSL `dot(a, b)` for `vec3`: `(a.x * b.x + a.y * b.y) + a.z * b.z`, unfused.
+#[inline]
 pub fn dot3(a: [f32; 3], b: [f32; 3]) -> f32 {
     (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
 }
 
 /// GLSL `length(v)` for `vec3`: `sqrt(dot(v, v))` with a correctly rounded square root
 /// (`lp_build_sqrt` → `llvm.sqrt`).
+#[inline]
 pub fn length3(v: [f32; 3]) -> f32 {
     dot3(v, v).sqrt()
 }
 
 /// GLSL `normalize(v)` for `vec3`: each component divided (a true division) by
 /// `sqrt(dot(v, v))`. Measured: not `v * inversesqrt(dot)`.
+#[inline]
 pub fn normalize3(v: [f32; 3]) -> [f32; 3] {
     let l = length3(v);
     v.map(|c| c / l)
@@ -67,6 +74,7 @@ pub fn normalize3(v: [f32; 3]) -> [f32; 3] {
 
 /// GLSL `inversesqrt(x)`: `1.0 / sqrt(x)`, a division of a correctly rounded square root
 /// (`lp_build_rsqrt` without the fast `rsqrtps` path, `lp_bld_arit.c`).
+#[inline]
 pub fn inversesqrt(x: f32) -> f32 {
     1.0 / x.sqrt()
 }
@@ -74,6 +82,7 @@ pub fn inversesqrt(x: f32) -> f32 {
 /// GLSL `max(a, b)`: x86 `maxps(a, b)` semantics with llvmpipe's NaN fix-up
 /// (`lp_build_max_simple`, `GALLIVM_NAN_RETURN_OTHER`): `a > b ? a : b`, and `a` when
 /// `b` is NaN. (For equal operands, e.g. `-0.0` and `+0.0`, `b` is returned.)
+#[inline]
 pub fn max(a: f32, b: f32) -> f32 {
     if b.is_nan() || a > b {
         a
@@ -83,6 +92,7 @@ pub fn max(a: f32, b: f32) -> f32 {
 }
 
 /// GLSL `min(a, b)`: `a < b ? a : b`, and `a` when `b` is NaN (`lp_build_min_simple`).
+#[inline]
 pub fn min(a: f32, b: f32) -> f32 {
     if b.is_nan() || a < b {
         a
@@ -92,11 +102,13 @@ pub fn min(a: f32, b: f32) -> f32 {
 }
 
 /// GLSL `clamp(x, lo, hi)`: `min(max(x, lo), hi)` (NIR's `fclamp` lowering).
+#[inline]
 pub fn clamp(x: f32, lo: f32, hi: f32) -> f32 {
     min(max(x, lo), hi)
 }
 
 /// GLSL `mix(x, y, a)`: `x * (1 - a) + y * a`, unfused (NIR `lower_flrp32`).
+#[inline]
 pub fn mix(x: f32, y: f32, a: f32) -> f32 {
     x * (1.0 - a) + y * a
 }
@@ -104,6 +116,7 @@ pub fn mix(x: f32, y: f32, a: f32) -> f32 {
 /// GLSL `smoothstep(e0, e1, x)`: `t = clamp((x - e0) / (e1 - e0), 0, 1)` (a true
 /// division), then `t * (t * (3 - 2 * t))`, every step rounded (`vtn_glsl450.c`
 /// `build_smoothstep` / `nir_smoothstep`).
+#[inline]
 pub fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
     let t = clamp((x - e0) / (e1 - e0), 0.0, 1.0);
     t * (t * (3.0 - 2.0 * t))
@@ -112,6 +125,7 @@ pub fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
 /// Evaluates `c[0] + x * c[1] + x^2 * c[2] ...` as `lp_build_polynomial` does: even and
 /// odd terms in `x^2` separately (highest first), with fused multiply-adds, then
 /// `odd * x + even` fused.
+#[inline]
 fn polynomial(x: f32, coeffs: &[f32]) -> f32 {
     let x2 = x * x;
     let (mut even, mut odd): (Option<f32>, Option<f32>) = (None, None);
@@ -152,6 +166,7 @@ const LOG2_POLY: [f64; 5] = [
 /// GLSL `exp2(x)` as `lp_build_exp2`: clamp x to [-126.99999, 128] (NaN kept), split
 /// into `floor` and fraction, `2^ipart` built in the exponent bits times a degree-5
 /// polynomial of the fraction.
+#[inline]
 pub fn exp2(x: f32) -> f32 {
     if x.is_nan() {
         return x;
@@ -166,6 +181,7 @@ pub fn exp2(x: f32) -> f32 {
 /// GLSL `log2(x)` as `lp_build_log2_safe`: exponent plus `y * P(y^2)` with
 /// `y = (m - 1) / (m + 1)` for the mantissa `m` in [1, 2), fused; `x < 0` or NaN gives
 /// NaN, `0` gives `-inf`, `+inf` gives `+inf`.
+#[inline]
 pub fn log2(x: f32) -> f32 {
     if x.is_nan() || x < 0.0 {
         return f32::NAN;
@@ -186,6 +202,7 @@ pub fn log2(x: f32) -> f32 {
 
 /// GLSL `pow(x, y)` as `lp_build_pow`: `exp2(log2(x) * y)` (the product rounded), and
 /// exactly `0.0` when `x == 0`.
+#[inline]
 pub fn pow(x: f32, y: f32) -> f32 {
     if x == 0.0 {
         return 0.0;
@@ -194,11 +211,13 @@ pub fn pow(x: f32, y: f32) -> f32 {
 }
 
 /// GLSL `exp(x)`: `exp2(log2(e) * x)` (`lp_build_exp`).
+#[inline]
 pub fn exp(x: f32) -> f32 {
     exp2(std::f32::consts::LOG2_E * x)
 }
 
 /// GLSL `log(x)`: `ln(2) * log2(x)` (`lp_build_log_safe`).
+#[inline]
 pub fn log(x: f32) -> f32 {
     std::f32::consts::LN_2 * log2(x)
 }
@@ -272,6 +291,7 @@ const SRGB_ENCODE_THRESHOLDS: [u32; 255] = [
 /// attachment (rgb channels; alpha is stored linearly as `round(x * 255)`): NaN and
 /// values `<= 0` give 0, values `>= 1` give 255, otherwise the number of
 /// measured thresholds not above `x`.
+#[inline]
 pub fn linear_to_srgb8(x: f32) -> u8 {
     if x.is_nan() || x <= 0.0 {
         return 0;

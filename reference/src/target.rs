@@ -241,6 +241,34 @@ impl Target {
         out
     }
 
+    /// Resolves with `f`, which gets the samples of one pixel (1 or 4, in sample order)
+    /// and returns its colour: the row-major image, computed tile by tile in parallel.
+    /// For formats whose resolve is not [`Target::resolve`]'s unorm8 average (sRGB).
+    pub fn resolve_with(&self, f: impl Fn(&[[u8; 4]]) -> [u8; 4] + Sync) -> Vec<[u8; 4]> {
+        use rayon::prelude::*;
+        let (w, h) = (self.width as usize, self.height as usize);
+        let n = self.samples.count() as usize;
+        let mut out = vec![[0u8; 4]; w * h];
+        // One band of tile rows per task: each writes its own rows of `out`.
+        out.par_chunks_mut(w * TILE)
+            .enumerate()
+            .for_each(|(ty, band)| {
+                for tx in 0..self.tiles_x {
+                    let tile = &self.tiles[ty * self.tiles_x + tx];
+                    let rows = band.len() / w;
+                    let cols = TILE.min(w - tx * TILE);
+                    for ly in 0..rows {
+                        for lx in 0..cols {
+                            let base = (ly * TILE + lx) * n;
+                            band[ly * w + tx * TILE + lx] = f(&tile.color[base..base + n]);
+                        }
+                    }
+                }
+            });
+        debug_assert_eq!(h.div_ceil(TILE), self.tiles_y);
+        out
+    }
+
     /// Resolved colour image, row-major: sample 0 for single-sample targets, lavapipe's
     /// float average (see [`crate::color::resolve4`]) for 4x.
     pub fn resolve(&self) -> Vec<[u8; 4]> {

@@ -413,3 +413,418 @@ impl Texture2D {
         })
     }
 }
+
+/// One level of an RGBA8 mip chain: width, height and row-major texels.
+pub type Rgba8Level = (u32, u32, Vec<[u8; 4]>);
+
+/// Round-half-to-even of the rational `num / den` (`den > 0`, `num >= 0`).
+fn div_round_even(num: i64, den: i64) -> i64 {
+    let (q, r) = (num / den, num % den);
+    match (2 * r).cmp(&den) {
+        std::cmp::Ordering::Less => q,
+        std::cmp::Ordering::Greater => q + 1,
+        std::cmp::Ordering::Equal => q + (q & 1),
+    }
+}
+
+/// The 8-bit fixed-point source position of destination texel `x` when lavapipe's blit
+/// scales `src` texels onto `dst` with a LINEAR filter: the blitter samples at the
+/// destination pixel centre mapped to normalised source coordinates,
+/// `u = (x + 0.5) / dst`, and llvmpipe's 8-bit filter takes
+/// `s = round_even(u * src * 256) - 128` ([`linear_axis_lavapipe`]), here evaluated
+/// exactly. Returns the two texels (clamped to the edge) and the weight.
+fn blit_axis_unorm8(x: u32, src: u32, dst: u32) -> (u32, u32, i32) {
+    let s = div_round_even((2 * x as i64 + 1) * src as i64 * 128, dst as i64) - 128;
+    let i0 = s >> 8;
+    let w = (s & 255) as i32;
+    (
+        wrap_coord(i0, src, Wrap::ClampToEdge),
+        wrap_coord(i0 + 1, src, Wrap::ClampToEdge),
+        w,
+    )
+}
+
+/// The float source position of destination texel `x` for the blit of an sRGB image
+/// (llvmpipe's float filter: `u * src - 0.5`, its floor and fraction).
+fn blit_axis_float(x: u32, src: u32, dst: u32) -> (u32, u32, f32) {
+    let u = (2 * x + 1) as f32 / (2 * dst) as f32;
+    let c = (u * src as f32).min(src as f32) - 0.5;
+    let f = c.floor();
+    let i0 = f as i64;
+    (
+        wrap_coord(i0, src, Wrap::ClampToEdge),
+        wrap_coord(i0 + 1, src, Wrap::ClampToEdge),
+        c - f,
+    )
+}
+
+/// llvmpipe's float lerp (`lp_build_lerp` on floats): `fma(w, b - a, a)`
+/// (`lp_build_mad`, `llvm.fmuladd`, fused on FMA hosts).
+fn lerp_f32(w: f32, a: f32, b: f32) -> f32 {
+    w.mul_add(b - a, a)
+}
+
+/// One `vkCmdBlitImage` LINEAR downsample of an RGBA8 level to `(dw, dh)` as lavapipe
+/// computes it. `R8G8B8A8_UNORM` filters in 8-bit fixed point (llvmpipe's AoS path,
+/// [`lerp_u8_prescaled`] along x then y); `R8G8B8A8_SRGB` decodes the four texels to
+/// float (`gpu_math::srgb8_to_linear`), filters in float and stores through the sRGB
+/// encode of a colour attachment (`gpu_math::linear_to_srgb8`; alpha `round(x * 255)`).
+pub fn blit_level_lavapipe(
+    sw: u32,
+    sh: u32,
+    src: &[[u8; 4]],
+    dw: u32,
+    dh: u32,
+    srgb: bool,
+) -> Vec<[u8; 4]> {
+    let t = |x: u32, y: u32| src[(y * sw + x) as usize];
+    let mut out = Vec::with_capacity(dw as usize * dh as usize);
+    for y in 0..dh {
+        for x in 0..dw {
+            if srgb {
+                let (x0, x1, fx) = blit_axis_float(x, sw, dw);
+                let (y0, y1, fy) = blit_axis_float(y, sh, dh);
+                let dec = |p: [u8; 4]| {
+                    [
+                        crate::gpu_math::srgb8_to_linear(p[0]),
+                        crate::gpu_math::srgb8_to_linear(p[1]),
+                        crate::gpu_math::srgb8_to_linear(p[2]),
+                        crate::color::unorm8_to_float(p[3]),
+                    ]
+                };
+                let (t00, t10, t01, t11) =
+                    (dec(t(x0, y0)), dec(t(x1, y0)), dec(t(x0, y1)), dec(t(x1, y1)));
+                let v = [0, 1, 2, 3].map(|c| {
+                    let top = lerp_f32(fx, t00[c], t10[c]);
+                    let bottom = lerp_f32(fx, t01[c], t11[c]);
+                    lerp_f32(fy, top, bottom)
+                });
+                out.push([
+                    crate::gpu_math::linear_to_srgb8(v[0]),
+                    crate::gpu_math::linear_to_srgb8(v[1]),
+                    crate::gpu_math::linear_to_srgb8(v[2]),
+                    crate::color::float_to_unorm8(v[3]),
+                ]);
+            } else {
+                let (x0, x1, wx) = blit_axis_unorm8(x, sw, dw);
+                let (y0, y1, wy) = blit_axis_unorm8(y, sh, dh);
+                let (t00, t10, t01, t11) = (t(x0, y0), t(x1, y0), t(x0, y1), t(x1, y1));
+                out.push([0, 1, 2, 3].map(|c| {
+                    let top = lerp_u8_prescaled(wx, t00[c], t10[c]);
+                    let bottom = lerp_u8_prescaled(wx, t01[c], t11[c]);
+                    lerp_u8_prescaled(wy, top, bottom)
+                }));
+            }
+        }
+    }
+    out
+}
+
+/// The full mip chain (level 0 first, down to 1x1) that `engine::scene::gpu::upload_texture`
+/// makes on lavapipe: each level blitted with a LINEAR filter from the one above
+/// ([`blit_level_lavapipe`]).
+pub fn mip_chain_blit_lavapipe(
+    width: u32,
+    height: u32,
+    texels: &[[u8; 4]],
+    srgb: bool,
+) -> Vec<Rgba8Level> {
+    let mut levels = vec![(width, height, texels.to_vec())];
+    loop {
+        let (w, h, t) = &levels[levels.len() - 1];
+        if *w == 1 && *h == 1 {
+            break;
+        }
+        let (dw, dh) = ((w / 2).max(1), (h / 2).max(1));
+        let next = blit_level_lavapipe(*w, *h, t, dw, dh, srgb);
+        levels.push((dw, dh, next));
+    }
+    levels
+}
+
+/// The level of detail llvmpipe selects for one 2x2 quad from its implicit derivatives
+/// (`lp_bld_sample.c`: `lp_build_rho`, `lp_build_lod_selector`,
+/// `lp_build_linear_mip_levels` / `lp_build_nearest_mip_level`), with Mesa's default
+/// `GALLIVM_PERF` (no brilinear, no rho approximation), no LOD bias and
+/// `minLod = 0`, `maxLod >= levels - 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LodLavapipe {
+    /// First (finer) level sampled.
+    pub level0: usize,
+    /// Second level (LINEAR mipmap filter; equal to `level0` otherwise).
+    pub level1: usize,
+    /// Fraction between the levels (0 when clamped or for NEAREST mipmapping).
+    pub fpart: f32,
+    /// Whether the texture is minified (`lod > 0`): the min filter applies, else mag.
+    pub minified: bool,
+}
+
+/// `rho^2` of a quad: the derivatives scaled by the level-0 size,
+/// `max((dsdx*w)^2 + (dtdx*h)^2, (dsdy*w)^2 + (dtdy*h)^2)`, every operation rounded.
+fn rho2_lavapipe(ddx: [f32; 2], ddy: [f32; 2], w: f32, h: f32) -> f32 {
+    let (sx, sy, tx, ty) = (ddx[0] * w, ddy[0] * w, ddx[1] * h, ddy[1] * h);
+    let rx = sx * sx + tx * tx;
+    let ry = sy * sy + ty * ty;
+    crate::gpu_math::max(rx, ry)
+}
+
+/// gallivm's `lp_build_fast_log2`: `(exponent - 1) + mantissa` with the mantissa in
+/// `[1, 2)`, a piecewise linear log2 that is exact at powers of two.
+pub fn fast_log2_lavapipe(x: f32) -> f32 {
+    let b = x.to_bits();
+    let e = ((b >> 23) & 0xff) as i32 - 127;
+    let m = f32::from_bits((b & 0x007f_ffff) | 0x3f80_0000);
+    (e - 1) as f32 + m
+}
+
+/// llvmpipe's LOD for a quad with implicit derivatives `ddx`, `ddy` (of the normalised
+/// coordinates) on a texture whose level 0 is `w` x `h` with `levels` levels.
+/// - LINEAR mipmap filter: `lod = 0.5 * fast_log2(rho^2)` ([`fast_log2_lavapipe`]),
+///   `level0 = floor(lod)`, fraction `lod - floor(lod)`; below level 0 or at/after the
+///   last level both levels clamp and the fraction becomes 0.
+/// - NEAREST mipmap filter: `level = (exponent(rho^2) + 1) >> 1`
+///   (`lp_build_ilog2_sqrt`, round-to-nearest of log2(rho)), clamped.
+///
+/// `minified` is `lod > 0` (equivalently `rho^2 > 1`).
+pub fn lod_lavapipe(
+    ddx: [f32; 2],
+    ddy: [f32; 2],
+    w: u32,
+    h: u32,
+    levels: usize,
+    mipmap: Filter,
+) -> LodLavapipe {
+    let rho2 = rho2_lavapipe(ddx, ddy, w as f32, h as f32);
+    let last = levels as i32 - 1;
+    match mipmap {
+        Filter::Nearest => {
+            let e = ((rho2.to_bits() >> 23) & 0xff) as i32 - 127;
+            let level = ((e + 1) >> 1).clamp(0, last) as usize;
+            LodLavapipe {
+                level0: level,
+                level1: level,
+                fpart: 0.0,
+                minified: rho2 > 1.0,
+            }
+        }
+        Filter::Linear => {
+            let lod = fast_log2_lavapipe(rho2) * 0.5;
+            let ip = lod.floor();
+            let (mut l0, mut fpart) = (ip as i32, lod - ip);
+            let mut l1 = l0 + 1;
+            if l0 < 0 {
+                (l0, l1, fpart) = (0, 0, 0.0);
+            }
+            if l0 >= last {
+                (l0, l1, fpart) = (last, last, 0.0);
+            }
+            LodLavapipe {
+                level0: l0 as usize,
+                level1: l1 as usize,
+                fpart,
+                minified: lod > 0.0,
+            }
+        }
+    }
+}
+
+/// llvmpipe's float bilinear position along one axis (`lp_bld_sample_soa.c`,
+/// `lp_build_sample_wrap_linear`), used for formats that do not fit 8-bit unorm
+/// filtering (sRGB): REPEAT `u * size - 0.5` (floor, fraction, wrapped texels);
+/// CLAMP_TO_EDGE `max(min(u * size, size) - 0.5, 0)` and the second texel clamped.
+/// Non-power-of-two REPEAT and MIRRORED_REPEAT are approximated with the same rule.
+fn linear_axis_float_lavapipe(u: f32, size: u32, wrap: Wrap) -> (u32, u32, f32) {
+    let n = size as f32;
+    let c = match wrap {
+        Wrap::ClampToEdge => crate::gpu_math::max(u * n, 0.0).min(n) - 0.5,
+        _ => u * n - 0.5,
+    };
+    let c = if wrap == Wrap::ClampToEdge {
+        c.max(0.0)
+    } else {
+        c
+    };
+    let f = c.floor();
+    let i0 = f as i64;
+    (
+        wrap_coord(i0, size, wrap),
+        wrap_coord(i0 + 1, size, wrap),
+        c - f,
+    )
+}
+
+impl Texture2D {
+    /// Replaces the mip chain with the one lavapipe's `vkCmdBlitImage` LINEAR
+    /// downsampling makes from level 0 ([`mip_chain_blit_lavapipe`]); the texels must be
+    /// RGBA8 values as [`Texture2D::from_rgba8`] stores them (`srgb`: the image format is
+    /// `R8G8B8A8_SRGB`, its texels still stored encoded).
+    pub fn generate_mipmaps_blit_lavapipe(&mut self, srgb: bool) {
+        let l = &self.levels[0];
+        let texels: Vec<[u8; 4]> = l
+            .texels
+            .iter()
+            .map(|t| t.map(crate::color::float_to_unorm8))
+            .collect();
+        let chain = mip_chain_blit_lavapipe(l.width, l.height, &texels, srgb);
+        self.levels = chain
+            .into_iter()
+            .map(|(width, height, t)| Level {
+                width,
+                height,
+                texels: t
+                    .iter()
+                    .map(|p| p.map(crate::color::unorm8_to_float))
+                    .collect(),
+            })
+            .collect();
+    }
+
+    fn texel_u8(&self, level: usize, x: u32, y: u32) -> [u8; 4] {
+        let l = &self.levels[level];
+        l.texels[(y * l.width + x) as usize].map(crate::color::float_to_unorm8)
+    }
+
+    /// One level filtered in llvmpipe's 8-bit AoS path.
+    fn filter_level_u8(&self, level: usize, uv: [f32; 2], filter: Filter, s: &Sampler) -> [u8; 4] {
+        let l = &self.levels[level];
+        match filter {
+            Filter::Nearest => self.texel_u8(
+                level,
+                nearest_index_lavapipe(uv[0], l.width, s.wrap_u),
+                nearest_index_lavapipe(uv[1], l.height, s.wrap_v),
+            ),
+            Filter::Linear => {
+                let (x0, x1, wx) = linear_axis_lavapipe(uv[0], l.width, s.wrap_u);
+                let (y0, y1, wy) = linear_axis_lavapipe(uv[1], l.height, s.wrap_v);
+                let t = |x, y| self.texel_u8(level, x, y);
+                let (t00, t10, t01, t11) = (t(x0, y0), t(x1, y0), t(x0, y1), t(x1, y1));
+                [0, 1, 2, 3].map(|c| {
+                    let top = lerp_u8_prescaled(wx, t00[c], t10[c]);
+                    let bottom = lerp_u8_prescaled(wx, t01[c], t11[c]);
+                    lerp_u8_prescaled(wy, top, bottom)
+                })
+            }
+        }
+    }
+
+    /// One level of an sRGB texture filtered in llvmpipe's float SoA path: texels
+    /// decoded first (`gpu_math::srgb8_to_linear`, alpha `k / 255`), then lerped
+    /// (fused, `lp_build_lerp`).
+    fn filter_level_srgb(&self, level: usize, uv: [f32; 2], filter: Filter, s: &Sampler) -> [f32; 4] {
+        let l = &self.levels[level];
+        let dec = |x: u32, y: u32| {
+            let p = self.texel_u8(level, x, y);
+            [
+                crate::gpu_math::srgb8_to_linear(p[0]),
+                crate::gpu_math::srgb8_to_linear(p[1]),
+                crate::gpu_math::srgb8_to_linear(p[2]),
+                crate::color::unorm8_to_float(p[3]),
+            ]
+        };
+        match filter {
+            Filter::Nearest => dec(
+                nearest_index_lavapipe(uv[0], l.width, s.wrap_u),
+                nearest_index_lavapipe(uv[1], l.height, s.wrap_v),
+            ),
+            Filter::Linear => {
+                let (x0, x1, wx) = linear_axis_float_lavapipe(uv[0], l.width, s.wrap_u);
+                let (y0, y1, wy) = linear_axis_float_lavapipe(uv[1], l.height, s.wrap_v);
+                let (t00, t10, t01, t11) = (dec(x0, y0), dec(x1, y0), dec(x0, y1), dec(x1, y1));
+                [0, 1, 2, 3].map(|c| {
+                    let top = lerp_f32(wx, t00[c], t10[c]);
+                    let bottom = lerp_f32(wx, t01[c], t11[c]);
+                    lerp_f32(wy, top, bottom)
+                })
+            }
+        }
+    }
+
+    /// `texture(sampler2D, uv)` in a fragment shader as lavapipe evaluates it, with the
+    /// quad's implicit derivatives `ddx` (top-left to top-right pixel) and `ddy` (top-left
+    /// to bottom-left): LOD per quad ([`lod_lavapipe`]), min or mag filter by
+    /// `lod > 0`, then
+    /// - unorm8 (`srgb == false`): each level filtered in 8-bit fixed point (as
+    ///   [`Texture2D::sample_bilinear_unorm8_lavapipe`]) and the levels lerped with the
+    ///   weight `trunc(fraction * 256)` ([`lerp_u8_prescaled`]), returned as `k / 255`;
+    /// - sRGB8: texels decoded to float before filtering, float lerps (fused), float
+    ///   level weight.
+    ///
+    /// `mipmapped == false` is a sampler whose LOD is clamped to 0 (the engine's samplers
+    /// without a mipmap filter): level 0 with the mag filter. Texels must be RGBA8 values
+    /// ([`Texture2D::from_rgba8`], levels from
+    /// [`Texture2D::generate_mipmaps_blit_lavapipe`] or uploaded alike).
+    pub fn sample_implicit_lavapipe(
+        &self,
+        uv: [f32; 2],
+        ddx: [f32; 2],
+        ddy: [f32; 2],
+        s: &Sampler,
+        srgb: bool,
+        mipmapped: bool,
+    ) -> [f32; 4] {
+        let l0 = &self.levels[0];
+        let (filter, lod) = if mipmapped {
+            let lod = lod_lavapipe(ddx, ddy, l0.width, l0.height, self.levels.len(), s.mipmap);
+            if s.min == s.mag || lod.minified {
+                (s.min, lod)
+            } else {
+                let level0 = lod.level0;
+                (
+                    s.mag,
+                    LodLavapipe {
+                        level0,
+                        level1: level0,
+                        fpart: 0.0,
+                        minified: false,
+                    },
+                )
+            }
+        } else {
+            let lod = LodLavapipe {
+                level0: 0,
+                level1: 0,
+                fpart: 0.0,
+                minified: false,
+            };
+            (s.mag, lod)
+        };
+        if srgb {
+            let c0 = self.filter_level_srgb(lod.level0, uv, filter, s);
+            if lod.fpart > 0.0 {
+                let c1 = self.filter_level_srgb(lod.level1, uv, filter, s);
+                [0, 1, 2, 3].map(|c| lerp_f32(lod.fpart, c0[c], c1[c]))
+            } else {
+                c0
+            }
+        } else {
+            let mut k = self.filter_level_u8(lod.level0, uv, filter, s);
+            let w = (lod.fpart * 256.0) as i32;
+            if w > 0 {
+                let k1 = self.filter_level_u8(lod.level1, uv, filter, s);
+                k = [0, 1, 2, 3].map(|c| lerp_u8_prescaled(w, k[c], k1[c]));
+            }
+            k.map(crate::color::unorm8_to_float)
+        }
+    }
+}
+
+impl Texture2D {
+    /// Replaces the mip chain with explicit RGBA8 levels (level 0 first, each
+    /// `max(1, size >> level)`; `levels[0]` replaces level 0 too).
+    pub fn set_levels_rgba8(&mut self, levels: &[Rgba8Level]) -> Result<(), Error> {
+        let (w, h) = (levels[0].0, levels[0].1);
+        let mut out = Vec::with_capacity(levels.len());
+        for (m, (lw, lh, t)) in levels.iter().enumerate() {
+            if (*lw, *lh) != ((w >> m).max(1), (h >> m).max(1)) || t.len() != (*lw * *lh) as usize {
+                return Err(Error::BadTexture("mip level size does not match"));
+            }
+            out.push(Level {
+                width: *lw,
+                height: *lh,
+                texels: t.iter().map(|p| p.map(crate::color::unorm8_to_float)).collect(),
+            });
+        }
+        self.levels = out;
+        Ok(())
+    }
+}

@@ -67,7 +67,7 @@ impl View {
             (b.center(), ((b.max - b.min).length() * 0.5).max(1e-3))
         };
         let fov = 40f32.to_radians();
-        let fit = radius / (fov * 0.5).sin() / aspect.min(1.0).max(0.25);
+        let fit = radius / (fov * 0.5).sin() / aspect.clamp(0.25, 1.0);
         let dist = fit * zoom;
         let dir = Vec3::new(
             pitch.cos() * yaw.sin(),
@@ -844,20 +844,18 @@ pub fn resolve_srgb(target: &reference::Target) -> Vec<u8> {
         return target.resolve().into_iter().flatten().collect();
     }
     let decode: Vec<f32> = (0..=255u8).map(shading::srgb::fetch).collect();
-    let images: Vec<Vec<[u8; 4]>> = (0..4).map(|s| target.sample_image(s)).collect();
-    let mut out = Vec::with_capacity(images[0].len() * 4);
-    for i in 0..images[0].len() {
-        let s = [images[0][i], images[1][i], images[2][i], images[3][i]];
+    let resolved = target.resolve_with(|s| {
+        let mut out = [0u8; 4];
         for c in 0..3 {
             // Summed in sample order, as lavapipe's resolve adds them.
             let sum = ((decode[s[0][c] as usize] + decode[s[1][c] as usize])
                 + decode[s[2][c] as usize])
                 + decode[s[3][c] as usize];
-            out.push(shading::srgb::store(sum * 0.25));
+            out[c] = shading::srgb::store(sum * 0.25);
         }
-        let a = (((s[0][3] as f32 / 255.0) + s[1][3] as f32 / 255.0) + s[2][3] as f32 / 255.0)
-            + s[3][3] as f32 / 255.0;
-        out.push(reference::color::float_to_unorm8(a * 0.25));
-    }
-    out
+        let a = |k: usize| s[k][3] as f32 / 255.0;
+        out[3] = reference::color::float_to_unorm8((((a(0) + a(1)) + a(2)) + a(3)) * 0.25);
+        out
+    });
+    resolved.into_iter().flatten().collect()
 }

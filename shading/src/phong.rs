@@ -107,6 +107,7 @@ pub struct BoundTexture<'a> {
 
 impl BoundTexture<'_> {
     /// `texture(map, uv)` with implicit derivatives.
+    #[inline]
     fn sample(&self, uv: [f32; 2], ddx: [f32; 2], ddy: [f32; 2]) -> [f32; 4] {
         use reference::Filter;
         let s = &self.sampler;
@@ -153,6 +154,9 @@ pub struct MaterialBinding<'a> {
 
 /// Twin of `phong.frag` `main`: the linear colour written to `out_color`, or `None` for
 /// `discard`.
+// Inlined into the rasteriser's tile loop, which the AVX2/FMA build compiles with
+// hardware FMA for `mul_add` (same results, fewer library calls).
+#[inline(always)]
 pub fn fragment(
     frame: &FrameData,
     material: &MaterialBinding<'_>,
@@ -293,6 +297,7 @@ impl FragmentShader<VARYINGS> for PhongShader<'_> {
     const USES_DERIVATIVES: bool = true;
     // v_uv: the only varyings that are sampled with.
     const DERIVATIVE_VARYINGS: std::ops::Range<usize> = 10..14;
+    #[inline(always)]
     fn shade(&self, f: &Fragment<VARYINGS>) -> Option<[f32; 4]> {
         let c = fragment(self.frame, &self.material, f)?;
         // The attachment's sRGB encoding as llvmpipe stores it; k / 255 converts back to

@@ -721,9 +721,10 @@ impl<'a> Loader<'a> {
         let meshes = self.meshes()?;
         let cameras = self.cameras()?;
         let lights = self.lights()?;
-        let (nodes, roots) = self.nodes()?;
+        let (mut nodes, roots) = self.nodes()?;
         if root.nodes.iter().any(|n| n.skin.is_some()) {
             self.notes.push(SKINNING_NOTE.into());
+            self.place_skinned(&mut nodes)?;
         }
         if !root.animations.is_empty() {
             self.notes.push(format!(
@@ -743,6 +744,65 @@ impl<'a> Loader<'a> {
             lights,
             notes: std::mem::take(&mut self.notes),
         })
+    }
+
+    /// Places each skinned mesh in its bind pose: `global(first joint) x its inverse bind
+    /// matrix`, which is what skinning computes for every joint when the nodes' rest
+    /// pose is the bind pose (then all joints give the same matrix and the weights sum
+    /// to one). Without it a skinned mesh would sit in the skin's own space (CesiumMan
+    /// lies on its side, Z up).
+    fn place_skinned(&self, nodes: &mut [Node]) -> Result<()> {
+        let root = self.root;
+        let mut parent = vec![None; nodes.len()];
+        for (i, n) in nodes.iter().enumerate() {
+            for &c in &n.children {
+                parent[c] = Some(i);
+            }
+        }
+        let global = |mut n: usize| {
+            let mut m = Mat4::IDENTITY;
+            // The hierarchy has no cycles (checked): at most one step per node.
+            for _ in 0..nodes.len() {
+                m = nodes[n].transform * m;
+                match parent[n] {
+                    Some(p) => n = p,
+                    None => break,
+                }
+            }
+            m
+        };
+        let mut placed = Vec::new();
+        for (i, n) in root.nodes.iter().enumerate() {
+            let Some(s) = n.skin.map(|s| s.value()) else {
+                continue;
+            };
+            let skin = &root.skins[s];
+            let Some(&joint) = skin.joints.first() else {
+                continue;
+            };
+            let inverse_bind = match skin.inverse_bind_matrices {
+                Some(a) => {
+                    let path = format!("skins[{s}].inverseBindMatrices");
+                    let m = self.read_floats::<16>(
+                        a.value(),
+                        &path,
+                        &[AccessorType::Mat4],
+                        false,
+                        [0.0; 16],
+                    )?;
+                    match m.first() {
+                        Some(m) => Mat4::from_cols_array(m),
+                        None => return Err(self.invalid(path, "no matrices for the skin's joints")),
+                    }
+                }
+                None => Mat4::IDENTITY,
+            };
+            placed.push((i, global(joint.value()) * inverse_bind));
+        }
+        for (i, m) in placed {
+            nodes[i].bind_pose = Some(m);
+        }
+        Ok(())
     }
 
     /// Every index reference of the document, checked before anything reads through it.
@@ -2184,6 +2244,7 @@ impl<'a> Loader<'a> {
                     .and_then(|e| e.khr_lights_punctual.as_ref())
                     .map(|l| l.light.value()),
                 skinned: n.skin.is_some(),
+                bind_pose: None,
             });
         }
         // With one parent each, a node is in (or under) a cycle exactly when walking

@@ -440,6 +440,9 @@ pub struct Node {
     /// Whether the mesh is skinned (drawn in bind pose: the node transform is ignored,
     /// as the glTF spec says for skinned meshes).
     pub skinned: bool,
+    /// World transform of a skinned mesh in its bind pose (the loader's
+    /// `global(first joint) x inverse bind matrix`); identity when `None`.
+    pub bind_pose: Option<Mat4>,
 }
 
 impl Node {
@@ -453,6 +456,7 @@ impl Node {
             camera: None,
             light: None,
             skinned: false,
+            bind_pose: None,
         }
     }
 }
@@ -528,13 +532,17 @@ impl Scene {
     }
 
     /// Every primitive to draw, in hierarchy order, with its world transform (skinned
-    /// meshes: identity, i.e. bind pose).
+    /// meshes: their [`Node::bind_pose`]).
     pub fn draw_items(&self) -> Vec<DrawItem> {
         let mut out = Vec::new();
         self.walk(|n, world| {
             let node = &self.nodes[n];
             if let Some(m) = node.mesh {
-                let world = if node.skinned { Mat4::IDENTITY } else { world };
+                let world = if node.skinned {
+                    node.bind_pose.unwrap_or(Mat4::IDENTITY)
+                } else {
+                    world
+                };
                 if let Some(mesh) = self.meshes.get(m) {
                     for p in 0..mesh.primitives.len() {
                         out.push(DrawItem {
