@@ -18,7 +18,7 @@ use engine::graph::{AccessType, BufferHandle, ShaderStage};
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::scene::gpu::{GpuScene, TextureUse};
-use engine::scene::{DrawItem, LightKind, Material, Placed, Scene, Vertex};
+use engine::scene::{DrawItem, LightKind, Material, Placed, Scene};
 use engine::{shaders, vk, Context};
 use shading::uniforms::light_kind;
 use shading::{DrawPush, FrameData, LightData, MaterialData, MAX_LIGHTS};
@@ -273,24 +273,7 @@ impl PhongPass {
         for &samples in sample_counts {
             for cull in [false, true] {
                 let mut d = GraphicsPipelineDesc::new("phong", &vs, Some(&fs), color_format);
-                d.vertex_bindings = vec![vk::VertexInputBindingDescription::default()
-                    .binding(0)
-                    .stride(Vertex::STRIDE)
-                    .input_rate(vk::VertexInputRate::VERTEX)];
-                d.vertex_attributes = Vertex::ATTRIBUTES
-                    .iter()
-                    .map(|a| {
-                        vk::VertexInputAttributeDescription::default()
-                            .location(a.location)
-                            .binding(0)
-                            .format(match a.components {
-                                2 => vk::Format::R32G32_SFLOAT,
-                                3 => vk::Format::R32G32B32_SFLOAT,
-                                _ => vk::Format::R32G32B32A32_SFLOAT,
-                            })
-                            .offset(a.offset)
-                    })
-                    .collect();
+                engine::scene::gpu::set_vertex_layout(&mut d);
                 d.cull = if cull {
                     vk::CullModeFlags::BACK
                 } else {
@@ -540,8 +523,11 @@ impl SoftTexture {
             .chunks_exact(4)
             .map(|p| [p[0], p[1], p[2], p[3]])
             .collect();
-        let raw = reference::Texture2D::from_rgba8(width, height, &texels)?;
+        let mut raw = reference::Texture2D::from_rgba8(width, height, &texels)?;
         let srgb = usage == TextureUse::Color;
+        if sampler.mipmap.is_some() {
+            raw.generate_mipmaps_blit_lavapipe(srgb);
+        }
         let decoded: Vec<[f32; 4]> = texels
             .iter()
             .map(|p| {

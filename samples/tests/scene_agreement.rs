@@ -4,7 +4,8 @@
 //! each pixel's covered share (cleared to 0, shaded fragments write 1; resolved 4x alpha
 //! is the covered-sample count / 4). The test reports per run:
 //! - coverage mismatches: pixels whose covered share differs (must be 0);
-//! - the maximum per-channel colour difference over pixels covered on both sides;
+//! - the maximum per-channel colour difference over the pixels whose coverage agrees
+//!   (all of them, background included);
 //! - the fraction of those pixels that are exactly equal;
 //! - the FLIP mean (`nv-flip`) over the whole image.
 //!
@@ -47,10 +48,8 @@ fn compare(vk: &Path, soft: &Path, flip_out: &Path) -> Agreement {
             mismatches += 1;
             continue;
         }
-        if pa[3] == 0 {
-            continue;
-        }
-        covered += 1;
+        // Background pixels (alpha 0: the clear colour) count for colour too.
+        covered += (pa[3] != 0) as usize;
         let d = (0..3).map(|c| pa[c].abs_diff(pb[c])).max().unwrap_or(0);
         max_diff = max_diff.max(d);
         exact += (d == 0) as usize;
@@ -73,11 +72,7 @@ fn compare(vk: &Path, soft: &Path, flip_out: &Path) -> Agreement {
         coverage_mismatches: mismatches,
         covered,
         max_diff,
-        exact_fraction: if covered > 0 {
-            exact as f64 / covered as f64
-        } else {
-            0.0
-        },
+        exact_fraction: exact as f64 / (a.len() / 4 - mismatches).max(1) as f64,
         flip_mean,
     }
 }

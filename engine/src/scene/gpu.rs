@@ -416,3 +416,27 @@ impl GpuScene {
         self.images.len()
     }
 }
+
+/// Fills in `desc`'s vertex input for [`super::Vertex`] at binding 0: one interleaved
+/// buffer, locations 0..5 (position, normal, tangent, uv0, uv1, colour) as 32-bit floats.
+pub fn set_vertex_layout(desc: &mut crate::pipeline::GraphicsPipelineDesc<'_>) {
+    desc.vertex_bindings = vec![vk::VertexInputBindingDescription::default()
+        .binding(0)
+        .stride(super::Vertex::STRIDE)
+        .input_rate(vk::VertexInputRate::VERTEX)];
+    desc.vertex_attributes = super::Vertex::ATTRIBUTES
+        .iter()
+        .map(|a| {
+            vk::VertexInputAttributeDescription::default()
+                .location(a.location)
+                .binding(0)
+                .format(match a.components {
+                    1 => vk::Format::R32_SFLOAT,
+                    2 => vk::Format::R32G32_SFLOAT,
+                    3 => vk::Format::R32G32B32_SFLOAT,
+                    _ => vk::Format::R32G32B32A32_SFLOAT,
+                })
+                .offset(a.offset)
+        })
+        .collect();
+}

@@ -74,6 +74,15 @@ impl Model {
         if lights.is_empty() {
             lights = sp::default_lights(&scene);
         }
+        if lights.len() > shading::MAX_LIGHTS {
+            eprintln!(
+                "note: {}: {} lights; the Phong pass takes the first {}",
+                cli.model.display(),
+                lights.len(),
+                shading::MAX_LIGHTS
+            );
+            lights.truncate(shading::MAX_LIGHTS);
+        }
         Ok(Model {
             items,
             lights,
