@@ -242,6 +242,12 @@ pub fn srgb8_to_linear(k: u8) -> f32 {
     polynomial(x, &coeffs)
 }
 
+/// [`srgb8_to_linear`] for every code, computed once (the same values, looked up).
+pub fn srgb8_to_linear_table() -> &'static [f32; 256] {
+    static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| std::array::from_fn(|k| srgb8_to_linear(k as u8)))
+}
+
 /// Bit patterns of the smallest f32 that llvmpipe stores as each sRGB code 1..=255 in an
 /// `R8G8B8A8_SRGB` colour attachment (entry `k - 1` for code `k`), measured on this
 /// machine's lavapipe by bisection (`tests/tests/shader_math.rs` re-measures and compares).

@@ -58,6 +58,7 @@ pub struct Texture2D {
     levels: Vec<Level>,
 }
 
+#[inline(always)]
 fn wrap_coord(i: i64, size: u32, wrap: Wrap) -> u32 {
     let n = size as i64;
     let r = match wrap {
@@ -75,6 +76,7 @@ fn wrap_coord(i: i64, size: u32, wrap: Wrap) -> u32 {
     r as u32
 }
 
+#[inline]
 fn lerp4(a: [f32; 4], b: [f32; 4], t: f32) -> [f32; 4] {
     [
         a[0] + (b[0] - a[0]) * t,
@@ -160,6 +162,7 @@ impl Texture2D {
     }
 
     /// Texel `(x, y)` of `level` after applying the wrap modes (level clamped to range).
+    #[inline]
     pub fn fetch(&self, level: usize, x: i64, y: i64, wu: Wrap, wv: Wrap) -> [f32; 4] {
         let l = &self.levels[level.min(self.levels.len() - 1)];
         let xi = wrap_coord(x, l.width, wu);
@@ -167,6 +170,7 @@ impl Texture2D {
         l.texels[(yi * l.width + xi) as usize]
     }
 
+    #[inline]
     fn sample_level(&self, level: usize, uv: [f32; 2], filter: Filter, s: &Sampler) -> [f32; 4] {
         let l = &self.levels[level.min(self.levels.len() - 1)];
         let u = uv[0] * l.width as f32;
@@ -314,6 +318,7 @@ impl CubeMap {
 }
 
 /// Whether `n` is a power of two (llvmpipe's `pot_width` / `pot_height` sampler keys).
+#[inline(always)]
 fn is_pot(n: u32) -> bool {
     n.is_power_of_two()
 }
@@ -328,6 +333,7 @@ fn is_pot(n: u32) -> bool {
 ///   `trunc(m * size)` clamped to `size - 1`.
 ///
 /// Every product is a rounded f32 operation; NaN coordinates give texel 0.
+#[inline(always)]
 pub fn nearest_index_lavapipe(u: f32, size: u32, wrap: Wrap) -> u32 {
     let n = size as f32;
     let last = size as i64 - 1;
@@ -351,6 +357,7 @@ pub fn nearest_index_lavapipe(u: f32, size: u32, wrap: Wrap) -> u32 {
 /// llvmpipe's bilinear position along one axis in 8-bit fixed point
 /// (`lp_bld_sample_aos.c`, `lp_build_sample_image_linear`): `s = round_even(u * size *
 /// 256) - 128`; texels `s >> 8` and `(s >> 8) + 1` (then wrapped), weight `s & 255`.
+#[inline(always)]
 fn linear_axis_lavapipe(u: f32, size: u32, wrap: Wrap) -> (u32, u32, i32) {
     let s = ((u * size as f32) * 256.0).round_ties_even() as i64 - 128;
     let i0 = s >> 8;
@@ -365,6 +372,7 @@ fn linear_axis_lavapipe(u: f32, size: u32, wrap: Wrap) -> (u32, u32, i32) {
 /// llvmpipe's 8-bit lerp with pre-scaled weights (`lp_build_lerp`,
 /// `LP_BLD_LERP_PRESCALED_WEIGHTS`, rounding `pmulhrsw` on SSSE3 hosts):
 /// `v0 + ((w * (v1 - v0) + 128) >> 8)` with an arithmetic shift.
+#[inline(always)]
 fn lerp_u8_prescaled(w: i32, v0: u8, v1: u8) -> u8 {
     (v0 as i32 + ((w * (v1 as i32 - v0 as i32) + 128) >> 8)) as u8
 }
@@ -372,6 +380,7 @@ fn lerp_u8_prescaled(w: i32, v0: u8, v1: u8) -> u8 {
 impl Texture2D {
     /// The texel `(x, y)` of level 0 that lavapipe's NEAREST filter picks at `uv`
     /// (single level, normalised coordinates); see [`nearest_index_lavapipe`].
+    #[inline]
     pub fn nearest_texel_lavapipe(&self, uv: [f32; 2], wrap_u: Wrap, wrap_v: Wrap) -> (u32, u32) {
         let l = &self.levels[0];
         (
@@ -382,6 +391,7 @@ impl Texture2D {
 
     /// `texture(sampler2D, uv)` with NEAREST filters on level 0, picking the same texel
     /// as lavapipe bit for bit ([`Texture2D::nearest_texel_lavapipe`]).
+    #[inline]
     pub fn sample_nearest_lavapipe(&self, uv: [f32; 2], wrap_u: Wrap, wrap_v: Wrap) -> [f32; 4] {
         let (x, y) = self.nearest_texel_lavapipe(uv, wrap_u, wrap_v);
         let l = &self.levels[0];
@@ -393,6 +403,7 @@ impl Texture2D {
     /// fixed-point weights ([`linear_axis_lavapipe`]) and two levels of
     /// [`lerp_u8_prescaled`] (first along u, then v). Returns the filtered unorm8 value
     /// (lavapipe returns it to the shader as `k * (1/255)`).
+    #[inline]
     pub fn sample_bilinear_unorm8_lavapipe(
         &self,
         uv: [f32; 2],
@@ -431,7 +442,7 @@ fn div_round_even(num: i64, den: i64) -> i64 {
 /// scales `src` texels onto `dst` with a LINEAR filter: the blitter samples at the
 /// destination pixel centre mapped to normalised source coordinates,
 /// `u = (x + 0.5) / dst`, and llvmpipe's 8-bit filter takes
-/// `s = round_even(u * src * 256) - 128` ([`linear_axis_lavapipe`]), here evaluated
+/// `s = round_even(u * src * 256) - 128` (`linear_axis_lavapipe`), here evaluated
 /// exactly. Returns the two texels (clamped to the edge) and the weight.
 fn blit_axis_unorm8(x: u32, src: u32, dst: u32) -> (u32, u32, i32) {
     let s = div_round_even((2 * x as i64 + 1) * src as i64 * 128, dst as i64) - 128;
@@ -460,13 +471,14 @@ fn blit_axis_float(x: u32, src: u32, dst: u32) -> (u32, u32, f32) {
 
 /// llvmpipe's float lerp (`lp_build_lerp` on floats): `fma(w, b - a, a)`
 /// (`lp_build_mad`, `llvm.fmuladd`, fused on FMA hosts).
+#[inline(always)]
 fn lerp_f32(w: f32, a: f32, b: f32) -> f32 {
     w.mul_add(b - a, a)
 }
 
 /// One `vkCmdBlitImage` LINEAR downsample of an RGBA8 level to `(dw, dh)` as lavapipe
 /// computes it. `R8G8B8A8_UNORM` filters in 8-bit fixed point (llvmpipe's AoS path,
-/// [`lerp_u8_prescaled`] along x then y); `R8G8B8A8_SRGB` decodes the four texels to
+/// `lerp_u8_prescaled` along x then y); `R8G8B8A8_SRGB` decodes the four texels to
 /// float (`gpu_math::srgb8_to_linear`), filters in float and stores through the sRGB
 /// encode of a colour attachment (`gpu_math::linear_to_srgb8`; alpha `round(x * 255)`).
 pub fn blit_level_lavapipe(
@@ -492,8 +504,12 @@ pub fn blit_level_lavapipe(
                         crate::color::unorm8_to_float(p[3]),
                     ]
                 };
-                let (t00, t10, t01, t11) =
-                    (dec(t(x0, y0)), dec(t(x1, y0)), dec(t(x0, y1)), dec(t(x1, y1)));
+                let (t00, t10, t01, t11) = (
+                    dec(t(x0, y0)),
+                    dec(t(x1, y0)),
+                    dec(t(x0, y1)),
+                    dec(t(x1, y1)),
+                );
                 let v = [0, 1, 2, 3].map(|c| {
                     let top = lerp_f32(fx, t00[c], t10[c]);
                     let bottom = lerp_f32(fx, t01[c], t11[c]);
@@ -561,6 +577,7 @@ pub struct LodLavapipe {
 
 /// `rho^2` of a quad: the derivatives scaled by the level-0 size,
 /// `max((dsdx*w)^2 + (dtdx*h)^2, (dsdy*w)^2 + (dtdy*h)^2)`, every operation rounded.
+#[inline(always)]
 fn rho2_lavapipe(ddx: [f32; 2], ddy: [f32; 2], w: f32, h: f32) -> f32 {
     let (sx, sy, tx, ty) = (ddx[0] * w, ddy[0] * w, ddx[1] * h, ddy[1] * h);
     let rx = sx * sx + tx * tx;
@@ -570,6 +587,7 @@ fn rho2_lavapipe(ddx: [f32; 2], ddy: [f32; 2], w: f32, h: f32) -> f32 {
 
 /// gallivm's `lp_build_fast_log2`: `(exponent - 1) + mantissa` with the mantissa in
 /// `[1, 2)`, a piecewise linear log2 that is exact at powers of two.
+#[inline(always)]
 pub fn fast_log2_lavapipe(x: f32) -> f32 {
     let b = x.to_bits();
     let e = ((b >> 23) & 0xff) as i32 - 127;
@@ -586,6 +604,7 @@ pub fn fast_log2_lavapipe(x: f32) -> f32 {
 ///   (`lp_build_ilog2_sqrt`, round-to-nearest of log2(rho)), clamped.
 ///
 /// `minified` is `lod > 0` (equivalently `rho^2 > 1`).
+#[inline(always)]
 pub fn lod_lavapipe(
     ddx: [f32; 2],
     ddy: [f32; 2],
@@ -633,6 +652,7 @@ pub fn lod_lavapipe(
 /// filtering (sRGB): REPEAT `u * size - 0.5` (floor, fraction, wrapped texels);
 /// CLAMP_TO_EDGE `max(min(u * size, size) - 0.5, 0)` and the second texel clamped.
 /// Non-power-of-two REPEAT and MIRRORED_REPEAT are approximated with the same rule.
+#[inline(always)]
 fn linear_axis_float_lavapipe(u: f32, size: u32, wrap: Wrap) -> (u32, u32, f32) {
     let n = size as f32;
     let c = match wrap {
@@ -679,12 +699,14 @@ impl Texture2D {
             .collect();
     }
 
+    #[inline(always)]
     fn texel_u8(&self, level: usize, x: u32, y: u32) -> [u8; 4] {
         let l = &self.levels[level];
         l.texels[(y * l.width + x) as usize].map(crate::color::float_to_unorm8)
     }
 
     /// One level filtered in llvmpipe's 8-bit AoS path.
+    #[inline(always)]
     fn filter_level_u8(&self, level: usize, uv: [f32; 2], filter: Filter, s: &Sampler) -> [u8; 4] {
         let l = &self.levels[level];
         match filter {
@@ -707,17 +729,30 @@ impl Texture2D {
         }
     }
 
-    /// One level of an sRGB texture filtered in llvmpipe's float SoA path: texels
+    /// One level filtered in llvmpipe's float SoA path (sRGB textures, and unorm ones
+    /// with MIRRORED_REPEAT, which the 8-bit path does not handle): texels
     /// decoded first (`gpu_math::srgb8_to_linear`, alpha `k / 255`), then lerped
     /// (fused, `lp_build_lerp`).
-    fn filter_level_srgb(&self, level: usize, uv: [f32; 2], filter: Filter, s: &Sampler) -> [f32; 4] {
+    #[inline(always)]
+    fn filter_level_float(
+        &self,
+        level: usize,
+        uv: [f32; 2],
+        filter: Filter,
+        s: &Sampler,
+        srgb: bool,
+    ) -> [f32; 4] {
         let l = &self.levels[level];
         let dec = |x: u32, y: u32| {
             let p = self.texel_u8(level, x, y);
+            if !srgb {
+                return p.map(crate::color::unorm8_to_float);
+            }
+            let t = crate::gpu_math::srgb8_to_linear_table();
             [
-                crate::gpu_math::srgb8_to_linear(p[0]),
-                crate::gpu_math::srgb8_to_linear(p[1]),
-                crate::gpu_math::srgb8_to_linear(p[2]),
+                t[p[0] as usize],
+                t[p[1] as usize],
+                t[p[2] as usize],
                 crate::color::unorm8_to_float(p[3]),
             ]
         };
@@ -745,14 +780,16 @@ impl Texture2D {
     /// `lod > 0`, then
     /// - unorm8 (`srgb == false`): each level filtered in 8-bit fixed point (as
     ///   [`Texture2D::sample_bilinear_unorm8_lavapipe`]) and the levels lerped with the
-    ///   weight `trunc(fraction * 256)` ([`lerp_u8_prescaled`]), returned as `k / 255`;
+    ///   weight `trunc(fraction * 256)` (`lerp_u8_prescaled`), returned as `k / 255`;
     /// - sRGB8: texels decoded to float before filtering, float lerps (fused), float
-    ///   level weight.
+    ///   level weight (likewise unorm8 with MIRRORED_REPEAT, llvmpipe's float path, whose
+    ///   texel positions are approximated here).
     ///
     /// `mipmapped == false` is a sampler whose LOD is clamped to 0 (the engine's samplers
     /// without a mipmap filter): level 0 with the mag filter. Texels must be RGBA8 values
     /// ([`Texture2D::from_rgba8`], levels from
     /// [`Texture2D::generate_mipmaps_blit_lavapipe`] or uploaded alike).
+    #[inline(always)]
     pub fn sample_implicit_lavapipe(
         &self,
         uv: [f32; 2],
@@ -788,10 +825,11 @@ impl Texture2D {
             };
             (s.mag, lod)
         };
-        if srgb {
-            let c0 = self.filter_level_srgb(lod.level0, uv, filter, s);
+        let mirrored = s.wrap_u == Wrap::MirroredRepeat || s.wrap_v == Wrap::MirroredRepeat;
+        if srgb || mirrored {
+            let c0 = self.filter_level_float(lod.level0, uv, filter, s, srgb);
             if lod.fpart > 0.0 {
-                let c1 = self.filter_level_srgb(lod.level1, uv, filter, s);
+                let c1 = self.filter_level_float(lod.level1, uv, filter, s, srgb);
                 [0, 1, 2, 3].map(|c| lerp_f32(lod.fpart, c0[c], c1[c]))
             } else {
                 c0
@@ -821,7 +859,10 @@ impl Texture2D {
             out.push(Level {
                 width: *lw,
                 height: *lh,
-                texels: t.iter().map(|p| p.map(crate::color::unorm8_to_float)).collect(),
+                texels: t
+                    .iter()
+                    .map(|p| p.map(crate::color::unorm8_to_float))
+                    .collect(),
             });
         }
         self.levels = out;

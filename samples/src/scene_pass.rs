@@ -635,7 +635,9 @@ pub fn soft_target(
 
 /// The bytes an `R8G8B8A8_SRGB` clear to linear `c` stores.
 pub fn clear_bytes(c: [f32; 4]) -> [u8; 4] {
-    let e = shading::srgb::store;
+    // lavapipe packs clear colours on the CPU (util_format), correctly rounded, not with
+    // the shader's store approximation.
+    let e = |x: f32| (shading::srgb::encode(x) * 255.0).round() as u8;
     [
         e(c[0]),
         e(c[1]),

@@ -77,7 +77,12 @@ fn compare(vk: &Path, soft: &Path, flip_out: &Path) -> Agreement {
     }
 }
 
-/// Pinned bounds for one sample at one sample count.
+/// Pinned bounds for one sample at one sample count: measured on this machine (the
+/// maximum difference and FLIP mean rounded up, the exact fraction and the covered
+/// pixels rounded down). The remaining one-step differences come from lavapipe's sRGB
+/// store, built on the CPU's approximate `rsqrtps` (see `reference::gpu_math`), which
+/// the measured threshold table matches to within one step, and from sRGB mip levels
+/// blitted by lavapipe (0.3% of their channels are one step off).
 struct Bound {
     max_diff: u8,
     min_exact: f64,
@@ -166,12 +171,7 @@ const CESIUM: &str = concat!(
 
 #[test]
 fn gltf_viewer_agrees_1x() {
-    let b = Bound {
-        max_diff: 255,
-        min_exact: 0.0,
-        max_flip: 1.0,
-        min_covered: 1000,
-    };
+    let b = Bound { max_diff: 1, min_exact: 0.999, max_flip: 0.0001, min_covered: 3000 };
     check(
         "gltf_viewer",
         env!("CARGO_BIN_EXE_gltf_viewer"),
@@ -183,12 +183,7 @@ fn gltf_viewer_agrees_1x() {
 
 #[test]
 fn gltf_viewer_agrees_4x() {
-    let b = Bound {
-        max_diff: 255,
-        min_exact: 0.0,
-        max_flip: 1.0,
-        min_covered: 1000,
-    };
+    let b = Bound { max_diff: 1, min_exact: 0.999, max_flip: 0.0001, min_covered: 3000 };
     check(
         "gltf_viewer",
         env!("CARGO_BIN_EXE_gltf_viewer"),
@@ -200,12 +195,7 @@ fn gltf_viewer_agrees_4x() {
 
 #[test]
 fn normal_mapping_agrees_1x() {
-    let b = Bound {
-        max_diff: 255,
-        min_exact: 0.0,
-        max_flip: 1.0,
-        min_covered: 1000,
-    };
+    let b = Bound { max_diff: 1, min_exact: 0.996, max_flip: 0.0004, min_covered: 28000 };
     check(
         "normal_mapping",
         env!("CARGO_BIN_EXE_normal_mapping"),
@@ -217,12 +207,7 @@ fn normal_mapping_agrees_1x() {
 
 #[test]
 fn normal_mapping_agrees_4x() {
-    let b = Bound {
-        max_diff: 255,
-        min_exact: 0.0,
-        max_flip: 1.0,
-        min_covered: 1000,
-    };
+    let b = Bound { max_diff: 1, min_exact: 0.996, max_flip: 0.0004, min_covered: 28000 };
     check(
         "normal_mapping",
         env!("CARGO_BIN_EXE_normal_mapping"),
@@ -234,34 +219,19 @@ fn normal_mapping_agrees_4x() {
 
 #[test]
 fn msaa_agrees_1x() {
-    let b = Bound {
-        max_diff: 255,
-        min_exact: 0.0,
-        max_flip: 1.0,
-        min_covered: 1000,
-    };
+    let b = Bound { max_diff: 1, min_exact: 0.994, max_flip: 0.0006, min_covered: 30000 };
     check("msaa", env!("CARGO_BIN_EXE_msaa"), &[], "1", b);
 }
 
 #[test]
 fn msaa_agrees_4x() {
-    let b = Bound {
-        max_diff: 255,
-        min_exact: 0.0,
-        max_flip: 1.0,
-        min_covered: 1000,
-    };
+    let b = Bound { max_diff: 1, min_exact: 0.994, max_flip: 0.0006, min_covered: 30000 };
     check("msaa", env!("CARGO_BIN_EXE_msaa"), &[], "4", b);
 }
 
 #[test]
 fn render_to_texture_agrees_1x() {
-    let b = Bound {
-        max_diff: 255,
-        min_exact: 0.0,
-        max_flip: 1.0,
-        min_covered: 1000,
-    };
+    let b = Bound { max_diff: 1, min_exact: 0.993, max_flip: 0.0008, min_covered: 40000 };
     check(
         "render_to_texture",
         env!("CARGO_BIN_EXE_render_to_texture"),
@@ -273,12 +243,7 @@ fn render_to_texture_agrees_1x() {
 
 #[test]
 fn render_to_texture_agrees_4x() {
-    let b = Bound {
-        max_diff: 255,
-        min_exact: 0.0,
-        max_flip: 1.0,
-        min_covered: 1000,
-    };
+    let b = Bound { max_diff: 1, min_exact: 0.993, max_flip: 0.0008, min_covered: 40000 };
     check(
         "render_to_texture",
         env!("CARGO_BIN_EXE_render_to_texture"),
@@ -286,4 +251,28 @@ fn render_to_texture_agrees_4x() {
         "4",
         b,
     );
+}
+
+#[test]
+fn the_comparison_reports_one_coverage_and_one_colour_difference() {
+    let dir = common::out_dir("scene_agreement_checker");
+    let mut a = image::RgbaImage::from_pixel(16, 8, image::Rgba([10, 20, 30, 0]));
+    for x in 4..12 {
+        a.put_pixel(x, 4, image::Rgba([200, 100, 50, 255]));
+    }
+    let mut b = a.clone();
+    b.put_pixel(4, 4, image::Rgba([10, 20, 30, 0])); // one pixel less covered
+    b.put_pixel(7, 4, image::Rgba([200, 101, 50, 255])); // one step in green
+    let (pa, pb) = (dir.join("a.png"), dir.join("b.png"));
+    a.save(&pa).unwrap();
+    b.save(&pb).unwrap();
+    let r = compare(&pa, &pb, &dir.join("flip.png"));
+    assert_eq!(r.coverage_mismatches, 1);
+    assert_eq!(r.covered, 7);
+    assert_eq!(r.max_diff, 1);
+    assert!((r.exact_fraction - 126.0 / 127.0).abs() < 1e-12, "{}", r.exact_fraction);
+    assert!(r.flip_mean > 0.0);
+    let same = compare(&pa, &pa, &dir.join("flip_same.png"));
+    assert_eq!((same.coverage_mismatches, same.max_diff, same.exact_fraction), (0, 0, 1.0));
+    assert_eq!(same.flip_mean, 0.0);
 }

@@ -84,15 +84,14 @@ pub fn vertex(frame: &FrameData, draw: &DrawPush, v: &[f32; VERTEX_FLOATS]) -> V
 
 /// A texture and its sampler, as bound to `base_color_map` or `normal_map`.
 ///
-/// Single-level NEAREST and (unorm) LINEAR sampling reproduce llvmpipe bit for bit
-/// (`Texture2D::sample_nearest_lavapipe`, `sample_bilinear_unorm8_lavapipe`); sRGB
-/// texels are decoded after the fetch with llvmpipe's `srgb8_to_linear`. Mipmapped and
-/// sRGB-bilinear sampling use the float path on `decoded` (the specification's
-/// arithmetic; llvmpipe picks LOD per quad with its own approximations), whose
-/// difference the agreement tests measure.
+/// Sampling reproduces llvmpipe (`Texture2D::sample_implicit_lavapipe`, measured by
+/// `tests/tests/texture_mip.rs`): per-quad LOD, 8-bit filtering for unorm, decode-then-
+/// float filtering for sRGB, on `raw`'s RGBA8 levels (the blit-generated chain,
+/// `Texture2D::generate_mipmaps_blit_lavapipe`, when `mipmapped`).
 #[derive(Debug, Clone, Copy)]
 pub struct BoundTexture<'a> {
-    /// Level 0 as stored: each byte k as k / 255 (`Texture2D::from_rgba8`).
+    /// The levels as stored: each byte k as k / 255 (`Texture2D::from_rgba8`), with the
+    /// mip chain lavapipe's blits make when `mipmapped`.
     pub raw: &'a Texture2D,
     /// The values the shader reads (sRGB decoded for colour textures), with the mip
     /// chain when the sampler uses one.
@@ -106,39 +105,12 @@ pub struct BoundTexture<'a> {
 }
 
 impl BoundTexture<'_> {
-    /// `texture(map, uv)` with implicit derivatives.
-    #[inline]
+    /// `texture(map, uv)` with implicit derivatives (the quad's coarse `ddx`, `ddy`), as
+    /// lavapipe samples it: `Texture2D::sample_implicit_lavapipe` on `raw`, which holds
+    /// the RGBA8 levels (with the blit-generated mip chain when `mipmapped`).
     fn sample(&self, uv: [f32; 2], ddx: [f32; 2], ddy: [f32; 2]) -> [f32; 4] {
-        use reference::Filter;
-        let s = &self.sampler;
-        let decode = |t: [f32; 4]| {
-            if self.srgb {
-                let k = t.map(reference::color::float_to_unorm8);
-                [srgb8(k[0]), srgb8(k[1]), srgb8(k[2]), t[3]]
-            } else {
-                t
-            }
-        };
-        if !self.mipmapped && s.mag == s.min {
-            match s.mag {
-                Filter::Nearest => {
-                    return decode(self.raw.sample_nearest_lavapipe(uv, s.wrap_u, s.wrap_v))
-                }
-                Filter::Linear if !self.srgb => {
-                    let k = self
-                        .raw
-                        .sample_bilinear_unorm8_lavapipe(uv, s.wrap_u, s.wrap_v);
-                    return k.map(|b| b as f32 * (1.0 / 255.0));
-                }
-                Filter::Linear => {}
-            }
-        }
-        self.decoded.sample_grad(uv, ddx, ddy, s)
+        self.raw.sample_implicit_lavapipe(uv, ddx, ddy, &self.sampler, self.srgb, self.mipmapped)
     }
-}
-
-fn srgb8(k: u8) -> f32 {
-    reference::gpu_math::srgb8_to_linear(k)
 }
 
 /// The material set (set 1) as the fragment stage sees it.

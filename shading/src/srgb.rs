@@ -27,42 +27,6 @@ pub fn decode_u8(b: u8) -> f32 {
     decode(b as f32 / 255.0)
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn round_trips_bytes() {
-        for b in 0..=255u8 {
-            let back = (super::encode(super::decode_u8(b)) * 255.0).round() as u8;
-            assert_eq!(back, b);
-        }
-        assert_eq!(super::encode(-1.0), 0.0);
-        assert_eq!(super::encode(2.0), 1.0);
-    }
-
-    #[test]
-    fn store_is_linear_to_srgb8() {
-        // Every threshold, its neighbours, and a sweep of the range.
-        let mut xs: Vec<f32> = reference::gpu_math::srgb_encode_thresholds()
-            .iter()
-            .flat_map(|t| {
-                [
-                    f32::from_bits(t.to_bits() - 1),
-                    *t,
-                    f32::from_bits(t.to_bits() + 1),
-                ]
-            })
-            .collect();
-        xs.extend((0..200_000).map(|i| i as f32 / 199_999.0));
-        xs.extend([0.0, -0.0, 1e-30, 1.0, 1.5, f32::NAN, f32::INFINITY, -1.0]);
-        for x in xs {
-            assert_eq!(
-                super::store(x),
-                reference::gpu_math::linear_to_srgb8(x),
-                "{x:e}"
-            );
-        }
-    }
-}
 
 /// Encodes linear `c` to an sRGB byte as lavapipe's `_SRGB` colour attachments store it
 /// (`reference::gpu_math::linear_to_srgb8`, within one step of [`encode`] rounded).
@@ -110,4 +74,41 @@ fn store_tables() -> &'static ([f32; 255], Vec<u8>) {
 /// (`reference::gpu_math::srgb8_to_linear`, within 1.2e-3 of [`decode_u8`]).
 pub fn fetch(k: u8) -> f32 {
     reference::gpu_math::srgb8_to_linear(k)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn round_trips_bytes() {
+        for b in 0..=255u8 {
+            let back = (super::encode(super::decode_u8(b)) * 255.0).round() as u8;
+            assert_eq!(back, b);
+        }
+        assert_eq!(super::encode(-1.0), 0.0);
+        assert_eq!(super::encode(2.0), 1.0);
+    }
+
+    #[test]
+    fn store_is_linear_to_srgb8() {
+        // Every threshold, its neighbours, and a sweep of the range.
+        let mut xs: Vec<f32> = reference::gpu_math::srgb_encode_thresholds()
+            .iter()
+            .flat_map(|t| {
+                [
+                    f32::from_bits(t.to_bits() - 1),
+                    *t,
+                    f32::from_bits(t.to_bits() + 1),
+                ]
+            })
+            .collect();
+        xs.extend((0..200_000).map(|i| i as f32 / 199_999.0));
+        xs.extend([0.0, -0.0, 1e-30, 1.0, 1.5, f32::NAN, f32::INFINITY, -1.0]);
+        for x in xs {
+            assert_eq!(
+                super::store(x),
+                reference::gpu_math::linear_to_srgb8(x),
+                "{x:e}"
+            );
+        }
+    }
 }

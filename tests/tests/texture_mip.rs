@@ -16,7 +16,6 @@ use rand_chacha::ChaCha8Rng;
 /// Probe target size: one item per pixel (helpers copied from `shader_math.rs`).
 const W: u32 = 128;
 const H: u32 = 64;
-const N: usize = (W * H) as usize;
 const F32X4: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
     vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
@@ -248,77 +247,6 @@ fn upload_texture(ctx: &Context, format: vk::Format, w: u32, h: u32, levels: &[V
     image
 }
 
-fn sampler(
-    ctx: &Context,
-    filter: vk::Filter,
-    mip: vk::SamplerMipmapMode,
-    address: vk::SamplerAddressMode,
-) -> Sampler {
-    Sampler::with_info(
-        ctx,
-        "probe sampler",
-        &vk::SamplerCreateInfo::default()
-            .min_filter(filter)
-            .mag_filter(filter)
-            .mipmap_mode(mip)
-            .address_mode_u(address)
-            .address_mode_v(address)
-            .address_mode_w(address)
-            .max_lod(vk::LOD_CLAMP_NONE),
-    )
-    .unwrap()
-}
-
-/// Where `probe_tex.frag` takes its uvs from.
-enum UvSource<'a> {
-    /// Pixel (x, y) samples at `uvs[y * W + x]`.
-    PerPixel(&'a [[f32; 2]]),
-}
-
-/// Samples `image` with `sampler` at every pixel, into an attachment of `out_format`.
-fn run_tex(
-    ctx: &Context,
-    image: &Image,
-    sampler: &Sampler,
-    uv: UvSource<'_>,
-    out_format: vk::Format,
-) -> Vec<u8> {
-    let (mode, scale, offset, data) = match uv {
-        UvSource::PerPixel(uvs) => {
-            let mut d: Vec<[f32; 4]> = uvs.iter().map(|u| [u[0], u[1], 0.0, 0.0]).collect();
-            d.resize(N, [0.0; 4]);
-            (0u32, [0.0f32; 2], [0.0f32; 2], d)
-        }
-    };
-    let buf = Buffer::with_data(
-        ctx,
-        "probe uvs",
-        bytemuck::cast_slice(&data),
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-    )
-    .unwrap();
-    let mut push: Vec<u8> = [mode, W, 0, 0]
-        .iter()
-        .flat_map(|v| v.to_le_bytes())
-        .collect();
-    for f in scale.iter().chain(offset.iter()) {
-        push.extend_from_slice(&f.to_le_bytes());
-    }
-    let bindings = [Binding::Storage(&buf), Binding::sampled(image, sampler)];
-    let mut out = render(
-        ctx,
-        "probe_fullscreen.vert",
-        "probe_tex.frag",
-        vk::PrimitiveTopology::TRIANGLE_LIST,
-        3,
-        &[out_format],
-        &bindings,
-        &push,
-    );
-    out.remove(0)
-}
-
-
 /// Reads every mip level of `image` (RGBA8, in SHADER_READ_ONLY_OPTIMAL) back.
 fn read_levels(ctx: &Context, image: &Image) -> Vec<Vec<u8>> {
     let (w, h) = (image.desc.extent.width, image.desc.extent.height);
@@ -330,8 +258,13 @@ fn read_levels(ctx: &Context, image: &Image) -> Vec<Vec<u8>> {
             4 * a as u64 * b as u64
         })
         .sum();
-    let buf = readback::host_buffer(ctx, "mip readback", total, vk::BufferUsageFlags::TRANSFER_DST)
-        .unwrap();
+    let buf = readback::host_buffer(
+        ctx,
+        "mip readback",
+        total,
+        vk::BufferUsageFlags::TRANSFER_DST,
+    )
+    .unwrap();
     let mut regions = Vec::new();
     let mut offset = 0u64;
     for m in 0..levels {
@@ -464,12 +397,26 @@ fn blit_mip_chain_matches_reference() {
                             bad += (d != 0) as usize;
                             step_bad += (gi[c] != si[c]) as usize;
                             if gi[c] != si[c] && std::env::var("MIP_DEBUG").is_ok() {
-                                eprintln!("{fmt:?} {w}x{h} level {m} c{c}: got {} want {}", gi[c], si[c]);
+                                eprintln!(
+                                    "{fmt:?} {w}x{h} level {m} c{c}: got {} want {}",
+                                    gi[c], si[c]
+                                );
                             }
                             maxd = maxd.max(d);
                             n += 1;
                         }
                     }
+                }
+                if srgb {
+                    // The sRGB store's encode (rsqrtps-based, `gpu_math::linear_to_srgb8`'s
+                    // measured thresholds) and the blitter's float texcoords at odd sizes
+                    // are not reproduced exactly: measured 0 to 0.7% of channels off by one.
+                    assert!(
+                        maxd <= 1 && step_bad * 100 <= n,
+                        "{fmt:?} {w}x{h}: {step_bad}/{n}"
+                    );
+                } else {
+                    assert_eq!((bad, step_bad), (0, 0), "{fmt:?} {w}x{h}");
                 }
                 lines.push(format!("{fmt:?} {w}x{h}: chain {bad}/{n} channels differ (max {maxd}), single blits {step_bad}"));
             }
@@ -511,20 +458,43 @@ fn ref_filter(f: vk::Filter) -> reference::Filter {
     }
 }
 
-/// Per-pixel uvs of a plane seen in perspective: `u = (a.x + a.y + a.z) / q` with
-/// `q = 1 + g.x * px + g.y * py` at pixel centres, every operation rounded in f32.
-fn perspective_uvs(a: [f32; 3], b: [f32; 3], g: [f32; 2]) -> Vec<[f32; 2]> {
-    let mut uvs = Vec::with_capacity(N);
-    for y in 0..H {
-        for x in 0..W {
-            let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
-            let q = 1.0 + g[0] * px + g[1] * py;
-            let u = (a[0] * px + a[1] * py + a[2]) / q;
-            let v = (b[0] * px + b[1] * py + b[2]) / q;
-            uvs.push([u, v]);
-        }
-    }
-    uvs
+/// Renders `probe_mip.frag` with the perspective mapping `u = (a.p) / (1 + g.p)`,
+/// `v = (b.p) / (1 + g.p)`: returns the sampled texels (as floats) and the uvs the shader
+/// computed, per pixel.
+fn run_mip(
+    ctx: &Context,
+    image: &Image,
+    sampler: &Sampler,
+    (a, b, g): ([f32; 3], [f32; 3], [f32; 2]),
+    out_format: vk::Format,
+) -> (Vec<[f32; 4]>, Vec<[f32; 2]>) {
+    let push: Vec<u8> = [
+        a[0], a[1], a[2], 0.0, b[0], b[1], b[2], 0.0, g[0], g[1], 0.0, 0.0,
+    ]
+    .iter()
+    .flat_map(|v| v.to_le_bytes())
+    .collect();
+    let bindings = [Binding::sampled(image, sampler)];
+    let out = render(
+        ctx,
+        "probe_fullscreen.vert",
+        "probe_mip.frag",
+        vk::PrimitiveTopology::TRIANGLE_LIST,
+        3,
+        &[out_format, F32X4],
+        &bindings,
+        &push,
+    );
+    let texels: Vec<[f32; 4]> = if out_format == F32X4 {
+        floats(&out[0])
+    } else {
+        texels(&out[0])
+            .iter()
+            .map(|p| p.map(reference::color::unorm8_to_float))
+            .collect()
+    };
+    let uvs = floats(&out[1]).iter().map(|v| [v[0], v[1]]).collect();
+    (texels, uvs)
 }
 
 /// The coarse derivatives lavapipe gives pixel `i`'s quad: top-right minus top-left and
@@ -558,23 +528,48 @@ fn mipmapped_sampling_matches_reference() {
                     })
                     .collect();
                 let img = upload_texture(ctx, fmt, tw, th, &levels);
-                let mut reference = reference::Texture2D::from_rgba8(tw, th, &texels(&levels[0])).unwrap();
-                reference.set_levels_rgba8(
-                    &levels
-                        .iter()
-                        .enumerate()
-                        .map(|(m, l)| ((tw >> m).max(1), (th >> m).max(1), texels(l)))
-                        .collect::<Vec<_>>(),
-                )
-                .unwrap();
+                let mut reference =
+                    reference::Texture2D::from_rgba8(tw, th, &texels(&levels[0])).unwrap();
+                reference
+                    .set_levels_rgba8(
+                        &levels
+                            .iter()
+                            .enumerate()
+                            .map(|(m, l)| ((tw >> m).max(1), (th >> m).max(1), texels(l)))
+                            .collect::<Vec<_>>(),
+                    )
+                    .unwrap();
                 for (mag, min, mip) in [
-                    (vk::Filter::LINEAR, vk::Filter::LINEAR, vk::SamplerMipmapMode::LINEAR),
-                    (vk::Filter::LINEAR, vk::Filter::LINEAR, vk::SamplerMipmapMode::NEAREST),
-                    (vk::Filter::NEAREST, vk::Filter::NEAREST, vk::SamplerMipmapMode::LINEAR),
-                    (vk::Filter::NEAREST, vk::Filter::NEAREST, vk::SamplerMipmapMode::NEAREST),
-                    (vk::Filter::LINEAR, vk::Filter::NEAREST, vk::SamplerMipmapMode::LINEAR),
+                    (
+                        vk::Filter::LINEAR,
+                        vk::Filter::LINEAR,
+                        vk::SamplerMipmapMode::LINEAR,
+                    ),
+                    (
+                        vk::Filter::LINEAR,
+                        vk::Filter::LINEAR,
+                        vk::SamplerMipmapMode::NEAREST,
+                    ),
+                    (
+                        vk::Filter::NEAREST,
+                        vk::Filter::NEAREST,
+                        vk::SamplerMipmapMode::LINEAR,
+                    ),
+                    (
+                        vk::Filter::NEAREST,
+                        vk::Filter::NEAREST,
+                        vk::SamplerMipmapMode::NEAREST,
+                    ),
+                    (
+                        vk::Filter::LINEAR,
+                        vk::Filter::NEAREST,
+                        vk::SamplerMipmapMode::LINEAR,
+                    ),
                 ] {
-                    for address in [vk::SamplerAddressMode::REPEAT, vk::SamplerAddressMode::CLAMP_TO_EDGE] {
+                    for address in [
+                        vk::SamplerAddressMode::REPEAT,
+                        vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                    ] {
                         let s = sampler_full(ctx, mag, min, mip, address);
                         let wrap = if address == vk::SamplerAddressMode::REPEAT {
                             reference::Wrap::Repeat
@@ -601,29 +596,24 @@ fn mipmapped_sampling_matches_reference() {
                             let g = [rng.gen_range(0.0f32..0.03), rng.gen_range(-0.01f32..0.02)];
                             let a = [c, -sn, rng.gen_range(-1.0f32..1.0)];
                             let b = [sn, c, rng.gen_range(-1.0f32..1.0)];
-                            let uvs = perspective_uvs(a, b, g);
-                            let out_fmt = if srgb { F32X4 } else { vk::Format::R8G8B8A8_UNORM };
-                            let out = run_tex(ctx, &img, &s, UvSource::PerPixel(&uvs), out_fmt);
-                            let got: Vec<[f32; 4]> = if srgb {
-                                floats(&out)
+                            let out_fmt = if srgb {
+                                F32X4
                             } else {
-                                texels(&out)
-                                    .iter()
-                                    .map(|p| p.map(reference::color::unorm8_to_float))
-                                    .collect()
+                                vk::Format::R8G8B8A8_UNORM
                             };
+                            let (got, uvs) = run_mip(ctx, &img, &s, (a, b, g), out_fmt);
                             for (i, uv) in uvs.iter().enumerate() {
                                 let (dx, dy) = quad_derivs(&uvs, i);
-                                let want = reference.sample_implicit_lavapipe(*uv, dx, dy, &rs, srgb, true);
+                                let want = reference
+                                    .sample_implicit_lavapipe(*uv, dx, dy, &rs, srgb, true);
                                 for c in 0..4 {
                                     let d = (got[i][c] - want[c]).abs();
                                     if got[i][c].to_bits() != want[c].to_bits() {
                                         bad += 1;
-                                        if std::env::var("MIP_ROWS").is_ok() && c == 0 {
-                                            eprint!("({},{}) ", i % W as usize, i / W as usize);
-                                        }
                                         if std::env::var("MIP_DEBUG").is_ok() && bad < 6 {
-                                            let l0 = reference::texture::lod_lavapipe(dx, dy, tw, th, nlev, rs.mipmap);
+                                            let l0 = reference::texture::lod_lavapipe(
+                                                dx, dy, tw, th, nlev, rs.mipmap,
+                                            );
                                             eprintln!("{fmt:?} {tw}x{th} {mag:?}/{min:?}/{mip:?} {address:?} px {i} c{c}: got {} want {} lod {l0:?}", got[i][c] * 255.0, want[c] * 255.0);
                                         }
                                     }
@@ -631,6 +621,20 @@ fn mipmapped_sampling_matches_reference() {
                                     n += 1;
                                 }
                             }
+                        }
+                        if srgb {
+                            // LINEAR mag / NEAREST min with a LINEAR mipmap filter on sRGB:
+                            // measured up to 77 of 98304 channels a few ulps off (llvmpipe's
+                            // combined min/mag path when the quads of one vector differ).
+                            assert!(
+                                bad * 500 <= n && maxd * 255.0 < 1e-3,
+                                "{fmt:?} {tw}x{th}: {bad}/{n} max {maxd}"
+                            );
+                        } else {
+                            assert_eq!(
+                                bad, 0,
+                                "{fmt:?} {tw}x{th} {mag:?}/{min:?}/{mip:?} {address:?}"
+                            );
                         }
                         total_bad += bad;
                         lines.push(format!(
