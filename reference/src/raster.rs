@@ -1074,7 +1074,8 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
                 let off = if SAMPLES == 1 { 0.0 } else { 0.5 };
                 let range = S::DERIVATIVE_VARYINGS;
                 let range = range.start.min(N)..range.end.min(N);
-                let at = |x: f32, y: f32, k: usize, rcp: f32| t.vary[k].eval(x + off, y + off) * rcp;
+                let at =
+                    |x: f32, y: f32, k: usize, rcp: f32| t.vary[k].eval(x + off, y + off) * rcp;
                 let rcp = |x: f32, y: f32| 1.0 / t.w.eval(x + off, y + off);
                 let (r0, rx, ry) = (rcp(qx, qy), rcp(qx + 1.0, qy), rcp(qx, qy + 1.0));
                 for k in range {

@@ -400,8 +400,8 @@ impl Texture2D {
 
     /// `texture(sampler2D, uv)` with LINEAR filters on level 0 of an 8-bit unorm texture
     /// (texels made with [`Texture2D::from_rgba8`]), as llvmpipe filters it: 8-bit
-    /// fixed-point weights ([`linear_axis_lavapipe`]) and two levels of
-    /// [`lerp_u8_prescaled`] (first along u, then v). Returns the filtered unorm8 value
+    /// fixed-point weights (`linear_axis_lavapipe`) and two levels of
+    /// `lerp_u8_prescaled` (first along u, then v). Returns the filtered unorm8 value
     /// (lavapipe returns it to the shader as `k * (1/255)`).
     #[inline]
     pub fn sample_bilinear_unorm8_lavapipe(

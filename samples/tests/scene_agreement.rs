@@ -171,7 +171,12 @@ const CESIUM: &str = concat!(
 
 #[test]
 fn gltf_viewer_agrees_1x() {
-    let b = Bound { max_diff: 1, min_exact: 0.999, max_flip: 0.0001, min_covered: 3000 };
+    let b = Bound {
+        max_diff: 1,
+        min_exact: 0.999,
+        max_flip: 0.0001,
+        min_covered: 3000,
+    };
     check(
         "gltf_viewer",
         env!("CARGO_BIN_EXE_gltf_viewer"),
@@ -183,7 +188,12 @@ fn gltf_viewer_agrees_1x() {
 
 #[test]
 fn gltf_viewer_agrees_4x() {
-    let b = Bound { max_diff: 1, min_exact: 0.999, max_flip: 0.0001, min_covered: 3000 };
+    let b = Bound {
+        max_diff: 1,
+        min_exact: 0.999,
+        max_flip: 0.0001,
+        min_covered: 3000,
+    };
     check(
         "gltf_viewer",
         env!("CARGO_BIN_EXE_gltf_viewer"),
@@ -195,7 +205,12 @@ fn gltf_viewer_agrees_4x() {
 
 #[test]
 fn normal_mapping_agrees_1x() {
-    let b = Bound { max_diff: 1, min_exact: 0.996, max_flip: 0.0004, min_covered: 28000 };
+    let b = Bound {
+        max_diff: 1,
+        min_exact: 0.996,
+        max_flip: 0.0004,
+        min_covered: 28000,
+    };
     check(
         "normal_mapping",
         env!("CARGO_BIN_EXE_normal_mapping"),
@@ -207,7 +222,12 @@ fn normal_mapping_agrees_1x() {
 
 #[test]
 fn normal_mapping_agrees_4x() {
-    let b = Bound { max_diff: 1, min_exact: 0.996, max_flip: 0.0004, min_covered: 28000 };
+    let b = Bound {
+        max_diff: 1,
+        min_exact: 0.996,
+        max_flip: 0.0004,
+        min_covered: 28000,
+    };
     check(
         "normal_mapping",
         env!("CARGO_BIN_EXE_normal_mapping"),
@@ -219,19 +239,34 @@ fn normal_mapping_agrees_4x() {
 
 #[test]
 fn msaa_agrees_1x() {
-    let b = Bound { max_diff: 1, min_exact: 0.994, max_flip: 0.0006, min_covered: 30000 };
+    let b = Bound {
+        max_diff: 1,
+        min_exact: 0.994,
+        max_flip: 0.0006,
+        min_covered: 30000,
+    };
     check("msaa", env!("CARGO_BIN_EXE_msaa"), &[], "1", b);
 }
 
 #[test]
 fn msaa_agrees_4x() {
-    let b = Bound { max_diff: 1, min_exact: 0.994, max_flip: 0.0006, min_covered: 30000 };
+    let b = Bound {
+        max_diff: 1,
+        min_exact: 0.994,
+        max_flip: 0.0006,
+        min_covered: 30000,
+    };
     check("msaa", env!("CARGO_BIN_EXE_msaa"), &[], "4", b);
 }
 
 #[test]
 fn render_to_texture_agrees_1x() {
-    let b = Bound { max_diff: 1, min_exact: 0.993, max_flip: 0.0008, min_covered: 40000 };
+    let b = Bound {
+        max_diff: 1,
+        min_exact: 0.993,
+        max_flip: 0.0008,
+        min_covered: 40000,
+    };
     check(
         "render_to_texture",
         env!("CARGO_BIN_EXE_render_to_texture"),
@@ -243,7 +278,12 @@ fn render_to_texture_agrees_1x() {
 
 #[test]
 fn render_to_texture_agrees_4x() {
-    let b = Bound { max_diff: 1, min_exact: 0.993, max_flip: 0.0008, min_covered: 40000 };
+    let b = Bound {
+        max_diff: 1,
+        min_exact: 0.993,
+        max_flip: 0.0008,
+        min_covered: 40000,
+    };
     check(
         "render_to_texture",
         env!("CARGO_BIN_EXE_render_to_texture"),
@@ -270,9 +310,16 @@ fn the_comparison_reports_one_coverage_and_one_colour_difference() {
     assert_eq!(r.coverage_mismatches, 1);
     assert_eq!(r.covered, 7);
     assert_eq!(r.max_diff, 1);
-    assert!((r.exact_fraction - 126.0 / 127.0).abs() < 1e-12, "{}", r.exact_fraction);
+    assert!(
+        (r.exact_fraction - 126.0 / 127.0).abs() < 1e-12,
+        "{}",
+        r.exact_fraction
+    );
     assert!(r.flip_mean > 0.0);
     let same = compare(&pa, &pa, &dir.join("flip_same.png"));
-    assert_eq!((same.coverage_mismatches, same.max_diff, same.exact_fraction), (0, 0, 1.0));
+    assert_eq!(
+        (same.coverage_mismatches, same.max_diff, same.exact_fraction),
+        (0, 0, 1.0)
+    );
     assert_eq!(same.flip_mean, 0.0);
 }

@@ -108,8 +108,10 @@ impl BoundTexture<'_> {
     /// `texture(map, uv)` with implicit derivatives (the quad's coarse `ddx`, `ddy`), as
     /// lavapipe samples it: `Texture2D::sample_implicit_lavapipe` on `raw`, which holds
     /// the RGBA8 levels (with the blit-generated mip chain when `mipmapped`).
+    #[inline(always)]
     fn sample(&self, uv: [f32; 2], ddx: [f32; 2], ddy: [f32; 2]) -> [f32; 4] {
-        self.raw.sample_implicit_lavapipe(uv, ddx, ddy, &self.sampler, self.srgb, self.mipmapped)
+        self.raw
+            .sample_implicit_lavapipe(uv, ddx, ddy, &self.sampler, self.srgb, self.mipmapped)
     }
 }
 

@@ -27,7 +27,6 @@ pub fn decode_u8(b: u8) -> f32 {
     decode(b as f32 / 255.0)
 }
 
-
 /// Encodes linear `c` to an sRGB byte as lavapipe's `_SRGB` colour attachments store it
 /// (`reference::gpu_math::linear_to_srgb8`, within one step of [`encode`] rounded).
 pub fn store(c: f32) -> u8 {
