@@ -132,6 +132,57 @@ pub struct SceneLight {
     pub world: Mat4,
 }
 
+impl SceneLight {
+    /// A light `name` of `kind`, linear `color` times `intensity`, no range limit,
+    /// placed by `world` (it shines along the transform's -Z).
+    pub fn new(
+        name: &str,
+        kind: LightKind,
+        color: [f32; 3],
+        intensity: f32,
+        world: Mat4,
+    ) -> SceneLight {
+        let light = engine::scene::Light {
+            name: name.into(),
+            kind,
+            color,
+            intensity,
+            range: None,
+        };
+        SceneLight { light, world }
+    }
+
+    /// Like [`SceneLight::new`], at `from` and shining toward `to`.
+    pub fn aimed(
+        name: &str,
+        kind: LightKind,
+        color: [f32; 3],
+        intensity: f32,
+        from: Vec3,
+        to: Vec3,
+    ) -> SceneLight {
+        let d = to - from;
+        let up = if d.cross(Vec3::Y).length() < 1e-4 * d.length() {
+            Vec3::Z
+        } else {
+            Vec3::Y
+        };
+        SceneLight::new(
+            name,
+            kind,
+            color,
+            intensity,
+            Mat4::look_at_rh(from, to, up).inverse(),
+        )
+    }
+
+    /// With a range of influence (glTF's smooth falloff to zero at `range`).
+    pub fn with_range(mut self, range: f32) -> SceneLight {
+        self.light.range = Some(range);
+        self
+    }
+}
+
 /// The scene's lights placed in the world.
 pub fn scene_lights(scene: &Scene) -> Vec<SceneLight> {
     scene
@@ -769,57 +820,50 @@ pub fn add_scene_pass<'a>(
 /// directional key, a cool point fill, a spot rim from behind, a dim directional from
 /// below), placed around `scene`'s bounds.
 pub fn default_lights(scene: &Scene) -> Vec<SceneLight> {
-    use engine::scene::Light;
     let b = scene.bounds();
     let (c, r) = if b.is_empty() {
         (Vec3::ZERO, 1.0)
     } else {
         (b.center(), (b.max - b.min).length() * 0.5)
     };
-    let aim = |from: Vec3| {
-        Mat4::look_at_rh(
-            from,
-            c,
-            if (from - c).cross(Vec3::Y).length() < 1e-4 {
-                Vec3::Z
-            } else {
-                Vec3::Y
-            },
-        )
-        .inverse()
-    };
-    let light = |name: &str, kind, color: [f32; 3], intensity| Light {
-        name: name.into(),
-        kind,
-        color,
-        intensity,
-        range: None,
+    let at = |offset: Vec3| c + offset * r;
+    let spot = LightKind::Spot {
+        inner_cone: 0.35,
+        outer_cone: 0.6,
     };
     vec![
-        SceneLight {
-            light: light("key", LightKind::Directional, [1.0, 0.95, 0.85], 2.2),
-            world: aim(c + Vec3::new(1.0, 1.5, 2.0) * r),
-        },
-        SceneLight {
-            light: light("fill", LightKind::Point, [0.6, 0.7, 1.0], 2.0 * r * r),
-            world: aim(c + Vec3::new(-2.0, 0.5, 1.5) * r),
-        },
-        SceneLight {
-            light: light(
-                "rim",
-                LightKind::Spot {
-                    inner_cone: 0.35,
-                    outer_cone: 0.6,
-                },
-                [1.0, 1.0, 1.0],
-                6.0 * r * r,
-            ),
-            world: aim(c + Vec3::new(0.5, 1.5, -2.0) * r),
-        },
-        SceneLight {
-            light: light("bounce", LightKind::Directional, [0.3, 0.25, 0.2], 0.6),
-            world: aim(c + Vec3::new(0.0, -2.0, 0.5) * r),
-        },
+        SceneLight::aimed(
+            "key",
+            LightKind::Directional,
+            [1.0, 0.95, 0.85],
+            2.2,
+            at(Vec3::new(1.0, 1.5, 2.0)),
+            c,
+        ),
+        SceneLight::aimed(
+            "fill",
+            LightKind::Point,
+            [0.6, 0.7, 1.0],
+            2.0 * r * r,
+            at(Vec3::new(-2.0, 0.5, 1.5)),
+            c,
+        ),
+        SceneLight::aimed(
+            "rim",
+            spot,
+            [1.0, 1.0, 1.0],
+            6.0 * r * r,
+            at(Vec3::new(0.5, 1.5, -2.0)),
+            c,
+        ),
+        SceneLight::aimed(
+            "bounce",
+            LightKind::Directional,
+            [0.3, 0.25, 0.2],
+            0.6,
+            at(Vec3::new(0.0, -2.0, 0.5)),
+            c,
+        ),
     ]
 }
 

@@ -9,6 +9,7 @@ pub mod compare;
 pub mod fixtures;
 pub mod gltf_scene;
 pub mod lavapipe;
+pub mod probe;
 pub mod refdraw;
 pub mod scene;
 pub mod skip;

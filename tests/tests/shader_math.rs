@@ -5,25 +5,17 @@
 //! engine's passes use (fragment; vertex for position transforms), reads the results
 //! back from R32G32B32A32_SFLOAT (or 8-bit) colour attachments and compares bit for bit.
 
-use engine::descriptors::{Binding, DescriptorSet, Sampler};
-use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
-use engine::readback;
-use engine::resources::{Buffer, Image, ImageDesc};
-use engine::{shaders, vk, Context};
+use engine::descriptors::{Binding, Sampler};
+use engine::resources::{Buffer, Image};
+use engine::{vk, Context};
+use integration::probe::{floats, render, upload_texture, F32X4, H, W};
 use integration::with_lavapipe_context;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use reference::gpu_math as gm;
 use reference::Wrap;
 
-/// Probe target size: one item per pixel.
-const W: u32 = 128;
-const H: u32 = 64;
 const N: usize = (W * H) as usize;
-const F32X4: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
-const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
-    vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
-);
 
 /// One input of `probe_ops.glsl` (std430 layout).
 #[repr(C)]
@@ -40,153 +32,6 @@ struct Item {
 enum Stage {
     Vertex,
     Fragment,
-}
-
-/// Renders W x H with `vs`/`fs` into attachments of `formats` (cleared to `clear`) and
-/// returns each attachment's bytes.
-#[allow(clippy::too_many_arguments)]
-fn render(
-    ctx: &Context,
-    vs: &str,
-    fs: &str,
-    topology: vk::PrimitiveTopology,
-    vertices: u32,
-    formats: &[vk::Format],
-    bindings: &[Binding<'_>],
-    push: &[u8],
-) -> Vec<Vec<u8>> {
-    let set = DescriptorSet::new(ctx, "probe set", STAGES, bindings).unwrap();
-    let vs_code = shaders::spirv(vs).unwrap();
-    let fs_code = shaders::spirv(fs).unwrap();
-    let mut d = GraphicsPipelineDesc::new("probe", &vs_code, Some(&fs_code), formats[0]);
-    d.color_formats = formats.to_vec();
-    d.topology = topology;
-    d.set_layouts = vec![set.layout];
-    d.push_constants = vec![vk::PushConstantRange {
-        stage_flags: STAGES,
-        offset: 0,
-        size: push.len() as u32,
-    }];
-    let pipe = Pipeline::graphics(ctx, &d).unwrap();
-    let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-    let images: Vec<Image> = formats
-        .iter()
-        .map(|&f| Image::new(ctx, "probe target", ImageDesc::new(f, W, H), usage).unwrap())
-        .collect();
-    let bufs: Vec<Buffer> = images
-        .iter()
-        .map(|i| readback::readback_buffer(ctx, i).unwrap())
-        .collect();
-    let device = ctx.device();
-    ctx.submit_and_wait("shader probe", |cmd| {
-        let to_attachment: Vec<_> = images
-            .iter()
-            .map(|img| {
-                vk::ImageMemoryBarrier2::default()
-                    .dst_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
-                    .dst_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
-                    .old_layout(vk::ImageLayout::UNDEFINED)
-                    .new_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .image(img.raw)
-                    .subresource_range(img.full_range())
-            })
-            .collect();
-        let to_copy: Vec<_> = images
-            .iter()
-            .map(|img| {
-                vk::ImageMemoryBarrier2::default()
-                    .src_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
-                    .src_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
-                    .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-                    .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-                    .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-                    .image(img.raw)
-                    .subresource_range(img.full_range())
-            })
-            .collect();
-        let attachments: Vec<_> = images
-            .iter()
-            .map(|img| {
-                vk::RenderingAttachmentInfo::default()
-                    .image_view(img.view)
-                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(vk::ClearValue {
-                        color: vk::ClearColorValue {
-                            float32: [-7.0, -7.0, -7.0, -7.0],
-                        },
-                    })
-            })
-            .collect();
-        let extent = vk::Extent2D {
-            width: W,
-            height: H,
-        };
-        let rendering = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D { x: 0, y: 0 },
-                extent,
-            })
-            .layer_count(1)
-            .color_attachments(&attachments);
-        // SAFETY: every handle is alive until submit_and_wait returns; the images are in
-        // the layouts the barriers establish.
-        unsafe {
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_attachment),
-            );
-            device.cmd_begin_rendering(cmd, &rendering);
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-            device.cmd_set_viewport(
-                cmd,
-                0,
-                &[vk::Viewport {
-                    x: 0.0,
-                    y: 0.0,
-                    width: W as f32,
-                    height: H as f32,
-                    min_depth: 0.0,
-                    max_depth: 1.0,
-                }],
-            );
-            device.cmd_set_scissor(
-                cmd,
-                0,
-                &[vk::Rect2D {
-                    offset: vk::Offset2D { x: 0, y: 0 },
-                    extent,
-                }],
-            );
-            device.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                pipe.layout,
-                0,
-                &[set.set],
-                &[],
-            );
-            device.cmd_push_constants(cmd, pipe.layout, STAGES, 0, push);
-            device.cmd_draw(cmd, vertices, 1, 0, 0);
-            device.cmd_end_rendering(cmd);
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_copy),
-            );
-            for (img, buf) in images.iter().zip(&bufs) {
-                readback::record_copy_to_buffer(ctx, cmd, img, 0, buf);
-            }
-        }
-        Ok(())
-    })
-    .unwrap();
-    bufs.iter().map(|b| b.mapped().unwrap().to_vec()).collect()
-}
-
-fn floats(bytes: &[u8]) -> Vec<[f32; 4]> {
-    bytemuck::cast_slice::<u8, [f32; 4]>(bytes).to_vec()
 }
 
 /// Evaluates `op` of `probe_ops.glsl` on `items` (at most W*H) in `stage`.
@@ -255,85 +100,6 @@ fn mat_items(seed: u64) -> Vec<Item> {
             c: rand4(&mut rng, -8, 8),
         })
         .collect()
-}
-
-/// A sampled image with `levels` (level 0 first, RGBA8 bytes, each half the previous size),
-/// uploaded and left in SHADER_READ_ONLY_OPTIMAL.
-fn upload_texture(ctx: &Context, format: vk::Format, w: u32, h: u32, levels: &[Vec<u8>]) -> Image {
-    let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
-    let desc = ImageDesc::new(format, w, h).mips(levels.len() as u32);
-    let image = Image::new(ctx, "probe texture", desc, usage).unwrap();
-    let bytes: Vec<u8> = levels.concat();
-    let staging = Buffer::with_data(
-        ctx,
-        "probe texels",
-        &bytes,
-        vk::BufferUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap();
-    let mut regions = Vec::new();
-    let mut offset = 0u64;
-    for (i, l) in levels.iter().enumerate() {
-        let (lw, lh) = ((w >> i).max(1), (h >> i).max(1));
-        assert_eq!(l.len() as u32, lw * lh * 4);
-        regions.push(
-            vk::BufferImageCopy::default()
-                .buffer_offset(offset)
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: i as u32,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D {
-                    width: lw,
-                    height: lh,
-                    depth: 1,
-                }),
-        );
-        offset += l.len() as u64;
-    }
-    ctx.submit_and_wait("upload probe texture", |cmd| {
-        let range = image.full_range();
-        let to_dst = [vk::ImageMemoryBarrier2::default()
-            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-            .image(image.raw)
-            .subresource_range(range)];
-        let to_read = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
-            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)
-            .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-            .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
-            .image(image.raw)
-            .subresource_range(range)];
-        let device = ctx.device();
-        // SAFETY: image and staging buffer are alive until the wait; layouts as barriered.
-        unsafe {
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_dst),
-            );
-            device.cmd_copy_buffer_to_image(
-                cmd,
-                staging.raw,
-                image.raw,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &regions,
-            );
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_read),
-            );
-        }
-        Ok(())
-    })
-    .unwrap();
-    image
 }
 
 fn sampler(

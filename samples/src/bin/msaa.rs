@@ -12,7 +12,7 @@ use engine::executor::Graph;
 use engine::glam::{Mat4, Quat, Vec3};
 use engine::graph::{AccessType, ClearValue, ImageDesc, ImageHandle, ShaderStage};
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
-use engine::scene::{DrawItem, Light, LightKind, SamplerDesc, Scene};
+use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
 use engine::{shaders, vk, Context};
 use samples::frames::FrameArgs;
 use samples::procedural::{self as proc, SceneBuilder};
@@ -88,24 +88,17 @@ fn build_scene() -> Scene {
 }
 
 fn lights() -> Vec<SceneLight> {
-    let l = |kind, color: [f32; 3], intensity, world| SceneLight {
-        light: Light {
-            name: "light".into(),
-            kind,
-            color,
-            intensity,
-            range: None,
-        },
-        world,
-    };
     vec![
-        l(
+        SceneLight::aimed(
+            "sun",
             LightKind::Directional,
             [1.0, 0.95, 0.9],
             1.6,
-            Mat4::look_at_rh(Vec3::new(1.0, 3.0, 2.0), Vec3::ZERO, Vec3::Y).inverse(),
+            Vec3::new(1.0, 3.0, 2.0),
+            Vec3::ZERO,
         ),
-        l(
+        SceneLight::new(
+            "fill",
             LightKind::Point,
             [0.5, 0.6, 1.0],
             2.0,

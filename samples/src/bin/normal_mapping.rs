@@ -9,7 +9,7 @@ use clap::Parser;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
 use engine::graph::ImageHandle;
-use engine::scene::{DrawItem, Light, LightKind, SamplerDesc, Scene};
+use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
 use engine::{vk, Context};
 use samples::frames::FrameArgs;
 use samples::procedural::{self as proc, SceneBuilder};
@@ -79,42 +79,48 @@ fn build_scene() -> Scene {
 /// number (one turn per 240 frames).
 fn lights(frame: u64) -> Vec<SceneLight> {
     let angle = frame as f32 * std::f32::consts::TAU / 240.0;
-    let light = |name: &str, kind, color: [f32; 3], intensity| Light {
-        name: name.into(),
-        kind,
-        color,
-        intensity,
-        range: None,
-    };
-    let at = |p: Vec3, target: Vec3| Mat4::look_at_rh(p, target, Vec3::Y).inverse();
     let orbit = |phase: f32, r: f32, z: f32| {
-        Vec3::new(r * (angle + phase).cos(), 0.6 * (angle + phase).sin(), z)
+        Mat4::from_translation(Vec3::new(
+            r * (angle + phase).cos(),
+            0.6 * (angle + phase).sin(),
+            z,
+        ))
+    };
+    let spot = LightKind::Spot {
+        inner_cone: 0.25,
+        outer_cone: 0.45,
     };
     vec![
-        SceneLight {
-            light: light("grazing key", LightKind::Directional, [1.0, 0.9, 0.75], 0.6),
-            world: at(Vec3::new(-3.0, 1.0, 0.6), Vec3::ZERO),
-        },
-        SceneLight {
-            light: light("warm point", LightKind::Point, [1.0, 0.6, 0.3], 0.9),
-            world: Mat4::from_translation(orbit(0.0, 1.3, 0.5)),
-        },
-        SceneLight {
-            light: light("cool point", LightKind::Point, [0.35, 0.55, 1.0], 0.7),
-            world: Mat4::from_translation(orbit(3.1, 1.1, 0.8)),
-        },
-        SceneLight {
-            light: light(
-                "spot",
-                LightKind::Spot {
-                    inner_cone: 0.25,
-                    outer_cone: 0.45,
-                },
-                [1.0, 1.0, 0.9],
-                4.0,
-            ),
-            world: at(Vec3::new(-0.8, 1.6, 2.2), Vec3::new(-0.8, 0.0, 0.0)),
-        },
+        SceneLight::aimed(
+            "grazing key",
+            LightKind::Directional,
+            [1.0, 0.9, 0.75],
+            0.6,
+            Vec3::new(-3.0, 1.0, 0.6),
+            Vec3::ZERO,
+        ),
+        SceneLight::new(
+            "warm point",
+            LightKind::Point,
+            [1.0, 0.6, 0.3],
+            0.9,
+            orbit(0.0, 1.3, 0.5),
+        ),
+        SceneLight::new(
+            "cool point",
+            LightKind::Point,
+            [0.35, 0.55, 1.0],
+            0.7,
+            orbit(3.1, 1.1, 0.8),
+        ),
+        SceneLight::aimed(
+            "spot",
+            spot,
+            [1.0, 1.0, 0.9],
+            4.0,
+            Vec3::new(-0.8, 1.6, 2.2),
+            Vec3::new(-0.8, 0.0, 0.0),
+        ),
     ]
 }
 

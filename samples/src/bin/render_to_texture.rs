@@ -11,7 +11,7 @@ use engine::descriptors::Sampler;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
 use engine::graph::{ImageDesc, ImageHandle};
-use engine::scene::{DrawItem, Filter, Light, LightKind, Material, SamplerDesc, Scene, Wrap};
+use engine::scene::{DrawItem, Filter, LightKind, Material, SamplerDesc, Scene, Wrap};
 use engine::{vk, Context};
 use samples::frames::FrameArgs;
 use samples::procedural::{self as proc, SceneBuilder};
@@ -130,44 +130,38 @@ fn build_scene() -> (Scene, Objects) {
 }
 
 fn lights() -> Vec<SceneLight> {
-    let l = |kind, color: [f32; 3], intensity, world| SceneLight {
-        light: Light {
-            name: "light".into(),
-            kind,
-            color,
-            intensity,
-            range: Some(12.0),
-        },
-        world,
+    let spot = LightKind::Spot {
+        inner_cone: 0.3,
+        outer_cone: 0.5,
     };
     vec![
-        l(
+        SceneLight::aimed(
+            "sun",
             LightKind::Directional,
             [1.0, 0.96, 0.9],
             1.2,
-            Mat4::look_at_rh(Vec3::new(2.0, 4.0, 3.0), Vec3::ZERO, Vec3::Y).inverse(),
+            Vec3::new(2.0, 4.0, 3.0),
+            Vec3::ZERO,
         ),
-        l(
+        SceneLight::new(
+            "lamp",
             LightKind::Point,
             [1.0, 0.7, 0.4],
             3.0,
             Mat4::from_translation(Vec3::new(1.5, 2.2, 0.5)),
         ),
-        l(
-            LightKind::Spot {
-                inner_cone: 0.3,
-                outer_cone: 0.5,
-            },
+        SceneLight::aimed(
+            "spot",
+            spot,
             [0.6, 0.8, 1.0],
             14.0,
-            Mat4::look_at_rh(
-                Vec3::new(-0.5, 2.8, 1.5),
-                Vec3::new(0.4, 0.0, -0.8),
-                Vec3::Y,
-            )
-            .inverse(),
+            Vec3::new(-0.5, 2.8, 1.5),
+            Vec3::new(0.4, 0.0, -0.8),
         ),
     ]
+    .into_iter()
+    .map(|l| l.with_range(12.0))
+    .collect()
 }
 
 /// Shared by both backends.
