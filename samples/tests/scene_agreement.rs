@@ -169,129 +169,35 @@ const CESIUM: &str = concat!(
     "/../../shared/fixtures/gltf/CesiumMan/glTF-Binary/CesiumMan.glb"
 );
 
-#[test]
-fn gltf_viewer_agrees_1x() {
-    let b = Bound {
-        max_diff: 1,
-        min_exact: 0.999,
-        max_flip: 0.0001,
-        min_covered: 3000,
+/// One test per sample and sample count, with the bounds pinned for it.
+macro_rules! agreement_test {
+    ($test:ident, $sample:literal, [$($arg:expr),*], $msaa:literal,
+     max_diff $d:literal, min_exact $e:literal, max_flip $f:literal, min_covered $c:literal) => {
+        #[test]
+        fn $test() {
+            let bound = Bound { max_diff: $d, min_exact: $e, max_flip: $f, min_covered: $c };
+            let bin = env!(concat!("CARGO_BIN_EXE_", $sample));
+            check($sample, bin, &[$($arg),*], $msaa, bound);
+        }
     };
-    check(
-        "gltf_viewer",
-        env!("CARGO_BIN_EXE_gltf_viewer"),
-        &["--model", CESIUM],
-        "1",
-        b,
-    );
 }
 
-#[test]
-fn gltf_viewer_agrees_4x() {
-    let b = Bound {
-        max_diff: 1,
-        min_exact: 0.999,
-        max_flip: 0.0001,
-        min_covered: 3000,
-    };
-    check(
-        "gltf_viewer",
-        env!("CARGO_BIN_EXE_gltf_viewer"),
-        &["--model", CESIUM],
-        "4",
-        b,
-    );
-}
-
-#[test]
-fn normal_mapping_agrees_1x() {
-    let b = Bound {
-        max_diff: 1,
-        min_exact: 0.996,
-        max_flip: 0.0004,
-        min_covered: 28000,
-    };
-    check(
-        "normal_mapping",
-        env!("CARGO_BIN_EXE_normal_mapping"),
-        &[],
-        "1",
-        b,
-    );
-}
-
-#[test]
-fn normal_mapping_agrees_4x() {
-    let b = Bound {
-        max_diff: 1,
-        min_exact: 0.996,
-        max_flip: 0.0004,
-        min_covered: 28000,
-    };
-    check(
-        "normal_mapping",
-        env!("CARGO_BIN_EXE_normal_mapping"),
-        &[],
-        "4",
-        b,
-    );
-}
-
-#[test]
-fn msaa_agrees_1x() {
-    let b = Bound {
-        max_diff: 1,
-        min_exact: 0.994,
-        max_flip: 0.0006,
-        min_covered: 30000,
-    };
-    check("msaa", env!("CARGO_BIN_EXE_msaa"), &[], "1", b);
-}
-
-#[test]
-fn msaa_agrees_4x() {
-    let b = Bound {
-        max_diff: 1,
-        min_exact: 0.994,
-        max_flip: 0.0006,
-        min_covered: 30000,
-    };
-    check("msaa", env!("CARGO_BIN_EXE_msaa"), &[], "4", b);
-}
-
-#[test]
-fn render_to_texture_agrees_1x() {
-    let b = Bound {
-        max_diff: 1,
-        min_exact: 0.993,
-        max_flip: 0.0008,
-        min_covered: 40000,
-    };
-    check(
-        "render_to_texture",
-        env!("CARGO_BIN_EXE_render_to_texture"),
-        &[],
-        "1",
-        b,
-    );
-}
-
-#[test]
-fn render_to_texture_agrees_4x() {
-    let b = Bound {
-        max_diff: 1,
-        min_exact: 0.993,
-        max_flip: 0.0008,
-        min_covered: 40000,
-    };
-    check(
-        "render_to_texture",
-        env!("CARGO_BIN_EXE_render_to_texture"),
-        &[],
-        "4",
-        b,
-    );
-}
+agreement_test!(gltf_viewer_agrees_1x, "gltf_viewer", ["--model", CESIUM], "1",
+    max_diff 1, min_exact 0.999, max_flip 0.0001, min_covered 3000);
+agreement_test!(gltf_viewer_agrees_4x, "gltf_viewer", ["--model", CESIUM], "4",
+    max_diff 1, min_exact 0.999, max_flip 0.0001, min_covered 3000);
+agreement_test!(normal_mapping_agrees_1x, "normal_mapping", [], "1",
+    max_diff 1, min_exact 0.996, max_flip 0.0004, min_covered 28000);
+agreement_test!(normal_mapping_agrees_4x, "normal_mapping", [], "4",
+    max_diff 1, min_exact 0.996, max_flip 0.0004, min_covered 28000);
+agreement_test!(msaa_agrees_1x, "msaa", [], "1",
+    max_diff 1, min_exact 0.994, max_flip 0.0006, min_covered 30000);
+agreement_test!(msaa_agrees_4x, "msaa", [], "4",
+    max_diff 1, min_exact 0.994, max_flip 0.0006, min_covered 30000);
+agreement_test!(render_to_texture_agrees_1x, "render_to_texture", [], "1",
+    max_diff 1, min_exact 0.993, max_flip 0.0008, min_covered 40000);
+agreement_test!(render_to_texture_agrees_4x, "render_to_texture", [], "4",
+    max_diff 1, min_exact 0.993, max_flip 0.0008, min_covered 40000);
 
 #[test]
 fn the_comparison_reports_one_coverage_and_one_colour_difference() {
