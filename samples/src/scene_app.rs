@@ -32,7 +32,8 @@ pub struct SceneArgs {
     pub coverage_alpha: bool,
 }
 
-fn parse_msaa(s: &str) -> Result<u32, String> {
+/// Parses `--msaa`: 1 or 4, the sample counts the samples support (lavapipe's).
+pub fn parse_msaa(s: &str) -> Result<u32, String> {
     match s {
         "1" => Ok(1),
         "4" => Ok(4),

@@ -25,11 +25,16 @@ struct Cli {
     frames: FrameArgs,
     #[command(flatten)]
     window: WindowArgs,
+    /// Samples per pixel: 1, or 4 (a transient 4x image resolved into the target).
+    #[arg(long, default_value_t = 1, value_parser = samples::scene_app::parse_msaa)]
+    msaa: u32,
 }
 
 /// The triangle in a window: the same pass, its vertices seen through the orbit camera.
 struct Windowed {
     pipeline: Pipeline,
+    format: vk::Format,
+    msaa: u32,
 }
 
 impl WindowScene for Windowed {
@@ -45,16 +50,25 @@ impl WindowScene for Windowed {
         for p in &mut push.positions {
             *p = (view_proj * engine::glam::Vec4::from(*p)).to_array();
         }
-        add_triangle_pass(graph, target, &self.pipeline, push)?;
+        add_triangle_pass(
+            graph,
+            target,
+            &self.pipeline,
+            push,
+            self.format,
+            extent,
+            self.msaa,
+        )?;
         Ok(())
     }
 }
 
-/// The triangle's pipeline for colour `format`.
-fn pipeline(ctx: &Context, format: vk::Format) -> Result<Pipeline> {
+/// The triangle's pipeline for colour `format` at `msaa` samples per pixel.
+fn pipeline(ctx: &Context, format: vk::Format, msaa: u32) -> Result<Pipeline> {
     let vs = shaders::spirv("triangle.vert")?;
     let fs = shaders::spirv("triangle.frag")?;
     let mut desc = GraphicsPipelineDesc::new("triangle", &vs, Some(&fs), format);
+    desc.samples = vk::SampleCountFlags::from_raw(msaa);
     desc.push_constants = vec![vk::PushConstantRange::default()
         .stage_flags(vk::ShaderStageFlags::VERTEX)
         .size(std::mem::size_of::<Push>() as u32)];
@@ -85,16 +99,34 @@ const PUSH: Push = Push {
     ],
 };
 
-/// The triangle pass, headless and windowed alike: clear `target`, draw the triangle with
-/// `push` (its clip-space vertices and colours). Returns the target's new version.
+/// The triangle pass, headless and windowed alike: clear `target` (`format`, `extent`),
+/// draw the triangle with `push` (its clip-space vertices and colours). At `msaa` 4 it
+/// draws into a transient 4x image that the graph resolves into `target` at the end of
+/// the pass. Returns the target's new version.
 fn add_triangle_pass<'a>(
     graph: &mut Graph<'a>,
     target: ImageHandle,
     pipeline: &'a Pipeline,
     push: Push,
+    format: vk::Format,
+    extent: vk::Extent2D,
+    msaa: u32,
 ) -> Result<ImageHandle> {
+    let msaa_image = (msaa > 1).then(|| {
+        let desc = engine::graph::ImageDesc {
+            samples: vk::SampleCountFlags::from_raw(msaa),
+            ..engine::graph::ImageDesc::new(format, extent.width, extent.height)
+        };
+        graph.create_image("triangle msaa", desc)
+    });
     let mut pass = graph.add_pass("triangle");
-    let color = pass.color_attachment(target, Some(ClearValue::Color(CLEAR)))?;
+    let color = match msaa_image {
+        None => pass.color_attachment(target, Some(ClearValue::Color(CLEAR)))?,
+        Some(m) => {
+            let m = pass.color_attachment(m, Some(ClearValue::Color(CLEAR)))?;
+            pass.resolve(m, target)?
+        }
+    };
     pass.render(move |cmd| {
         cmd.bind_graphics_pipeline(pipeline);
         cmd.push_constants(pipeline, vk::ShaderStageFlags::VERTEX, 0, &push)?;
@@ -104,15 +136,15 @@ fn add_triangle_pass<'a>(
     Ok(color)
 }
 
-/// The frame: one pass draws into the imported target; the last frame also copies it to
-/// the host. `first` says whether the target's contents are undefined (the first frame)
-/// or what the previous frame left (so this frame waits for that frame's writes).
+/// The frame: one pass draws into the imported target. `first` says whether the
+/// target's contents are undefined (the first frame) or what the previous frame left (so
+/// this frame waits for that frame's writes). Every frame has the same graph, so frames
+/// after the first allocate nothing; the image is read back after the last one.
 fn frame_graph<'a>(
     target: &'a Image,
-    readback: &'a engine::resources::Buffer,
     pipeline: &'a Pipeline,
     first: bool,
-    read_back: bool,
+    msaa: u32,
 ) -> Result<Graph<'a>> {
     let mut graph = Graph::new();
     let initial = if first {
@@ -121,15 +153,20 @@ fn frame_graph<'a>(
         ResourceState::of(AccessType::ColorAttachmentWrite)
     };
     let color = graph.import_image("target", target, initial);
-    let color = add_triangle_pass(&mut graph, color, pipeline, PUSH)?;
-    if read_back {
-        let host = graph.import_buffer("readback", readback, ResourceState::UNDEFINED);
-        samples::add_readback_pass(&mut graph, "readback", color, host)?;
-    }
+    let extent = target.desc.extent;
+    add_triangle_pass(
+        &mut graph,
+        color,
+        pipeline,
+        PUSH,
+        target.desc.format,
+        extent,
+        msaa,
+    )?;
     Ok(graph)
 }
 
-fn render(ctx: &Context, args: &CommonArgs, frames: &FrameArgs) -> Result<()> {
+fn render(ctx: &Context, args: &CommonArgs, frames: &FrameArgs, msaa: u32) -> Result<()> {
     let (w, h) = (args.width, args.height);
     // sRGB target: the shader's linear colours are encoded on store (see README).
     let format = vk::Format::R8G8B8A8_SRGB;
@@ -137,16 +174,22 @@ fn render(ctx: &Context, args: &CommonArgs, frames: &FrameArgs) -> Result<()> {
     let target = Image::new(ctx, "triangle target", ImageDesc::new(format, w, h), usage)?;
     let readback = readback::readback_buffer(ctx, &target)?;
 
-    let pipeline = pipeline(ctx, format)?;
+    let pipeline = pipeline(ctx, format, msaa)?;
 
     let mut renderer = Renderer::new(ctx, frames.renderer_desc())?;
     let mut run = samples::frames::FrameLoop::new(frames);
     while let Some(i) = run.next_frame(ctx) {
-        let graph = frame_graph(&target, &readback, &pipeline, i == 0, run.is_last(i))?;
+        let graph = frame_graph(&target, &pipeline, i == 0, msaa)?;
         run.render(ctx, &mut renderer, graph)?;
     }
     let report = run.finish(ctx, &mut renderer)?;
     samples::report_graph(args, &report)?;
+    let mut graph = Graph::new();
+    let written = ResourceState::of(AccessType::ColorAttachmentWrite);
+    let color = graph.import_image("target", &target, written);
+    let host = graph.import_buffer("readback", &readback, ResourceState::UNDEFINED);
+    samples::add_readback_pass(&mut graph, "readback", color, host)?;
+    engine::executor::execute(ctx, graph, engine::graph::CompileOptions::default())?;
 
     let pixels = readback
         .mapped()
@@ -164,8 +207,10 @@ fn linear_to_srgb(c: f32) -> f32 {
 }
 
 /// The same frame on the software reference rasteriser (no Vulkan): same vertices, same
-/// rules; the sRGB encoding an `_SRGB` target does is done in the fragment function.
-fn render_soft(args: &CommonArgs) -> Result<()> {
+/// rules; the sRGB encoding an `_SRGB` target does is done in the fragment function, as
+/// lavapipe's store computes it (`shading::srgb::store`), and the clear colour is
+/// encoded as lavapipe packs clear values (the exact curve, rounded).
+fn render_soft(args: &CommonArgs, msaa: u32) -> Result<()> {
     use reference::{
         draw, ClipVertex, Fragment, Pipeline as SoftPipeline, Samples, Target, Viewport,
     };
@@ -173,7 +218,8 @@ fn render_soft(args: &CommonArgs) -> Result<()> {
         eprintln!("note: --dot and --timings need the render graph, which the software backend does not use");
     }
     let (w, h) = (args.width, args.height);
-    let mut target = Target::new(w, h, Samples::X1)?;
+    let samples = if msaa == 4 { Samples::X4 } else { Samples::X1 };
+    let mut target = Target::new(w, h, samples)?;
     let clear = [CLEAR[0], CLEAR[1], CLEAR[2]].map(|c| (linear_to_srgb(c) * 255.0).round() as u8);
     target.clear_color([clear[0], clear[1], clear[2], 255]);
     let vertices: Vec<ClipVertex<3>> = (0..3)
@@ -183,17 +229,21 @@ fn render_soft(args: &CommonArgs) -> Result<()> {
             ClipVertex::new([x, y, 0.0, 1.0], [r, g, b])
         })
         .collect();
-    let pipeline = SoftPipeline::new(Viewport::full(w, h));
+    let mut pipeline = SoftPipeline::new(Viewport::full(w, h));
+    pipeline.samples = samples;
+    // The store's sRGB encoding as lavapipe does it (k / 255 is stored as exactly k).
+    let store = |c: f32| shading::srgb::store(c) as f32 / 255.0;
     let shade = |f: &Fragment<3>| {
         Some([
-            linear_to_srgb(f.varyings[0]),
-            linear_to_srgb(f.varyings[1]),
-            linear_to_srgb(f.varyings[2]),
+            store(f.varyings[0]),
+            store(f.varyings[1]),
+            store(f.varyings[2]),
             1.0,
         ])
     };
     draw(&mut target, &pipeline, &vertices, None, &shade)?;
-    let pixels: Vec<u8> = target.resolve().into_iter().flatten().collect();
+    // An sRGB target resolves in linear light, as lavapipe does.
+    let pixels = samples::scene_pass::resolve_srgb(&target);
     samples::save_png(&args.out_path("triangle"), w, h, &pixels)
 }
 
@@ -208,7 +258,9 @@ fn main() -> ExitCode {
             &cli.frames,
             |ctx, format| {
                 Ok(Windowed {
-                    pipeline: pipeline(ctx, format)?,
+                    pipeline: pipeline(ctx, format, cli.msaa)?,
+                    format,
+                    msaa: cli.msaa,
                 })
             },
         );
@@ -219,7 +271,7 @@ fn main() -> ExitCode {
         "triangle",
         &cli.common,
         &soft,
-        |ctx| render(ctx, &cli.common, &cli.frames),
-        || render_soft(&cli.common),
+        |ctx| render(ctx, &cli.common, &cli.frames, cli.msaa),
+        || render_soft(&cli.common, cli.msaa),
     )
 }
