@@ -160,6 +160,16 @@ impl ActiveEdge {
         }
     }
 
+    /// The edge's `x` at the integer scanline `y` itself, the textbook's convention: half
+    /// an increment before the crossing with the sample row `y + 0.5` ([`Self::x`]),
+    /// `(x_num - dx) / (2 dy)`. An edge enters the list at its lower vertex's own `x`.
+    pub fn x_at_scanline(&self) -> Fraction {
+        Fraction {
+            num: self.x_num - self.dx,
+            den: 2 * self.dy,
+        }
+    }
+
     /// Moves to the next scanline: `x += dx / dy`, which on the numerator over `2 dy` is
     /// an integer addition of `2 dx`.
     fn advance(&mut self) {
@@ -364,6 +374,18 @@ fn bounds(poly: &[Pixel]) -> Option<(i32, i32, i32, i32)> {
     Some((x0, y0, x1, y1))
 }
 
+/// Which `x` the trace prints for an active edge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TraceX {
+    /// The textbook's: `x` at the integer scanline `y` (an edge enters at its lower
+    /// vertex's `x` and moves by `inc` per scanline), [`ActiveEdge::x_at_scanline`].
+    #[default]
+    Scanline,
+    /// The hardware's: the crossing with the pixel centres' row `y + 0.5`, which the fill
+    /// uses, [`ActiveEdge::x`]; half an increment further than [`TraceX::Scanline`].
+    Centres,
+}
+
 /// Formats a trace exactly as `polygon_fill --trace` prints it (every line ends `\n`):
 ///
 /// ```text
@@ -371,13 +393,15 @@ fn bounds(poly: &[Pixel]) -> Option<(i32, i32, i32, i32)> {
 /// 0 0 0.5 4               one row per edge
 /// y=0                     one block per scanline, lowest first
 /// x inc y_out             active edge list after the update
-/// 0.25 0.5 4              one row per active edge
+/// 0 0.5 4                 one row per active edge
 /// span x=0..4             non-empty spans: pixels 0..=3 on this row
 /// ```
 ///
-/// Numbers that are not integers print with at most 3 decimals, trailing zeros
-/// trimmed ([`crate::format_decimal`]); `span x=A..B` is half-open like a Rust range.
-pub fn format_trace(trace: &ScanlineTrace) -> String {
+/// The active edges' `x` is taken `at` the scanline (the textbook's loop, the default)
+/// or at the pixel centres' row. Numbers that are not integers print with at most 3
+/// decimals, trailing zeros trimmed ([`crate::format_decimal`]); `span x=A..B` is
+/// half-open like a Rust range.
+pub fn format_trace(trace: &ScanlineTrace, at: TraceX) -> String {
     let mut s = String::from("y_in x inc y_out\n");
     for e in &trace.edge_table {
         s.push_str(&format!(
@@ -391,9 +415,13 @@ pub fn format_trace(trace: &ScanlineTrace) -> String {
     for step in &trace.scanlines {
         s.push_str(&format!("y={}\nx inc y_out\n", step.y));
         for e in &step.active {
+            let x = match at {
+                TraceX::Scanline => e.x_at_scanline(),
+                TraceX::Centres => e.x(),
+            };
             s.push_str(&format!(
                 "{} {} {}\n",
-                format_decimal(e.x().to_f64()),
+                format_decimal(x.to_f64()),
                 format_decimal(e.inc().to_f64()),
                 e.y_out
             ));
@@ -535,7 +563,22 @@ x inc y_out
 1.75 0.5 4
 2.25 -0.5 4
 ";
-        assert_eq!(format_trace(&scanline_fill_trace(&poly)), expected);
+        assert_eq!(
+            format_trace(&scanline_fill_trace(&poly), TraceX::Centres),
+            expected
+        );
+        // The textbook's x at the scanline itself: half an increment earlier, so the
+        // edges enter at their vertices' x (0 and 4) and, at y = 1, stand at 0.5 and 3.5.
+        let textbook = expected
+            .replace("0.25 0.5 4\n3.75", "0 0.5 4\n4")
+            .replace("0.75 0.5 4\n3.25", "0.5 0.5 4\n3.5")
+            .replace("1.25 0.5 4\n2.75", "1 0.5 4\n3")
+            .replace("1.75 0.5 4\n2.25", "1.5 0.5 4\n2.5");
+        assert!(textbook.contains("y=1\nx inc y_out\n0.5 0.5 4\n3.5 -0.5 4\n"));
+        assert_eq!(
+            format_trace(&scanline_fill_trace(&poly), TraceX::Scanline),
+            textbook
+        );
         assert_eq!(scanline_pixels(&poly).len(), 8);
         assert_eq!(scanline_pixels(&poly), crossing_fill(&poly));
     }
@@ -586,10 +629,64 @@ x inc y_out
 4 0 4
 span x=0..4
 ";
-        assert_eq!(format_trace(&scanline_fill_trace(&poly)), expected);
+        assert_eq!(
+            format_trace(&scanline_fill_trace(&poly), TraceX::Centres),
+            expected
+        );
         assert_eq!(scanline_pixels(&poly), crossing_fill(&poly));
         // Area is 16 - 4 (notch) = 12; 12 pixels filled.
         assert_eq!(scanline_pixels(&poly).len(), 12);
+    }
+
+    #[test]
+    fn textbook_trace_of_a_concave_polygon_with_a_vertex_between_two_edges() {
+        // (0,0) (4,0) (3,2) (4,4) (0,4): a square with a notch on the right. At (3,2) the
+        // edge from (4,0) ends (y_out 2) and the edge to (4,4) begins (y_in 2).
+        // Edges (lower vertex first): (0,0)-(0,4) inc 0; (4,0)-(3,2) inc -0.5;
+        // (3,2)-(4,4) inc 0.5; the two horizontal edges are left out.
+        // Textbook x at scanline y: y=0: 0, 4; y=1: 0, 3.5; y=2: the first notch edge
+        // leaves and the second enters at its vertex, 3; y=3: 0, 3.5.
+        // Fill (centres at y + 0.5, x + half an increment): y=0 [0, 3.75) -> 0..4;
+        // y=1 [0, 3.25) -> 0..3; y=2 [0, 3.25) -> 0..3; y=3 [0, 3.75) -> 0..4.
+        // 14 pixels: 16 minus the notch's area of 2.
+        let poly = parse_polygon("0,0 4,0 3,2 4,4 0,4").unwrap();
+        let expected = "\
+y_in x inc y_out
+0 0 0 4
+0 4 -0.5 2
+2 3 0.5 4
+y=0
+x inc y_out
+0 0 4
+4 -0.5 2
+span x=0..4
+y=1
+x inc y_out
+0 0 4
+3.5 -0.5 2
+span x=0..3
+y=2
+x inc y_out
+0 0 4
+3 0.5 4
+span x=0..3
+y=3
+x inc y_out
+0 0 4
+3.5 0.5 4
+span x=0..4
+";
+        assert_eq!(
+            format_trace(&scanline_fill_trace(&poly), TraceX::Scanline),
+            expected
+        );
+        let centres = format_trace(&scanline_fill_trace(&poly), TraceX::Centres);
+        assert!(
+            centres.contains("y=2\nx inc y_out\n0 0 4\n3.25 0.5 4\n"),
+            "{centres}"
+        );
+        assert_eq!(scanline_pixels(&poly), crossing_fill(&poly));
+        assert_eq!(scanline_pixels(&poly).len(), 14);
     }
 
     #[test]

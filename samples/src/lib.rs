@@ -97,11 +97,20 @@ pub fn parse<T: clap::Parser>() -> T {
                 e.exit()
             }
             _ => {
+                // One line: clap's first paragraph, its indented continuation lines
+                // (e.g. which required argument is missing) joined onto it.
                 let text = e.render().to_string();
-                eprintln!(
-                    "{}",
-                    text.lines().next().unwrap_or("error: invalid command line")
-                );
+                let line = text
+                    .lines()
+                    .take_while(|l| !l.trim().is_empty())
+                    .map(str::trim)
+                    .collect::<Vec<_>>()
+                    .join(" ");
+                if line.is_empty() {
+                    eprintln!("error: invalid command line");
+                } else {
+                    eprintln!("{line}");
+                }
                 std::process::exit(2);
             }
         },

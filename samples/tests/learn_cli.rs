@@ -77,19 +77,49 @@ fn lines_trace_is_the_hand_computed_one() {
     );
 }
 
-#[test]
-fn polygon_trace_matches_the_readme() {
+/// The `n`-th ```text block after `marker` in the polygon_fill README.
+fn readme_block(marker: &str, n: usize) -> String {
     let readme = std::fs::read_to_string(
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("polygon_fill/README.md"),
     )
     .unwrap();
-    let marker = "The triangle `--polygon \"0,0 4,0 2,4\"`";
-    let from = readme.find(marker).expect("README example") + marker.len();
-    let block = &readme[from..];
+    let mut block = &readme[readme.find(marker).expect("README example") + marker.len()..];
+    for _ in 0..n {
+        block = &block[block.find("```text\n").unwrap() + 1..];
+    }
     let start = block.find("```text\n").unwrap() + "```text\n".len();
-    let expected = &block[start..start + block[start..].find("```").unwrap()];
+    block[start..start + block[start..].find("```").unwrap()].to_owned()
+}
+
+#[test]
+fn polygon_trace_matches_the_readme() {
+    let marker = "The triangle `--polygon \"0,0 4,0 2,4\"`";
+    // The textbook's x at the scanline: at y = 1 the edges stand at 0.5 and 3.5.
+    let textbook = readme_block(marker, 0);
+    assert!(
+        textbook.contains("y=1\nx inc y_out\n0.5 0.5 4\n3.5 -0.5 4\n"),
+        "{textbook}"
+    );
     let stdout = run_trace(POLYGON, &["--polygon", "0,0 4,0 2,4", "--trace"]);
-    assert_eq!(stdout, format!("{expected}{CLEAN}\n"));
+    assert_eq!(stdout, format!("{textbook}{CLEAN}\n"));
+    // At the pixel centres' row: half an increment further.
+    let centres = readme_block(marker, 1);
+    assert!(
+        centres.contains("y=1\nx inc y_out\n0.75 0.5 4\n3.25 -0.5 4\n"),
+        "{centres}"
+    );
+    let stdout = run_trace(
+        POLYGON,
+        &["--polygon", "0,0 4,0 2,4", "--trace", "--at-centres"],
+    );
+    assert_eq!(stdout, format!("{centres}{CLEAN}\n"));
+}
+
+#[test]
+fn at_centres_needs_trace() {
+    let (code, _, stderr) = run(POLYGON, &["--at-centres"]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("--trace"), "{stderr}");
 }
 
 /// The driver-vs-textbook lines of `lines` for one segment.

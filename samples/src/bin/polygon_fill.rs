@@ -38,6 +38,11 @@ struct Cli {
     /// and the spans (no driver comparison, no picture).
     #[arg(long)]
     trace: bool,
+    /// With --trace: print each active edge's x where it crosses the pixel centres' row
+    /// (y + 0.5, what the fill and the hardware use) instead of at the scanline y (the
+    /// textbook's loop).
+    #[arg(long, requires = "trace")]
+    at_centres: bool,
 }
 
 /// The bounding box is at most this many pixels on a side (the crossing-test check
@@ -204,7 +209,12 @@ fn run(cli: &Cli, ctx: Option<&Context>, poly: &[Pixel]) -> Result<()> {
     let trace = polygon::scanline_fill_trace(poly);
     if cli.trace {
         // The trace is the whole output, so it can be diffed against a hand computation.
-        print!("{}", polygon::format_trace(&trace));
+        let at = if cli.at_centres {
+            polygon::TraceX::Centres
+        } else {
+            polygon::TraceX::Scanline
+        };
+        print!("{}", polygon::format_trace(&trace, at));
         return Ok(());
     }
     let spans: Vec<_> = trace
