@@ -317,6 +317,60 @@ impl CubeMap {
     }
 }
 
+/// Face index and face coordinates (s, t) of direction `d` as llvmpipe computes them
+/// (`lp_bld_sample.c`, `lp_build_cube_lookup`, implicit-LOD path), which differs from
+/// [`cube_face_uv`] on ties and in rounding:
+/// - the major axis: z when `|z| >= max(|x|, |y|)`, else x when `|x| > |y|`, else y
+///   (ties go to z over y over x);
+/// - the face is the axis's positive face plus the sign *bit* of the major coordinate
+///   (so -0.0 picks the negative face);
+/// - (sc, tc) per the specification's table, sign flips done exactly on the bits;
+/// - `ima = 0.5 / |ma|` (a true f32 division; 0 when `|ma|` is 0), then
+///   `s = sc * ima + 0.5` and `t = tc * ima + 0.5`, each a separate rounded f32 operation.
+///
+/// Measured against lavapipe by `tests/tests/cube_sampling.rs`.
+pub fn cube_face_lavapipe(d: [f32; 3]) -> (usize, [f32; 2]) {
+    let [x, y, z] = d;
+    let (ax, ay, az) = (x.abs(), y.abs(), z.abs());
+    // llvmpipe's max(as, at): the larger, with as on a tie or NaN (x86 maxps order
+    // does not matter for non-NaN equal values).
+    let max_xy = if ax > ay { ax } else { ay };
+    let (base, ma, sc, tc) = if az >= max_xy {
+        (4, z, if z.is_sign_negative() { -x } else { x }, -y)
+    } else if ax > ay {
+        (0, x, if x.is_sign_negative() { z } else { -z }, -y)
+    } else {
+        (2, y, x, if y.is_sign_negative() { -z } else { z })
+    };
+    let face = base + ma.is_sign_negative() as usize;
+    let am = ma.abs();
+    let ima = if am > 0.0 { 0.5 / am } else { 0.0 };
+    (face, [sc * ima + 0.5, tc * ima + 0.5])
+}
+
+/// The texel lavapipe's NEAREST cube sampling reads for direction `d` on faces of
+/// `size` x `size` texels: (face, column, row), from [`cube_face_lavapipe`] and
+/// [`nearest_index_lavapipe`] with CLAMP_TO_EDGE (row 0 is t = 0, the face image's
+/// first row).
+pub fn cube_texel_nearest_lavapipe(d: [f32; 3], size: u32) -> (usize, u32, u32) {
+    let (face, [s, t]) = cube_face_lavapipe(d);
+    (
+        face,
+        nearest_index_lavapipe(s, size, Wrap::ClampToEdge),
+        nearest_index_lavapipe(t, size, Wrap::ClampToEdge),
+    )
+}
+
+impl CubeMap {
+    /// Level 0 sampled with a NEAREST filter in direction `d` exactly as lavapipe does
+    /// ([`cube_texel_nearest_lavapipe`]).
+    pub fn sample_nearest_lavapipe(&self, d: [f32; 3]) -> [f32; 4] {
+        let size = self.faces[0].level_size(0).map_or(1, |s| s.0);
+        let (face, x, y) = cube_texel_nearest_lavapipe(d, size);
+        self.faces[face].fetch(0, x as i64, y as i64, Wrap::ClampToEdge, Wrap::ClampToEdge)
+    }
+}
+
 /// Whether `n` is a power of two (llvmpipe's `pot_width` / `pot_height` sampler keys).
 #[inline(always)]
 fn is_pot(n: u32) -> bool {

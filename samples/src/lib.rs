@@ -11,6 +11,7 @@ pub mod frames;
 pub mod procedural;
 pub mod scene_app;
 pub mod scene_pass;
+pub mod sky;
 pub mod window;
 
 use anyhow::Context as _;

@@ -90,8 +90,9 @@ struct Bound {
     min_covered: usize,
 }
 
-fn check(sample: &str, bin: &str, extra: &[&str], msaa: &str, bound: Bound) {
-    let dir = common::out_dir(&format!("scene_agreement_{sample}_{msaa}x"));
+fn check(test: &str, sample: &str, bin: &str, extra: &[&str], msaa: &str, bound: Bound) {
+    // Named after the test, so two tests of one sample never share files.
+    let dir = common::out_dir(&format!("scene_agreement_{test}"));
     let vk = dir.join("vulkan.png");
     let soft = dir.join("soft.png");
     let flip = dir.join("flip.png");
@@ -177,7 +178,7 @@ macro_rules! agreement_test {
         fn $test() {
             let bound = Bound { max_diff: $d, min_exact: $e, max_flip: $f, min_covered: $c };
             let bin = env!(concat!("CARGO_BIN_EXE_", $sample));
-            check($sample, bin, &[$($arg),*], $msaa, bound);
+            check(stringify!($test), $sample, bin, &[$($arg),*], $msaa, bound);
         }
     };
 }
@@ -198,6 +199,15 @@ agreement_test!(render_to_texture_agrees_1x, "render_to_texture", [], "1",
     max_diff 1, min_exact 0.993, max_flip 0.0008, min_covered 40000);
 agreement_test!(render_to_texture_agrees_4x, "render_to_texture", [], "4",
     max_diff 1, min_exact 0.993, max_flip 0.0008, min_covered 40000);
+agreement_test!(skybox_agrees_1x, "skybox", [], "1",
+    max_diff 1, min_exact 0.999, max_flip 0.0001, min_covered 57600);
+agreement_test!(skybox_agrees_4x, "skybox", [], "4",
+    max_diff 1, min_exact 0.998, max_flip 0.0001, min_covered 57600);
+// The sky alone (NEAREST cube lookups, no Phong): bit for bit.
+agreement_test!(skybox_sky_only_agrees_1x, "skybox", ["--no-objects"], "1",
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
+agreement_test!(skybox_sky_only_agrees_4x, "skybox", ["--no-objects"], "4",
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
 
 #[test]
 fn the_comparison_reports_one_coverage_and_one_colour_difference() {

@@ -5,12 +5,14 @@
 //!   value that the Vulkan backend uploads and the software backend reads.
 //! - [`phong`]: the Rust twins of `shaders/phong.vert` and `shaders/phong.frag`, line for
 //!   line, run on the reference rasteriser.
+//! - [`skybox`]: the twins of `shaders/skybox.vert` and `shaders/skybox.frag`.
 //! - [`srgb`]: the sRGB transfer functions an `_SRGB` texture or target applies.
 
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod phong;
+pub mod skybox;
 pub mod srgb;
 pub mod uniforms;
 

@@ -256,6 +256,96 @@ pub fn upload_texture(
     Ok(image)
 }
 
+/// Uploads a cube map: six square `size` x `size` RGBA8 faces, in Vulkan's layer order
+/// +X, -X, +Y, -Y, +Z, -Z (each face's first row is t = 0, see the specification's
+/// "Cube Map Face Selection"), as one cube-compatible image in `format` with a single
+/// mip level. All six layers are copied from one staging buffer and left in
+/// `SHADER_READ_ONLY_OPTIMAL` for fragment shaders; the image's default view is a cube
+/// view ([`ImageDesc::cube`]), so it binds as a `samplerCube`.
+pub fn upload_cube(
+    ctx: &Context,
+    name: &str,
+    size: u32,
+    faces: [&[u8]; 6],
+    format: vk::Format,
+) -> Result<Image> {
+    let face_bytes = 4 * size as u64 * size as u64;
+    if size == 0 || faces.iter().any(|f| f.len() as u64 != face_bytes) {
+        return Err(EngineError::InvalidArgument(format!(
+            "cube map '{name}': faces of {:?} bytes for {size}x{size} RGBA8",
+            faces.map(|f| f.len())
+        )));
+    }
+    let staging = Buffer::with_data(
+        ctx,
+        &format!("{name} (staging)"),
+        &faces.concat(),
+        vk::BufferUsageFlags::TRANSFER_SRC,
+    )?;
+    let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
+    let image = Image::new(ctx, name, ImageDesc::cube(format, size), usage)?;
+    let range = image.full_range();
+    let to_dst = [vk::ImageMemoryBarrier2::default()
+        .dst_stage_mask(vk::PipelineStageFlags2::ALL_TRANSFER)
+        .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+        .old_layout(vk::ImageLayout::UNDEFINED)
+        .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image.raw)
+        .subresource_range(range)];
+    let to_read = [vk::ImageMemoryBarrier2::default()
+        .src_stage_mask(vk::PipelineStageFlags2::ALL_TRANSFER)
+        .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+        .dst_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
+        .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)
+        .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+        .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image.raw)
+        .subresource_range(range)];
+    // The faces lie back to back in the staging buffer, so one region copies all six
+    // layers (layer i starts at i * face_bytes).
+    let copy = vk::BufferImageCopy::default()
+        .image_subresource(vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 6,
+        })
+        .image_extent(vk::Extent3D {
+            width: size,
+            height: size,
+            depth: 1,
+        });
+    let device = ctx.device();
+    ctx.submit_and_wait(&format!("upload {name}"), |cmd| {
+        // SAFETY: cmd is recording; the image and the staging buffer (6 faces of
+        // size*size texels, checked above) are alive for the whole submit, and the image
+        // is in the layouts the barriers establish.
+        unsafe {
+            device.cmd_pipeline_barrier2(
+                cmd,
+                &vk::DependencyInfo::default().image_memory_barriers(&to_dst),
+            );
+            device.cmd_copy_buffer_to_image(
+                cmd,
+                staging.raw,
+                image.raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[copy],
+            );
+            device.cmd_pipeline_barrier2(
+                cmd,
+                &vk::DependencyInfo::default().image_memory_barriers(&to_read),
+            );
+        }
+        Ok(())
+    })?;
+    Ok(image)
+}
+
 impl GpuScene {
     /// Uploads `scene`'s geometry, textures and samplers.
     pub fn upload(ctx: &Context, scene: &Scene) -> Result<GpuScene> {

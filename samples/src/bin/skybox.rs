@@ -1,0 +1,393 @@
+//! `skybox`: a procedural sky (gradient, sun disc, dark ground) generated at start-up as
+//! the six faces of a cube map, drawn behind a normal-mapped ball on a checkered
+//! pedestal: the sky is a fullscreen triangle whose fragments look the cube map up along
+//! the view direction through each pixel, then the Phong pass draws the objects over it
+//! with the depth test. See samples/skybox/README.md.
+
+use anyhow::{anyhow, Result};
+use clap::Parser;
+use engine::descriptors::{Binding, DescriptorSet, Sampler};
+use engine::executor::Graph;
+use engine::glam::{Mat3, Mat4, Vec3};
+use engine::graph::ImageHandle;
+use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
+use engine::resources::Image;
+use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
+use engine::{shaders, vk, Context};
+use samples::frames::FrameArgs;
+use samples::procedural::{self as proc, SceneBuilder};
+use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use samples::scene_pass::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
+use samples::sky;
+use samples::window::WindowArgs;
+use samples::CommonArgs;
+use shading::skybox::{SkyCube, SkyPush, SkyShader};
+use std::collections::HashMap;
+use std::process::ExitCode;
+
+/// A sky box behind lit objects.
+#[derive(Parser, Debug)]
+#[command(about = "Draws a procedural sky box behind a normal-mapped ball and writes a PNG")]
+struct Cli {
+    #[command(flatten)]
+    common: CommonArgs,
+    #[command(flatten)]
+    frames: FrameArgs,
+    #[command(flatten)]
+    window: WindowArgs,
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Texels along each cube face's side.
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    face_size: u32,
+    /// Sky only: no objects.
+    #[arg(long)]
+    no_objects: bool,
+    /// Use six flat faces of six colours instead of the sky (the orientation test's).
+    #[arg(long, hide = true)]
+    six_colours: bool,
+    /// Look along this world direction "x,y,z" (headless; default: toward the horizon
+    /// and the sun).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    look: Option<Vec3>,
+    /// Vertical field of view, degrees.
+    #[arg(long, default_value_t = 50.0)]
+    fov: f32,
+}
+
+fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|c| c.trim().parse::<f32>().map_err(|e| format!("'{c}': {e}")))
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [x, y, z] if (x, y, z) != (0.0, 0.0, 0.0) => Ok(Vec3::new(x, y, z)),
+        _ => Err(format!("'{s}' is not a non-zero direction x,y,z")),
+    }
+}
+
+/// Cleared to alpha 0 (nothing covered); the sky writes alpha 1 everywhere.
+const CLEAR: [f32; 4] = [0.0, 0.0, 0.0, 0.0];
+const AMBIENT: [f32; 3] = [0.06, 0.07, 0.09];
+/// What the camera orbits.
+const CENTER: Vec3 = Vec3::new(0.0, 0.1, 0.0);
+
+/// The ball and its pedestal.
+fn build_scene(objects: bool) -> Scene {
+    let mut b = SceneBuilder::new("skybox (procedural)");
+    if !objects {
+        return b.scene;
+    }
+    let sampler = SamplerDesc::default();
+    let bumps = b.texture(proc::bump_normal_map(), sampler);
+    let ball = b.material(proc::material("bumpy ball", None, Some(bumps), 0.25));
+    let tiles = b.texture(
+        proc::checker("tiles", 64, 8, [200, 200, 205, 255], [60, 60, 70, 255]),
+        sampler,
+    );
+    let floor = b.material(proc::material("pedestal", Some(tiles), None, 0.6));
+    b.object(
+        "ball",
+        proc::sphere(0.55, 48, [2.0, 1.0], ball),
+        Mat4::from_translation(Vec3::new(-0.55, 0.15, 0.0)),
+    );
+    b.object(
+        "pedestal",
+        proc::quad(2.4, 2.4, [1.0, 1.0], floor),
+        Mat4::from_translation(Vec3::new(0.0, -0.4, 0.0))
+            * Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+    );
+    b.scene
+}
+
+/// The sun (a directional light from the sky's sun direction) and a cool sky fill.
+fn lights() -> Vec<SceneLight> {
+    let sun = sky::sun_direction();
+    vec![
+        SceneLight::aimed(
+            "sun",
+            LightKind::Directional,
+            [1.0, 0.92, 0.8],
+            1.6,
+            sun * 10.0,
+            Vec3::ZERO,
+        ),
+        SceneLight::aimed(
+            "sky fill",
+            LightKind::Directional,
+            [0.45, 0.6, 1.0],
+            0.35,
+            Vec3::new(0.3, 1.0, 1.0),
+            Vec3::ZERO,
+        ),
+    ]
+}
+
+/// Shared by both backends.
+struct Frame {
+    scene: Scene,
+    items: Vec<DrawItem>,
+    face_size: u32,
+    faces: [Vec<u8>; 6],
+    look: Option<Vec3>,
+    fov: f32,
+}
+
+impl Frame {
+    /// The camera: headless, 3.6 units in front of the ball looking toward -Z (the
+    /// horizon, with the sun up and to the right), or along `--look` from the centre; in a
+    /// window, the user's orbit.
+    fn view(&self, extent: vk::Extent2D, time: FrameTime) -> View {
+        let aspect = extent.width as f32 / extent.height.max(1) as f32;
+        let fov = self.fov.to_radians();
+        if let (Some(dir), None) = (self.look, time.orbit) {
+            let eye = CENTER;
+            let up = if dir.cross(Vec3::Y).length() < 1e-4 * dir.length() {
+                Vec3::Z * -dir.y.signum()
+            } else {
+                Vec3::Y
+            };
+            return View {
+                view: Mat4::look_at_rh(eye, eye + dir, up),
+                proj: sp::vulkan_projection(Mat4::perspective_rh(fov, aspect, 0.1, 50.0)),
+                eye,
+            };
+        }
+        let (yaw, pitch, zoom) = time
+            .orbit
+            .map_or((0.0, -0.05, 1.0), |o| (o.yaw, -o.pitch, o.distance / 2.5));
+        let dir = Vec3::new(
+            pitch.cos() * yaw.sin(),
+            pitch.sin(),
+            pitch.cos() * yaw.cos(),
+        );
+        let eye = CENTER + dir * 3.6 * zoom;
+        View::look_at(eye, CENTER, fov, aspect, 0.1, 50.0)
+    }
+
+    /// The sky's push constants for `view`: the inverse of projection times the view's
+    /// rotation alone (so the sky stays put however far the camera moves).
+    fn sky_push(view: &View, extent: vk::Extent2D) -> SkyPush {
+        let rotation = Mat4::from_mat3(Mat3::from_mat4(view.view));
+        SkyPush {
+            inv_view_proj: (view.proj * rotation).inverse().to_cols_array_2d(),
+            ndc_scale: [
+                2.0 / extent.width as f32,
+                2.0 / extent.height as f32,
+                0.0,
+                0.0,
+            ],
+        }
+    }
+
+    fn data(&self, view: &View) -> Result<shading::FrameData> {
+        sp::frame_data(view, AMBIENT, &lights())
+    }
+}
+
+/// The sky pipelines (one per sample count) and the cube map they sample.
+struct SkyPass {
+    pipelines: HashMap<u32, Pipeline>,
+    set: DescriptorSet,
+    _cube: Image,
+    _sampler: Sampler,
+}
+
+impl SkyPass {
+    fn new(ctx: &Context, format: vk::Format, samples: &[u32], frame: &Frame) -> Result<Self> {
+        let faces = [0, 1, 2, 3, 4, 5].map(|i| frame.faces[i].as_slice());
+        let cube = engine::scene::gpu::upload_cube(
+            ctx,
+            "sky cube",
+            frame.face_size,
+            faces,
+            vk::Format::R8G8B8A8_SRGB,
+        )?;
+        // NEAREST: lavapipe's texel choice is reproduced exactly by the twin; cube
+        // sampling clamps to the face edge whatever the address mode says.
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::NEAREST)
+            .min_filter(vk::Filter::NEAREST)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .max_lod(0.0);
+        let sampler = Sampler::with_info(ctx, "sky sampler", &info)?;
+        let set = DescriptorSet::new(
+            ctx,
+            "sky",
+            vk::ShaderStageFlags::FRAGMENT,
+            &[Binding::sampled(&cube, &sampler)],
+        )?;
+        let vs = shaders::spirv("skybox.vert")?;
+        let fs = shaders::spirv("skybox.frag")?;
+        let mut pipelines = HashMap::new();
+        for &s in samples {
+            let name = format!("skybox {s}x");
+            let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
+            // Inside the scene pass: its depth attachment, but no test and no writes.
+            d.depth_format = Some(sp::DEPTH_FORMAT);
+            d.depth = None;
+            d.samples = vk::SampleCountFlags::from_raw(s);
+            d.set_layouts = vec![set.layout];
+            d.push_constants = vec![vk::PushConstantRange::default()
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+                .size(std::mem::size_of::<SkyPush>() as u32)];
+            pipelines.insert(s, Pipeline::graphics(ctx, &d)?);
+        }
+        Ok(SkyPass {
+            pipelines,
+            set,
+            _cube: cube,
+            _sampler: sampler,
+        })
+    }
+}
+
+struct Vulkan<'f> {
+    frame: &'f Frame,
+    sky: SkyPass,
+    pass: PhongPass,
+    gpu: VkScene,
+    format: vk::Format,
+    msaa: u32,
+}
+
+impl VkFrame for Vulkan<'_> {
+    fn declare<'a>(
+        &'a self,
+        graph: &mut Graph<'a>,
+        target: ImageHandle,
+        extent: vk::Extent2D,
+        time: FrameTime,
+    ) -> Result<ImageHandle> {
+        let f = self.frame;
+        let view = f.view(extent, time);
+        let block = sp::add_frame_block_pass(graph, "frame block", f.data(&view)?)?;
+        let push = Frame::sky_push(&view, extent);
+        let sky = self
+            .sky
+            .pipelines
+            .get(&self.msaa)
+            .ok_or_else(|| anyhow!("no sky pipeline for {} samples", self.msaa))?;
+        // One render pass: the sky first (every pixel, depth untouched), then the
+        // objects over it with the depth test.
+        sp::add_scene_pass(
+            graph,
+            "sky + phong",
+            target,
+            self.format,
+            extent,
+            self.msaa,
+            CLEAR,
+            block,
+            &[],
+            move |cmd| {
+                cmd.bind_graphics_pipeline(sky);
+                cmd.bind_descriptor_set(sky, 0, &self.sky.set);
+                cmd.push_constants(sky, vk::ShaderStageFlags::FRAGMENT, 0, &push)?;
+                cmd.draw(3, 1, 0, 0);
+                sp::record_scene(
+                    cmd, &self.pass, &self.gpu, &f.scene, block, &f.items, self.msaa, None,
+                )
+            },
+        )
+    }
+}
+
+struct Soft<'f> {
+    frame: &'f Frame,
+    cube: SkyCube,
+    soft: SoftScene,
+    msaa: u32,
+}
+
+impl SoftFrame for Soft<'_> {
+    fn render(
+        &self,
+        width: u32,
+        height: u32,
+        time: FrameTime,
+        passes: &mut PassTimes,
+    ) -> Result<Vec<u8>> {
+        let extent = vk::Extent2D { width, height };
+        let f = self.frame;
+        let view = f.view(extent, time);
+        let data = f.data(&view)?;
+        let push = Frame::sky_push(&view, extent);
+        // The clear is part of the pass, as the Vulkan pass's load operation is.
+        let target = passes.time("sky + phong", || {
+            let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
+            let mut pipeline = reference::Pipeline::new(reference::Viewport::full(width, height));
+            pipeline.samples = target.samples();
+            let vertices: Vec<reference::ClipVertex<0>> = (0..3)
+                .map(|i| reference::ClipVertex::new(shading::skybox::vertex(i), []))
+                .collect();
+            let shader = SkyShader {
+                push,
+                sky: &self.cube,
+            };
+            reference::draw(&mut target, &pipeline, &vertices, None, &shader)?;
+            sp::draw_scene_soft(
+                &mut target,
+                &f.scene,
+                &self.soft,
+                &data,
+                &f.items,
+                true,
+                None,
+            )?;
+            Ok(target)
+        })?;
+        passes.time("resolve", || Ok(sp::resolve_srgb(&target)))
+    }
+}
+
+fn main() -> ExitCode {
+    samples::init_logging();
+    let cli: Cli = samples::parse();
+    let scene = build_scene(!cli.no_objects && !cli.six_colours);
+    let faces = if cli.six_colours {
+        sky::six_colour_faces(cli.face_size)
+    } else {
+        sky::sky_faces(cli.face_size)
+    };
+    let frame = Frame {
+        items: scene.draw_items(),
+        scene,
+        face_size: cli.face_size,
+        faces,
+        look: cli.look,
+        fov: cli.fov,
+    };
+    let msaa = cli.scene.msaa;
+    scene_app::run(
+        "skybox",
+        &cli.common,
+        &cli.frames,
+        &cli.window,
+        &cli.scene,
+        |ctx: &Context, format| {
+            Ok(Vulkan {
+                frame: &frame,
+                sky: SkyPass::new(ctx, format, &[msaa], &frame)?,
+                pass: PhongPass::new(ctx, format, &[msaa])?,
+                gpu: VkScene::upload(ctx, &frame.scene, true)?,
+                format,
+                msaa,
+            })
+        },
+        || {
+            Ok(Soft {
+                frame: &frame,
+                cube: SkyCube {
+                    size: frame.face_size,
+                    faces: frame.faces.clone(),
+                },
+                soft: SoftScene::new(&frame.scene)?,
+                msaa,
+            })
+        },
+    )
+}

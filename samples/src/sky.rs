@@ -1,0 +1,126 @@
+//! A procedural sky as six cube-map faces, generated at start-up (see
+//! samples/skybox/README.md): for every texel of every face, the direction it stands for
+//! (the inverse of the Vulkan specification's cube face selection), then a colour from
+//! that direction: a gradient from the horizon up to the zenith, a sun disc with a glow,
+//! and a darker ground below the horizon.
+//!
+//! Faces are array layers 0..5 = +X, -X, +Y, -Y, +Z, -Z, each RGBA8 with its first row
+//! at t = 0, exactly what `engine::scene::gpu::upload_cube` expects. Faces authored for
+//! other conventions (OpenGL-era sky boxes with a flipped t, or files that swap +-Z)
+//! must be flipped or swapped when loaded, before this point, never in the shader.
+
+use engine::glam::Vec3;
+
+/// The direction (not normalised; its major coordinate is +-1) that face `face` of a cube
+/// map shows at face coordinates (`s`, `t`) in [0, 1] (t = 0 at the face image's first
+/// row). Inverts the specification's table: with sc = 2s - 1, tc = 2t - 1,
+/// +X: (1, -tc, -sc); -X: (-1, -tc, sc); +Y: (sc, 1, tc); -Y: (sc, -1, -tc);
+/// +Z: (sc, -tc, 1); -Z: (-sc, -tc, -1).
+pub fn face_direction(face: usize, s: f32, t: f32) -> Vec3 {
+    let (sc, tc) = (2.0 * s - 1.0, 2.0 * t - 1.0);
+    match face {
+        0 => Vec3::new(1.0, -tc, -sc),
+        1 => Vec3::new(-1.0, -tc, sc),
+        2 => Vec3::new(sc, 1.0, tc),
+        3 => Vec3::new(sc, -1.0, -tc),
+        4 => Vec3::new(sc, -tc, 1.0),
+        _ => Vec3::new(-sc, -tc, -1.0),
+    }
+}
+
+/// Builds six `size` x `size` RGBA8 faces from `color` (a direction, normalised, to
+/// RGBA8), sampling each texel at its centre.
+pub fn faces_from(size: u32, color: impl Fn(Vec3) -> [u8; 4]) -> [Vec<u8>; 6] {
+    std::array::from_fn(|face| {
+        let mut out = Vec::with_capacity(4 * size as usize * size as usize);
+        for j in 0..size {
+            for i in 0..size {
+                let s = (i as f32 + 0.5) / size as f32;
+                let t = (j as f32 + 0.5) / size as f32;
+                out.extend_from_slice(&color(face_direction(face, s, t).normalize()));
+            }
+        }
+        out
+    })
+}
+
+/// Where the sun is: toward -Z (the default view's direction) and 10 degrees up.
+pub fn sun_direction() -> Vec3 {
+    let e = 10f32.to_radians();
+    Vec3::new(0.25 * e.cos(), e.sin(), -e.cos()).normalize()
+}
+
+/// The sky's linear colour in direction `d` (unit length).
+pub fn sky_color(d: Vec3) -> Vec3 {
+    let zenith = Vec3::new(0.05, 0.16, 0.45);
+    let horizon = Vec3::new(0.62, 0.72, 0.85);
+    let ground_near = Vec3::new(0.20, 0.17, 0.13);
+    let ground_far = Vec3::new(0.05, 0.045, 0.04);
+    let y = d.y;
+    let base = if y >= 0.0 {
+        horizon.lerp(zenith, y.powf(0.45))
+    } else {
+        ground_near.lerp(ground_far, (-y).powf(0.35))
+    };
+    let sun = sun_direction();
+    let c = d.dot(sun).clamp(-1.0, 1.0);
+    let angle = c.acos();
+    let disc_radius = 2.5f32.to_radians();
+    if angle < disc_radius && y > -0.01 {
+        return Vec3::new(1.0, 0.96, 0.85);
+    }
+    // A glow around the sun, stronger near the horizon.
+    let glow = (-angle * 6.0).exp() * 0.6 + (-angle * 1.5).exp() * 0.15;
+    let glow = if y < 0.0 { glow * 0.3 } else { glow };
+    (base + Vec3::new(1.0, 0.75, 0.45) * glow).min(Vec3::ONE)
+}
+
+/// Linear to sRGB bytes, correctly rounded, alpha 255.
+fn srgb8(c: Vec3) -> [u8; 4] {
+    let e = |x: f32| (shading::srgb::encode(x.clamp(0.0, 1.0)) * 255.0).round() as u8;
+    [e(c.x), e(c.y), e(c.z), 255]
+}
+
+/// The procedural sky's six faces (`R8G8B8A8_SRGB` bytes), `size` texels square.
+pub fn sky_faces(size: u32) -> [Vec<u8>; 6] {
+    faces_from(size, |d| srgb8(sky_color(d)))
+}
+
+/// The colours of [`six_colour_faces`], in face order +X, -X, +Y, -Y, +Z, -Z: red, cyan,
+/// green, magenta, blue, yellow (a face and its opposite are complementary).
+pub const SIX_COLOURS: [[u8; 4]; 6] = [
+    [230, 30, 30, 255],
+    [30, 230, 230, 255],
+    [30, 230, 30, 255],
+    [230, 30, 230, 255],
+    [30, 30, 230, 255],
+    [230, 230, 30, 255],
+];
+
+/// Six flat faces of six distinct colours ([`SIX_COLOURS`]), for orientation tests: a
+/// view along an axis must see that face's colour.
+pub fn six_colour_faces(size: u32) -> [Vec<u8>; 6] {
+    std::array::from_fn(|f| SIX_COLOURS[f].repeat(size as usize * size as usize))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every texel centre's direction selects that same texel under the spec's table.
+    #[test]
+    fn face_direction_inverts_the_face_selection() {
+        let n = 16u32;
+        for face in 0..6 {
+            for j in 0..n {
+                for i in 0..n {
+                    let s = (i as f32 + 0.5) / n as f32;
+                    let t = (j as f32 + 0.5) / n as f32;
+                    let d = face_direction(face, s, t);
+                    let (f, x, y) = reference::texture::cube_texel_nearest_lavapipe(d.into(), n);
+                    assert_eq!((f, x, y), (face, i, j));
+                }
+            }
+        }
+    }
+}
