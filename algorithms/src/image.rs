@@ -59,8 +59,11 @@ impl RgbaImage {
 
     /// Fills the axis-aligned rectangle `[x, x+w) x [y, y+h)` (clipped to the image).
     pub fn fill_rect(&mut self, x: i64, y: i64, w: i64, h: i64, colour: [u8; 4]) {
-        for yy in y..y + h {
-            for xx in x..x + w {
+        let (x0, y0) = (x.max(0), y.max(0));
+        let x1 = x.saturating_add(w).min(i64::from(self.width));
+        let y1 = y.saturating_add(h).min(i64::from(self.height));
+        for yy in y0..y1 {
+            for xx in x0..x1 {
                 self.put(xx, yy, colour);
             }
         }
@@ -83,70 +86,52 @@ pub fn fit_zoom(cols: u32, rows: u32, max_w: u32, max_h: u32) -> u32 {
     zw.min(zh).max(1)
 }
 
-/// Glyph height of [`draw_text`]'s font, in font pixels (glyphs are 3 wide, plus 1 gap).
-pub const FONT_HEIGHT: u32 = 5;
+/// Glyph height of [`draw_text`]'s font, in font pixels.
+pub const FONT_HEIGHT: u32 = 8;
+/// Horizontal distance from one glyph of [`draw_text`] to the next, in font pixels (the
+/// glyphs are 8 x 8 cells whose blank columns space the letters).
+pub const FONT_ADVANCE: u32 = 8;
 
-/// The 3 x 5 bitmap of a character (letters drawn as capitals; unknown characters as
-/// a filled box), one row per entry, bit 2 = leftmost column.
-fn glyph(c: char) -> [u8; 5] {
-    match c.to_ascii_lowercase() {
-        'a' => [0b010, 0b101, 0b111, 0b101, 0b101],
-        'b' => [0b110, 0b101, 0b110, 0b101, 0b110],
-        'c' => [0b011, 0b100, 0b100, 0b100, 0b011],
-        'd' => [0b110, 0b101, 0b101, 0b101, 0b110],
-        'e' => [0b111, 0b100, 0b110, 0b100, 0b111],
-        'f' => [0b111, 0b100, 0b110, 0b100, 0b100],
-        'g' => [0b011, 0b100, 0b101, 0b101, 0b011],
-        'h' => [0b101, 0b101, 0b111, 0b101, 0b101],
-        'i' => [0b111, 0b010, 0b010, 0b010, 0b111],
-        'j' => [0b001, 0b001, 0b001, 0b101, 0b010],
-        'k' => [0b101, 0b101, 0b110, 0b101, 0b101],
-        'l' => [0b100, 0b100, 0b100, 0b100, 0b111],
-        'm' => [0b101, 0b111, 0b111, 0b101, 0b101],
-        'n' => [0b110, 0b101, 0b101, 0b101, 0b101],
-        'o' => [0b010, 0b101, 0b101, 0b101, 0b010],
-        'p' => [0b110, 0b101, 0b110, 0b100, 0b100],
-        'q' => [0b010, 0b101, 0b101, 0b110, 0b011],
-        'r' => [0b110, 0b101, 0b110, 0b101, 0b101],
-        's' => [0b011, 0b100, 0b010, 0b001, 0b110],
-        't' => [0b111, 0b010, 0b010, 0b010, 0b010],
-        'u' => [0b101, 0b101, 0b101, 0b101, 0b111],
-        'v' => [0b101, 0b101, 0b101, 0b101, 0b010],
-        'w' => [0b101, 0b101, 0b111, 0b111, 0b101],
-        'x' => [0b101, 0b101, 0b010, 0b101, 0b101],
-        'y' => [0b101, 0b101, 0b010, 0b010, 0b010],
-        'z' => [0b111, 0b001, 0b010, 0b100, 0b111],
-        '0' => [0b111, 0b101, 0b101, 0b101, 0b111],
-        '1' => [0b010, 0b110, 0b010, 0b010, 0b111],
-        '2' => [0b110, 0b001, 0b010, 0b100, 0b111],
-        '3' => [0b110, 0b001, 0b010, 0b001, 0b110],
-        '4' => [0b101, 0b101, 0b111, 0b001, 0b001],
-        '5' => [0b111, 0b100, 0b110, 0b001, 0b110],
-        '6' => [0b011, 0b100, 0b111, 0b101, 0b111],
-        '7' => [0b111, 0b001, 0b010, 0b010, 0b010],
-        '8' => [0b111, 0b101, 0b111, 0b101, 0b111],
-        '9' => [0b111, 0b101, 0b111, 0b001, 0b110],
-        '.' => [0b000, 0b000, 0b000, 0b000, 0b010],
-        '(' => [0b001, 0b010, 0b010, 0b010, 0b001],
-        ')' => [0b100, 0b010, 0b010, 0b010, 0b100],
-        '-' => [0b000, 0b000, 0b111, 0b000, 0b000],
-        ' ' => [0b000, 0b000, 0b000, 0b000, 0b000],
-        '/' => [0b001, 0b001, 0b010, 0b100, 0b100],
-        '=' => [0b000, 0b111, 0b000, 0b111, 0b000],
-        ',' => [0b000, 0b000, 0b000, 0b010, 0b100],
-        _ => [0b111; 5],
-    }
+/// The 8 x 8 bitmap of a character: the public-domain IBM-PC-style glyphs of the
+/// [`font8x8`] crate for printable ASCII, one byte per row, top row first, bit 0 the
+/// leftmost column. Anything else (non-ASCII, control characters) is drawn as `?`.
+fn glyph(c: char) -> [u8; 8] {
+    let code = if c == ' ' || c.is_ascii_graphic() {
+        c as usize
+    } else {
+        usize::from(b'?')
+    };
+    font8x8::legacy::BASIC_LEGACY[code]
 }
 
-/// Draws `text` with its top-left corner at `(x, y)` in a tiny 3 x 5 bitmap font, each
-/// font pixel a `scale` x `scale` square. Used to label the comparison pictures.
+/// Draws `text` with its top-left corner at `(x, y)` in an 8 x 8 bitmap font (from the
+/// [`font8x8`] crate), each font pixel a `scale` x `scale` square (`scale` 0 counts as 1),
+/// so the letters stay crisp at any integer size. One line only: a newline is drawn as
+/// `?`. Only the glyphs' set pixels are written (the background shows through), and
+/// pixels outside the image are skipped, so text running off an edge is clipped.
+///
+/// ```
+/// use algorithms::image::{draw_text, text_width, RgbaImage, FONT_HEIGHT};
+/// let mut img = RgbaImage::new(64, 12, [0, 0, 0, 255]);
+/// draw_text(&mut img, 2, 2, "Hi", 1, [255, 255, 255, 255]);
+/// assert_eq!(text_width("Hi", 1), 16);
+/// assert_eq!(FONT_HEIGHT, 8);
+/// ```
 pub fn draw_text(img: &mut RgbaImage, x: i64, y: i64, text: &str, scale: u32, colour: [u8; 4]) {
     let s = i64::from(scale.max(1));
+    let advance = i64::from(FONT_ADVANCE) * s;
+    let (w, h) = (i64::from(img.width), i64::from(img.height));
     for (k, c) in text.chars().enumerate() {
-        let gx = x + k as i64 * 4 * s;
+        let gx = x + k as i64 * advance;
+        if gx >= w || y >= h {
+            break; // everything further right (or below) is off the image
+        }
+        if gx + advance <= 0 || y + i64::from(FONT_HEIGHT) * s <= 0 {
+            continue;
+        }
         for (row, bits) in glyph(c).iter().enumerate() {
-            for col in 0..3 {
-                if bits & (0b100 >> col) != 0 {
+            for col in 0..8 {
+                if bits & (1 << col) != 0 {
                     img.fill_rect(gx + col * s, y + row as i64 * s, s, s, colour);
                 }
             }
@@ -154,9 +139,12 @@ pub fn draw_text(img: &mut RgbaImage, x: i64, y: i64, text: &str, scale: u32, co
     }
 }
 
-/// Width in image pixels of `text` drawn by [`draw_text`] at `scale`.
+/// Width in image pixels that [`draw_text`] advances over for `text` at `scale`
+/// ([`FONT_ADVANCE`] per character, the last glyph's blank column included).
 pub fn text_width(text: &str, scale: u32) -> u32 {
-    (text.chars().count() as u32 * 4).saturating_sub(1) * scale.max(1)
+    (text.chars().count() as u32)
+        .saturating_mul(FONT_ADVANCE)
+        .saturating_mul(scale.max(1))
 }
 
 /// Colour of the grid lines in the zoomed pixel-grid pictures.
@@ -241,15 +229,82 @@ mod tests {
         assert_eq!(img.get(2, 0), None);
     }
 
+    /// The pixels `draw_text` lit, as rows of `#` and `.`.
+    fn picture(img: &RgbaImage) -> Vec<String> {
+        (0..i64::from(img.height))
+            .map(|y| {
+                (0..i64::from(img.width))
+                    .map(|x| if img.get(x, y) == Some(INK) { '#' } else { '.' })
+                    .collect()
+            })
+            .collect()
+    }
+
+    const INK: [u8; 4] = [255, 255, 255, 255];
+    const BLACK: [u8; 4] = [0, 0, 0, 255];
+
     #[test]
-    fn text_is_drawn() {
-        let mut img = RgbaImage::new(20, 10, [0, 0, 0, 255]);
-        draw_text(&mut img, 1, 1, "l1", 1, [255, 255, 255, 255]);
-        // 'l' is a vertical bar in column 0 with a foot: (1,1) lit, (2,1) not.
-        assert_eq!(img.get(1, 1), Some([255, 255, 255, 255]));
-        assert_eq!(img.get(2, 1), Some([0, 0, 0, 255]));
-        assert_eq!(img.get(3, 5), Some([255, 255, 255, 255]));
-        assert_eq!(text_width("l1", 2), 14);
+    fn a_glyph_lights_the_expected_pixels() {
+        // font8x8's 'T': a bar 6 wide on top, a stem 2 wide below it, last row blank.
+        let mut img = RgbaImage::new(8, 8, BLACK);
+        draw_text(&mut img, 0, 0, "T", 1, INK);
+        assert_eq!(
+            picture(&img),
+            [
+                "######..", "#.##.#..", "..##....", "..##....", "..##....", "..##....", ".####...",
+                "........",
+            ]
+        );
+        // Scale 2: every font pixel becomes a 2 x 2 square; offset by (3, 1).
+        let mut big = RgbaImage::new(20, 20, BLACK);
+        draw_text(&mut big, 3, 1, "T", 2, INK);
+        for (y, row) in picture(&img).iter().enumerate() {
+            for (x, ch) in row.chars().enumerate() {
+                let lit = ch == '#';
+                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let (px, py) = (3 + 2 * x as i64 + dx, 1 + 2 * y as i64 + dy);
+                    assert_eq!(big.get(px, py) == Some(INK), lit, "({px},{py})");
+                }
+            }
+        }
+        // Nothing outside the scaled glyph's cell.
+        assert_eq!(big.get(2, 1), Some(BLACK));
+        assert_eq!(big.get(3, 0), Some(BLACK));
+    }
+
+    #[test]
+    fn glyphs_advance_and_space_is_blank() {
+        let mut img = RgbaImage::new(24, 8, BLACK);
+        draw_text(&mut img, 0, 0, "T T", 1, INK);
+        let rows = picture(&img);
+        assert_eq!(&rows[0][..8], "######..");
+        assert_eq!(&rows[0][8..16], "........");
+        assert_eq!(&rows[0][16..], "######..");
+        assert_eq!(text_width("T T", 1), 24);
+        assert_eq!(text_width("l1", 2), 32);
+        assert_eq!(text_width("", 3), 0);
+        // Characters outside printable ASCII are drawn as '?'.
+        let (mut a, mut b) = (RgbaImage::new(8, 8, BLACK), RgbaImage::new(8, 8, BLACK));
+        draw_text(&mut a, 0, 0, "\u{e9}", 1, INK);
+        draw_text(&mut b, 0, 0, "?", 1, INK);
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn text_is_clipped_at_the_edges() {
+        // Running off the right and bottom edges, and starting left of and above the
+        // image: no panic, and the visible part is the same glyph shifted.
+        let mut img = RgbaImage::new(10, 6, BLACK);
+        draw_text(&mut img, 5, 3, "TTTTTTTTTTTT", 3, INK);
+        draw_text(&mut img, -4, -2, "T", 1, INK);
+        draw_text(&mut img, i64::MIN / 4, i64::MAX / 4, "T", u32::MAX, INK);
+        let rows = picture(&img);
+        // The 'T' at (-4, -2) shows only glyph rows 2..8, columns 4..8: row 6,
+        // ".####...", lights image column 0 of row 4.
+        assert_eq!(&rows[4][..5], "#....");
+        // The scaled 'T' at (5, 3): its top bar starts at column 5, row 3.
+        assert_eq!(&rows[3][5..], "#####");
+        assert_eq!(&rows[0], "..........");
     }
 
     #[test]

@@ -7,6 +7,8 @@
 //! See samples/antialiasing/README.md.
 
 use algorithms::aa::{self, CoverageImage, MethodReport, Point, Scene};
+use algorithms::image::{draw_text, text_width, FONT_HEIGHT};
+use algorithms::RgbaImage;
 use anyhow::{Context as _, Result};
 use clap::Parser;
 use engine::commands::RenderCommands;
@@ -362,6 +364,104 @@ fn line_cells_error(reports: &[MethodReport], w: u32, h: u32) -> String {
     )
 }
 
+/// The words of a cell's label: the method's name, and its RMS error against the exact
+/// coverage (the first report is the exact one: "ground truth").
+fn label_parts(k: usize, r: &MethodReport) -> (String, String) {
+    let figure = if k == 0 {
+        "ground truth".to_string()
+    } else {
+        format!("rms {:.4}", r.error.rms)
+    };
+    (r.name.clone(), figure)
+}
+
+/// Splits a label into at most two lines of at most `max` characters: the name's words
+/// fill the first line, the rest of the name and then `figure` the second. A name too
+/// long for that loses its last words (the table prints it whole); the figure is kept.
+fn two_lines(name: &str, figure: &str, max: usize) -> [String; 2] {
+    let mut words = name.split(' ').filter(|w| !w.is_empty()).peekable();
+    let mut first = String::new();
+    while let Some(w) = words.peek() {
+        let len = first.len() + usize::from(!first.is_empty()) + w.len();
+        if len > max && !first.is_empty() {
+            break;
+        }
+        if !first.is_empty() {
+            first.push(' ');
+        }
+        first.push_str(w);
+        words.next();
+    }
+    let mut rest: Vec<&str> = words.collect();
+    loop {
+        let mut second = rest.join(" ");
+        if !second.is_empty() {
+            second.push(' ');
+        }
+        second.push_str(figure);
+        if second.len() <= max || rest.is_empty() {
+            return [first, second];
+        }
+        rest.pop();
+    }
+}
+
+/// `aa::render_comparison`'s grid with a label over every cell: the method's name and its
+/// RMS error (one line at scale 2 where it fits the tile's width, else two lines at
+/// scale 1). The label band's position comes from `aa::comparison_size` for one cell
+/// (gap around the tiles, band height), so it follows the library's layout.
+fn labelled_comparison(
+    reports: &[MethodReport],
+    w: u32,
+    h: u32,
+    zoom: u32,
+    columns: u32,
+) -> RgbaImage {
+    // The library labels cells with the bare name; blank it and label here instead.
+    let blank: Vec<MethodReport> = reports
+        .iter()
+        .map(|r| MethodReport {
+            name: String::new(),
+            ..r.clone()
+        })
+        .collect();
+    let mut img = aa::render_comparison(&blank, zoom, columns);
+    let columns = columns.clamp(1, (reports.len() as u32).max(1));
+    let (tw, th) = (w * zoom.max(1), h * zoom.max(1));
+    let (cell_w, cell_h) = aa::comparison_size(w, h, 1, zoom, 1);
+    let gap = (cell_w - tw) / 2;
+    let band = cell_h - 2 * th - 3 * gap;
+    let fill = img.get(0, 0).unwrap_or([128, 128, 128, 255]);
+    let white = [255, 255, 255, 255];
+    for (k, r) in reports.iter().enumerate() {
+        let (col, row) = (k as u32 % columns, k as u32 / columns);
+        let ox = gap + col * (tw + gap);
+        let oy = gap + row * (band + 2 * th + 2 * gap);
+        // Drawn into a strip the tile's width, so a label never runs into the next cell.
+        let mut strip = RgbaImage::new(tw, band, fill);
+        let (name, figure) = label_parts(k, r);
+        let one = format!("{name}  {figure}");
+        let big = FONT_HEIGHT * 2;
+        if text_width(&one, 2) <= tw && band >= big {
+            draw_text(&mut strip, 0, i64::from((band - big) / 2), &one, 2, white);
+        } else {
+            let max = (tw / text_width("x", 1)) as usize;
+            let line_h = i64::from(band / 2);
+            for (i, line) in two_lines(&name, &figure, max).iter().enumerate() {
+                draw_text(&mut strip, 0, 1 + i as i64 * line_h, line, 1, white);
+            }
+        }
+        for y in 0..band {
+            for x in 0..tw {
+                if let Some(c) = strip.get(i64::from(x), i64::from(y)) {
+                    img.put(i64::from(ox + x), i64::from(oy + y), c);
+                }
+            }
+        }
+    }
+    img
+}
+
 fn run(cli: &Cli, ctx: Option<&Context>, w: u32, h: u32) -> Result<()> {
     let scene = aa::test_pattern(w, h);
     let methods = aa::standard_methods(cli.seed);
@@ -438,7 +538,7 @@ fn run(cli: &Cli, ctx: Option<&Context>, w: u32, h: u32) -> Result<()> {
         cli.common.width,
         cli.common.height,
     );
-    let img = aa::render_comparison(&reports, zoom, columns);
+    let img = labelled_comparison(&reports, w, h, zoom, columns);
     samples::save_png(
         &cli.common.out_path("antialiasing"),
         img.width,

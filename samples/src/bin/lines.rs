@@ -6,8 +6,9 @@
 //! picture of the pixel grid (textbook panel, then one panel per driver mode).
 //! See samples/lines/README.md.
 
+use algorithms::image::{draw_text, fit_zoom, text_width, FONT_HEIGHT};
 use algorithms::lines::{self, Method};
-use algorithms::{image::fit_zoom, polygon::parse_point, Pixel, RgbaImage};
+use algorithms::{polygon::parse_point, Pixel, RgbaImage};
 use anyhow::{Context as _, Result};
 use clap::Parser;
 use engine::executor::{self, Graph};
@@ -268,24 +269,144 @@ fn print_comparison(driver: &[DriverLine], textbook: &[Pixel]) {
     }
 }
 
-/// Puts `panels` side by side, 4 grey pixels apart (and around).
-fn side_by_side(panels: &[RgbaImage]) -> RgbaImage {
-    const GAP: u32 = 4;
-    let w = panels.iter().map(|p| p.width + GAP).sum::<u32>() + GAP;
-    let h = panels.iter().map(|p| p.height).max().unwrap_or(1) + 2 * GAP;
-    let mut img = RgbaImage::new(w, h, [128, 128, 128, 255]);
+/// Grey between and around the panels (and behind the labels and the legend).
+const GAP: u32 = 4;
+const BACKDROP: [u8; 4] = [128, 128, 128, 255];
+const WHITE: [u8; 4] = [255, 255, 255, 255];
+/// The marks of `lines::render_zoomed`, repeated for the legend's swatches.
+const INK: [u8; 4] = [40, 70, 160, 255];
+const IDEAL: [u8; 4] = [220, 30, 30, 255];
+const GRID: [u8; 4] = [200, 200, 200, 255];
+
+/// A legend swatch, `size` pixels square.
+#[derive(Clone, Copy)]
+enum Swatch {
+    /// A lit pixel: a filled cell.
+    Lit,
+    /// The ideal segment: a red stroke across an empty cell.
+    Ideal,
+    /// The pixel grid: an empty cell with its grid lines.
+    Grid,
+}
+
+fn draw_swatch(img: &mut RgbaImage, x: i64, y: i64, size: i64, swatch: Swatch) {
+    let fill = if matches!(swatch, Swatch::Lit) {
+        INK
+    } else {
+        WHITE
+    };
+    img.fill_rect(x, y, size, size, GRID);
+    img.fill_rect(x + 1, y + 1, size - 2, size - 2, fill);
+    if matches!(swatch, Swatch::Ideal) {
+        let t = (size / 8).max(1);
+        img.fill_rect(x + 1, y + (size - t) / 2, size - 2, t, IDEAL);
+    }
+}
+
+/// Puts `panels` side by side, `GAP` grey pixels apart (and around), each under its
+/// label, with the legend below: every item a swatch and its text, wrapped onto more
+/// rows where the picture is too narrow. Text is at scale 2 when every label fits over
+/// its panel at that size, else at scale 1; a label still too wide is cut at its panel's
+/// edge.
+fn compose(panels: &[(String, RgbaImage)], legend: &[(Swatch, &str)]) -> RgbaImage {
+    let fits2 = panels
+        .iter()
+        .all(|(label, p)| text_width(label, 2) <= p.width);
+    let scale = if fits2 { 2 } else { 1 };
+    let text_h = FONT_HEIGHT * scale;
+    let band = text_h + 4;
+    let w = (panels.iter().map(|(_, p)| p.width + GAP).sum::<u32>() + GAP).max(1);
+    let panels_h = panels.iter().map(|(_, p)| p.height).max().unwrap_or(0);
+    // Legend layout: items left to right, a new row when the next would pass the edge.
+    let item_w = |text: &str| text_h + text_h / 2 + text_width(text, scale);
+    let spacing = text_width("   ", scale);
+    let mut rows: Vec<Vec<(Swatch, &str)>> = vec![Vec::new()];
+    let mut used = 0;
+    for &(swatch, text) in legend {
+        let need = item_w(text) + if used > 0 { spacing } else { 0 };
+        if used > 0 && GAP + used + need > w.saturating_sub(GAP) {
+            rows.push(Vec::new());
+            used = 0;
+        }
+        used += item_w(text) + if used > 0 { spacing } else { 0 };
+        rows.last_mut().expect("one row").push((swatch, text));
+    }
+    let legend_h = rows.len() as u32 * band;
+    let h = GAP + band + panels_h + GAP + legend_h + GAP;
+    let mut img = RgbaImage::new(w, h, BACKDROP);
     let mut ox = GAP;
-    for p in panels {
+    for (label, p) in panels {
+        // The label in a strip the panel's width, so it never runs into the next one.
+        let mut strip = RgbaImage::new(p.width, band, BACKDROP);
+        draw_text(&mut strip, 0, 2, label, scale, WHITE);
+        for (y, x, c) in (0..band)
+            .flat_map(|y| (0..p.width).map(move |x| (y, x)))
+            .filter_map(|(y, x)| strip.get(i64::from(x), i64::from(y)).map(|c| (y, x, c)))
+        {
+            img.put(i64::from(ox + x), i64::from(GAP + y), c);
+        }
         for y in 0..p.height {
             for x in 0..p.width {
                 if let Some(c) = p.get(i64::from(x), i64::from(y)) {
-                    img.put(i64::from(ox + x), i64::from(GAP + y), c);
+                    img.put(i64::from(ox + x), i64::from(GAP + band + y), c);
                 }
             }
         }
         ox += p.width + GAP;
     }
+    let mut oy = i64::from(GAP + band + panels_h + GAP);
+    for row in rows {
+        let mut x = i64::from(GAP);
+        for (swatch, text) in row {
+            draw_swatch(&mut img, x, oy + 2, i64::from(text_h), swatch);
+            let tx = x + i64::from(text_h + text_h / 2);
+            draw_text(&mut img, tx, oy + 2, text, scale, WHITE);
+            x += i64::from(item_w(text) + spacing);
+        }
+        oy += i64::from(band);
+    }
     img
+}
+
+/// The zoomed picture: one labelled panel per line (the textbook's, then each driver
+/// mode's) and the legend, at the largest integer zoom for which the whole picture fits
+/// in `max_w` x `max_h` (zoom 1, and larger than asked, when none does).
+fn picture(
+    p0: Pixel,
+    p1: Pixel,
+    lines_drawn: &[(String, &[Pixel])],
+    smooth: bool,
+    max_w: u32,
+    max_h: u32,
+) -> RgbaImage {
+    let (cols, rows) = lines::grid_dims(p0, p1);
+    let n = lines_drawn.len().max(1) as u32;
+    let lit = if smooth {
+        "pixel lit (smooth: any coverage)"
+    } else {
+        "pixel lit"
+    };
+    let legend = [
+        (Swatch::Lit, lit),
+        (Swatch::Ideal, "ideal line, centre to centre"),
+        (Swatch::Grid, "1 square = 1 pixel"),
+    ];
+    let draw = |zoom: u32| {
+        let panels: Vec<(String, RgbaImage)> = lines_drawn
+            .iter()
+            .map(|(label, px)| (label.clone(), lines::render_zoomed(p0, p1, px, zoom)))
+            .collect();
+        compose(&panels, &legend)
+    };
+    // An upper bound: the grids alone, less the gaps; then down until everything fits.
+    let mut zoom = fit_zoom(cols * n, rows, max_w.saturating_sub((n + 1) * GAP), max_h);
+    loop {
+        let img = draw(zoom);
+        if zoom == 1 || (img.width <= max_w && img.height <= max_h) {
+            return img;
+        }
+        zoom -= 1;
+    }
 }
 
 fn run(cli: &Cli, ctx: Option<&Context>, p0: Pixel, p1: Pixel, method: Method) -> Result<()> {
@@ -339,15 +460,6 @@ fn run(cli: &Cli, ctx: Option<&Context>, p0: Pixel, p1: Pixel, method: Method) -
             Vec::new()
         }
     };
-    let (cols, rows) = lines::grid_dims(p0, p1);
-    let panels = 1 + driver.len() as u32;
-    let zoom = fit_zoom(cols * panels, rows, cli.common.width, cli.common.height);
-    let mut images = vec![lines::render_zoomed(p0, p1, &pixels, zoom)];
-    images.extend(
-        driver
-            .iter()
-            .map(|d| lines::render_zoomed(p0, p1, &d.pixels, zoom)),
-    );
     if !driver.is_empty() {
         let names: Vec<&str> = driver.iter().map(|d| d.name).collect();
         println!(
@@ -355,11 +467,24 @@ fn run(cli: &Cli, ctx: Option<&Context>, p0: Pixel, p1: Pixel, method: Method) -
             names.join(", driver ")
         );
     }
-    let img = if images.len() == 1 {
-        images.remove(0)
-    } else {
-        side_by_side(&images)
+    // Panel labels: the driver's are named after lavapipe where it drew them.
+    let who = match ctx {
+        Some(ctx) if ctx.info().name.contains("llvmpipe") => "lavapipe",
+        _ => "driver",
     };
+    let method_name = match method {
+        Method::Naive => "naive",
+        Method::Incremental => "incremental",
+        Method::Bresenham => "Bresenham",
+    };
+    let mut drawn: Vec<(String, &[Pixel])> = vec![(format!("textbook ({method_name})"), &pixels)];
+    drawn.extend(
+        driver
+            .iter()
+            .map(|d| (format!("{who} {}", d.name), d.pixels.as_slice())),
+    );
+    let smooth = driver.iter().any(|d| d.name == "smooth");
+    let img = picture(p0, p1, &drawn, smooth, cli.common.width, cli.common.height);
     samples::save_png(
         &cli.common.out_path("lines"),
         img.width,
