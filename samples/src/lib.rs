@@ -325,6 +325,25 @@ pub fn add_readback_pass(
     Ok(())
 }
 
+/// Copies `image`, last written as a colour attachment by a frame loop, into the
+/// host-visible `buffer` in a graph of its own, and waits. The frame loops read their
+/// image back this way after the last frame, so that every frame's graph is the same
+/// (frames after the first then create no objects and allocate nothing).
+pub fn read_back_after_frames(
+    ctx: &engine::Context,
+    image: &engine::resources::Image,
+    buffer: &engine::resources::Buffer,
+) -> anyhow::Result<()> {
+    use engine::graph::{AccessType, ResourceState};
+    let mut graph = engine::executor::Graph::new();
+    let written = ResourceState::of(AccessType::ColorAttachmentWrite);
+    let color = graph.import_image("target", image, written);
+    let host = graph.import_buffer("readback", buffer, ResourceState::UNDEFINED);
+    add_readback_pass(&mut graph, "readback", color, host)?;
+    engine::executor::execute(ctx, graph, engine::graph::CompileOptions::default())?;
+    Ok(())
+}
+
 /// Push constants of `learn_color.frag` (one RGBA colour), shared by the learner samples.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]

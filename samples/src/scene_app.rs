@@ -212,17 +212,7 @@ fn render_vk<V: VkFrame>(
     }
     let report = run.finish(ctx, &mut renderer)?;
     crate::report_graph(common, &report)?;
-    // Every frame has the same graph (so the frames after the first allocate nothing);
-    // the last frame's image is copied to the host afterwards, in a graph of its own.
-    let mut graph = Graph::new();
-    let t = graph.import_image(
-        "target",
-        &target,
-        ResourceState::of(AccessType::ColorAttachmentWrite),
-    );
-    let buffer = graph.import_buffer("readback", &host, ResourceState::UNDEFINED);
-    crate::add_readback_pass(&mut graph, "readback", t, buffer)?;
-    engine::executor::execute(ctx, graph, engine::graph::CompileOptions::default())?;
+    crate::read_back_after_frames(ctx, &target, &host)?;
     let mut pixels = host
         .mapped()
         .ok_or_else(|| anyhow::anyhow!("readback buffer not mapped"))?

@@ -184,12 +184,7 @@ fn render(ctx: &Context, args: &CommonArgs, frames: &FrameArgs, msaa: u32) -> Re
     }
     let report = run.finish(ctx, &mut renderer)?;
     samples::report_graph(args, &report)?;
-    let mut graph = Graph::new();
-    let written = ResourceState::of(AccessType::ColorAttachmentWrite);
-    let color = graph.import_image("target", &target, written);
-    let host = graph.import_buffer("readback", &readback, ResourceState::UNDEFINED);
-    samples::add_readback_pass(&mut graph, "readback", color, host)?;
-    engine::executor::execute(ctx, graph, engine::graph::CompileOptions::default())?;
+    samples::read_back_after_frames(ctx, &target, &readback)?;
 
     let pixels = readback
         .mapped()
