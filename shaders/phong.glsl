@@ -32,9 +32,9 @@ layout(push_constant, std430) uniform Draw {
 layout(set = 1, binding = 0, std140) uniform Material {
     vec4 diffuse;     // Material::phong: diffuse reflectance, alpha
     vec4 params;      // x: specular, y: shininess, z: normal scale, w: alpha cutoff (0: none)
-    vec4 emissive;    // rgb
+    vec4 emissive;    // rgb; a: reflectivity (FX_ENV)
     uvec4 flags;      // x: base texture on, y: normal map on, z: base uv set, w: normal uv set
-    uvec4 options;    // x: unlit (KHR_materials_unlit: the base colour is the output)
+    uvec4 options;    // x: unlit (KHR_materials_unlit: the base colour is the output), y: light mapped (FX_LIGHTMAP)
 } material;
 
 layout(set = 1, binding = 1) uniform sampler2D base_color_map;  // sRGB

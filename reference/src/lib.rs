@@ -29,8 +29,11 @@
 //! - Plane equations and `fma` evaluation, perspective division, per-sample depth under
 //!   MSAA, clamp to the viewport depth range with llvmpipe's NaN behaviour (NaN becomes
 //!   the far end): [`interp`], [`raster`].
-//! - Depth bias (by reading, not confirmed) and D24/D16 quantisation: [`raster`],
-//!   [`target`].
+//! - Depth bias (llvmpipe's cross-product slope, float-depth exponent rule, clamp;
+//!   confirmed on D32_SFLOAT and D16_UNORM by `tests/tests/depth_bias.rs`) and D24/D16
+//!   quantisation: [`raster`], [`target`].
+//! - Depth-comparison (shadow map) sampling, NEAREST and 2x2 LINEAR PCF, bit-exact with
+//!   lavapipe (confirmed by `tests/tests/shadow_sampling.rs`): [`shadow`].
 //! - unorm8 conversion, blending (`mul_norm8`, and the lerp llvmpipe uses for
 //!   complementary factors, by reading), resolve: [`color`].
 //!
@@ -69,6 +72,7 @@ pub mod gpu_math;
 pub mod interp;
 pub mod pipeline;
 pub mod raster;
+pub mod shadow;
 pub mod target;
 pub mod texture;
 

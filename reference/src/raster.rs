@@ -518,12 +518,7 @@ fn emit<const N: usize, S: FragmentShader<N>>(
         }
     }
     let bias = match p.depth_bias {
-        Some(b) => depth_bias(
-            &b,
-            &z,
-            [v[0].window[2], v[1].window[2], v[2].window[2]],
-            ctx,
-        ),
+        Some(b) => depth_bias(&b, [v[0].window, v[1].window, v[2].window], ctx),
         None => 0.0,
     };
     out.push(Tri {
@@ -548,28 +543,75 @@ fn culled(mode: CullMode, front: bool) -> bool {
     }
 }
 
-/// Depth bias (by reading `lp_state_setup.c` / `lp_setup.c`, not confirmed against
-/// lavapipe): constant part `units * 2 / (2^n - 1)` for unorm formats and
-/// `units * 2^(exponent(max |z|) - 23)` for float depth, plus `slope * max(|dzdx|, |dzdy|)`,
-/// then clamped.
-fn depth_bias(b: &crate::pipeline::DepthBias, z: &Plane, zs: [f32; 3], ctx: &Ctx) -> f32 {
-    let mrd = match ctx.depth_format {
-        DepthFormat::D32Float => {
-            let maxz = zs[0].abs().max(zs[1].abs()).max(zs[2].abs());
-            let e = (maxz.to_bits() & 0x7f80_0000) as i32 - (23 << 23);
-            f32::from_bits(e.max(0) as u32)
-        }
-        DepthFormat::D24Unorm => 2.0 / 16_777_215.0,
-        DepthFormat::D16Unorm => 2.0 / 65_535.0,
-    };
-    let m = z.dadx.abs().max(z.dady.abs());
-    let mut bias = b.constant * mrd + m * b.slope;
-    if b.clamp > 0.0 {
-        bias = bias.min(b.clamp);
-    } else if b.clamp < 0.0 {
-        bias = bias.max(b.clamp);
+/// Depth bias as llvmpipe's setup shader computes it (`lp_state_setup.c`:
+/// `lp_do_offset_tri`, `lp_make_setup_variant_key`), from the window positions `p` of the
+/// triangle in setup order (after the clockwise reordering):
+/// - nothing at all when both the constant and the slope factor are 0;
+/// - slope: `ooa = 1 / (dx01 * dy20 - dy01 * dx20)`,
+///   `dzdx = |(dz20 * dy01 - dy20 * dz01) * ooa|`, `dzdy = |(dx20 * dz01 - dz20 * dx01) * ooa|`
+///   (`d01 = p0 - p1`, `d20 = p2 - p0`, every operation a rounded f32 operation; this is
+///   the cross product, not the attribute plane's `dadx`/`dady`, and can differ from
+///   them in the last bits), `m = dzdx > dzdy (or unordered) ? dzdx : dzdy`,
+///   `mult = m * slope`;
+/// - `D32_SFLOAT`: `constant * 2^(exponent(max |z|) - 23) + mult`, the power of two
+///   built from the exponent bits of `max(|z2|, max(|z0|, |z1|))` (x86 `maxps` order),
+///   0 when `max |z| < 2^-103`; unorm formats: `f32(constant * (1 / (2^n - 1)) * 2)`
+///   evaluated in double (llvmpipe's `mrd` is a double), `+ mult` in f32;
+/// - clamp `> 0`: `min(clamp, bias)`, `< 0`: `max(clamp, bias)`, as `minps`/`maxps`
+///   (a NaN bias stays NaN).
+///
+/// The bias is then added to the interpolated depth (`lp_bld_interp.c`) before the
+/// depth clamp.
+///
+/// Confirmed on lavapipe 22.3.6 (AVX2+FMA host, no CPU pinning) by
+/// `tests/tests/depth_bias.rs`: 512 triangles per format (flat, mild, steep slivers,
+/// perspective w, depths near 0, near 1, tiny and zero, both windings) with positive,
+/// negative and zero constant and slope factors and positive, negative and zero clamps,
+/// set per draw with `vkCmdSetDepthBias` (dynamic state), rendered into `D32_SFLOAT` and
+/// `D16_UNORM` and read back: every stored depth bit-identical (0 of 524,288 pixels per
+/// format). The earlier reading (slope from the plane's `dadx`/`dady`) differed on 4,107
+/// D32 and 17 D16 pixels. The double-precision unorm constant and the NaN orders are
+/// by reading: at 16 bits they cannot be told apart from f32 arithmetic, and D24 is not
+/// measured.
+fn depth_bias(b: &crate::pipeline::DepthBias, p: [[f32; 4]; 3], ctx: &Ctx) -> f32 {
+    if b.constant == 0.0 && b.slope == 0.0 {
+        return 0.0;
     }
-    bias
+    let [p0, p1, p2] = p;
+    let (dx01, dy01, dz01) = (p0[0] - p1[0], p0[1] - p1[1], p0[2] - p1[2]);
+    let (dx20, dy20, dz20) = (p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]);
+    let ooa = 1.0 / (dx01 * dy20 - dy01 * dx20);
+    let dzdx = ((dz20 * dy01 - dy20 * dz01) * ooa).abs();
+    let dzdy = ((dx20 * dz01 - dz20 * dx01) * ooa).abs();
+    // LLVMRealUGT: true when greater or unordered.
+    let m = if dzdx <= dzdy { dzdy } else { dzdx };
+    let mult = m * b.slope;
+    // x86 maxps(a, b): a > b ? a : b.
+    let maxps = |a: f32, b: f32| if a > b { a } else { b };
+    let bias = match ctx.depth_format {
+        DepthFormat::D32Float => {
+            let maxz = maxps(p2[2].abs(), maxps(p0[2].abs(), p1[2].abs()));
+            let e = (maxz.to_bits() & 0x7f80_0000) as i32 - (23 << 23);
+            f32::from_bits(e.max(0) as u32) * b.constant + mult
+        }
+        DepthFormat::D24Unorm => (b.constant as f64 * (1.0 / 16_777_215.0) * 2.0) as f32 + mult,
+        DepthFormat::D16Unorm => (b.constant as f64 * (1.0 / 65_535.0) * 2.0) as f32 + mult,
+    };
+    if b.clamp > 0.0 {
+        if b.clamp < bias {
+            b.clamp
+        } else {
+            bias
+        }
+    } else if b.clamp < 0.0 {
+        if b.clamp > bias {
+            b.clamp
+        } else {
+            bias
+        }
+    } else {
+        bias
+    }
 }
 
 /// Whether the host has hardware FMA (and AVX2), so the rasteriser can be compiled with

@@ -8,9 +8,11 @@
 #![warn(missing_docs)]
 
 pub mod frames;
+pub mod lightmap;
 pub mod procedural;
 pub mod scene_app;
 pub mod scene_pass;
+pub mod shadow;
 pub mod sky;
 pub mod window;
 

@@ -231,3 +231,95 @@ impl SceneBuilder {
         self.scene.meshes.len() - 1
     }
 }
+
+/// An axis-aligned box of full extents `size`, centred at the origin: six faces of two
+/// triangles each with outward normals (24 vertices, counter-clockwise seen from
+/// outside), each face's uv running over [0, 1] x `repeat` with (0, 0) at the face's top
+/// left seen from outside (for the top and bottom faces, "up" is -Z and +Z).
+pub fn cuboid(size: Vec3, repeat: [f32; 2], material: usize) -> Primitive {
+    let h = size * 0.5;
+    // (normal, right, up) per face: corners are n*h + (+-1)*right*h + (+-1)*up*h.
+    let faces = [
+        (Vec3::X, Vec3::NEG_Z, Vec3::Y),
+        (Vec3::NEG_X, Vec3::Z, Vec3::Y),
+        (Vec3::Y, Vec3::X, Vec3::NEG_Z),
+        (Vec3::NEG_Y, Vec3::X, Vec3::Z),
+        (Vec3::Z, Vec3::X, Vec3::Y),
+        (Vec3::NEG_Z, Vec3::NEG_X, Vec3::Y),
+    ];
+    let mut vs = Vec::with_capacity(24);
+    let mut is = Vec::with_capacity(36);
+    for (n, r, u) in faces {
+        let base = vs.len() as u32;
+        let corner = |sr: f32, su: f32| (n + r * sr + u * su) * h;
+        vs.push(vertex(corner(-1.0, 1.0), n, [0.0, 0.0]));
+        vs.push(vertex(corner(-1.0, -1.0), n, [0.0, repeat[1]]));
+        vs.push(vertex(corner(1.0, -1.0), n, [repeat[0], repeat[1]]));
+        vs.push(vertex(corner(1.0, 1.0), n, [repeat[0], 0.0]));
+        is.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+    primitive(vs, is, material)
+}
+
+impl SceneBuilder {
+    /// Adds every drawn node of `model` (a loaded glTF scene) under a new root placed by
+    /// `transform`, with its meshes, materials, textures and images (its cameras and
+    /// lights are left out: the sample brings its own). Returns the new root's index.
+    pub fn add_model(&mut self, model: Scene, transform: Mat4) -> usize {
+        let s = &mut self.scene;
+        let (images, textures, materials, meshes, nodes) = (
+            s.images.len(),
+            s.textures.len(),
+            s.materials.len(),
+            s.meshes.len(),
+            s.nodes.len(),
+        );
+        s.images.extend(model.images);
+        s.textures.extend(model.textures.into_iter().map(|mut t| {
+            t.image += images;
+            t
+        }));
+        let retex = |t: Option<TextureRef>| {
+            t.map(|t| TextureRef {
+                texture: t.texture + textures,
+                ..t
+            })
+        };
+        s.materials.extend(model.materials.into_iter().map(|mut m| {
+            m.base_color_texture = retex(m.base_color_texture);
+            m.normal_texture = retex(m.normal_texture);
+            m
+        }));
+        s.meshes.extend(model.meshes.into_iter().map(|mut mesh| {
+            for p in &mut mesh.primitives {
+                p.material = p.material.map(|m| m + materials);
+            }
+            mesh
+        }));
+        s.nodes.extend(model.nodes.into_iter().map(|mut n| {
+            n.children.iter_mut().for_each(|c| *c += nodes);
+            n.mesh = n.mesh.map(|m| m + meshes);
+            n.camera = None;
+            n.light = None;
+            n
+        }));
+        let mut root = Node::new("model");
+        root.transform = transform;
+        root.children = model.roots.iter().map(|r| r + nodes).collect();
+        s.nodes.push(root);
+        s.roots.push(s.nodes.len() - 1);
+        s.nodes.len() - 1
+    }
+}
+
+/// The transform that scales `bounds` to `height` tall and stands it on the origin
+/// (its lowest point at y = 0, centred in x and z).
+pub fn stand_on_floor(bounds: &engine::scene::Aabb, height: f32) -> Mat4 {
+    if bounds.is_empty() {
+        return Mat4::IDENTITY;
+    }
+    let size = bounds.max - bounds.min;
+    let k = height / size.y.max(size.x.max(size.z) * 0.25).max(1e-6);
+    let c = bounds.center();
+    Mat4::from_scale(Vec3::splat(k)) * Mat4::from_translation(Vec3::new(-c.x, -bounds.min.y, -c.z))
+}

@@ -11,7 +11,7 @@
 
 use anyhow::{anyhow, Context as _, Result};
 use engine::commands::{Bind, RenderCommands};
-use engine::descriptors::{Binding, DescriptorSet, DescriptorSetLayout};
+use engine::descriptors::{Binding, DescriptorSet, DescriptorSetLayout, Sampler};
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
 use engine::graph::{AccessType, BufferHandle, ShaderStage};
@@ -261,14 +261,19 @@ pub fn material_data(material: Option<&Material>, normal_maps: bool) -> Material
     MaterialData {
         diffuse: p.diffuse,
         params: [p.specular, p.shininess, m.normal_scale, cutoff],
-        emissive: [p.emissive[0], p.emissive[1], p.emissive[2], 0.0],
+        emissive: [
+            p.emissive[0],
+            p.emissive[1],
+            p.emissive[2],
+            m.reflectivity.clamp(0.0, 1.0),
+        ],
         flags: [
             m.base_color_texture.is_some() as u32,
             normal.is_some() as u32,
             m.base_color_texture.map_or(0, |t| t.tex_coord.min(1)),
             normal.map_or(0, |t| t.tex_coord.min(1)),
         ],
-        options: [m.unlit as u32, 0, 0, 0],
+        options: [m.unlit as u32, m.light_mapped as u32, 0, 0],
     }
 }
 
@@ -287,6 +292,8 @@ fn culls(scene: &Scene, item: &DrawItem) -> bool {
 pub struct PhongPass {
     frame_layout: DescriptorSetLayout,
     material_layout: DescriptorSetLayout,
+    fx_layout: Option<DescriptorSetLayout>,
+    effects: Effects,
     pipelines: HashMap<(u32, bool), Pipeline>,
 }
 
@@ -302,6 +309,118 @@ const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
     vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
 );
 
+/// Which effects of `shaders/phong_fx.glsl` a Phong pipeline has: each is a `#define` of
+/// one `phong_*.frag` variant, and a binding of its set 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Effects {
+    /// `FX_SHADOW_2D`: one spot or directional light's 2D shadow map, with PCF.
+    pub shadow_2d: bool,
+    /// `FX_SHADOW_CUBE`: one point light's cube shadow map.
+    pub shadow_cube: bool,
+    /// `FX_ENV`: reflections of an environment cube map.
+    pub env: bool,
+    /// `FX_LIGHTMAP`: baked light maps on light-mapped materials.
+    pub light_map: bool,
+}
+
+impl Effects {
+    /// None: `phong.frag`.
+    pub const NONE: Effects = Effects {
+        shadow_2d: false,
+        shadow_cube: false,
+        env: false,
+        light_map: false,
+    };
+
+    /// The fragment shader variant with exactly these effects.
+    pub fn shader(self) -> Result<&'static str> {
+        let Effects {
+            shadow_2d: s,
+            shadow_cube: c,
+            env: e,
+            light_map: l,
+        } = self;
+        Ok(match (s, c, e, l) {
+            (false, false, false, false) => "phong.frag",
+            (true, false, false, false) => "phong_shadow.frag",
+            (false, true, false, false) => "phong_omni.frag",
+            (false, false, true, false) => "phong_env.frag",
+            (false, false, false, true) => "phong_lightmap.frag",
+            (true, true, false, false) => "phong_shadows.frag",
+            (true, true, true, false) => "phong_showcase.frag",
+            _ => return Err(anyhow!("no Phong variant has the effects {self:?}")),
+        })
+    }
+
+    /// Set 2's bindings for these effects (none when there are none).
+    fn bindings(self) -> Vec<(u32, vk::DescriptorType)> {
+        let sampler = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let mut b = Vec::new();
+        if self == Effects::NONE {
+            return b;
+        }
+        b.push((0, vk::DescriptorType::UNIFORM_BUFFER));
+        for (on, binding) in [
+            (self.shadow_2d, 1),
+            (self.shadow_cube, 2),
+            (self.env, 3),
+            (self.light_map, 4),
+        ] {
+            if on {
+                b.push((binding, sampler));
+            }
+        }
+        b
+    }
+}
+
+/// The effects' resources for one frame, bound as set 2 (what a Vulkan pass declared:
+/// the block as `Uniform`, the maps as `Sampled`).
+#[derive(Clone, Copy)]
+pub struct VkFx<'a> {
+    /// The `Effects` block ([`add_block_pass`] with a [`shading::fx::FxData`]).
+    pub block: BufferHandle,
+    /// The 2D shadow map and its comparison sampler.
+    pub shadow_map: Option<(engine::graph::ImageHandle, &'a Sampler)>,
+    /// The cube shadow map and its comparison sampler.
+    pub shadow_cube: Option<(engine::graph::ImageHandle, &'a Sampler)>,
+    /// The environment cube map.
+    pub env: Option<(engine::graph::ImageHandle, &'a Sampler)>,
+    /// The light-map atlas (a static texture).
+    pub light_map: Option<(&'a engine::resources::Image, &'a Sampler)>,
+}
+
+impl VkFx<'_> {
+    fn binds(&self, effects: Effects) -> engine::Result<Vec<Bind<'_>>> {
+        let missing = |what: &str| {
+            engine::EngineError::InvalidArgument(format!(
+                "the Phong variant {} needs {what}, which the frame did not bind",
+                effects.shader().unwrap_or("?")
+            ))
+        };
+        let mut b = vec![Bind::UniformBuffer(0, self.block)];
+        if effects.shadow_2d {
+            let (i, s) = self.shadow_map.ok_or_else(|| missing("a 2D shadow map"))?;
+            b.push(Bind::Sampled(1, i, s));
+        }
+        if effects.shadow_cube {
+            let (i, s) = self
+                .shadow_cube
+                .ok_or_else(|| missing("a cube shadow map"))?;
+            b.push(Bind::Sampled(2, i, s));
+        }
+        if effects.env {
+            let (i, s) = self.env.ok_or_else(|| missing("an environment map"))?;
+            b.push(Bind::Sampled(3, i, s));
+        }
+        if effects.light_map {
+            let (i, s) = self.light_map.ok_or_else(|| missing("a light map"))?;
+            b.push(Bind::Texture(4, i, s));
+        }
+        Ok(b)
+    }
+}
+
 impl PhongPass {
     /// Builds the pipelines for `color_format` targets with each of `sample_counts`
     /// samples, with and without back-face culling.
@@ -309,6 +428,25 @@ impl PhongPass {
         ctx: &Context,
         color_format: vk::Format,
         sample_counts: &[u32],
+    ) -> Result<PhongPass> {
+        Self::with_effects(
+            ctx,
+            color_format,
+            sample_counts,
+            Effects::NONE,
+            vk::FrontFace::COUNTER_CLOCKWISE,
+        )
+    }
+
+    /// As [`PhongPass::new`], with `effects` and `front_face` as the winding of front
+    /// faces: `CLOCKWISE` for cube-map faces, whose projection mirrors the image (see
+    /// `samples::shadow::cube_face_matrix`).
+    pub fn with_effects(
+        ctx: &Context,
+        color_format: vk::Format,
+        sample_counts: &[u32],
+        effects: Effects,
+        front_face: vk::FrontFace,
     ) -> Result<PhongPass> {
         let frame_layout = DescriptorSetLayout::new(
             ctx,
@@ -318,8 +456,18 @@ impl PhongPass {
         )?;
         let material_layout =
             DescriptorSetLayout::new(ctx, "phong material", STAGES, &material_bindings())?;
+        let fx_layout = (effects != Effects::NONE)
+            .then(|| {
+                DescriptorSetLayout::new(
+                    ctx,
+                    "phong effects",
+                    vk::ShaderStageFlags::FRAGMENT,
+                    &effects.bindings(),
+                )
+            })
+            .transpose()?;
         let vs = shaders::spirv("phong.vert")?;
-        let fs = shaders::spirv("phong.frag")?;
+        let fs = shaders::spirv(effects.shader()?)?;
         let mut pipelines = HashMap::new();
         for &samples in sample_counts {
             for cull in [false, true] {
@@ -330,15 +478,22 @@ impl PhongPass {
                 } else {
                     vk::CullModeFlags::NONE
                 };
-                d.front_face = vk::FrontFace::COUNTER_CLOCKWISE;
+                d.front_face = front_face;
                 d.depth_format = Some(DEPTH_FORMAT);
                 d.depth = Some(DepthState::default());
                 d.samples = vk::SampleCountFlags::from_raw(samples);
                 d.set_layouts = vec![frame_layout.raw, material_layout.raw];
+                if let Some(l) = &fx_layout {
+                    d.set_layouts.push(l.raw);
+                }
                 d.push_constants = vec![vk::PushConstantRange::default()
                     .stage_flags(vk::ShaderStageFlags::VERTEX)
                     .size(std::mem::size_of::<DrawPush>() as u32)];
-                let name = format!("phong {samples}x{}", if cull { " cull" } else { "" });
+                let name = format!(
+                    "{} {samples}x{}",
+                    effects.shader()?.trim_end_matches(".frag"),
+                    if cull { " cull" } else { "" }
+                );
                 d.name = &name;
                 pipelines.insert((samples, cull), Pipeline::graphics(ctx, &d)?);
             }
@@ -346,6 +501,8 @@ impl PhongPass {
         Ok(PhongPass {
             frame_layout,
             material_layout,
+            fx_layout,
+            effects,
             pipelines,
         })
     }
@@ -421,7 +578,16 @@ pub fn add_frame_block_pass(
     name: &str,
     data: FrameData,
 ) -> Result<BufferHandle> {
-    let block = graph.create_buffer(name, std::mem::size_of::<FrameData>() as u64);
+    add_block_pass(graph, name, data)
+}
+
+/// [`add_frame_block_pass`] for any uniform block (the effects block, ...).
+pub fn add_block_pass<T: bytemuck::Pod>(
+    graph: &mut Graph<'_>,
+    name: &str,
+    data: T,
+) -> Result<BufferHandle> {
+    let block = graph.create_buffer(name, std::mem::size_of::<T>() as u64);
     let mut pass = graph.add_pass(&format!("{name} upload"));
     let block = pass.write_buffer(block, AccessType::TransferDst)?;
     pass.record(move |cmd| cmd.update_buffer(block, bytemuck::bytes_of(&data)));
@@ -464,6 +630,36 @@ pub fn record_scene(
     samples: u32,
     live: Option<LiveTexture<'_>>,
 ) -> engine::Result<()> {
+    record_scene_fx(
+        cmd, pass, vk_scene, scene, frame, items, samples, live, None,
+    )
+}
+
+/// [`record_scene`] with the effects set (set 2) of a pass made with
+/// [`PhongPass::with_effects`].
+#[allow(clippy::too_many_arguments)]
+pub fn record_scene_fx(
+    cmd: &mut RenderCommands<'_>,
+    pass: &PhongPass,
+    vk_scene: &VkScene,
+    scene: &Scene,
+    frame: BufferHandle,
+    items: &[DrawItem],
+    samples: u32,
+    live: Option<LiveTexture<'_>>,
+    fx: Option<&VkFx<'_>>,
+) -> engine::Result<()> {
+    let fx_binds = match (&pass.fx_layout, fx) {
+        (None, _) => None,
+        (Some(layout), Some(fx)) => Some((layout, fx.binds(pass.effects)?)),
+        (Some(_), None) => {
+            return Err(engine::EngineError::InvalidArgument(format!(
+                "pass `{}`: the Phong variant {} needs its effects bound",
+                cmd.pass_name(),
+                pass.effects.shader().unwrap_or("?")
+            )))
+        }
+    };
     let mut bound: Option<(bool, Option<usize>)> = None;
     let default_material = vk_scene.materials.len() - 1;
     for item in items {
@@ -483,6 +679,9 @@ pub fn record_scene(
             )?;
             cmd.bind_vertex_buffers(0, &[((&vk_scene.gpu.vertices).into(), 0)])?;
             cmd.bind_index_buffer((&vk_scene.gpu.indices).into(), 0, vk::IndexType::UINT32)?;
+            if let Some((layout, binds)) = &fx_binds {
+                cmd.bind_resources(pipeline, 2, layout, binds)?;
+            }
             bound = Some((cull, None));
         }
         let material = prim
@@ -709,12 +908,39 @@ pub fn draw_scene_soft(
     normal_maps: bool,
     live: Option<(usize, shading::phong::BoundTexture<'_>)>,
 ) -> Result<()> {
-    use reference::{
-        ClipVertex, CompareOp, CullMode, DepthState as SoftDepth, FrontFace, Viewport,
-    };
+    let fx = &shading::fx::Fx::NONE;
+    let front = reference::FrontFace::CounterClockwise;
+    draw_scene_soft_fx(
+        target,
+        scene,
+        soft,
+        frame,
+        items,
+        normal_maps,
+        live,
+        fx,
+        front,
+    )
+}
+
+/// [`draw_scene_soft`] with effects (the twin of a [`PhongPass::with_effects`] variant:
+/// `fx`'s `Some` fields are its effects) and `front` as the front-face winding.
+#[allow(clippy::too_many_arguments)]
+pub fn draw_scene_soft_fx(
+    target: &mut reference::Target,
+    scene: &Scene,
+    soft: &SoftScene,
+    frame: &FrameData,
+    items: &[DrawItem],
+    normal_maps: bool,
+    live: Option<(usize, shading::phong::BoundTexture<'_>)>,
+    fx: &shading::fx::Fx<'_>,
+    front: reference::FrontFace,
+) -> Result<()> {
+    use reference::{ClipVertex, CompareOp, CullMode, DepthState as SoftDepth, Viewport};
     let mut pipeline = reference::Pipeline::new(Viewport::full(target.width(), target.height()));
     pipeline.samples = target.samples();
-    pipeline.front_face = FrontFace::CounterClockwise;
+    pipeline.front_face = front;
     pipeline.depth = Some(SoftDepth {
         compare: CompareOp::Less,
         write: true,
@@ -758,6 +984,7 @@ pub fn draw_scene_soft(
                     TextureUse::Data,
                 ),
             },
+            fx: *fx,
         };
         reference::draw(
             target,
@@ -790,7 +1017,53 @@ pub fn add_scene_pass<'a>(
     sampled: &[engine::graph::ImageHandle],
     draw: impl FnOnce(&mut RenderCommands<'_>) -> engine::Result<()> + 'a,
 ) -> Result<engine::graph::ImageHandle> {
-    use engine::graph::{ClearValue, ImageDesc};
+    let at = ScenePassTarget {
+        image: target,
+        layer: None,
+        format,
+        extent,
+        samples,
+    };
+    add_scene_pass_at(graph, name, at, clear, &[block], sampled, draw)
+}
+
+/// Where a scene pass draws: `image` (mip 0, and only array layer `layer` when given:
+/// one cube face), `format`, `extent`, with `samples` per pixel.
+#[derive(Debug, Clone, Copy)]
+pub struct ScenePassTarget {
+    /// The single-sample image drawn (or resolved) into.
+    pub image: engine::graph::ImageHandle,
+    /// One array layer (a cube face), or every layer.
+    pub layer: Option<u32>,
+    /// Its format.
+    pub format: vk::Format,
+    /// Its size.
+    pub extent: vk::Extent2D,
+    /// Samples per pixel (1: no resolve).
+    pub samples: u32,
+}
+
+/// [`add_scene_pass`] into one layer of an image (`at`), reading several uniform
+/// `blocks` (the frame block, the effects block) in both stages. Returns the image's new
+/// version.
+pub fn add_scene_pass_at<'a>(
+    graph: &mut Graph<'a>,
+    name: &str,
+    at: ScenePassTarget,
+    clear: [f32; 4],
+    blocks: &[BufferHandle],
+    sampled: &[engine::graph::ImageHandle],
+    draw: impl FnOnce(&mut RenderCommands<'_>) -> engine::Result<()> + 'a,
+) -> Result<engine::graph::ImageHandle> {
+    use engine::graph::{ClearValue, ImageDesc, SubresourceRange};
+    let ScenePassTarget {
+        image: target,
+        layer,
+        format,
+        extent,
+        samples,
+    } = at;
+    let range = layer.map_or(SubresourceRange::mip(0), |l| SubresourceRange::single(0, l));
     let count = vk::SampleCountFlags::from_raw(samples);
     let desc = |f| ImageDesc {
         samples: count,
@@ -801,14 +1074,21 @@ pub fn add_scene_pass<'a>(
         .then(|| graph.create_image(&format!("{name} colour {samples}x"), desc(format)));
     let mut pass = graph.add_pass(name);
     let out = match msaa {
-        None => pass.color_attachment(target, Some(ClearValue::Color(clear)))?,
-        Some(color) => {
+        None => pass.color_attachment_range(target, range, Some(ClearValue::Color(clear)))?,
+        Some(color) if layer.is_none() => {
             let c = pass.color_attachment(color, Some(ClearValue::Color(clear)))?;
             pass.resolve(c, target)?
         }
+        Some(_) => {
+            return Err(anyhow!(
+                "pass `{name}`: multisampled passes draw into layer 0"
+            ))
+        }
     };
     pass.depth_attachment(depth, Some(ClearValue::depth(1.0)))?;
-    read_frame_block(&mut pass, block)?;
+    for &block in blocks {
+        read_frame_block(&mut pass, block)?;
+    }
     for &image in sampled {
         pass.read(image, AccessType::Sampled(ShaderStage::Fragment))?;
     }

@@ -208,6 +208,30 @@ agreement_test!(skybox_sky_only_agrees_1x, "skybox", ["--no-objects"], "1",
     max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
 agreement_test!(skybox_sky_only_agrees_4x, "skybox", ["--no-objects"], "4",
     max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
+// Shadow maps: D16 depth with depth bias, comparison sampling (lavapipe's PCF
+// arithmetic in `reference::shadow`).
+agreement_test!(shadow_mapping_agrees_1x, "shadow_mapping", [], "1",
+    max_diff 1, min_exact 0.995, max_flip 0.0006, min_covered 34000);
+agreement_test!(shadow_mapping_agrees_4x, "shadow_mapping", [], "4",
+    max_diff 1, min_exact 0.995, max_flip 0.0006, min_covered 34000);
+agreement_test!(shadow_mapping_nearest_directional_agrees_1x, "shadow_mapping",
+    ["--light", "directional", "--filter", "nearest", "--pcf", "5"], "1",
+    max_diff 1, min_exact 0.995, max_flip 0.0006, min_covered 34000);
+agreement_test!(shadow_mapping_no_bias_agrees_1x, "shadow_mapping", ["--no-bias"], "1",
+    max_diff 1, min_exact 0.995, max_flip 0.0006, min_covered 34000);
+// A dynamic environment map: six capture passes (clockwise fronts), NEAREST lookups
+// along the reflected view vector.
+agreement_test!(cubemap_reflection_agrees_1x, "cubemap_reflection", [], "1",
+    max_diff 1, min_exact 0.99, max_flip 0.001, min_covered 50000);
+agreement_test!(cubemap_reflection_agrees_4x, "cubemap_reflection", [], "4",
+    max_diff 1, min_exact 0.99, max_flip 0.001, min_covered 50000);
+agreement_test!(cubemap_reflection_six_walls_agrees_1x, "cubemap_reflection", ["--six-walls"], "1",
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
+// A point light's cube shadow map: six face passes, NEAREST cube comparisons.
+agreement_test!(shadow_omni_agrees_1x, "shadow_omni", [], "1",
+    max_diff 1, min_exact 0.992, max_flip 0.0008, min_covered 57600);
+agreement_test!(shadow_omni_agrees_4x, "shadow_omni", [], "4",
+    max_diff 1, min_exact 0.992, max_flip 0.0008, min_covered 57600);
 
 #[test]
 fn the_comparison_reports_one_coverage_and_one_colour_difference() {
@@ -239,3 +263,11 @@ fn the_comparison_reports_one_coverage_and_one_colour_difference() {
     );
     assert_eq!(same.flip_mean, 0.0);
 }
+// Mirror balls (NEAREST cube and sphere-map lookups of reflected vectors) over the sky:
+// bit for bit at 1x; at 4x 9 pixels one step off, all crossed by a triangle edge.
+agreement_test!(sphere_mapping_agrees_1x, "sphere_mapping", [], "1",
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
+agreement_test!(sphere_mapping_agrees_4x, "sphere_mapping", [], "4",
+    max_diff 1, min_exact 0.9998, max_flip 0.00003, min_covered 57600);
+agreement_test!(sphere_mapping_yaw_agrees_1x, "sphere_mapping", ["--yaw", "90"], "1",
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);

@@ -3,6 +3,7 @@
 //! Where lavapipe's arithmetic differs from IEEE operations written plainly (fused
 //! multiply-adds, its `pow`), the [`glsl`] helpers say what they reproduce.
 
+use crate::fx::Fx;
 use crate::srgb;
 use crate::uniforms::{DrawPush, FrameData, MaterialData};
 use reference::{Fragment, FragmentShader, Sampler, Texture2D};
@@ -18,7 +19,7 @@ pub const VARYINGS: usize = 18;
 /// `normalize` divides by the length, `pow` is gallivm's `exp2(log2(x) * y)`.
 pub mod glsl {
     pub use reference::gpu_math::{
-        clamp, dot3 as dot, inversesqrt, mat4_mul_vec4, max, normalize3 as normalize, pow,
+        clamp, dot3 as dot, inversesqrt, mat4_mul_vec4, max, mix, normalize3 as normalize, pow,
     };
 
     /// `mat3(m) * v`: the upper 3x3 of a column-major `mat4` times `v`.
@@ -109,7 +110,7 @@ impl BoundTexture<'_> {
     /// lavapipe samples it: `Texture2D::sample_implicit_lavapipe` on `raw`, which holds
     /// the RGBA8 levels (with the blit-generated mip chain when `mipmapped`).
     #[inline(always)]
-    fn sample(&self, uv: [f32; 2], ddx: [f32; 2], ddy: [f32; 2]) -> [f32; 4] {
+    pub fn sample(&self, uv: [f32; 2], ddx: [f32; 2], ddy: [f32; 2]) -> [f32; 4] {
         self.raw
             .sample_implicit_lavapipe(uv, ddx, ddy, &self.sampler, self.srgb, self.mipmapped)
     }
@@ -126,14 +127,16 @@ pub struct MaterialBinding<'a> {
     pub normal: BoundTexture<'a>,
 }
 
-/// Twin of `phong.frag` `main`: the linear colour written to `out_color`, or `None` for
-/// `discard`.
+/// Twin of `phong_main.glsl` `main` (`phong.frag` with `fx` = [`Fx::NONE`], a
+/// `phong_*.frag` variant with its effects bound): the linear colour written to
+/// `out_color`, or `None` for `discard`.
 // Inlined into the rasteriser's tile loop, which the AVX2/FMA build compiles with
 // hardware FMA for `mul_add` (same results, fewer library calls).
 #[inline(always)]
 pub fn fragment(
     frame: &FrameData,
     material: &MaterialBinding<'_>,
+    fx: &Fx<'_>,
     f: &Fragment<VARYINGS>,
 ) -> Option<[f32; 4]> {
     let vr = &f.varyings;
@@ -210,7 +213,27 @@ pub fn fragment(
         frame.ambient[1] * base[1] + m.emissive[1],
         frame.ambient[2] * base[2] + m.emissive[2],
     ];
-    for light in frame.lights.iter().take(frame.counts[0] as usize) {
+    let light_mapped = match fx.light_map {
+        Some(map) if m.options[1] != 0 => Some(map),
+        _ => None,
+    };
+    if let Some(map) = light_mapped {
+        let t = map.sample(
+            [vr[12], vr[13]],
+            [f.ddx[12], f.ddx[13]],
+            [f.ddy[12], f.ddy[13]],
+        );
+        let scale = fx.data.lightmap[0];
+        for k in 0..3 {
+            color[k] += base[k] * (t[k] * scale);
+        }
+    }
+    let lights = if light_mapped.is_some() {
+        0
+    } else {
+        frame.counts[0] as usize
+    };
+    for (i, light) in frame.lights.iter().take(lights).enumerate() {
         let kind = light.position[3] as u32;
         let l;
         let mut attenuation = 1.0f32;
@@ -243,6 +266,16 @@ pub fn fragment(
                 attenuation *= s * s;
             }
         }
+        if fx.shadow_map.is_some() && i as i32 == fx.data.lights[0] {
+            attenuation *= fx.shadow_2d(v_world);
+        }
+        if fx.shadow_cube.is_some() && i as i32 == fx.data.lights[1] {
+            attenuation *= fx.shadow_cube([
+                v_world[0] - light.position[0],
+                v_world[1] - light.position[1],
+                v_world[2] - light.position[2],
+            ]);
+        }
         let diffuse = max(dot(n, l), 0.0);
         let h = normalize([l[0] + v[0], l[1] + v[1], l[2] + v[2]]);
         let specular = if diffuse > 0.0 {
@@ -252,6 +285,19 @@ pub fn fragment(
         };
         for k in 0..3 {
             color[k] += light.color[k] * attenuation * (base[k] * diffuse + m.params[0] * specular);
+        }
+    }
+    if let Some(env) = fx.env {
+        let k = m.emissive[3];
+        if k > 0.0 {
+            let i = [-v[0], -v[1], -v[2]];
+            // reflect(I, N) = I - 2 * dot(N, I) * N.
+            let d2 = dot(n, i) * 2.0;
+            let r = [i[0] - d2 * n[0], i[1] - d2 * n[1], i[2] - d2 * n[2]];
+            let e = env.texture(r);
+            for c in 0..3 {
+                color[c] = mix(color[c], e[c], k);
+            }
         }
     }
     Some([color[0], color[1], color[2], base[3]])
@@ -265,6 +311,8 @@ pub struct PhongShader<'a> {
     pub frame: &'a FrameData,
     /// Material set.
     pub material: MaterialBinding<'a>,
+    /// Effects set ([`Fx::NONE`] for `phong.frag`).
+    pub fx: Fx<'a>,
 }
 
 impl FragmentShader<VARYINGS> for PhongShader<'_> {
@@ -273,7 +321,7 @@ impl FragmentShader<VARYINGS> for PhongShader<'_> {
     const DERIVATIVE_VARYINGS: std::ops::Range<usize> = 10..14;
     #[inline(always)]
     fn shade(&self, f: &Fragment<VARYINGS>) -> Option<[f32; 4]> {
-        let c = fragment(self.frame, &self.material, f)?;
+        let c = fragment(self.frame, &self.material, &self.fx, f)?;
         // The attachment's sRGB encoding as llvmpipe stores it; k / 255 converts back to
         // exactly k in the reference's unorm8 store.
         let e = |x: f32| srgb::store(x) as f32 / 255.0;

@@ -68,11 +68,12 @@ pub struct MaterialData {
     pub diffuse: [f32; 4],
     /// x: specular, y: shininess, z: normal-map scale, w: alpha cutoff (0: none).
     pub params: [f32; 4],
-    /// rgb: emitted colour.
+    /// rgb: emitted colour; a: reflectivity (environment map, where the pass has one).
     pub emissive: [f32; 4],
     /// x: base texture on, y: normal map on, z: base uv set, w: normal uv set.
     pub flags: [u32; 4],
-    /// x: unlit (`KHR_materials_unlit`: the base colour is the output).
+    /// x: unlit (`KHR_materials_unlit`: the base colour is the output); y: light mapped
+    /// (where the pass has a light map).
     pub options: [u32; 4],
 }
 

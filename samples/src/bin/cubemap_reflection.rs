@@ -1,0 +1,493 @@
+//! `cubemap_reflection`: a dynamic environment map. Every frame, six passes render the
+//! room from the centre of a mirror sphere into the six faces of a cube map (90-degree
+//! frusta, the sphere itself left out); then the Phong pass draws the sphere looking the
+//! cube up with the reflected view vector, blended by the material's reflectivity.
+//! See samples/cubemap_reflection/README.md.
+
+use anyhow::Result;
+use clap::Parser;
+use engine::descriptors::Sampler;
+use engine::executor::Graph;
+use engine::glam::{Mat4, Vec3};
+use engine::graph::{ImageDesc, ImageHandle};
+use engine::scene::{DrawItem, LightKind, Material, SamplerDesc, Scene};
+use engine::{vk, Context};
+use samples::frames::FrameArgs;
+use samples::procedural::{self as proc, SceneBuilder};
+use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use samples::scene_pass::{
+    self as sp, Effects, PhongPass, SceneLight, ScenePassTarget, SoftScene, View, VkScene,
+};
+use samples::shadow::{cube_face_matrix, FACE_NAMES};
+use samples::window::WindowArgs;
+use samples::{CommonArgs, InputError};
+use shading::skybox::SkyCube;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// A mirror sphere reflecting its room through a cube map captured every frame.
+#[derive(Parser, Debug)]
+#[command(
+    about = "Draws a mirror sphere reflecting a room through a dynamic cube map and writes a PNG"
+)]
+struct Cli {
+    #[command(flatten)]
+    common: CommonArgs,
+    #[command(flatten)]
+    frames: FrameArgs,
+    #[command(flatten)]
+    window: WindowArgs,
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Texels along each face of the environment map.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(8..=2048))]
+    env_size: u32,
+    /// How much of the sphere's colour is the reflection (0 to 1).
+    #[arg(long, default_value_t = 0.9, value_parser = parse_unit)]
+    reflectivity: f32,
+    /// A glTF model to stand in the room, reflected by the sphere.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// The reflection test's room: six walls of six flat (unlit) colours around a
+    /// perfect mirror, seen from (0, 0, 2.2) with a 60-degree field of view.
+    #[arg(long, hide = true)]
+    six_walls: bool,
+}
+
+fn parse_unit(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!("'{s}' is not a number from 0 to 1")),
+    }
+}
+
+const CLEAR: [f32; 4] = [0.0, 0.0, 0.0, 0.0];
+const AMBIENT: [f32; 3] = [0.08, 0.08, 0.09];
+/// The mirror sphere's centre: the cube map's viewpoint.
+const CENTRE: Vec3 = Vec3::new(0.0, 0.8, 0.0);
+
+/// The six walls' colours in the test room, in face order (+x, -x, +y, -y, +z, -z).
+pub const WALLS: [[f32; 3]; 6] = [
+    [1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.0, 0.0, 1.0],
+    [1.0, 1.0, 0.0],
+    [1.0, 0.0, 1.0],
+    [0.0, 1.0, 1.0],
+];
+
+/// What both backends share.
+struct Frame {
+    scene: Scene,
+    /// Everything but the sphere: what the cube map captures.
+    around: Vec<DrawItem>,
+    items: Vec<DrawItem>,
+    lights: Vec<SceneLight>,
+    size: u32,
+    six_walls: bool,
+}
+
+fn build_scene(cli: &Cli, model: Option<Scene>) -> (Scene, usize) {
+    let mut b = SceneBuilder::new("cubemap_reflection (procedural)");
+    let mirror = b.material(Material {
+        base_color_factor: [0.9, 0.9, 0.95, 1.0],
+        reflectivity: if cli.six_walls { 1.0 } else { cli.reflectivity },
+        ..proc::material("mirror", None, None, 0.15)
+    });
+    if cli.six_walls {
+        // Six quads facing inwards, 3 from the centre, unlit flat colours.
+        for (f, c) in WALLS.iter().enumerate() {
+            let m = b.material(Material {
+                base_color_factor: [c[0], c[1], c[2], 1.0],
+                unlit: true,
+                double_sided: true,
+                metallic: 0.0,
+                ..Material::default()
+            });
+            let (ma, _, _) = samples::shadow::CUBE_FACES[f];
+            let to_wall = Mat4::from_quat(engine::glam::Quat::from_rotation_arc(Vec3::Z, -ma));
+            b.object(
+                &format!("wall {}", FACE_NAMES[f]),
+                proc::quad(6.0, 6.0, [1.0, 1.0], m),
+                Mat4::from_translation(ma * 3.0) * to_wall,
+            );
+        }
+        let sphere = b.object(
+            "mirror",
+            proc::sphere(0.5, 64, [1.0, 1.0], mirror),
+            Mat4::IDENTITY,
+        );
+        return (b.scene, sphere);
+    }
+    let sampler = SamplerDesc::default();
+    let tiles = b.texture(
+        proc::checker("tiles", 64, 8, [220, 215, 200, 255], [70, 60, 55, 255]),
+        sampler,
+    );
+    let bricks = b.texture(proc::brick_normal_map(), sampler);
+    let floor = b.material(proc::material("floor", Some(tiles), None, 0.7));
+    let wall = |b: &mut SceneBuilder, name: &str, c: [f32; 3]| {
+        b.material(Material {
+            base_color_factor: [c[0], c[1], c[2], 1.0],
+            double_sided: true,
+            ..proc::material(name, None, Some(bricks), 0.8)
+        })
+    };
+    let walls = [
+        wall(&mut b, "red wall", [0.7, 0.2, 0.15]),
+        wall(&mut b, "green wall", [0.2, 0.6, 0.25]),
+        wall(&mut b, "blue wall", [0.2, 0.3, 0.7]),
+        wall(&mut b, "cream wall", [0.8, 0.75, 0.6]),
+    ];
+    b.object(
+        "floor",
+        proc::quad(8.0, 8.0, [4.0, 4.0], floor),
+        Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+    );
+    for (i, m) in walls.iter().enumerate() {
+        let angle = i as f32 * std::f32::consts::FRAC_PI_2;
+        b.object(
+            &format!("wall {i}"),
+            proc::quad(8.0, 3.0, [4.0, 1.5], *m),
+            Mat4::from_rotation_y(angle) * Mat4::from_translation(Vec3::new(0.0, 1.5, -4.0)),
+        );
+    }
+    let gold = b.material(Material {
+        base_color_factor: [0.9, 0.7, 0.2, 1.0],
+        ..proc::material("gold", None, None, 0.3)
+    });
+    let teal = b.material(Material {
+        base_color_factor: [0.1, 0.6, 0.6, 1.0],
+        ..proc::material("teal", None, None, 0.4)
+    });
+    b.object(
+        "box",
+        proc::cuboid(Vec3::splat(0.7), [1.0, 1.0], gold),
+        Mat4::from_translation(Vec3::new(-1.6, 0.35, 0.9)) * Mat4::from_rotation_y(0.6),
+    );
+    b.object(
+        "ball",
+        proc::sphere(0.35, 32, [1.0, 1.0], teal),
+        Mat4::from_translation(Vec3::new(1.5, 0.35, 1.2)),
+    );
+    if let Some(m) = model {
+        let fit = proc::stand_on_floor(&m.bounds(), 1.4);
+        b.add_model(m, Mat4::from_translation(Vec3::new(0.0, 0.0, -2.0)) * fit);
+    }
+    let sphere = b.object(
+        "mirror",
+        proc::sphere(0.6, 64, [1.0, 1.0], mirror),
+        Mat4::from_translation(CENTRE),
+    );
+    (b.scene, sphere)
+}
+
+impl Frame {
+    fn new(cli: &Cli) -> Result<Frame> {
+        let model = match &cli.model {
+            Some(path) => Some(engine::scene::load(path).map_err(|e| InputError(e.to_string()))?),
+            None => None,
+        };
+        let (scene, sphere) = build_scene(cli, model);
+        let items = scene.draw_items();
+        let around = items.iter().filter(|d| d.mesh != sphere).cloned().collect();
+        let lights = vec![
+            SceneLight::new(
+                "lamp",
+                LightKind::Point,
+                [1.0, 0.92, 0.8],
+                9.0,
+                Mat4::from_translation(Vec3::new(1.2, 2.6, 1.8)),
+            ),
+            SceneLight::aimed(
+                "fill",
+                LightKind::Directional,
+                [0.5, 0.55, 0.7],
+                0.4,
+                Vec3::new(-1.0, 2.0, 1.0),
+                Vec3::ZERO,
+            ),
+        ];
+        Ok(Frame {
+            scene,
+            around,
+            items,
+            lights,
+            size: cli.env_size,
+            six_walls: cli.six_walls,
+        })
+    }
+
+    fn centre(&self) -> Vec3 {
+        if self.six_walls {
+            Vec3::ZERO
+        } else {
+            CENTRE
+        }
+    }
+
+    fn view(&self, extent: vk::Extent2D, time: FrameTime) -> View {
+        let aspect = extent.width as f32 / extent.height.max(1) as f32;
+        if self.six_walls && time.orbit.is_none() {
+            return View::look_at(
+                Vec3::new(0.0, 0.0, 2.2),
+                Vec3::ZERO,
+                60f32.to_radians(),
+                aspect,
+                0.05,
+                20.0,
+            );
+        }
+        let (yaw, pitch, zoom) = time
+            .orbit
+            .map_or((0.3, 0.2, 1.0), |o| (o.yaw, o.pitch, o.distance / 2.5));
+        let dir = Vec3::new(
+            pitch.cos() * yaw.sin(),
+            pitch.sin(),
+            pitch.cos() * yaw.cos(),
+        );
+        View::look_at(
+            CENTRE + dir * 3.0 * zoom,
+            CENTRE,
+            55f32.to_radians(),
+            aspect,
+            0.05,
+            30.0,
+        )
+    }
+
+    /// The frame block of cube face `face`: its projection from the sphere's centre.
+    fn face_data(&self, face: usize) -> Result<shading::FrameData> {
+        let c = self.centre();
+        let view = View {
+            view: Mat4::IDENTITY,
+            proj: cube_face_matrix(face, c, 0.05, 30.0),
+            eye: c,
+        };
+        sp::frame_data(&view, AMBIENT, &self.lights)
+    }
+}
+
+struct Vulkan<'f> {
+    frame: &'f Frame,
+    capture: PhongPass,
+    pass: PhongPass,
+    sampler: Sampler,
+    gpu: VkScene,
+    format: vk::Format,
+    msaa: u32,
+}
+
+impl VkFrame for Vulkan<'_> {
+    fn declare<'a>(
+        &'a self,
+        graph: &mut Graph<'a>,
+        target: ImageHandle,
+        extent: vk::Extent2D,
+        time: FrameTime,
+    ) -> Result<ImageHandle> {
+        let f = self.frame;
+        let mut cube = graph.create_image("environment map", ImageDesc::cube(self.format, f.size));
+        for (face, name) in FACE_NAMES.iter().enumerate() {
+            let block =
+                sp::add_frame_block_pass(graph, &format!("env {name} block"), f.face_data(face)?)?;
+            let at = ScenePassTarget {
+                image: cube,
+                layer: Some(face as u32),
+                format: self.format,
+                extent: vk::Extent2D {
+                    width: f.size,
+                    height: f.size,
+                },
+                samples: 1,
+            };
+            cube = sp::add_scene_pass_at(
+                graph,
+                &format!("env {name}"),
+                at,
+                CLEAR,
+                &[block],
+                &[],
+                move |cmd| {
+                    sp::record_scene(
+                        cmd,
+                        &self.capture,
+                        &self.gpu,
+                        &f.scene,
+                        block,
+                        &f.around,
+                        1,
+                        None,
+                    )
+                },
+            )?;
+        }
+        let view = f.view(extent, time);
+        let block = sp::add_frame_block_pass(
+            graph,
+            "frame block",
+            sp::frame_data(&view, AMBIENT, &f.lights)?,
+        )?;
+        let fx_block = sp::add_block_pass(graph, "effects block", shading::fx::FxData::default())?;
+        let at = ScenePassTarget {
+            image: target,
+            layer: None,
+            format: self.format,
+            extent,
+            samples: self.msaa,
+        };
+        sp::add_scene_pass_at(
+            graph,
+            "phong + reflections",
+            at,
+            CLEAR,
+            &[block, fx_block],
+            &[cube],
+            move |cmd| {
+                let fx = sp::VkFx {
+                    block: fx_block,
+                    shadow_map: None,
+                    shadow_cube: None,
+                    env: Some((cube, &self.sampler)),
+                    light_map: None,
+                };
+                sp::record_scene_fx(
+                    cmd,
+                    &self.pass,
+                    &self.gpu,
+                    &f.scene,
+                    block,
+                    &f.items,
+                    self.msaa,
+                    None,
+                    Some(&fx),
+                )
+            },
+        )
+    }
+}
+
+struct Soft<'f> {
+    frame: &'f Frame,
+    soft: SoftScene,
+    msaa: u32,
+}
+
+impl SoftFrame for Soft<'_> {
+    fn render(
+        &self,
+        width: u32,
+        height: u32,
+        time: FrameTime,
+        passes: &mut PassTimes,
+    ) -> Result<Vec<u8>> {
+        let f = self.frame;
+        let mut faces: [Vec<u8>; 6] = Default::default();
+        for (face, name) in FACE_NAMES.iter().enumerate() {
+            let data = f.face_data(face)?;
+            faces[face] = passes.time(&format!("env {name}"), || {
+                let mut t = sp::soft_target(f.size, f.size, 1, CLEAR)?;
+                sp::draw_scene_soft_fx(
+                    &mut t,
+                    &f.scene,
+                    &self.soft,
+                    &data,
+                    &f.around,
+                    true,
+                    None,
+                    &shading::fx::Fx::NONE,
+                    reference::FrontFace::Clockwise,
+                )?;
+                Ok(t.resolve().into_iter().flatten().collect())
+            })?;
+        }
+        let cube = SkyCube {
+            size: f.size,
+            faces,
+        };
+        let view = f.view(vk::Extent2D { width, height }, time);
+        let data = sp::frame_data(&view, AMBIENT, &f.lights)?;
+        let fx = shading::fx::Fx {
+            env: Some(&cube),
+            ..shading::fx::Fx::NONE
+        };
+        let target = passes.time("phong + reflections", || {
+            let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
+            sp::draw_scene_soft_fx(
+                &mut target,
+                &f.scene,
+                &self.soft,
+                &data,
+                &f.items,
+                true,
+                None,
+                &fx,
+                reference::FrontFace::CounterClockwise,
+            )?;
+            Ok(target)
+        })?;
+        passes.time("resolve", || Ok(sp::resolve_srgb(&target)))
+    }
+}
+
+fn main() -> ExitCode {
+    samples::init_logging();
+    let cli: Cli = samples::parse();
+    let frame = match Frame::new(&cli) {
+        Ok(f) => f,
+        Err(e) => return samples::finish(Err(e), None),
+    };
+    let msaa = cli.scene.msaa;
+    scene_app::run(
+        "cubemap_reflection",
+        &cli.common,
+        &cli.frames,
+        &cli.window,
+        &cli.scene,
+        |ctx: &Context, format| {
+            let env = Effects {
+                env: true,
+                ..Effects::NONE
+            };
+            // NEAREST: the reference reproduces lavapipe's cube texel choice exactly.
+            let sampler = engine::scene::gpu::create_sampler(
+                ctx,
+                &SamplerDesc {
+                    mag: engine::scene::Filter::Nearest,
+                    min: engine::scene::Filter::Nearest,
+                    mipmap: None,
+                    wrap_u: engine::scene::Wrap::ClampToEdge,
+                    wrap_v: engine::scene::Wrap::ClampToEdge,
+                },
+            )?;
+            Ok(Vulkan {
+                frame: &frame,
+                capture: PhongPass::with_effects(
+                    ctx,
+                    format,
+                    &[1],
+                    Effects::NONE,
+                    vk::FrontFace::CLOCKWISE,
+                )?,
+                pass: PhongPass::with_effects(
+                    ctx,
+                    format,
+                    &[msaa],
+                    env,
+                    vk::FrontFace::COUNTER_CLOCKWISE,
+                )?,
+                sampler,
+                gpu: VkScene::upload(ctx, &frame.scene, true)?,
+                format,
+                msaa,
+            })
+        },
+        || {
+            Ok(Soft {
+                frame: &frame,
+                soft: SoftScene::new(&frame.scene)?,
+                msaa,
+            })
+        },
+    )
+}

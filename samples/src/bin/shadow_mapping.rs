@@ -1,0 +1,460 @@
+//! `shadow_mapping`: a spot (or directional) light's 2D shadow map. A depth-only pass
+//! renders the scene from the light into a `D16_UNORM` map with a dynamic depth bias;
+//! the Phong pass projects each shaded point into the light's clip space and averages
+//! (2r+1)² depth comparisons around it (percentage-closer filtering) through a
+//! comparison sampler. See samples/shadow_mapping/README.md.
+
+use anyhow::Result;
+use clap::{Parser, ValueEnum};
+use engine::descriptors::Sampler;
+use engine::executor::Graph;
+use engine::glam::{Mat4, Vec3};
+use engine::graph::{ImageDesc, ImageHandle};
+use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
+use engine::{vk, Context};
+use reference::shadow::ShadowSampler;
+use samples::frames::FrameArgs;
+use samples::procedural::{self as proc, SceneBuilder};
+use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use samples::scene_pass::{self as sp, Effects, PhongPass, SceneLight, SoftScene, View, VkScene};
+use samples::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline};
+use samples::window::WindowArgs;
+use samples::{CommonArgs, InputError};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Shadow mapping with a spot or directional light.
+#[derive(Parser, Debug)]
+#[command(
+    about = "Draws objects casting shadows from a spot or directional light and writes a PNG"
+)]
+struct Cli {
+    #[command(flatten)]
+    common: CommonArgs,
+    #[command(flatten)]
+    frames: FrameArgs,
+    #[command(flatten)]
+    window: WindowArgs,
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// The light that casts the shadows.
+    #[arg(long, value_enum, default_value_t = LightChoice::Spot)]
+    light: LightChoice,
+    /// PCF kernel: N x N comparisons one texel apart (odd, 1 to 9).
+    #[arg(long, default_value_t = 3, value_parser = parse_pcf)]
+    pcf: u32,
+    /// Depth bias "CONSTANT,SLOPE" of the shadow pass (vkCmdSetDepthBias).
+    #[arg(long, value_name = "C,S", default_value = "1.25,1.75", value_parser = parse_bias, allow_hyphen_values = true)]
+    bias: Bias,
+    /// No depth bias: shows shadow acne.
+    #[arg(long)]
+    no_bias: bool,
+    /// Texels along the shadow map's side.
+    #[arg(long, default_value_t = 2048, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    shadow_size: u32,
+    /// The comparison sampler's filter: nearest (one comparison per tap) or linear (2x2
+    /// comparisons per tap, bilinearly weighted).
+    #[arg(long, value_enum, default_value_t = FilterChoice::Linear)]
+    filter: FilterChoice,
+    /// A glTF model to stand on the floor instead of the built-in objects.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// The shadow test's scene: a box above a plane under a spot light straight above
+    /// it, seen from above with an orthographic camera.
+    #[arg(long, hide = true)]
+    test_box: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum LightChoice {
+    Spot,
+    Directional,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum FilterChoice {
+    Nearest,
+    Linear,
+}
+
+fn parse_pcf(s: &str) -> Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(n) if n % 2 == 1 && n <= 9 => Ok(n),
+        _ => Err(format!("'{s}' is not an odd kernel size from 1 to 9")),
+    }
+}
+
+fn parse_bias(s: &str) -> Result<Bias, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|c| c.trim().parse::<f32>().map_err(|e| format!("'{c}': {e}")))
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [constant, slope] if constant.is_finite() && slope.is_finite() => {
+            Ok(Bias { constant, slope })
+        }
+        _ => Err(format!("'{s}' is not CONSTANT,SLOPE (two finite numbers)")),
+    }
+}
+
+const CLEAR: [f32; 4] = [0.015, 0.017, 0.022, 0.0];
+
+/// What both backends share.
+struct Frame {
+    scene: Scene,
+    items: Vec<DrawItem>,
+    lights: Vec<SceneLight>,
+    ambient: [f32; 3],
+    /// Clip from world of the light with the shadow map (light 0).
+    light_matrix: Mat4,
+    size: u32,
+    pcf_radius: u32,
+    bias: Bias,
+    linear: bool,
+    test_box: bool,
+}
+
+/// The floor and the objects: a box, a ball, a pillar (or `model` on the floor).
+fn build_scene(model: Option<Scene>) -> Scene {
+    let mut b = SceneBuilder::new("shadow_mapping (procedural)");
+    let sampler = SamplerDesc::default();
+    let tiles = b.texture(
+        proc::checker("tiles", 64, 8, [190, 190, 195, 255], [120, 120, 130, 255]),
+        sampler,
+    );
+    let floor = b.material(proc::material("floor", Some(tiles), None, 0.8));
+    b.object(
+        "floor",
+        proc::quad(7.0, 7.0, [3.0, 3.0], floor),
+        Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+    );
+    match model {
+        Some(m) => {
+            let fit = proc::stand_on_floor(&m.bounds(), 1.6);
+            b.add_model(m, fit);
+        }
+        None => {
+            let red = b.material(engine::scene::Material {
+                base_color_factor: [0.75, 0.2, 0.15, 1.0],
+                ..proc::material("red", None, None, 0.5)
+            });
+            let blue = b.material(engine::scene::Material {
+                base_color_factor: [0.2, 0.35, 0.8, 1.0],
+                ..proc::material("blue", None, None, 0.3)
+            });
+            let white = b.material(proc::material("white", None, None, 0.6));
+            b.object(
+                "box",
+                proc::cuboid(Vec3::splat(0.8), [1.0, 1.0], red),
+                Mat4::from_translation(Vec3::new(-0.6, 0.4, 0.3)) * Mat4::from_rotation_y(0.5),
+            );
+            b.object(
+                "ball",
+                proc::sphere(0.4, 40, [1.0, 1.0], blue),
+                Mat4::from_translation(Vec3::new(0.8, 0.9, -0.2)),
+            );
+            b.object(
+                "pillar",
+                proc::cuboid(Vec3::new(0.3, 1.8, 0.3), [1.0, 1.0], white),
+                Mat4::from_translation(Vec3::new(0.3, 0.9, -1.3)),
+            );
+        }
+    }
+    b.scene
+}
+
+/// The test scene: a 4 x 4 plane at y = 0, a 0.6 box centred 1 above it, a spot light
+/// at (0, 3, 0) pointing straight down.
+fn build_test_scene() -> Scene {
+    let mut b = SceneBuilder::new("shadow test (box above a plane)");
+    let white = b.material(proc::material("white", None, None, 1.0));
+    b.object(
+        "plane",
+        proc::quad(4.0, 4.0, [1.0, 1.0], white),
+        Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+    );
+    b.object(
+        "box",
+        proc::cuboid(Vec3::splat(0.6), [1.0, 1.0], white),
+        Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)),
+    );
+    b.scene
+}
+
+impl Frame {
+    fn new(cli: &Cli) -> Result<Frame> {
+        let model = match &cli.model {
+            Some(path) => {
+                let m = engine::scene::load(path).map_err(|e| InputError(e.to_string()))?;
+                Some(m)
+            }
+            None => None,
+        };
+        let scene = if cli.test_box {
+            build_test_scene()
+        } else {
+            build_scene(model)
+        };
+        let spot = LightKind::Spot {
+            inner_cone: 0.42,
+            outer_cone: 0.52,
+        };
+        let (lights, ambient) = if cli.test_box {
+            let spot = LightKind::Spot {
+                inner_cone: 0.75,
+                outer_cone: 0.8,
+            };
+            let l = SceneLight::aimed(
+                "spot",
+                spot,
+                [1.0; 3],
+                9.0,
+                Vec3::new(0.0, 3.0, 0.0),
+                Vec3::ZERO,
+            );
+            (vec![l], [0.1; 3])
+        } else {
+            let from = Vec3::new(2.6, 4.2, 1.8);
+            let key = match cli.light {
+                LightChoice::Spot => {
+                    SceneLight::aimed("spot", spot, [1.0, 0.95, 0.85], 30.0, from, Vec3::ZERO)
+                }
+                LightChoice::Directional => SceneLight::aimed(
+                    "sun",
+                    LightKind::Directional,
+                    [1.0, 0.95, 0.85],
+                    1.3,
+                    from,
+                    Vec3::ZERO,
+                ),
+            };
+            (vec![key], [0.07, 0.075, 0.09])
+        };
+        let light_matrix = shadow::light_matrix(&lights[0], &scene.bounds())?;
+        Ok(Frame {
+            items: scene.draw_items(),
+            scene,
+            lights,
+            ambient,
+            light_matrix,
+            size: cli.shadow_size,
+            pcf_radius: (cli.pcf - 1) / 2,
+            bias: if cli.no_bias { Bias::NONE } else { cli.bias },
+            linear: cli.filter == FilterChoice::Linear,
+            test_box: cli.test_box,
+        })
+    }
+
+    fn view(&self, extent: vk::Extent2D, time: FrameTime) -> View {
+        let aspect = extent.width as f32 / extent.height.max(1) as f32;
+        if self.test_box && time.orbit.is_none() {
+            // Straight down, orthographic over [-2, 2]², image top = -Z.
+            let eye = Vec3::new(0.0, 5.0, 0.0);
+            return View {
+                view: Mat4::look_at_rh(eye, Vec3::ZERO, Vec3::NEG_Z),
+                proj: sp::vulkan_projection(Mat4::orthographic_rh(-2.0, 2.0, -2.0, 2.0, 0.1, 10.0)),
+                eye,
+            };
+        }
+        let (yaw, pitch, zoom) = time
+            .orbit
+            .map_or((0.65, 0.55, 1.0), |o| (o.yaw, o.pitch, o.distance / 2.5));
+        let dir = Vec3::new(
+            pitch.cos() * yaw.sin(),
+            pitch.sin(),
+            pitch.cos() * yaw.cos(),
+        );
+        let target = Vec3::new(0.0, 0.5, 0.0);
+        View::look_at(
+            target + dir * 5.6 * zoom,
+            target,
+            45f32.to_radians(),
+            aspect,
+            0.1,
+            40.0,
+        )
+    }
+
+    fn block(&self) -> ShadowBlock {
+        ShadowBlock {
+            map_2d: Some((0, self.light_matrix, self.size, self.pcf_radius)),
+            cube: None,
+        }
+    }
+
+    fn soft_sampler(&self) -> ShadowSampler {
+        ShadowSampler {
+            filter: if self.linear {
+                reference::Filter::Linear
+            } else {
+                reference::Filter::Nearest
+            },
+            ..ShadowSampler::default()
+        }
+    }
+}
+
+struct Vulkan<'f> {
+    frame: &'f Frame,
+    shadow: ShadowPipeline,
+    sampler: Sampler,
+    pass: PhongPass,
+    gpu: VkScene,
+    format: vk::Format,
+    msaa: u32,
+}
+
+impl VkFrame for Vulkan<'_> {
+    fn declare<'a>(
+        &'a self,
+        graph: &mut Graph<'a>,
+        target: ImageHandle,
+        extent: vk::Extent2D,
+        time: FrameTime,
+    ) -> Result<ImageHandle> {
+        let f = self.frame;
+        let view = f.view(extent, time);
+        let block = sp::add_frame_block_pass(
+            graph,
+            "frame block",
+            sp::frame_data(&view, f.ambient, &f.lights)?,
+        )?;
+        let fx_block = sp::add_block_pass(graph, "effects block", f.block().fx_data())?;
+        let map = graph.create_image(
+            "shadow map",
+            ImageDesc::new(shadow::SHADOW_FORMAT, f.size, f.size),
+        );
+        let draws = ShadowDraws {
+            pipeline: &self.shadow,
+            gpu: &self.gpu,
+            scene: &f.scene,
+            items: &f.items,
+            bias: f.bias,
+        };
+        let map = shadow::add_shadow_pass(graph, "shadow map", map, None, f.light_matrix, draws)?;
+        let at = sp::ScenePassTarget {
+            image: target,
+            layer: None,
+            format: self.format,
+            extent,
+            samples: self.msaa,
+        };
+        sp::add_scene_pass_at(
+            graph,
+            "phong + shadows",
+            at,
+            CLEAR,
+            &[block, fx_block],
+            &[map],
+            move |cmd| {
+                let fx = sp::VkFx {
+                    block: fx_block,
+                    shadow_map: Some((map, &self.sampler)),
+                    shadow_cube: None,
+                    env: None,
+                    light_map: None,
+                };
+                sp::record_scene_fx(
+                    cmd,
+                    &self.pass,
+                    &self.gpu,
+                    &f.scene,
+                    block,
+                    &f.items,
+                    self.msaa,
+                    None,
+                    Some(&fx),
+                )
+            },
+        )
+    }
+}
+
+struct Soft<'f> {
+    frame: &'f Frame,
+    soft: SoftScene,
+    msaa: u32,
+}
+
+impl SoftFrame for Soft<'_> {
+    fn render(
+        &self,
+        width: u32,
+        height: u32,
+        time: FrameTime,
+        passes: &mut PassTimes,
+    ) -> Result<Vec<u8>> {
+        let f = self.frame;
+        let view = f.view(vk::Extent2D { width, height }, time);
+        let data = sp::frame_data(&view, f.ambient, &f.lights)?;
+        let map = passes.time("shadow map", || {
+            shadow::render_shadow_soft(&f.scene, &f.items, f.light_matrix, f.size, f.bias)
+        })?;
+        let fx = shading::fx::Fx {
+            data: f.block().fx_data(),
+            shadow_map: Some((&map, f.soft_sampler())),
+            ..shading::fx::Fx::NONE
+        };
+        let target = passes.time("phong + shadows", || {
+            let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
+            sp::draw_scene_soft_fx(
+                &mut target,
+                &f.scene,
+                &self.soft,
+                &data,
+                &f.items,
+                true,
+                None,
+                &fx,
+                reference::FrontFace::CounterClockwise,
+            )?;
+            Ok(target)
+        })?;
+        passes.time("resolve", || Ok(sp::resolve_srgb(&target)))
+    }
+}
+
+fn main() -> ExitCode {
+    samples::init_logging();
+    let cli: Cli = samples::parse();
+    let frame = match Frame::new(&cli) {
+        Ok(f) => f,
+        Err(e) => return samples::finish(Err(e), None),
+    };
+    let msaa = cli.scene.msaa;
+    scene_app::run(
+        "shadow_mapping",
+        &cli.common,
+        &cli.frames,
+        &cli.window,
+        &cli.scene,
+        |ctx: &Context, format| {
+            let effects = Effects {
+                shadow_2d: true,
+                ..Effects::NONE
+            };
+            Ok(Vulkan {
+                frame: &frame,
+                shadow: ShadowPipeline::new(ctx)?,
+                sampler: shadow::shadow_sampler(ctx, "shadow sampler", frame.linear)?,
+                pass: PhongPass::with_effects(
+                    ctx,
+                    format,
+                    &[msaa],
+                    effects,
+                    vk::FrontFace::COUNTER_CLOCKWISE,
+                )?,
+                gpu: VkScene::upload(ctx, &frame.scene, true)?,
+                format,
+                msaa,
+            })
+        },
+        || {
+            Ok(Soft {
+                frame: &frame,
+                soft: SoftScene::new(&frame.scene)?,
+                msaa,
+            })
+        },
+    )
+}

@@ -1,0 +1,534 @@
+//! `sphere_mapping`: two mirror balls in front of the procedural sky of `skybox`, side by
+//! side: the left one reflects the sky through its cube map (the reflected direction
+//! looks the six faces up), the right one through a sphere map (one image, the picture
+//! of a mirror ball, generated at start-up from the same sky for the default view).
+//! `--yaw` orbits the camera while the sphere map stays the one made for the default
+//! view, which shows the technique's view dependence. See samples/sphere_mapping/README.md.
+
+use anyhow::{anyhow, Result};
+use clap::Parser;
+use engine::commands::Bind;
+use engine::descriptors::{Binding, DescriptorSet, DescriptorSetLayout, Sampler};
+use engine::executor::Graph;
+use engine::glam::{Mat3, Mat4, Vec3};
+use engine::graph::ImageHandle;
+use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
+use engine::resources::Image;
+use engine::scene::gpu::GpuScene;
+use engine::scene::{Primitive, Scene};
+use engine::{shaders, vk, Context};
+use samples::frames::FrameArgs;
+use samples::procedural::{self as proc, SceneBuilder};
+use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use samples::scene_pass::{self as sp, View};
+use samples::sky;
+use samples::window::WindowArgs;
+use samples::CommonArgs;
+use shading::envmap::{EnvPush, EnvShader, SphereMap, ENV_CUBE, ENV_SPHERE};
+use shading::skybox::{SkyCube, SkyPush, SkyShader};
+use std::process::ExitCode;
+
+/// A cube-mapped and a sphere-mapped mirror ball side by side.
+#[derive(Parser, Debug)]
+#[command(
+    about = "Draws two mirror balls in front of a procedural sky, reflecting it through a cube map (left) and a sphere map (right), and writes a PNG"
+)]
+struct Cli {
+    #[command(flatten)]
+    common: CommonArgs,
+    #[command(flatten)]
+    frames: FrameArgs,
+    #[command(flatten)]
+    window: WindowArgs,
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Orbit the camera this many degrees about the vertical axis (the balls turn with it
+    /// so they stay side by side; the sphere map stays the one made for `--map-yaw`).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    yaw: f32,
+    /// The camera yaw, in degrees, the sphere map is made for (default: the default view).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    map_yaw: f32,
+    /// Texels along each cube face's side.
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    face_size: u32,
+    /// Texels along the sphere map's side.
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(2..=4096))]
+    map_size: u32,
+    /// Sample the sphere map with LINEAR instead of NEAREST (smoother; the software
+    /// twin then differs from lavapipe by one step in a few pixels, see the README).
+    #[arg(long)]
+    linear: bool,
+    /// Vertical field of view, degrees.
+    #[arg(long, default_value_t = 50.0)]
+    fov: f32,
+}
+
+/// Cleared to alpha 0 (nothing covered); the sky writes alpha 1 everywhere.
+const CLEAR: [f32; 4] = [0.0, 0.0, 0.0, 0.0];
+/// What the camera orbits: the middle between the two balls.
+const CENTER: Vec3 = Vec3::new(0.0, 0.1, 0.0);
+/// The balls' radius and their distance from `CENTER`, to the left and right.
+const RADIUS: f32 = 0.7;
+const OFFSET: f32 = 0.85;
+/// The camera's distance from `CENTER` and its elevation (radians; slightly below).
+const DISTANCE: f32 = 3.4;
+const PITCH: f32 = -0.05;
+
+/// The eye and the view (look-at toward `CENTER`) for an orbit of `yaw` and `pitch`
+/// (radians) at `distance`.
+fn orbit_view(yaw: f32, pitch: f32, distance: f32, fov: f32, aspect: f32) -> View {
+    let dir = Vec3::new(
+        pitch.cos() * yaw.sin(),
+        pitch.sin(),
+        pitch.cos() * yaw.cos(),
+    );
+    View::look_at(CENTER + dir * distance, CENTER, fov, aspect, 0.1, 50.0)
+}
+
+/// Linear to sRGB bytes, correctly rounded, alpha 255 (as the cube faces are encoded).
+fn srgb8(c: Vec3) -> [u8; 4] {
+    let e = |x: f32| (shading::srgb::encode(x.clamp(0.0, 1.0)) * 255.0).round() as u8;
+    [e(c.x), e(c.y), e(c.z), 255]
+}
+
+/// The sphere map of the procedural sky for a camera whose view rotation (eye from
+/// world) is `eye_from_world`: `size` x `size` RGBA8 sRGB texels, the picture of a mirror
+/// ball seen from far away along the camera's -z. Texel (i, j) at u = (i + 0.5) / size,
+/// v = (j + 0.5) / size is the ball's point with normal n = (2u - 1, 1 - 2v, nz),
+/// nz = sqrt(1 - nx^2 - ny^2) (v = 0 is the image's first row, the ball's top); the eye
+/// ray (0, 0, -1) reflects there to r = (2 nz nx, 2 nz ny, 2 nz^2 - 1), which the
+/// fragment stage maps back with m = 2 |r + (0, 0, 1)| = 4 nz, u = r.x / m + 0.5,
+/// v = -r.y / m + 0.5. Texels outside the disc get the colour of the rim's direction,
+/// straight away from the eye (0, 0, -1), so filtering at the rim blends the right
+/// colour.
+fn sphere_map(size: u32, eye_from_world: Mat3) -> Vec<u8> {
+    let world_from_eye = eye_from_world.transpose();
+    let mut out = Vec::with_capacity(4 * size as usize * size as usize);
+    for j in 0..size {
+        for i in 0..size {
+            let nx = 2.0 * (i as f32 + 0.5) / size as f32 - 1.0;
+            let ny = 1.0 - 2.0 * (j as f32 + 0.5) / size as f32;
+            let r2 = nx * nx + ny * ny;
+            let r = if r2 < 1.0 {
+                let nz = (1.0 - r2).sqrt();
+                Vec3::new(2.0 * nz * nx, 2.0 * nz * ny, 2.0 * nz * nz - 1.0)
+            } else {
+                Vec3::NEG_Z
+            };
+            out.extend_from_slice(&srgb8(sky::sky_color((world_from_eye * r).normalize())));
+        }
+    }
+    out
+}
+
+/// The unit sphere both balls are drawn from (moved and scaled by the push constants).
+fn build_scene() -> Scene {
+    let mut b = SceneBuilder::new("sphere_mapping (procedural)");
+    let m = b.material(proc::material("mirror", None, None, 0.0));
+    b.object(
+        "unit ball",
+        proc::sphere(1.0, 96, [1.0, 1.0], m),
+        Mat4::IDENTITY,
+    );
+    b.scene
+}
+
+/// Shared by both backends.
+struct Frame {
+    scene: Scene,
+    face_size: u32,
+    faces: [Vec<u8>; 6],
+    map_size: u32,
+    map: Vec<u8>,
+    linear: bool,
+    yaw: f32,
+    fov: f32,
+}
+
+impl Frame {
+    /// The camera: headless, `--yaw` degrees around the balls, 3.4 units away and a
+    /// little below their centre; in a window, the user's orbit added to it.
+    fn view(&self, extent: vk::Extent2D, time: FrameTime) -> View {
+        let aspect = extent.width as f32 / extent.height.max(1) as f32;
+        let (yaw, pitch, zoom) = time
+            .orbit
+            .map_or((0.0, PITCH, 1.0), |o| (o.yaw, -o.pitch, o.distance / 2.5));
+        orbit_view(
+            self.yaw.to_radians() + yaw,
+            pitch,
+            DISTANCE * zoom,
+            self.fov.to_radians(),
+            aspect,
+        )
+    }
+
+    /// The balls' push constants for `view`: the cube-mapped ball to the camera's left,
+    /// the sphere-mapped one to its right (the pair turns with the camera; mirror balls
+    /// look the same from every side, so this is the camera orbiting each of them).
+    fn balls(view: &View) -> [EnvPush; 2] {
+        let to_eye = view.eye - CENTER;
+        let right = Vec3::Y.cross(to_eye).normalize_or(Vec3::X);
+        let push = |side: f32, mode: u32| {
+            let c = CENTER + right * (side * OFFSET);
+            EnvPush {
+                view: view.view.to_cols_array_2d(),
+                sphere: [c.x, c.y, c.z, RADIUS],
+                mode: [mode, 0, 0, 0],
+            }
+        };
+        [push(-1.0, ENV_CUBE), push(1.0, ENV_SPHERE)]
+    }
+
+    /// The sky's push constants for `view` (as in `skybox`): the inverse of projection
+    /// times the view's rotation alone.
+    fn sky_push(view: &View, extent: vk::Extent2D) -> SkyPush {
+        let rotation = Mat4::from_mat3(Mat3::from_mat4(view.view));
+        SkyPush {
+            inv_view_proj: (view.proj * rotation).inverse().to_cols_array_2d(),
+            ndc_scale: [
+                2.0 / extent.width as f32,
+                2.0 / extent.height as f32,
+                0.0,
+                0.0,
+            ],
+        }
+    }
+
+    /// The frame block: only `view_proj` and `camera_pos` are read (no lights).
+    fn data(&self, view: &View) -> Result<shading::FrameData> {
+        sp::frame_data(view, [0.0; 3], &[])
+    }
+
+    fn ball(&self) -> &Primitive {
+        &self.scene.meshes[0].primitives[0]
+    }
+}
+
+/// The Vulkan side: the sky pipeline and the mirror pipeline, the cube map and the
+/// sphere map.
+struct Vulkan<'f> {
+    frame: &'f Frame,
+    sky: Pipeline,
+    sky_set: DescriptorSet,
+    mirror: Pipeline,
+    mirror_layout: DescriptorSetLayout,
+    gpu: GpuScene,
+    cube: Image,
+    map: Image,
+    cube_sampler: Sampler,
+    map_sampler: Sampler,
+    msaa: u32,
+    format: vk::Format,
+}
+
+/// Clamp-to-edge sampler with one level and `filter` for both min and mag.
+fn sampler(ctx: &Context, name: &str, filter: vk::Filter) -> Result<Sampler> {
+    let info = vk::SamplerCreateInfo::default()
+        .mag_filter(filter)
+        .min_filter(filter)
+        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+        .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .max_lod(0.0);
+    Ok(Sampler::with_info(ctx, name, &info)?)
+}
+
+impl<'f> Vulkan<'f> {
+    fn new(ctx: &Context, format: vk::Format, msaa: u32, frame: &'f Frame) -> Result<Self> {
+        let faces = [0, 1, 2, 3, 4, 5].map(|i| frame.faces[i].as_slice());
+        let cube = engine::scene::gpu::upload_cube(
+            ctx,
+            "sky cube",
+            frame.face_size,
+            faces,
+            vk::Format::R8G8B8A8_SRGB,
+        )?;
+        let map = engine::scene::gpu::upload_texture(
+            ctx,
+            "sphere map",
+            frame.map_size,
+            frame.map_size,
+            &frame.map,
+            vk::Format::R8G8B8A8_SRGB,
+            1,
+        )?;
+        // NEAREST cube and sphere-map sampling without mips: lavapipe's texel choice is
+        // reproduced exactly by the twins (`--linear` filters the sphere map, which the
+        // twin reproduces to within one step).
+        let cube_sampler = sampler(ctx, "sky cube sampler", vk::Filter::NEAREST)?;
+        let map_filter = if frame.linear {
+            vk::Filter::LINEAR
+        } else {
+            vk::Filter::NEAREST
+        };
+        let map_sampler = sampler(ctx, "sphere map sampler", map_filter)?;
+        let sky_set = DescriptorSet::new(
+            ctx,
+            "sky",
+            vk::ShaderStageFlags::FRAGMENT,
+            &[Binding::sampled(&cube, &cube_sampler)],
+        )?;
+        let samples = vk::SampleCountFlags::from_raw(msaa);
+
+        let vs = shaders::spirv("skybox.vert")?;
+        let fs = shaders::spirv("skybox.frag")?;
+        let name = format!("skybox {msaa}x");
+        let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
+        // Inside the scene pass: its depth attachment, but no test and no writes.
+        d.depth_format = Some(sp::DEPTH_FORMAT);
+        d.depth = None;
+        d.samples = samples;
+        d.set_layouts = vec![sky_set.layout];
+        d.push_constants = vec![vk::PushConstantRange::default()
+            .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+            .size(std::mem::size_of::<SkyPush>() as u32)];
+        let sky = Pipeline::graphics(ctx, &d)?;
+
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let mirror_layout = DescriptorSetLayout::new(
+            ctx,
+            "mirror",
+            stages,
+            &[
+                (0, vk::DescriptorType::UNIFORM_BUFFER),
+                (1, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+                (2, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+            ],
+        )?;
+        let vs = shaders::spirv("envmap.vert")?;
+        let fs = shaders::spirv("envmap.frag")?;
+        let name = format!("mirror {msaa}x");
+        let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
+        engine::scene::gpu::set_vertex_layout(&mut d);
+        // Position and normal only: the shader reads nothing else.
+        d.vertex_attributes.retain(|a| a.location < 2);
+        d.cull = vk::CullModeFlags::BACK;
+        d.front_face = vk::FrontFace::COUNTER_CLOCKWISE;
+        d.depth_format = Some(sp::DEPTH_FORMAT);
+        d.depth = Some(DepthState::default());
+        d.samples = samples;
+        d.set_layouts = vec![mirror_layout.raw];
+        d.push_constants = vec![vk::PushConstantRange::default()
+            .stage_flags(stages)
+            .size(std::mem::size_of::<EnvPush>() as u32)];
+        let mirror = Pipeline::graphics(ctx, &d)?;
+        Ok(Vulkan {
+            frame,
+            sky,
+            sky_set,
+            mirror,
+            mirror_layout,
+            gpu: GpuScene::upload(ctx, &frame.scene)?,
+            cube,
+            map,
+            cube_sampler,
+            map_sampler,
+            msaa,
+            format,
+        })
+    }
+}
+
+impl VkFrame for Vulkan<'_> {
+    fn declare<'a>(
+        &'a self,
+        graph: &mut Graph<'a>,
+        target: ImageHandle,
+        extent: vk::Extent2D,
+        time: FrameTime,
+    ) -> Result<ImageHandle> {
+        let f = self.frame;
+        let view = f.view(extent, time);
+        let block = sp::add_frame_block_pass(graph, "frame block", f.data(&view)?)?;
+        let sky_push = Frame::sky_push(&view, extent);
+        let balls = Frame::balls(&view);
+        let ball = self
+            .gpu
+            .primitives
+            .first()
+            .and_then(|m| m.first())
+            .copied()
+            .ok_or_else(|| anyhow!("the ball mesh was not uploaded"))?;
+        // One render pass: the sky first (every pixel, depth untouched), then the two
+        // balls with the depth test.
+        sp::add_scene_pass(
+            graph,
+            "sky + mirrors",
+            target,
+            self.format,
+            extent,
+            self.msaa,
+            CLEAR,
+            block,
+            &[],
+            move |cmd| {
+                cmd.bind_graphics_pipeline(&self.sky);
+                cmd.bind_descriptor_set(&self.sky, 0, &self.sky_set);
+                cmd.push_constants(&self.sky, vk::ShaderStageFlags::FRAGMENT, 0, &sky_push)?;
+                cmd.draw(3, 1, 0, 0);
+                let m = &self.mirror;
+                cmd.bind_graphics_pipeline(m);
+                cmd.bind_resources(
+                    m,
+                    0,
+                    &self.mirror_layout,
+                    &[
+                        Bind::UniformBuffer(0, block),
+                        Bind::Texture(1, &self.cube, &self.cube_sampler),
+                        Bind::Texture(2, &self.map, &self.map_sampler),
+                    ],
+                )?;
+                cmd.bind_vertex_buffers(0, &[((&self.gpu.vertices).into(), 0)])?;
+                cmd.bind_index_buffer((&self.gpu.indices).into(), 0, vk::IndexType::UINT32)?;
+                for push in &balls {
+                    let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+                    cmd.push_constants(m, stages, 0, push)?;
+                    cmd.draw_indexed(ball.count, 1, ball.first_index, ball.first_vertex as i32, 0);
+                }
+                Ok(())
+            },
+        )
+    }
+}
+
+/// The software side: the same draws on the reference rasteriser with the twins.
+struct Soft<'f> {
+    frame: &'f Frame,
+    cube: SkyCube,
+    map: SphereMap,
+    msaa: u32,
+}
+
+impl SoftFrame for Soft<'_> {
+    fn render(
+        &self,
+        width: u32,
+        height: u32,
+        time: FrameTime,
+        passes: &mut PassTimes,
+    ) -> Result<Vec<u8>> {
+        use reference::{ClipVertex, CompareOp, CullMode, DepthState as SoftDepth, FrontFace};
+        let extent = vk::Extent2D { width, height };
+        let f = self.frame;
+        let view = f.view(extent, time);
+        let data = f.data(&view)?;
+        let sky_push = Frame::sky_push(&view, extent);
+        let balls = Frame::balls(&view);
+        let ball = f.ball();
+        // The clear is part of the pass, as the Vulkan pass's load operation is.
+        let target = passes.time("sky + mirrors", || {
+            let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
+            let mut pipeline = reference::Pipeline::new(reference::Viewport::full(width, height));
+            pipeline.samples = target.samples();
+            let vertices: Vec<ClipVertex<0>> = (0..3)
+                .map(|i| ClipVertex::new(shading::skybox::vertex(i), []))
+                .collect();
+            let shader = SkyShader {
+                push: sky_push,
+                sky: &self.cube,
+            };
+            reference::draw(&mut target, &pipeline, &vertices, None, &shader)?;
+
+            pipeline.front_face = FrontFace::CounterClockwise;
+            pipeline.cull = CullMode::Back;
+            pipeline.depth = Some(SoftDepth {
+                compare: CompareOp::Less,
+                write: true,
+            });
+            for push in balls {
+                let vertices: Vec<ClipVertex<{ shading::envmap::VARYINGS }>> = ball
+                    .vertices
+                    .iter()
+                    .map(|v| {
+                        let out = shading::envmap::vertex(&data, &push, v.position, v.normal);
+                        ClipVertex::new(out.clip, out.varyings)
+                    })
+                    .collect();
+                let shader = EnvShader {
+                    frame: &data,
+                    push,
+                    cube: &self.cube,
+                    sphere: &self.map,
+                };
+                reference::draw(
+                    &mut target,
+                    &pipeline,
+                    &vertices,
+                    ball.indices.as_deref(),
+                    &shader,
+                )?;
+            }
+            Ok(target)
+        })?;
+        passes.time("resolve", || Ok(sp::resolve_srgb(&target)))
+    }
+}
+
+fn main() -> ExitCode {
+    samples::init_logging();
+    let cli: Cli = samples::parse();
+    // The sphere map is made once, for the view rotation of the camera at `--map-yaw`
+    // (any aspect: only the rotation matters).
+    let made_for = orbit_view(cli.map_yaw.to_radians(), PITCH, DISTANCE, 1.0, 1.0);
+    let frame = Frame {
+        scene: build_scene(),
+        face_size: cli.face_size,
+        faces: sky::sky_faces(cli.face_size),
+        map_size: cli.map_size,
+        map: sphere_map(cli.map_size, Mat3::from_mat4(made_for.view)),
+        linear: cli.linear,
+        yaw: cli.yaw,
+        fov: cli.fov,
+    };
+    let msaa = cli.scene.msaa;
+    scene_app::run(
+        "sphere_mapping",
+        &cli.common,
+        &cli.frames,
+        &cli.window,
+        &cli.scene,
+        |ctx: &Context, format| Vulkan::new(ctx, format, msaa, &frame),
+        || {
+            let texels: Vec<[u8; 4]> = frame
+                .map
+                .chunks_exact(4)
+                .map(|p| [p[0], p[1], p[2], p[3]])
+                .collect();
+            let filter = if frame.linear {
+                reference::Filter::Linear
+            } else {
+                reference::Filter::Nearest
+            };
+            Ok(Soft {
+                frame: &frame,
+                cube: SkyCube {
+                    size: frame.face_size,
+                    faces: frame.faces.clone(),
+                },
+                map: SphereMap {
+                    raw: reference::Texture2D::from_rgba8(frame.map_size, frame.map_size, &texels)?,
+                    sampler: reference::Sampler {
+                        mag: filter,
+                        min: filter,
+                        mipmap: reference::Filter::Nearest,
+                        wrap_u: reference::Wrap::ClampToEdge,
+                        wrap_v: reference::Wrap::ClampToEdge,
+                    },
+                },
+                msaa,
+            })
+        },
+    )
+}

@@ -1,0 +1,438 @@
+//! Shadow passes on both backends: the lights' matrices (spot perspective, directional
+//! orthographic fitted to the scene, the six 90-degree faces of a point light's cube),
+//! the depth-only pass on Vulkan (`shaders/shadow.vert`, no fragment stage) and its twin
+//! on the reference rasteriser, and the effects block the Phong pass reads them with.
+//!
+//! **Cube-face convention.** Face `f` of a cube map (`+X, -X, +Y, -Y, +Z, -Z`, Vulkan's
+//! layer order) is sampled, per the specification's table (16.5.4, "Cube Map Face
+//! Selection"), at `s = (sc / |ma| + 1) / 2`, `t = (tc / |ma| + 1) / 2` with row 0 of the
+//! face image at `t = 0`. [`cube_face_matrix`] renders each face with exactly that basis:
+//! clip x is `sc`, clip y is `tc` (Vulkan's clip y points down the image, as t does),
+//! clip w is the major axis. So a face image is what the lookup reads, texel for texel,
+//! with no flip anywhere; but the basis is mirrored (`s × t = -ma`), so front faces wind
+//! clockwise in those passes.
+
+use crate::scene_pass::{SceneLight, VkScene};
+use anyhow::{anyhow, Context as _, Result};
+use engine::descriptors::Sampler;
+use engine::executor::Graph;
+use engine::glam::{Mat4, Vec3, Vec4};
+use engine::graph::{ClearValue, ImageHandle, SubresourceRange};
+use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
+use engine::scene::{Aabb, DrawItem, LightKind, Scene};
+use engine::{shaders, vk, Context};
+use reference::shadow::DepthTexture;
+use shading::fx::{FxData, ShadowPush};
+
+/// Format of every shadow map: 16-bit depth is plenty for the ranges the samples use
+/// (the depth bias covers its steps) and halves the memory of 32-bit float depth.
+pub const SHADOW_FORMAT: vk::Format = vk::Format::D16_UNORM;
+/// The reference rasteriser's name for [`SHADOW_FORMAT`].
+pub const SOFT_SHADOW_FORMAT: reference::DepthFormat = reference::DepthFormat::D16Unorm;
+
+/// Depth bias of a shadow pass (`vkCmdSetDepthBias`): `constant` in units of the
+/// format's smallest step, `slope` times the polygon's largest depth slope.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bias {
+    /// `depthBiasConstantFactor`.
+    pub constant: f32,
+    /// `depthBiasSlopeFactor`.
+    pub slope: f32,
+}
+
+impl Bias {
+    /// No bias (shows shadow acne).
+    pub const NONE: Bias = Bias {
+        constant: 0.0,
+        slope: 0.0,
+    };
+}
+
+/// The six faces' bases `(ma, s, t)`: major axis, the direction of +s (`sc`) and of +t
+/// (`tc`), from the specification's cube face table.
+pub const CUBE_FACES: [(Vec3, Vec3, Vec3); 6] = [
+    (Vec3::X, Vec3::NEG_Z, Vec3::NEG_Y),
+    (Vec3::NEG_X, Vec3::Z, Vec3::NEG_Y),
+    (Vec3::Y, Vec3::X, Vec3::Z),
+    (Vec3::NEG_Y, Vec3::X, Vec3::NEG_Z),
+    (Vec3::Z, Vec3::X, Vec3::NEG_Y),
+    (Vec3::NEG_Z, Vec3::NEG_X, Vec3::NEG_Y),
+];
+
+/// Where `shadow_omni`'s point light hangs (its room's floor is at y = 0).
+pub const OMNI_LIGHT: Vec3 = Vec3::new(0.0, 1.5, 0.0);
+/// `shadow_omni`'s six occluders, as offsets from [`OMNI_LIGHT`]: one per axis (in face
+/// order), each off the axis in its own way, so that a mirrored or rotated face moves
+/// its shadow somewhere else (`samples/tests/shadow_geometry.rs`).
+pub const OMNI_OCCLUDERS: [Vec3; 6] = [
+    Vec3::new(1.0, 0.25, -0.3),
+    Vec3::new(-1.0, -0.2, -0.35),
+    Vec3::new(0.3, 0.7, 0.2),
+    Vec3::new(-0.35, -0.7, 0.15),
+    Vec3::new(0.25, -0.3, 1.0),
+    Vec3::new(-0.3, 0.3, -1.0),
+];
+
+/// Names of the faces, in layer order.
+pub const FACE_NAMES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
+
+/// Depth of a cube face's projection for a point whose major-axis distance is `w`:
+/// `A + B / w`, with `[A, B]` returned here (0 at `near`, 1 at `far`).
+pub fn cube_depth_params(near: f32, far: f32) -> [f32; 2] {
+    let a = far / (far - near);
+    [a, -near * a]
+}
+
+/// Clip from world for face `face` of a cube centred at `eye` (see the module docs for
+/// the convention): a 90-degree frustum along the face's major axis.
+pub fn cube_face_matrix(face: usize, eye: Vec3, near: f32, far: f32) -> Mat4 {
+    let (ma, s, t) = CUBE_FACES[face % 6];
+    let [a, b] = cube_depth_params(near, far);
+    let row = |d: Vec3| d.extend(-d.dot(eye));
+    let w = row(ma);
+    // Rows of the matrix; from_cols + transpose puts them in place.
+    Mat4::from_cols(row(s), row(t), w * a + Vec4::new(0.0, 0.0, 0.0, b), w).transpose()
+}
+
+/// Clip from world for a spot light: a perspective frustum along the light whose field
+/// of view is the outer cone plus a margin, depth from `near` to `far`.
+pub fn spot_matrix(light: &SceneLight, near: f32, far: f32) -> Result<Mat4> {
+    let LightKind::Spot { outer_cone, .. } = light.light.kind else {
+        return Err(anyhow!("light `{}` is not a spot light", light.light.name));
+    };
+    let fov = (2.0 * outer_cone * 1.1).clamp(0.1, 3.0);
+    let proj = crate::scene_pass::vulkan_projection(Mat4::perspective_rh(fov, 1.0, near, far));
+    Ok(proj * light.world.inverse())
+}
+
+/// Clip from world for a directional light: an orthographic box along the light that
+/// holds the bounding sphere of `bounds`.
+pub fn directional_matrix(light: &SceneLight, bounds: &Aabb) -> Mat4 {
+    let (c, r) = if bounds.is_empty() {
+        (Vec3::ZERO, 1.0)
+    } else {
+        (
+            bounds.center(),
+            ((bounds.max - bounds.min).length() * 0.5).max(1e-3),
+        )
+    };
+    let dir = light
+        .world
+        .transform_vector3(Vec3::NEG_Z)
+        .try_normalize()
+        .unwrap_or(Vec3::NEG_Y);
+    let up = if dir.cross(Vec3::Y).length() < 1e-4 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    };
+    let eye = c - dir * (2.0 * r);
+    let view = Mat4::look_at_rh(eye, c, up);
+    let proj =
+        crate::scene_pass::vulkan_projection(Mat4::orthographic_rh(-r, r, -r, r, r, 3.0 * r));
+    proj * view
+}
+
+/// The matrix of a 2D shadow map for `light`: [`spot_matrix`] for spot lights (depth
+/// range from the light to the far side of `bounds`), [`directional_matrix`] for
+/// directional ones; point lights need a cube.
+pub fn light_matrix(light: &SceneLight, bounds: &Aabb) -> Result<Mat4> {
+    match light.light.kind {
+        LightKind::Directional => Ok(directional_matrix(light, bounds)),
+        LightKind::Spot { .. } => {
+            let pos = light.world.w_axis.truncate();
+            let far = if bounds.is_empty() {
+                10.0
+            } else {
+                (bounds.center() - pos).length() + (bounds.max - bounds.min).length() * 0.5
+            };
+            spot_matrix(light, (far * 0.01).max(0.02), far * 1.05)
+        }
+        LightKind::Point => Err(anyhow!(
+            "light `{}` is a point light: its shadow map is a cube",
+            light.light.name
+        )),
+    }
+}
+
+/// What the effects block says about the shadow maps.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ShadowBlock {
+    /// The light (frame index) with the 2D map, its matrix, its size and the PCF radius.
+    pub map_2d: Option<(usize, Mat4, u32, u32)>,
+    /// The light (frame index) with the cube map, and the faces' near and far planes.
+    pub cube: Option<(usize, f32, f32)>,
+}
+
+impl ShadowBlock {
+    /// The effects block ([`FxData`]) with these maps and a light-map scale of 1.
+    pub fn fx_data(&self) -> FxData {
+        let mut d = FxData::default();
+        if let Some((light, m, size, pcf)) = self.map_2d {
+            d.shadow_matrix = m.to_cols_array_2d();
+            d.lights[0] = light as i32;
+            d.lights[2] = pcf as i32;
+            d.shadow[0] = 1.0 / size as f32;
+        }
+        if let Some((light, near, far)) = self.cube {
+            let [a, b] = cube_depth_params(near, far);
+            d.lights[1] = light as i32;
+            d.shadow[1] = a;
+            d.shadow[2] = b;
+        }
+        d
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Vulkan
+
+/// The depth-only shadow pipeline: `shadow.vert`, no fragment stage, no colour
+/// attachment, no culling (both faces of closed meshes write depth: the bias handles the
+/// lit side), depth bias set per pass.
+pub struct ShadowPipeline {
+    pipeline: Pipeline,
+}
+
+impl ShadowPipeline {
+    /// Builds the pipeline for [`SHADOW_FORMAT`] maps.
+    pub fn new(ctx: &Context) -> Result<ShadowPipeline> {
+        let vs = shaders::spirv("shadow.vert")?;
+        let mut d = GraphicsPipelineDesc::new("shadow", &vs, None, vk::Format::UNDEFINED);
+        engine::scene::gpu::set_vertex_layout(&mut d);
+        // Only the position is read; the other attributes stay unbound in the shader.
+        d.vertex_attributes.retain(|a| a.location == 0);
+        d.depth_format = Some(SHADOW_FORMAT);
+        d.depth = Some(DepthState::default());
+        d.dynamic_depth_bias = true;
+        d.color_write_mask = vk::ColorComponentFlags::empty();
+        d.push_constants = vec![vk::PushConstantRange::default()
+            .stage_flags(vk::ShaderStageFlags::VERTEX)
+            .size(std::mem::size_of::<ShadowPush>() as u32)];
+        Ok(ShadowPipeline {
+            pipeline: Pipeline::graphics(ctx, &d)?,
+        })
+    }
+}
+
+/// A comparison sampler (`LESS_OR_EQUAL`: lit where the point is no farther than the
+/// stored depth) for shadow maps, NEAREST or LINEAR (2x2 hardware PCF per tap), clamped
+/// to the edge (the shader treats points outside the light's frustum as lit).
+pub fn shadow_sampler(ctx: &Context, name: &str, linear: bool) -> Result<Sampler> {
+    let filter = if linear {
+        vk::Filter::LINEAR
+    } else {
+        vk::Filter::NEAREST
+    };
+    let info = vk::SamplerCreateInfo::default()
+        .mag_filter(filter)
+        .min_filter(filter)
+        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+        .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .compare_enable(true)
+        .compare_op(vk::CompareOp::LESS_OR_EQUAL)
+        .max_lod(0.0);
+    Ok(Sampler::with_info(ctx, name, &info)?)
+}
+
+/// What one shadow pass draws.
+#[derive(Clone, Copy)]
+pub struct ShadowDraws<'a> {
+    /// The pipeline.
+    pub pipeline: &'a ShadowPipeline,
+    /// The scene on the device.
+    pub gpu: &'a VkScene,
+    /// The scene.
+    pub scene: &'a Scene,
+    /// The casters.
+    pub items: &'a [DrawItem],
+    /// The depth bias.
+    pub bias: Bias,
+}
+
+/// Declares the depth-only pass `name` drawing `draws` with `clip_from_world` into
+/// `map` (`layer`: one face of a cube map; `None`: a 2D map), cleared to 1 first.
+/// Returns the map's new version.
+pub fn add_shadow_pass<'a>(
+    graph: &mut Graph<'a>,
+    name: &str,
+    map: ImageHandle,
+    layer: Option<u32>,
+    clip_from_world: Mat4,
+    draws: ShadowDraws<'a>,
+) -> Result<ImageHandle> {
+    let range = layer.map_or(SubresourceRange::mip(0), |l| SubresourceRange::single(0, l));
+    let mut pass = graph.add_pass(name);
+    let out = pass.depth_attachment_range(map, range, Some(ClearValue::depth(1.0)))?;
+    pass.render(move |cmd| {
+        let ShadowDraws {
+            pipeline,
+            gpu,
+            scene,
+            items,
+            bias,
+        } = draws;
+        let p = &pipeline.pipeline;
+        cmd.bind_graphics_pipeline(p);
+        cmd.set_depth_bias(bias.constant, 0.0, bias.slope);
+        cmd.bind_vertex_buffers(0, &[((&gpu.gpu.vertices).into(), 0)])?;
+        cmd.bind_index_buffer((&gpu.gpu.indices).into(), 0, vk::IndexType::UINT32)?;
+        for item in items {
+            let gp = gpu.gpu.primitives[item.mesh][item.primitive];
+            let push = ShadowPush {
+                clip_from_object: (clip_from_world * item.world).to_cols_array_2d(),
+            };
+            cmd.push_constants(p, vk::ShaderStageFlags::VERTEX, 0, &push)?;
+            if gp.indexed {
+                cmd.draw_indexed(gp.count, 1, gp.first_index, gp.first_vertex as i32, 0);
+            } else {
+                cmd.draw(gp.count, 1, gp.first_vertex, 0);
+            }
+        }
+        let _ = scene;
+        Ok(())
+    });
+    Ok(out)
+}
+
+/// Declares the six face passes of a point light's cube shadow map (`{name} +x`, ...)
+/// into a new `size`² cube image and returns it.
+pub fn add_cube_shadow_passes<'a>(
+    graph: &mut Graph<'a>,
+    name: &str,
+    size: u32,
+    light_pos: Vec3,
+    near: f32,
+    far: f32,
+    draws: ShadowDraws<'a>,
+) -> Result<ImageHandle> {
+    let mut cube = graph.create_image(name, engine::graph::ImageDesc::cube(SHADOW_FORMAT, size));
+    for (face, face_name) in FACE_NAMES.iter().enumerate() {
+        let m = cube_face_matrix(face, light_pos, near, far);
+        cube = add_shadow_pass(
+            graph,
+            &format!("{name} {face_name}"),
+            cube,
+            Some(face as u32),
+            m,
+            draws,
+        )?;
+    }
+    Ok(cube)
+}
+
+// ---------------------------------------------------------------------------------------
+// Software reference
+
+/// Renders the shadow map of `items` with `clip_from_world` on the reference rasteriser:
+/// the same vertices, matrices, depth format and bias as [`add_shadow_pass`]. Returns
+/// the map as the sampler reads it.
+pub fn render_shadow_soft(
+    scene: &Scene,
+    items: &[DrawItem],
+    clip_from_world: Mat4,
+    size: u32,
+    bias: Bias,
+) -> Result<DepthTexture> {
+    use reference::{ClipVertex, CompareOp, CullMode, DepthState, Pipeline, Samples, Viewport};
+    let mut target =
+        reference::Target::with_depth_format(size, size, Samples::X1, SOFT_SHADOW_FORMAT)?;
+    target.clear_depth(1.0);
+    let mut p = Pipeline::new(Viewport::full(size, size));
+    p.cull = CullMode::None;
+    p.color_write = false;
+    p.depth = Some(DepthState {
+        compare: CompareOp::Less,
+        write: true,
+    });
+    p.depth_bias = Some(reference::DepthBias {
+        constant: bias.constant,
+        slope: bias.slope,
+        clamp: 0.0,
+    });
+    for item in items {
+        let prim = &scene.meshes[item.mesh].primitives[item.primitive];
+        let m = (clip_from_world * item.world).to_cols_array_2d();
+        let vertices: Vec<ClipVertex<0>> = prim
+            .vertices
+            .iter()
+            .map(|v| ClipVertex::new(shading::fx::shadow_vertex(&m, v.position), []))
+            .collect();
+        reference::draw(
+            &mut target,
+            &p,
+            &vertices,
+            prim.indices.as_deref(),
+            &reference::DepthOnly,
+        )
+        .with_context(|| {
+            format!(
+                "shadow pass: mesh {} primitive {}",
+                item.mesh, item.primitive
+            )
+        })?;
+    }
+    // The target hands back code / 65535; the sampler converts codes its own way
+    // (`d16_to_float_lavapipe`), so recover the codes (exact: the division rounds back).
+    let codes: Vec<u16> = (0..size * size)
+        .map(|i| {
+            let z = target.sample_depth(i % size, i / size, 0).unwrap_or(1.0);
+            (z * 65535.0).round() as u16
+        })
+        .collect();
+    Ok(DepthTexture::from_d16(size, size, &codes)?)
+}
+
+/// The six faces of a point light's cube shadow map on the reference rasteriser, as
+/// [`add_cube_shadow_passes`] renders them.
+pub fn render_cube_shadow_soft(
+    scene: &Scene,
+    items: &[DrawItem],
+    size: u32,
+    light_pos: Vec3,
+    near: f32,
+    far: f32,
+    bias: Bias,
+) -> Result<shading::fx::DepthCube> {
+    let mut faces: [Vec<f32>; 6] = Default::default();
+    for (face, out) in faces.iter_mut().enumerate() {
+        let m = cube_face_matrix(face, light_pos, near, far);
+        *out = render_shadow_soft(scene, items, m, size, bias)?
+            .texels()
+            .to_vec();
+    }
+    Ok(shading::fx::DepthCube { size, faces })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each face's matrix sends its major axis to the centre of the face and its s and t
+    /// directions to +x and +y of clip space: the convention the lookup reads.
+    #[test]
+    fn cube_faces_follow_the_sampling_table() {
+        let eye = Vec3::new(1.0, 2.0, 3.0);
+        for (face, &(ma, s, t)) in CUBE_FACES.iter().enumerate() {
+            let m = cube_face_matrix(face, eye, 0.1, 10.0);
+            let centre = m * (eye + ma * 2.0).extend(1.0);
+            assert!(
+                centre.x.abs() < 1e-6 && centre.y.abs() < 1e-6,
+                "face {face}"
+            );
+            let p = m * (eye + ma * 2.0 + s * 1.0 + t * 0.5).extend(1.0);
+            assert!((p.x / p.w - 0.5).abs() < 1e-6, "face {face}: {p}");
+            assert!((p.y / p.w - 0.25).abs() < 1e-6, "face {face}: {p}");
+            // The face the reference's lookup picks for that direction is this one, at
+            // the same (s, t).
+            let d = ma * 2.0 + s * 1.0 + t * 0.5;
+            let (f, st) = reference::texture::cube_face_lavapipe(d.to_array());
+            assert_eq!(f, face);
+            assert!((st[0] - 0.75).abs() < 1e-6 && (st[1] - 0.625).abs() < 1e-6);
+            let [a, b] = cube_depth_params(0.1, 10.0);
+            assert!((p.z / p.w - (a + b / 2.0)).abs() < 1e-6);
+        }
+    }
+}
