@@ -53,6 +53,9 @@ fn a_mirror_sphere_reflects_each_wall_where_the_geometry_says() {
         assert_eq!(code, 0, "{stdout}{stderr}");
         let img = image::open(&out).unwrap().to_rgba8();
         let (mut per_wall, mut wrong, mut skipped) = ([0usize; 6], Vec::new(), 0);
+        // The same check against a mirrored prediction (x flipped, the classic cube-map
+        // bug) must fail: it counts how many pixels that prediction gets wrong.
+        let mut mirrored_wrong = 0;
         for y in 0..size {
             for x in 0..size {
                 let nx = (x as f32 + 0.5) / size as f32 * 2.0 - 1.0;
@@ -77,20 +80,28 @@ fn a_mirror_sphere_reflects_each_wall_where_the_geometry_says() {
                     continue;
                 };
                 let px = img.get_pixel(x, y).0;
-                if (0..3).all(|c| px[c].abs_diff(WALLS[wall][c]) <= 2) {
+                let shows = |w: usize| (0..3).all(|c| px[c].abs_diff(WALLS[w][c]) <= 2);
+                if let Some(m) = major(Vec3::new(-r.x, r.y, r.z)) {
+                    mirrored_wrong += !shows(m) as usize;
+                }
+                if shows(wall) {
                     per_wall[wall] += 1;
                 } else {
                     wrong.push((x, y, NAMES[wall], px));
                 }
             }
         }
-        println!("{backend}: pixels showing the predicted wall {per_wall:?} (+x -x +y -y +z -z), {} wrong, {skipped} skipped", wrong.len());
+        println!("{backend}: pixels showing the predicted wall {per_wall:?} (+x -x +y -y +z -z), {} wrong, {skipped} skipped; a mirrored prediction gets {mirrored_wrong} wrong", wrong.len());
         assert!(
             wrong.is_empty(),
             "{backend}: {} pixels show another colour, e.g. {:?} ({})",
             wrong.len(),
             &wrong[..wrong.len().min(5)],
             out.display()
+        );
+        assert!(
+            mirrored_wrong > 1000,
+            "{backend}: a mirrored prediction fails only {mirrored_wrong} pixels"
         );
         for (w, &n) in per_wall.iter().enumerate() {
             assert!(
