@@ -271,3 +271,13 @@ agreement_test!(sphere_mapping_agrees_4x, "sphere_mapping", [], "4",
     max_diff 1, min_exact 0.9998, max_flip 0.00003, min_covered 57600);
 agreement_test!(sphere_mapping_yaw_agrees_1x, "sphere_mapping", ["--yaw", "90"], "1",
     max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
+// Light maps: the baked half samples an RGBA8 UNORM atlas bilinearly (no mips), the
+// dynamic half a shadow map; split mode, then the whole view baked.
+agreement_test!(lightmap_agrees_1x, "lightmap", ["--no-cache"], "1",
+    max_diff 1, min_exact 0.993, max_flip 0.0007, min_covered 55600);
+agreement_test!(lightmap_agrees_4x, "lightmap", ["--no-cache"], "4",
+    max_diff 1, min_exact 0.992, max_flip 0.0007, min_covered 55700);
+agreement_test!(lightmap_baked_agrees_1x, "lightmap", ["--no-cache", "--mode", "baked"], "1",
+    max_diff 1, min_exact 0.993, max_flip 0.0006, min_covered 55600);
+agreement_test!(lightmap_baked_agrees_4x, "lightmap", ["--no-cache", "--mode", "baked"], "4",
+    max_diff 1, min_exact 0.993, max_flip 0.0006, min_covered 55700);
