@@ -35,8 +35,8 @@
 //!
 //! `xatlas-rs` (0.1.3, checked while writing this) does build here, compiling its
 //! vendored C++ `xatlas.cpp` from 2019 with `cc`, but it would add a C++ toolchain to
-//! every build of the samples, its bindings are raw FFI (the samples crate has no
-//! `unsafe`), the crate is unmaintained, and for planar geometry its charting gains
+//! every build of the samples, its bindings are raw FFI (and the samples crate keeps
+//! to safe code only), the crate is unmaintained, and for planar geometry its charting gains
 //! nothing over projecting each plane. Its strength, unwrapping arbitrary curved meshes
 //! with little distortion, is what models with an authored second UV set already have
 //! ([`Uv1Source::Existing`]).
