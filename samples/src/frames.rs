@@ -9,8 +9,8 @@
 //! cpu frame ms: mean M median D p95 P
 //! cpu wait ms: mean M (waiting for the GPU to free a frame slot)
 //! cpu split ms: plan P record R submit S
-//! gpu frame ms: mean M (sum of the passes' timestamps)
-//! gpu pass ms: NAME M, NAME M, ...
+//! gpu frame ms: mean M median D (sum of the passes' timestamps)
+//! gpu pass ms: NAME M/D, NAME M/D, ...   (mean/median per pass)
 //! ```
 //!
 //! (the two gpu lines read `n/a (no timestamps)` with `--no-timestamps`), then
@@ -86,7 +86,8 @@ pub struct FrameLoop {
     wait_ms: Vec<f64>,
     split_ms: Vec<[f64; 3]>,
     gpu_frame_ms: Vec<f64>,
-    gpu_pass_ms: Vec<(String, f64, u32)>,
+    /// Each pass's GPU times, in first-seen order.
+    gpu_pass_ms: Vec<(String, Vec<f64>)>,
     seen_serial: u64,
     measured_start: Option<Instant>,
     after_3: Option<ObjectCounts>,
@@ -190,11 +191,8 @@ impl FrameLoop {
             frame += g;
             timed = true;
             match self.gpu_pass_ms.iter_mut().find(|p| p.0 == t.name) {
-                Some(p) => {
-                    p.1 += g;
-                    p.2 += 1;
-                }
-                None => self.gpu_pass_ms.push((t.name.clone(), g, 1)),
+                Some(p) => p.1.push(g),
+                None => self.gpu_pass_ms.push((t.name.clone(), vec![g])),
             }
         }
         if timed {
@@ -256,15 +254,18 @@ impl FrameLoop {
         if self.gpu_frame_ms.is_empty() {
             println!("gpu frame ms: n/a (no timestamps)");
         } else {
+            let (mean, median, _) = stats(&self.gpu_frame_ms);
             println!(
-                "gpu frame ms: mean {:.3} (sum of the passes' timestamps)",
-                stats(&self.gpu_frame_ms).0
+                "gpu frame ms: mean {mean:.3} median {median:.3} (sum of the passes' timestamps)"
             );
         }
         let passes: Vec<String> = self
             .gpu_pass_ms
             .iter()
-            .map(|(name, sum, k)| format!("{name} {:.3}", sum / f64::from(*k)))
+            .map(|(name, v)| {
+                let (mean, median, _) = stats(v);
+                format!("{name} {mean:.3}/{median:.3}")
+            })
             .collect();
         if passes.is_empty() {
             println!("gpu pass ms: n/a (no timestamps)");

@@ -301,6 +301,9 @@ impl SceneBuilder {
             n.mesh = n.mesh.map(|m| m + meshes);
             n.camera = None;
             n.light = None;
+            // Skinned meshes are drawn at their absolute bind pose, outside the
+            // hierarchy: it moves with the new root too.
+            n.bind_pose = n.bind_pose.map(|b| transform * b);
             n
         }));
         let mut root = Node::new("model");

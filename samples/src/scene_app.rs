@@ -235,7 +235,7 @@ fn render_soft<S: SoftFrame>(
     let warm_up = frames.bench.map_or(0, |n| (n / 10).clamp(1, 10));
     let total = frames.bench.map_or(frames.frames, |n| n + warm_up);
     let mut cpu = Vec::new();
-    let mut per_pass: Vec<(String, f64, u32)> = Vec::new();
+    let mut per_pass: Vec<(String, Vec<f64>)> = Vec::new();
     let mut last = Vec::new();
     let mut passes = PassTimes::default();
     let start = Instant::now();
@@ -260,24 +260,29 @@ fn render_soft<S: SoftFrame>(
             cpu.push(ms);
             for (n, t) in &passes.0 {
                 match per_pass.iter_mut().find(|p| &p.0 == n) {
-                    Some(p) => {
-                        p.1 += t;
-                        p.2 += 1;
-                    }
-                    None => per_pass.push((n.clone(), *t, 1)),
+                    Some(p) => p.1.push(*t),
+                    None => per_pass.push((n.clone(), vec![*t])),
                 }
             }
         }
     }
+    // mean/median per pass (the `--timings` line of a single frame shows the one time).
     let table: Vec<String> = per_pass
         .iter()
-        .map(|(n, s, k)| format!("{n} {:.3}", s / *k as f64))
+        .map(|(n, v)| {
+            let (mean, median, _) = stats(v);
+            if v.len() > 1 {
+                format!("{n} {mean:.3}/{median:.3}")
+            } else {
+                format!("{n} {mean:.3}")
+            }
+        })
         .collect();
     if let Some(n) = frames.bench {
         let (mean, median, p95) = stats(&cpu);
         println!("bench: {n} frames after {warm_up} warm-up, software backend");
         println!("cpu frame ms: mean {mean:.3} median {median:.3} p95 {p95:.3}");
-        println!("cpu pass ms: {}", table.join(", "));
+        println!("cpu pass ms (mean/median): {}", table.join(", "));
         println!("gpu frame ms: n/a (software backend: the frame is the CPU's work)");
         let secs = measured_from.elapsed().as_secs_f64();
         println!("fps: {:.1}", if secs > 0.0 { n as f64 / secs } else { 0.0 });

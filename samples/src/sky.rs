@@ -124,3 +124,143 @@ mod tests {
         }
     }
 }
+
+/// The sky pass on Vulkan: one pipeline per sample count drawing a fullscreen triangle
+/// that looks the cube map up along each pixel's view direction (`shaders/skybox.*`),
+/// inside a scene pass before the objects (its depth attachment, no test, no writes).
+pub struct SkyPass {
+    pipelines: std::collections::HashMap<u32, engine::pipeline::Pipeline>,
+    set: engine::descriptors::DescriptorSet,
+    _cube: engine::resources::Image,
+    _sampler: engine::descriptors::Sampler,
+}
+
+impl SkyPass {
+    /// Uploads the `size`² `faces` (sRGB) as a cube map and builds the pipelines for
+    /// `format` targets with each of `samples`.
+    pub fn new(
+        ctx: &engine::Context,
+        format: engine::vk::Format,
+        samples: &[u32],
+        size: u32,
+        faces: &[Vec<u8>; 6],
+    ) -> anyhow::Result<SkyPass> {
+        use engine::descriptors::{Binding, DescriptorSet, Sampler};
+        use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
+        use engine::{shaders, vk};
+        let faces = [0, 1, 2, 3, 4, 5].map(|i| faces[i].as_slice());
+        let cube = engine::scene::gpu::upload_cube(
+            ctx,
+            "sky cube",
+            size,
+            faces,
+            vk::Format::R8G8B8A8_SRGB,
+        )?;
+        // NEAREST: lavapipe's texel choice is reproduced exactly by the twin; cube
+        // sampling clamps to the face edge whatever the address mode says.
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::NEAREST)
+            .min_filter(vk::Filter::NEAREST)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .max_lod(0.0);
+        let sampler = Sampler::with_info(ctx, "sky sampler", &info)?;
+        let set = DescriptorSet::new(
+            ctx,
+            "sky",
+            vk::ShaderStageFlags::FRAGMENT,
+            &[Binding::sampled(&cube, &sampler)],
+        )?;
+        let vs = shaders::spirv("skybox.vert")?;
+        let fs = shaders::spirv("skybox.frag")?;
+        let mut pipelines = std::collections::HashMap::new();
+        for &s in samples {
+            let name = format!("skybox {s}x");
+            let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
+            d.depth_format = Some(crate::scene_pass::DEPTH_FORMAT);
+            d.depth = None;
+            d.samples = vk::SampleCountFlags::from_raw(s);
+            d.set_layouts = vec![set.layout];
+            d.push_constants = vec![vk::PushConstantRange::default()
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+                .size(std::mem::size_of::<shading::skybox::SkyPush>() as u32)];
+            pipelines.insert(s, Pipeline::graphics(ctx, &d)?);
+        }
+        Ok(SkyPass {
+            pipelines,
+            set,
+            _cube: cube,
+            _sampler: sampler,
+        })
+    }
+
+    /// Records the sky (every pixel) with the pipeline for `samples`.
+    pub fn record(
+        &self,
+        cmd: &mut engine::commands::RenderCommands<'_>,
+        samples: u32,
+        push: &shading::skybox::SkyPush,
+    ) -> engine::Result<()> {
+        let p = self.pipelines.get(&samples).ok_or_else(|| {
+            engine::EngineError::InvalidArgument(format!("no sky pipeline for {samples} samples"))
+        })?;
+        cmd.bind_graphics_pipeline(p);
+        cmd.bind_descriptor_set(p, 0, &self.set);
+        cmd.push_constants(p, engine::vk::ShaderStageFlags::FRAGMENT, 0, push)?;
+        cmd.draw(3, 1, 0, 0);
+        Ok(())
+    }
+}
+
+/// The sky's push constants for `view` on a `width` x `height` target: the inverse of
+/// projection times the view's rotation alone (so the sky stays put however far the
+/// camera moves).
+pub fn sky_push(
+    view: &crate::scene_pass::View,
+    width: u32,
+    height: u32,
+) -> shading::skybox::SkyPush {
+    use engine::glam::{Mat3, Mat4};
+    let rotation = Mat4::from_mat3(Mat3::from_mat4(view.view));
+    push_for(view.proj * rotation, width, height)
+}
+
+/// The sky's push constants for face `face` of a `size`² cube map captured anywhere
+/// (the face's projection without its translation, `samples::shadow::cube_face_matrix`).
+pub fn face_sky_push(face: usize, size: u32) -> shading::skybox::SkyPush {
+    push_for(
+        crate::shadow::cube_face_matrix(face, Vec3::ZERO, 0.05, 50.0),
+        size,
+        size,
+    )
+}
+
+fn push_for(
+    clip_from_direction: engine::glam::Mat4,
+    width: u32,
+    height: u32,
+) -> shading::skybox::SkyPush {
+    shading::skybox::SkyPush {
+        inv_view_proj: clip_from_direction.inverse().to_cols_array_2d(),
+        ndc_scale: [2.0 / width as f32, 2.0 / height as f32, 0.0, 0.0],
+    }
+}
+
+/// The sky on the reference rasteriser: the twin of [`SkyPass::record`].
+pub fn draw_sky_soft(
+    target: &mut reference::Target,
+    push: shading::skybox::SkyPush,
+    cube: &shading::skybox::SkyCube,
+) -> anyhow::Result<()> {
+    let mut pipeline =
+        reference::Pipeline::new(reference::Viewport::full(target.width(), target.height()));
+    pipeline.samples = target.samples();
+    let vertices: Vec<reference::ClipVertex<0>> = (0..3)
+        .map(|i| reference::ClipVertex::new(shading::skybox::vertex(i), []))
+        .collect();
+    let shader = shading::skybox::SkyShader { push, sky: cube };
+    reference::draw(target, &pipeline, &vertices, None, &shader)?;
+    Ok(())
+}

@@ -227,6 +227,11 @@ agreement_test!(cubemap_reflection_agrees_4x, "cubemap_reflection", [], "4",
     max_diff 1, min_exact 0.99, max_flip 0.001, min_covered 50000);
 agreement_test!(cubemap_reflection_six_walls_agrees_1x, "cubemap_reflection", ["--six-walls"], "1",
     max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
+// The showcase: every pass above in one graph.
+agreement_test!(showcase_agrees_1x, "showcase", [], "1",
+    max_diff 1, min_exact 0.99, max_flip 0.001, min_covered 57600);
+agreement_test!(showcase_agrees_4x, "showcase", [], "4",
+    max_diff 1, min_exact 0.99, max_flip 0.001, min_covered 57600);
 // A point light's cube shadow map: six face passes, NEAREST cube comparisons.
 agreement_test!(shadow_omni_agrees_1x, "shadow_omni", [], "1",
     max_diff 1, min_exact 0.992, max_flip 0.0008, min_covered 57600);

@@ -175,7 +175,7 @@ fn the_software_backend_benches_per_pass() {
     };
     assert!(line("bench: 3 frames").contains("software backend"));
     assert!(line("cpu frame ms: mean").contains("p95"));
-    let passes = line("cpu pass ms: ");
+    let passes = line("cpu pass ms (mean/median): ");
     assert!(
         passes.contains("phong ") && passes.contains("resolve "),
         "{passes}"

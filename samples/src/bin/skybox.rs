@@ -4,25 +4,21 @@
 //! the view direction through each pixel, then the Phong pass draws the objects over it
 //! with the depth test. See samples/skybox/README.md.
 
-use anyhow::{anyhow, Result};
+use anyhow::Result;
 use clap::Parser;
-use engine::descriptors::{Binding, DescriptorSet, Sampler};
 use engine::executor::Graph;
-use engine::glam::{Mat3, Mat4, Vec3};
+use engine::glam::{Mat4, Vec3};
 use engine::graph::ImageHandle;
-use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
-use engine::resources::Image;
 use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
-use engine::{shaders, vk, Context};
+use engine::{vk, Context};
 use samples::frames::FrameArgs;
 use samples::procedural::{self as proc, SceneBuilder};
 use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
 use samples::scene_pass::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
-use samples::sky;
+use samples::sky::{self, SkyPass};
 use samples::window::WindowArgs;
 use samples::CommonArgs;
-use shading::skybox::{SkyCube, SkyPush, SkyShader};
-use std::collections::HashMap;
+use shading::skybox::SkyCube;
 use std::process::ExitCode;
 
 /// A sky box behind lit objects.
@@ -43,6 +39,9 @@ struct Cli {
     /// Sky only: no objects.
     #[arg(long)]
     no_objects: bool,
+    /// A glTF model to stand on the pedestal in place of the ball.
+    #[arg(long, conflicts_with = "no_objects")]
+    model: Option<std::path::PathBuf>,
     /// Use six flat faces of six colours instead of the sky (the orientation test's).
     #[arg(long, hide = true)]
     six_colours: bool,
@@ -73,7 +72,7 @@ const AMBIENT: [f32; 3] = [0.06, 0.07, 0.09];
 const CENTER: Vec3 = Vec3::new(0.0, 0.1, 0.0);
 
 /// The ball and its pedestal.
-fn build_scene(objects: bool) -> Scene {
+fn build_scene(objects: bool, model: Option<Scene>) -> Scene {
     let mut b = SceneBuilder::new("skybox (procedural)");
     if !objects {
         return b.scene;
@@ -86,11 +85,19 @@ fn build_scene(objects: bool) -> Scene {
         sampler,
     );
     let floor = b.material(proc::material("pedestal", Some(tiles), None, 0.6));
-    b.object(
-        "ball",
-        proc::sphere(0.55, 48, [2.0, 1.0], ball),
-        Mat4::from_translation(Vec3::new(-0.55, 0.15, 0.0)),
-    );
+    match model {
+        Some(m) => {
+            let fit = proc::stand_on_floor(&m.bounds(), 1.1);
+            b.add_model(m, Mat4::from_translation(Vec3::new(0.0, -0.4, 0.0)) * fit);
+        }
+        None => {
+            b.object(
+                "ball",
+                proc::sphere(0.55, 48, [2.0, 1.0], ball),
+                Mat4::from_translation(Vec3::new(-0.55, 0.15, 0.0)),
+            );
+        }
+    }
     b.object(
         "pedestal",
         proc::quad(2.4, 2.4, [1.0, 1.0], floor),
@@ -165,83 +172,8 @@ impl Frame {
         View::look_at(eye, CENTER, fov, aspect, 0.1, 50.0)
     }
 
-    /// The sky's push constants for `view`: the inverse of projection times the view's
-    /// rotation alone (so the sky stays put however far the camera moves).
-    fn sky_push(view: &View, extent: vk::Extent2D) -> SkyPush {
-        let rotation = Mat4::from_mat3(Mat3::from_mat4(view.view));
-        SkyPush {
-            inv_view_proj: (view.proj * rotation).inverse().to_cols_array_2d(),
-            ndc_scale: [
-                2.0 / extent.width as f32,
-                2.0 / extent.height as f32,
-                0.0,
-                0.0,
-            ],
-        }
-    }
-
     fn data(&self, view: &View) -> Result<shading::FrameData> {
         sp::frame_data(view, AMBIENT, &lights())
-    }
-}
-
-/// The sky pipelines (one per sample count) and the cube map they sample.
-struct SkyPass {
-    pipelines: HashMap<u32, Pipeline>,
-    set: DescriptorSet,
-    _cube: Image,
-    _sampler: Sampler,
-}
-
-impl SkyPass {
-    fn new(ctx: &Context, format: vk::Format, samples: &[u32], frame: &Frame) -> Result<Self> {
-        let faces = [0, 1, 2, 3, 4, 5].map(|i| frame.faces[i].as_slice());
-        let cube = engine::scene::gpu::upload_cube(
-            ctx,
-            "sky cube",
-            frame.face_size,
-            faces,
-            vk::Format::R8G8B8A8_SRGB,
-        )?;
-        // NEAREST: lavapipe's texel choice is reproduced exactly by the twin; cube
-        // sampling clamps to the face edge whatever the address mode says.
-        let info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::NEAREST)
-            .min_filter(vk::Filter::NEAREST)
-            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .max_lod(0.0);
-        let sampler = Sampler::with_info(ctx, "sky sampler", &info)?;
-        let set = DescriptorSet::new(
-            ctx,
-            "sky",
-            vk::ShaderStageFlags::FRAGMENT,
-            &[Binding::sampled(&cube, &sampler)],
-        )?;
-        let vs = shaders::spirv("skybox.vert")?;
-        let fs = shaders::spirv("skybox.frag")?;
-        let mut pipelines = HashMap::new();
-        for &s in samples {
-            let name = format!("skybox {s}x");
-            let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
-            // Inside the scene pass: its depth attachment, but no test and no writes.
-            d.depth_format = Some(sp::DEPTH_FORMAT);
-            d.depth = None;
-            d.samples = vk::SampleCountFlags::from_raw(s);
-            d.set_layouts = vec![set.layout];
-            d.push_constants = vec![vk::PushConstantRange::default()
-                .stage_flags(vk::ShaderStageFlags::FRAGMENT)
-                .size(std::mem::size_of::<SkyPush>() as u32)];
-            pipelines.insert(s, Pipeline::graphics(ctx, &d)?);
-        }
-        Ok(SkyPass {
-            pipelines,
-            set,
-            _cube: cube,
-            _sampler: sampler,
-        })
     }
 }
 
@@ -265,12 +197,7 @@ impl VkFrame for Vulkan<'_> {
         let f = self.frame;
         let view = f.view(extent, time);
         let block = sp::add_frame_block_pass(graph, "frame block", f.data(&view)?)?;
-        let push = Frame::sky_push(&view, extent);
-        let sky = self
-            .sky
-            .pipelines
-            .get(&self.msaa)
-            .ok_or_else(|| anyhow!("no sky pipeline for {} samples", self.msaa))?;
+        let push = sky::sky_push(&view, extent.width, extent.height);
         // One render pass: the sky first (every pixel, depth untouched), then the
         // objects over it with the depth test.
         sp::add_scene_pass(
@@ -284,10 +211,7 @@ impl VkFrame for Vulkan<'_> {
             block,
             &[],
             move |cmd| {
-                cmd.bind_graphics_pipeline(sky);
-                cmd.bind_descriptor_set(sky, 0, &self.sky.set);
-                cmd.push_constants(sky, vk::ShaderStageFlags::FRAGMENT, 0, &push)?;
-                cmd.draw(3, 1, 0, 0);
+                self.sky.record(cmd, self.msaa, &push)?;
                 sp::record_scene(
                     cmd, &self.pass, &self.gpu, &f.scene, block, &f.items, self.msaa, None,
                 )
@@ -315,20 +239,11 @@ impl SoftFrame for Soft<'_> {
         let f = self.frame;
         let view = f.view(extent, time);
         let data = f.data(&view)?;
-        let push = Frame::sky_push(&view, extent);
+        let push = sky::sky_push(&view, width, height);
         // The clear is part of the pass, as the Vulkan pass's load operation is.
         let target = passes.time("sky + phong", || {
             let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
-            let mut pipeline = reference::Pipeline::new(reference::Viewport::full(width, height));
-            pipeline.samples = target.samples();
-            let vertices: Vec<reference::ClipVertex<0>> = (0..3)
-                .map(|i| reference::ClipVertex::new(shading::skybox::vertex(i), []))
-                .collect();
-            let shader = SkyShader {
-                push,
-                sky: &self.cube,
-            };
-            reference::draw(&mut target, &pipeline, &vertices, None, &shader)?;
+            sky::draw_sky_soft(&mut target, push, &self.cube)?;
             sp::draw_scene_soft(
                 &mut target,
                 &f.scene,
@@ -347,7 +262,14 @@ impl SoftFrame for Soft<'_> {
 fn main() -> ExitCode {
     samples::init_logging();
     let cli: Cli = samples::parse();
-    let scene = build_scene(!cli.no_objects && !cli.six_colours);
+    let model = match &cli.model {
+        Some(path) => match engine::scene::load(path) {
+            Ok(m) => Some(m),
+            Err(e) => return samples::finish(Err(samples::InputError(e.to_string()).into()), None),
+        },
+        None => None,
+    };
+    let scene = build_scene(!cli.no_objects && !cli.six_colours, model);
     let faces = if cli.six_colours {
         sky::six_colour_faces(cli.face_size)
     } else {
@@ -371,7 +293,7 @@ fn main() -> ExitCode {
         |ctx: &Context, format| {
             Ok(Vulkan {
                 frame: &frame,
-                sky: SkyPass::new(ctx, format, &[msaa], &frame)?,
+                sky: SkyPass::new(ctx, format, &[msaa], frame.face_size, &frame.faces)?,
                 pass: PhongPass::new(ctx, format, &[msaa])?,
                 gpu: VkScene::upload(ctx, &frame.scene, true)?,
                 format,
