@@ -103,28 +103,6 @@ pub fn six_colour_faces(size: u32) -> [Vec<u8>; 6] {
     std::array::from_fn(|f| SIX_COLOURS[f].repeat(size as usize * size as usize))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Every texel centre's direction selects that same texel under the spec's table.
-    #[test]
-    fn face_direction_inverts_the_face_selection() {
-        let n = 16u32;
-        for face in 0..6 {
-            for j in 0..n {
-                for i in 0..n {
-                    let s = (i as f32 + 0.5) / n as f32;
-                    let t = (j as f32 + 0.5) / n as f32;
-                    let d = face_direction(face, s, t);
-                    let (f, x, y) = reference::texture::cube_texel_nearest_lavapipe(d.into(), n);
-                    assert_eq!((f, x, y), (face, i, j));
-                }
-            }
-        }
-    }
-}
-
 /// The sky pass on Vulkan: one pipeline per sample count drawing a fullscreen triangle
 /// that looks the cube map up along each pixel's view direction (`shaders/skybox.*`),
 /// inside a scene pass before the objects (its depth attachment, no test, no writes).
@@ -263,4 +241,26 @@ pub fn draw_sky_soft(
     let shader = shading::skybox::SkyShader { push, sky: cube };
     reference::draw(target, &pipeline, &vertices, None, &shader)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every texel centre's direction selects that same texel under the spec's table.
+    #[test]
+    fn face_direction_inverts_the_face_selection() {
+        let n = 16u32;
+        for face in 0..6 {
+            for j in 0..n {
+                for i in 0..n {
+                    let s = (i as f32 + 0.5) / n as f32;
+                    let t = (j as f32 + 0.5) / n as f32;
+                    let d = face_direction(face, s, t);
+                    let (f, x, y) = reference::texture::cube_texel_nearest_lavapipe(d.into(), n);
+                    assert_eq!((f, x, y), (face, i, j));
+                }
+            }
+        }
+    }
 }
