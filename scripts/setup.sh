@@ -14,6 +14,7 @@ PKGS=(
   xvfb                    # a virtual X display (`xvfb-run -a`) for the window/swapchain test
   xauth                   # xvfb-run needs it to authorise clients on that display
   g++                     # nv-flip (the FLIP metric of the agreement tests) builds its C++ core
+  chromium                # a headless browser for the driver report's page test
 )
 
 missing=()

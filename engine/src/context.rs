@@ -797,6 +797,19 @@ impl Context {
         &self.info
     }
 
+    /// The names of every physical device the instance sees (Vulkan 1.3 or not), in
+    /// enumeration order: what a `device_name` filter can choose from.
+    pub fn physical_device_names(&self) -> Vec<String> {
+        let instance = &self.shared.instance;
+        // SAFETY: enumeration and property queries on the context's live instance.
+        let devices = unsafe { instance.enumerate_physical_devices() }.unwrap_or_default();
+        devices
+            .into_iter()
+            // SAFETY: a pure query on a physical device enumerated above.
+            .map(|pd| cstr_array(&unsafe { instance.get_physical_device_properties(pd) }.device_name))
+            .collect()
+    }
+
     /// Whether the context was created with [`ContextDesc::display`], so it can present.
     pub fn presentation_enabled(&self) -> bool {
         self.shared.presentation.is_some()

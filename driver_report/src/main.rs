@@ -1,0 +1,691 @@
+//! `driver_report`: probes every Vulkan device present (and lavapipe under extra
+//! settings) and the software reference, and writes `DIR/index.html` with every image
+//! beside it and `DIR/report.json` with every number. See driver_report/README.md.
+//!
+//! Each Vulkan device runs in its own subprocess (`--worker`), so that settings such as
+//! `LP_NATIVE_VECTOR_WIDTH` reach the driver before it loads, and a driver crash costs
+//! one device, not the report. The reference runs in this process.
+
+use anyhow::{anyhow, Context as _, Result};
+use clap::{Parser, Subcommand};
+use driver_report::baseline::{self, Expectations, Expected};
+use driver_report::html;
+use driver_report::model::{Device, Probe, ProbeResult, Property, Report, Verdict, FORMAT_VERSION};
+use driver_report::probes::{self, Finding, Target};
+use engine::{vk, Context, ContextDesc};
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+/// Probe and measure every Vulkan device and the reference; write an HTML report.
+#[derive(Parser, Debug)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Cmd>,
+    /// Directory for index.html, report.json and the images.
+    #[arg(long, default_value = "report")]
+    out: PathBuf,
+    /// Only devices whose name contains NAME (case-insensitive).
+    #[arg(long)]
+    device: Option<String>,
+    /// Extra runs of lavapipe under these settings, each `NAME=VALUE[;NAME=VALUE...]`
+    /// (default: LP_NATIVE_VECTOR_WIDTH=128, against the native 256).
+    #[arg(long = "setting", value_name = "ENV")]
+    settings: Vec<String>,
+    /// No extra lavapipe settings.
+    #[arg(long, conflicts_with = "settings")]
+    no_settings: bool,
+    /// An earlier report.json: mark each result new, fixed, regressed or changed.
+    #[arg(long)]
+    baseline: Option<PathBuf>,
+    /// Known differences, one `probe,device,verdict,reason` per line.
+    #[arg(long)]
+    expectations: Option<PathBuf>,
+    /// This machine's name in the report (default: the host name).
+    #[arg(long)]
+    machine: Option<String>,
+    /// Internal: probe the one device `--device` in this process, as report id `--id`.
+    #[arg(long, hide = true)]
+    worker: bool,
+    /// Internal: the worker's device id.
+    #[arg(long, hide = true)]
+    id: Option<String>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Combine reports from several machines into one HTML report.
+    Merge {
+        /// The report.json files.
+        #[arg(required = true)]
+        reports: Vec<PathBuf>,
+        /// An earlier merged report.json to compare with.
+        #[arg(long)]
+        baseline: Option<PathBuf>,
+        /// Known differences.
+        #[arg(long)]
+        expectations: Option<PathBuf>,
+        /// Output directory (the images are copied beside the page).
+        #[arg(long, default_value = "report")]
+        out: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Some(Cmd::Merge {
+            reports,
+            baseline,
+            expectations,
+            out,
+        }) => merge_command(reports, baseline.as_deref(), expectations.as_deref(), out),
+        None if cli.worker => worker(&cli),
+        None => report_command(&cli),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn host_name() -> String {
+    std::fs::read_to_string("/etc/hostname")
+        .map(|s| s.trim().to_owned())
+        .ok()
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "this machine".into())
+}
+
+/// A file name part from a device id.
+fn slug(id: &str) -> String {
+    id.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '-'
+            }
+        })
+        .collect()
+}
+
+fn validation_desc(name: &str, device: Option<&str>) -> ContextDesc {
+    let mut desc = ContextDesc::for_tests(name);
+    desc.validation = engine::context::Validation::Required;
+    desc.sync_validation = true;
+    desc.device_name = device.map(str::to_owned);
+    desc
+}
+
+// ---------------------------------------------------------------------------------------
+// The report
+
+fn report_command(cli: &Cli) -> Result<ExitCode> {
+    std::fs::create_dir_all(&cli.out).with_context(|| format!("creating {}", cli.out.display()))?;
+    let machine = cli.machine.clone().unwrap_or_else(host_name);
+    // Which devices: from a context of our own (validation on: its messages count too).
+    let (names, lister_counts) = {
+        let ctx = Context::new(&validation_desc("driver_report", cli.device.as_deref()))
+            .context("creating a Vulkan context to list the devices")?;
+        let names = ctx.physical_device_names();
+        (names, ctx.validation().counts())
+    };
+    let wanted: Vec<String> = names
+        .into_iter()
+        .filter(|n| {
+            cli.device
+                .as_ref()
+                .is_none_or(|w| n.to_lowercase().contains(&w.to_lowercase()))
+        })
+        .collect();
+    let settings: Vec<String> = if cli.no_settings {
+        Vec::new()
+    } else if cli.settings.is_empty() {
+        vec!["LP_NATIVE_VECTOR_WIDTH=128".into()]
+    } else {
+        cli.settings.clone()
+    };
+    let (mut errors, mut warnings) = (lister_counts.errors, lister_counts.warnings);
+    let mut report = Report {
+        version: FORMAT_VERSION,
+        machines: vec![machine.clone()],
+        ..Report::default()
+    };
+    let mut runs: Vec<(String, String, Vec<String>)> = Vec::new();
+    for name in &wanted {
+        runs.push((name.clone(), name.clone(), Vec::new()));
+        if name.contains("llvmpipe") {
+            for s in &settings {
+                runs.push((name.clone(), format!("{name} [{s}]"), vec![s.clone()]));
+            }
+        }
+    }
+    for (name, id, env) in &runs {
+        eprintln!("probing {id} ...");
+        // lavapipe's name carries its vector width ("256 bits"), which the settings
+        // change: find it by its driver instead.
+        let filter = if env.is_empty() || !name.contains("llvmpipe") {
+            name.as_str()
+        } else {
+            "llvmpipe"
+        };
+        match run_worker(&cli.out, filter, id, env, &machine) {
+            Ok((part, e, w)) => {
+                errors += e;
+                warnings += w;
+                absorb(&mut report, part);
+            }
+            Err(e) => {
+                eprintln!("warning: {id}: {e:#}");
+                report.devices.push(Device {
+                    id: id.clone(),
+                    name: name.clone(),
+                    machine: machine.clone(),
+                    settings: env.clone(),
+                    properties: vec![Property {
+                        name: "(run)".into(),
+                        reported: "failed".into(),
+                        note: format!("{e:#}"),
+                        ..Property::default()
+                    }],
+                    ..Device::default()
+                });
+            }
+        }
+    }
+    // The reference, in this process.
+    eprintln!("probing the software reference ...");
+    let findings = run_probes(Target::Reference, &cli.out);
+    let reference = Device {
+        id: "reference".into(),
+        name: "software reference rasteriser".into(),
+        driver: format!("reference {} (lavapipe rules)", env!("CARGO_PKG_VERSION")),
+        machine: machine.clone(),
+        settings: Vec::new(),
+        properties: measured_only(&findings),
+    };
+    absorb(&mut report, (reference, findings));
+    add_settings_probe(&mut report);
+    let flags = flags(
+        &report,
+        cli.baseline.as_deref(),
+        cli.expectations.as_deref(),
+    )?;
+    html::write(&cli.out, &report, &flags)?;
+    print_summary(&report, &flags);
+    println!("wrote {}", cli.out.join("index.html").display());
+    println!("validation: {errors} errors, {warnings} warnings");
+    Ok(if errors + warnings > 0 {
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// Runs one device in a subprocess; returns its device, findings and validation counts.
+fn run_worker(
+    out: &Path,
+    name: &str,
+    id: &str,
+    env: &[String],
+    machine: &str,
+) -> Result<((Device, Vec<Finding>), u64, u64)> {
+    let exe = std::env::current_exe().context("finding this executable")?;
+    let mut cmd = Command::new(exe);
+    cmd.args([
+        "--worker",
+        "--device",
+        name,
+        "--id",
+        id,
+        "--machine",
+        machine,
+        "--out",
+    ])
+    .arg(out);
+    for s in env {
+        for kv in s.split(';').filter(|kv| !kv.trim().is_empty()) {
+            let (k, v) = kv
+                .split_once('=')
+                .ok_or_else(|| anyhow!("setting `{kv}` is not NAME=VALUE"))?;
+            cmd.env(k.trim(), v.trim());
+        }
+    }
+    let output = cmd.output().context("starting the worker")?;
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    if !output.status.success() && output.status.code() != Some(3) {
+        return Err(anyhow!(
+            "worker exited with {}: {}",
+            output.status,
+            stderr.lines().last().unwrap_or("")
+        ));
+    }
+    let counts = stdout
+        .lines()
+        .rev()
+        .find_map(parse_validation)
+        .ok_or_else(|| anyhow!("worker printed no validation line"))?;
+    let path = worker_file(out, id);
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let part: Report =
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    std::fs::remove_file(&path).ok();
+    let device = part
+        .devices
+        .into_iter()
+        .next()
+        .ok_or_else(|| anyhow!("{}: no device", path.display()))?;
+    let findings = part
+        .probes
+        .into_iter()
+        .flat_map(|p| {
+            let info = probes::ProbeInfo {
+                id: p.id,
+                group: p.group,
+                description: p.description,
+            };
+            p.results.into_iter().map(move |result| Finding {
+                probe: info.clone(),
+                result,
+                measured: Vec::new(),
+            })
+        })
+        .collect();
+    Ok(((device, findings), counts.0, counts.1))
+}
+
+fn parse_validation(line: &str) -> Option<(u64, u64)> {
+    let rest = line.strip_prefix("validation: ")?;
+    let mut it = rest.split_whitespace();
+    let e = it.next()?.parse().ok()?;
+    it.next();
+    let w = it.next()?.parse().ok()?;
+    Some((e, w))
+}
+
+fn worker_file(out: &Path, id: &str) -> PathBuf {
+    out.join(format!(".worker-{}.json", slug(id)))
+}
+
+/// The worker: one device, every probe, a partial report for the parent.
+fn worker(cli: &Cli) -> Result<ExitCode> {
+    let name = cli
+        .device
+        .as_deref()
+        .ok_or_else(|| anyhow!("--worker needs --device"))?;
+    let id = cli.id.clone().unwrap_or_else(|| name.to_owned());
+    std::fs::create_dir_all(&cli.out)?;
+    let ctx = Context::new(&validation_desc("driver_report worker", Some(name)))
+        .with_context(|| format!("creating a context on {name}"))?;
+    let findings = run_probes(Target::Vulkan { ctx: &ctx, id: &id }, &cli.out);
+    let settings: Vec<String> = std::env::vars()
+        .filter(|(k, _)| k.starts_with("LP_") || k.starts_with("GALLIUM_"))
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect();
+    let device = Device {
+        id: id.clone(),
+        name: ctx.info().name.clone(),
+        driver: ctx.info().driver.clone(),
+        machine: cli.machine.clone().unwrap_or_else(host_name),
+        settings,
+        properties: properties(&ctx, &findings),
+    };
+    let mut part = Report {
+        version: FORMAT_VERSION,
+        ..Report::default()
+    };
+    absorb(&mut part, (device, findings));
+    let path = worker_file(&cli.out, &id);
+    std::fs::write(&path, serde_json::to_string(&part)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    let c = ctx.validation().counts();
+    drop(ctx);
+    println!("validation: {} errors, {} warnings", c.errors, c.warnings);
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_probes(target: Target<'_>, dir: &Path) -> Vec<Finding> {
+    let mut f = probes::measure::run(target, dir);
+    f.extend(probes::pictures::run(target, dir));
+    f
+}
+
+/// Adds a device and its findings to `report`.
+fn absorb(report: &mut Report, (device, findings): (Device, Vec<Finding>)) {
+    report.devices.push(device);
+    for f in findings {
+        match report.probes.iter_mut().find(|p| p.id == f.probe.id) {
+            Some(p) => p.results.push(f.result),
+            None => report.probes.push(Probe {
+                id: f.probe.id,
+                group: f.probe.group,
+                description: f.probe.description,
+                results: vec![f.result],
+            }),
+        }
+    }
+}
+
+/// The formats whose features the report lists: the ones the engine and samples use.
+const FORMATS: [vk::Format; 9] = [
+    vk::Format::R8G8B8A8_SRGB,
+    vk::Format::R8G8B8A8_UNORM,
+    vk::Format::B8G8R8A8_SRGB,
+    vk::Format::R32_SFLOAT,
+    vk::Format::R32G32B32A32_SFLOAT,
+    vk::Format::D16_UNORM,
+    vk::Format::X8_D24_UNORM_PACK32,
+    vk::Format::D24_UNORM_S8_UINT,
+    vk::Format::D32_SFLOAT,
+];
+
+/// The reported properties that govern rasterisation and sampling, each with what the
+/// probes measured (flagged where they disagree).
+fn properties(ctx: &Context, findings: &[Finding]) -> Vec<Property> {
+    let l = &ctx.info().limits;
+    let b = |v: vk::Bool32| (v == vk::TRUE).to_string();
+    let mut out: Vec<(String, String)> = vec![
+        (
+            "subPixelPrecisionBits".into(),
+            l.sub_pixel_precision_bits.to_string(),
+        ),
+        (
+            "subTexelPrecisionBits".into(),
+            l.sub_texel_precision_bits.to_string(),
+        ),
+        (
+            "mipmapPrecisionBits".into(),
+            l.mipmap_precision_bits.to_string(),
+        ),
+        (
+            "viewportSubPixelBits".into(),
+            l.viewport_sub_pixel_bits.to_string(),
+        ),
+        ("lineWidthRange".into(), format!("{:?}", l.line_width_range)),
+        (
+            "lineWidthGranularity".into(),
+            l.line_width_granularity.to_string(),
+        ),
+        ("strictLines".into(), b(l.strict_lines)),
+        (
+            "standardSampleLocations".into(),
+            b(l.standard_sample_locations),
+        ),
+        ("pointSizeRange".into(), format!("{:?}", l.point_size_range)),
+        (
+            "pointSizeGranularity".into(),
+            l.point_size_granularity.to_string(),
+        ),
+        (
+            "maxSamplerLodBias".into(),
+            l.max_sampler_lod_bias.to_string(),
+        ),
+        (
+            "maxSamplerAnisotropy".into(),
+            l.max_sampler_anisotropy.to_string(),
+        ),
+        ("timestampPeriod".into(), l.timestamp_period.to_string()),
+        (
+            "framebufferColorSampleCounts".into(),
+            format!("{:?}", l.framebuffer_color_sample_counts),
+        ),
+        (
+            "framebufferDepthSampleCounts".into(),
+            format!("{:?}", l.framebuffer_depth_sample_counts),
+        ),
+        (
+            "sampledImageColorSampleCounts".into(),
+            format!("{:?}", l.sampled_image_color_sample_counts),
+        ),
+    ];
+    let caps = engine::executor::device_caps(ctx, FORMATS);
+    for f in FORMATS {
+        let features = caps
+            .format_features
+            .get(&f)
+            .copied()
+            .unwrap_or(vk::FormatFeatureFlags2::empty());
+        out.push((
+            format!("optimalTilingFeatures({f:?})"),
+            format!("{features:?}"),
+        ));
+    }
+    let mut props: Vec<Property> = out
+        .into_iter()
+        .map(|(name, reported)| Property {
+            name,
+            reported,
+            ..Property::default()
+        })
+        .collect();
+    for f in findings {
+        for (name, measured) in &f.measured {
+            let note = format!("measured by {}", f.probe.id);
+            match props.iter_mut().find(|p| &p.name == name) {
+                Some(p) => {
+                    p.agrees = Some(p.reported == *measured);
+                    p.measured = Some(measured.clone());
+                    p.note = note;
+                }
+                None => props.push(Property {
+                    name: name.clone(),
+                    reported: "(not reported)".into(),
+                    measured: Some(measured.clone()),
+                    agrees: None,
+                    note,
+                }),
+            }
+        }
+    }
+    props
+}
+
+/// The reference reports nothing: its properties are what its probes measured.
+fn measured_only(findings: &[Finding]) -> Vec<Property> {
+    findings
+        .iter()
+        .flat_map(|f| {
+            f.measured.iter().map(move |(name, value)| Property {
+                name: name.clone(),
+                reported: "(not reported)".into(),
+                measured: Some(value.clone()),
+                agrees: None,
+                note: format!("measured by {}", f.probe.id),
+            })
+        })
+        .collect()
+}
+
+/// One probe comparing each lavapipe setting with the native run: the probes whose
+/// results differ between them, or that they agree.
+fn add_settings_probe(report: &mut Report) {
+    let variants: Vec<(String, String)> = report
+        .devices
+        .iter()
+        .filter(|d| !d.settings.is_empty() && d.id.contains(" ["))
+        .filter_map(|d| Some((d.id.split(" [").next()?.to_owned(), d.id.clone())))
+        .collect();
+    if variants.is_empty() {
+        return;
+    }
+    let mut results = Vec::new();
+    for (base, variant) in variants {
+        let mut differ = Vec::new();
+        let mut compared = 0;
+        for p in &report.probes {
+            let find = |id: &str| p.results.iter().find(|r| r.device == id);
+            if let (Some(a), Some(b)) = (find(&base), find(&variant)) {
+                compared += 1;
+                if a.verdict != b.verdict || a.stats != b.stats || a.values != b.values {
+                    differ.push(p.id.clone());
+                }
+            }
+        }
+        let verdict = if differ.is_empty() {
+            Verdict::Identical
+        } else {
+            Verdict::Different
+        };
+        results.push(ProbeResult {
+            device: variant.clone(),
+            verdict,
+            values: vec![
+                ("against".into(), base.clone()),
+                ("probes compared".into(), compared.to_string()),
+                ("probes that differ".into(), differ.len().to_string()),
+                (
+                    "which".into(),
+                    if differ.is_empty() {
+                        "none: the two settings agree on every probe".into()
+                    } else {
+                        differ.join(", ")
+                    },
+                ),
+            ],
+            ..ProbeResult::default()
+        });
+    }
+    report.probes.push(Probe {
+        id: "settings/lavapipe".into(),
+        group: "Settings".into(),
+        description: "Each extra lavapipe setting against the native run: every probe's verdict, statistics and values compared.".into(),
+        results,
+    });
+}
+
+/// Baseline changes and expectations, as the page shows them.
+fn flags(
+    report: &Report,
+    baseline: Option<&Path>,
+    expectations: Option<&Path>,
+) -> Result<html::Flags> {
+    let mut flags = html::Flags::default();
+    if let Some(path) = baseline {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let old: Report =
+            serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+        let changes = baseline::compare(&old, report);
+        let tally = baseline::tally(&changes);
+        let parts: Vec<String> = tally.iter().map(|(c, n)| format!("{n} {c}")).collect();
+        println!("baseline {}: {}", path.display(), parts.join(", "));
+        for (k, c) in changes {
+            flags.status.insert(k, c.to_string());
+        }
+    }
+    if let Some(path) = expectations {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let e = Expectations::parse(&path.display().to_string(), &text)?;
+        let mut unexpected = Vec::new();
+        for p in &report.probes {
+            for r in &p.results {
+                match e.judge(&p.id, r) {
+                    Expected::Fine => {}
+                    Expected::Known(why) => {
+                        flags.expected.insert((p.id.clone(), r.device.clone()), why);
+                    }
+                    Expected::Unexpected => {
+                        unexpected.push(format!("{} on {}: {}", p.id, r.device, r.verdict.word()))
+                    }
+                    Expected::UnexpectedPass(why) => {
+                        unexpected.push(format!("{} on {}: {why}", p.id, r.device))
+                    }
+                }
+            }
+        }
+        println!(
+            "expectations {}: {} unexpected",
+            path.display(),
+            unexpected.len()
+        );
+        for u in unexpected {
+            println!("  unexpected: {u}");
+        }
+    }
+    Ok(flags)
+}
+
+fn print_summary(report: &Report, _flags: &html::Flags) {
+    for d in &report.devices {
+        let mut counts = [0usize; 4];
+        for p in &report.probes {
+            for r in p.results.iter().filter(|r| r.device == d.id) {
+                counts[match r.verdict {
+                    Verdict::Identical => 0,
+                    Verdict::WithinTolerance(_) => 1,
+                    Verdict::Different => 2,
+                    Verdict::Skipped(_) => 3,
+                }] += 1;
+            }
+        }
+        println!(
+            "{}: {} identical, {} within tolerance, {} different, {} skipped",
+            d.id, counts[0], counts[1], counts[2], counts[3]
+        );
+        for p in d.properties.iter().filter(|p| p.measured.is_some()) {
+            let flag = if p.agrees == Some(false) {
+                "  (disagrees)"
+            } else {
+                ""
+            };
+            println!(
+                "  {}: reported {}, measured {}{flag}",
+                p.name,
+                p.reported,
+                p.measured.as_deref().unwrap_or("")
+            );
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// merge
+
+fn merge_command(
+    reports: &[PathBuf],
+    baseline: Option<&Path>,
+    expectations: Option<&Path>,
+    out: &Path,
+) -> Result<ExitCode> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut loaded = Vec::new();
+    for path in reports {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let r: Report =
+            serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+        // The images live beside each report.json: copy them beside the merged page.
+        let dir = path.parent().unwrap_or(Path::new("."));
+        for p in &r.probes {
+            for res in &p.results {
+                for img in &res.images {
+                    let (from, to) = (dir.join(&img.file), out.join(&img.file));
+                    if from != to && from.exists() {
+                        std::fs::copy(&from, &to)
+                            .with_context(|| format!("copying {}", from.display()))?;
+                    }
+                }
+            }
+        }
+        loaded.push(r);
+    }
+    let merged = baseline::merge(&loaded)?;
+    let flags = flags(&merged, baseline, expectations)?;
+    html::write(out, &merged, &flags)?;
+    println!(
+        "merged {} reports: {} devices, {} probes; wrote {}",
+        loaded.len(),
+        merged.devices.len(),
+        merged.probes.len(),
+        out.join("index.html").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

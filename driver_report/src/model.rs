@@ -1,0 +1,141 @@
+//! The report as data: what `report.json` holds and `index.html` shows. Every number the
+//! report prints is in here; the HTML is rendered from this alone, so a merged or
+//! reloaded report looks the same as a fresh one.
+
+use serde::{Deserialize, Serialize};
+
+/// Version of the JSON layout (bumped when fields change meaning).
+pub const FORMAT_VERSION: u32 = 1;
+
+/// A whole report: the devices probed and every probe's results on each.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct Report {
+    /// [`FORMAT_VERSION`].
+    pub version: u32,
+    /// Where each device ran (host names or CI job names; merged reports have several).
+    pub machines: Vec<String>,
+    /// The devices, the reference last.
+    pub devices: Vec<Device>,
+    /// The probes, in report order.
+    pub probes: Vec<Probe>,
+}
+
+/// One device: a Vulkan physical device under one setting, or the software reference.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct Device {
+    /// Unique key in the report, e.g. `llvmpipe`, `llvmpipe [LP_NATIVE_VECTOR_WIDTH=128]`,
+    /// `reference`.
+    pub id: String,
+    /// `deviceName` (or "software reference rasteriser").
+    pub name: String,
+    /// Driver name and info.
+    pub driver: String,
+    /// The machine it ran on.
+    pub machine: String,
+    /// Environment settings it ran under (`NAME=value`).
+    pub settings: Vec<String>,
+    /// Reported properties, with what was measured where a probe measures them.
+    pub properties: Vec<Property>,
+}
+
+/// A reported property and, where a probe measures it, the measured value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct Property {
+    /// The Vulkan name, e.g. `subPixelPrecisionBits`.
+    pub name: String,
+    /// What the device reports.
+    pub reported: String,
+    /// What rendering measured, if a probe measures it.
+    pub measured: Option<String>,
+    /// `Some(false)` when measured and reported disagree (flagged in the report).
+    pub agrees: Option<bool>,
+    /// How it was measured, or why it was not.
+    pub note: String,
+}
+
+/// One probe: a small rendered experiment with a known answer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct Probe {
+    /// Unique key, e.g. `coverage/fill-rule`.
+    pub id: String,
+    /// Group heading: Triangles and MSAA, Lines and points, Depth, Texturing, Shading,
+    /// Techniques.
+    pub group: String,
+    /// What it renders and what the right answer is.
+    pub description: String,
+    /// One result per device it ran on.
+    pub results: Vec<ProbeResult>,
+}
+
+/// A probe's outcome on one device.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct ProbeResult {
+    /// [`Device::id`].
+    pub device: String,
+    /// The verdict against the known answer.
+    pub verdict: Verdict,
+    /// Image statistics against the answer, for image probes.
+    pub stats: Option<Stats>,
+    /// Measured values, `(name, value)` (what a table of numbers shows).
+    pub values: Vec<(String, String)>,
+    /// Images beside `index.html`: this device's, the answer's, the difference, the
+    /// FLIP map.
+    pub images: Vec<ImageRef>,
+    /// Where the cause of a difference is known: one paragraph citing the specification
+    /// or the driver's source.
+    pub explanation: Option<String>,
+}
+
+/// How a result compares with the known answer.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Verdict {
+    /// Bit for bit (or value for value) the answer.
+    #[default]
+    Identical,
+    /// Differs, but within the stated tolerance.
+    WithinTolerance(String),
+    /// Differs beyond any tolerance.
+    Different,
+    /// Could not run on this device, and why.
+    Skipped(String),
+}
+
+impl Verdict {
+    /// One word for tables.
+    pub fn word(&self) -> &'static str {
+        match self {
+            Verdict::Identical => "identical",
+            Verdict::WithinTolerance(_) => "within tolerance",
+            Verdict::Different => "different",
+            Verdict::Skipped(_) => "skipped",
+        }
+    }
+}
+
+/// Image statistics of a result against the answer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct Stats {
+    /// Pixels compared.
+    pub pixels: u64,
+    /// Pixels with any channel different.
+    pub differing: u64,
+    /// Largest channel difference (8-bit steps).
+    pub max_diff: u8,
+    /// FLIP mean and percentiles.
+    pub flip_mean: f32,
+    /// FLIP median.
+    pub flip_p50: f32,
+    /// FLIP 95th percentile.
+    pub flip_p95: f32,
+    /// FLIP 99th percentile.
+    pub flip_p99: f32,
+}
+
+/// An image file beside `index.html`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub struct ImageRef {
+    /// Caption, e.g. "llvmpipe", "reference", "|difference| x 32", "FLIP".
+    pub label: String,
+    /// File name relative to the report directory.
+    pub file: String,
+}

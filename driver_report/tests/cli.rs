@@ -1,0 +1,283 @@
+//! `driver_report` end to end on this machine (lavapipe, plus lavapipe at 128-bit
+//! vectors, plus the reference): the files it writes, what report.json holds, baselines
+//! (against itself: no change; one altered result: exactly one change), merging, and
+//! bad input.
+
+use driver_report::model::{Report, Verdict};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_driver_report")
+}
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(bin())
+        .args(args)
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .output()
+        .expect("running driver_report");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("driver_report")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The one full report the tests share (it takes a while): its directory and stdout.
+fn full() -> &'static (PathBuf, String) {
+    static FULL: OnceLock<(PathBuf, String)> = OnceLock::new();
+    FULL.get_or_init(|| {
+        let dir = scratch("full");
+        let (code, stdout, stderr) = run(&["--device", "llvmpipe", "--out", dir.to_str().unwrap()]);
+        assert_eq!(code, 0, "{stdout}{stderr}");
+        (dir, stdout)
+    })
+}
+
+fn load(path: &Path) -> Report {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn the_report_covers_lavapipe_at_two_vector_widths_and_the_reference() {
+    let (dir, stdout) = full();
+    assert_eq!(
+        stdout.trim_end().lines().last(),
+        Some("validation: 0 errors, 0 warnings"),
+        "{stdout}"
+    );
+    assert!(dir.join("index.html").exists());
+    let report = load(&dir.join("report.json"));
+    let ids: Vec<&str> = report.devices.iter().map(|d| d.id.as_str()).collect();
+    assert_eq!(ids.len(), 3, "{ids:?}");
+    assert!(
+        ids[0].contains("llvmpipe") && !ids[0].contains('['),
+        "{ids:?}"
+    );
+    assert!(ids[1].ends_with("[LP_NATIVE_VECTOR_WIDTH=128]"), "{ids:?}");
+    assert_eq!(ids[2], "reference");
+    // The 128-bit run really ran at 128 bits: the driver names its width.
+    assert!(
+        report.devices[1].name.contains("128 bits"),
+        "{}",
+        report.devices[1].name
+    );
+    // The settings probe says whether the two agree, naming the probes that differ.
+    let settings = report
+        .probes
+        .iter()
+        .find(|p| p.id == "settings/lavapipe")
+        .expect("settings probe");
+    let r = &settings.results[0];
+    assert!(
+        r.values.iter().any(|(k, _)| k == "probes that differ"),
+        "{r:?}"
+    );
+    // Every image the report names exists beside it.
+    for p in &report.probes {
+        for res in &p.results {
+            for img in &res.images {
+                assert!(dir.join(&img.file).exists(), "{}: {}", p.id, img.file);
+            }
+        }
+    }
+    // What the report must show on lavapipe (measured by rendering).
+    let measured = |device: usize, name: &str| -> String {
+        report.devices[device]
+            .properties
+            .iter()
+            .find(|p| p.name == name)
+            .and_then(|p| p.measured.clone())
+            .unwrap_or_else(|| panic!("{name} not measured on {}", report.devices[device].id))
+    };
+    for device in [0, 2] {
+        assert_eq!(measured(device, "subPixelPrecisionBits"), "8");
+        assert_eq!(measured(device, "standardSampleLocations"), "true");
+        assert_eq!(
+            measured(device, "samplePositions4x (1/16 px)"),
+            "(6,2) (14,6) (2,10) (10,14)"
+        );
+        assert_eq!(measured(device, "depthBiasR(D16_UNORM)"), "2/(2^16-1)");
+        assert_eq!(
+            measured(device, "depthBiasR(X8_D24_UNORM_PACK32)"),
+            "2/(2^24-1)"
+        );
+        assert_eq!(measured(device, "depthBiasR(D32_SFLOAT, z=0.5)"), "2^-24");
+        assert_eq!(measured(device, "subTexelPrecisionBits"), "8");
+        assert_eq!(measured(device, "mipmapPrecisionBits"), "8");
+    }
+    // lavapipe reports 4 mipmap bits and measures 8: flagged.
+    let mip = report.devices[0]
+        .properties
+        .iter()
+        .find(|p| p.name == "mipmapPrecisionBits")
+        .unwrap();
+    assert_eq!((mip.reported.as_str(), mip.agrees), ("4", Some(false)));
+    // The line modes against the textbook.
+    for mode in ["bresenham", "rectangular", "smooth"] {
+        let p = report
+            .probes
+            .iter()
+            .find(|p| p.id == format!("lines/{mode}-w1"))
+            .unwrap();
+        let r = &p.results[0];
+        assert!(
+            r.values
+                .iter()
+                .any(|(k, _)| k == "pixels differing from the textbook"),
+            "{mode}: {r:?}"
+        );
+    }
+    // Reported properties are there for the Vulkan devices.
+    let names: Vec<&str> = report.devices[0]
+        .properties
+        .iter()
+        .map(|p| p.name.as_str())
+        .collect();
+    for n in [
+        "subPixelPrecisionBits",
+        "subTexelPrecisionBits",
+        "mipmapPrecisionBits",
+        "standardSampleLocations",
+        "lineWidthRange",
+        "timestampPeriod",
+    ] {
+        assert!(names.contains(&n), "{n} missing: {names:?}");
+    }
+}
+
+#[test]
+fn a_report_against_itself_as_baseline_has_no_changes() {
+    let (dir, _) = full();
+    let json = dir.join("report.json");
+    let out = scratch("self-baseline");
+    let (code, stdout, stderr) = run(&[
+        "merge",
+        json.to_str().unwrap(),
+        "--baseline",
+        json.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("baseline "))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let after = line.split(": ").nth(1).unwrap();
+    assert!(
+        after.ends_with(" unchanged") && !after.contains(','),
+        "{line}"
+    );
+}
+
+#[test]
+fn one_altered_result_is_reported_as_exactly_one_change() {
+    let (dir, _) = full();
+    let json = dir.join("report.json");
+    let mut old = load(&json);
+    // Pretend the baseline had one result different.
+    let target = old
+        .probes
+        .iter_mut()
+        .flat_map(|p| p.results.iter_mut())
+        .find(|r| r.verdict == Verdict::Identical)
+        .expect("an identical result");
+    target.verdict = Verdict::Different;
+    let out = scratch("altered");
+    let altered = out.join("old.json");
+    std::fs::write(&altered, serde_json::to_string(&old).unwrap()).unwrap();
+    let (code, stdout, stderr) = run(&[
+        "merge",
+        json.to_str().unwrap(),
+        "--baseline",
+        altered.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let line = stdout.lines().find(|l| l.starts_with("baseline ")).unwrap();
+    assert!(
+        line.contains(": 1 fixed, ") && line.ends_with(" unchanged"),
+        "{line}"
+    );
+}
+
+#[test]
+fn merging_two_machines_reports_puts_their_devices_side_by_side() {
+    let (dir, _) = full();
+    let json = dir.join("report.json");
+    let mut other = load(&json);
+    other.machines = vec!["ci-gpu".into()];
+    for d in &mut other.devices {
+        d.machine = "ci-gpu".into();
+    }
+    let out = scratch("merge");
+    let b = out.join("b.json");
+    std::fs::write(&b, serde_json::to_string(&other).unwrap()).unwrap();
+    let (code, stdout, stderr) = run(&[
+        "merge",
+        json.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let merged = load(&out.join("report.json"));
+    assert_eq!(merged.devices.len(), 6);
+    assert!(
+        merged.devices[5].id.ends_with("@ ci-gpu"),
+        "{}",
+        merged.devices[5].id
+    );
+    assert!(out.join("index.html").exists());
+}
+
+#[test]
+fn bad_expectations_name_the_file_and_line() {
+    let out = scratch("bad-expectations");
+    let e = out.join("lvp-fails.txt");
+    std::fs::write(&e, "# known\ncoverage/x,llvmpipe,broken,why\n").unwrap();
+    let json = out.join("r.json");
+    std::fs::write(
+        &json,
+        serde_json::to_string(&Report {
+            version: driver_report::model::FORMAT_VERSION,
+            ..Report::default()
+        })
+        .unwrap(),
+    )
+    .unwrap();
+    let (code, _, stderr) = run(&[
+        "merge",
+        json.to_str().unwrap(),
+        "--expectations",
+        e.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr.contains("lvp-fails.txt:2") && stderr.contains("broken"),
+        "{stderr}"
+    );
+    let (code, _, stderr) = run(&[
+        "merge",
+        "/nonexistent/report.json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("/nonexistent/report.json"), "{stderr}");
+}
