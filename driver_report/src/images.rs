@@ -125,7 +125,11 @@ pub fn compare(
     let files = [
         (device.to_owned(), "device", got.clone()),
         (answer_label.to_owned(), "answer", answer.clone()),
-        ("|difference| x 32".to_owned(), "diff", Picture::new(w, h, diff)?),
+        (
+            "|difference| x 32".to_owned(),
+            "diff",
+            Picture::new(w, h, diff)?,
+        ),
         ("FLIP".to_owned(), "flip", flip.picture),
     ];
     let mut images = Vec::new();
@@ -158,12 +162,8 @@ struct Flip {
 
 /// FLIP between two pictures (alpha ignored), with its magma heat map.
 fn flip_map(a: &Picture, b: &Picture) -> Result<Flip> {
-    let rgb = |p: &Picture| -> Vec<u8> {
-        p.rgba8
-            .chunks(4)
-            .flat_map(|c| [c[0], c[1], c[2]])
-            .collect()
-    };
+    let rgb =
+        |p: &Picture| -> Vec<u8> { p.rgba8.chunks(4).flat_map(|c| [c[0], c[1], c[2]]).collect() };
     let (w, h) = (a.width, a.height);
     let ra = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(a));
     let rb = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(b));

@@ -806,7 +806,9 @@ impl Context {
         devices
             .into_iter()
             // SAFETY: a pure query on a physical device enumerated above.
-            .map(|pd| cstr_array(&unsafe { instance.get_physical_device_properties(pd) }.device_name))
+            .map(|pd| {
+                cstr_array(&unsafe { instance.get_physical_device_properties(pd) }.device_name)
+            })
             .collect()
     }
 
