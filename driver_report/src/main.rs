@@ -354,6 +354,7 @@ fn worker(cli: &Cli) -> Result<ExitCode> {
 fn run_probes(target: Target<'_>, dir: &Path) -> Vec<Finding> {
     let mut f = probes::measure::run(target, dir);
     f.extend(probes::pictures::run(target, dir));
+    f.extend(probes::depth::run(target, dir));
     f
 }
 

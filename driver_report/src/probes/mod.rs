@@ -9,6 +9,7 @@
 use crate::model::{ProbeResult, Verdict};
 use engine::Context;
 
+pub mod depth;
 pub mod measure;
 pub mod pictures;
 
