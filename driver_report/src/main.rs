@@ -355,6 +355,7 @@ fn run_probes(target: Target<'_>, dir: &Path) -> Vec<Finding> {
     let mut f = probes::measure::run(target, dir);
     f.extend(probes::pictures::run(target, dir));
     f.extend(probes::depth::run(target, dir));
+    f.extend(probes::seams::run(target, dir));
     f
 }
 

@@ -12,6 +12,7 @@ use engine::Context;
 pub mod depth;
 pub mod measure;
 pub mod pictures;
+pub mod seams;
 
 /// Where a probe runs.
 #[derive(Clone, Copy)]
