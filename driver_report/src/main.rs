@@ -658,18 +658,30 @@ fn merge_command(
     out: &Path,
 ) -> Result<ExitCode> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let mut loaded = Vec::new();
-    for path in reports {
+    let mut loaded: Vec<Report> = Vec::new();
+    for (i, path) in reports.iter().enumerate() {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let r: Report =
+        let mut r: Report =
             serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+        // A device id an earlier report has too (the same GPU model on two machines):
+        // its images get a prefix, so they do not overwrite the earlier ones.
+        let seen: Vec<String> = loaded
+            .iter()
+            .flat_map(|l| l.devices.iter().map(|d| d.id.clone()))
+            .collect();
+        let prefix = format!("{}-{i}--", slug(r.machines.first().map_or("report", |m| m)));
         // The images live beside each report.json: copy them beside the merged page.
         let dir = path.parent().unwrap_or(Path::new("."));
-        for p in &r.probes {
-            for res in &p.results {
-                for img in &res.images {
-                    let (from, to) = (dir.join(&img.file), out.join(&img.file));
+        for p in &mut r.probes {
+            for res in &mut p.results {
+                let clash = seen.contains(&res.device);
+                for img in &mut res.images {
+                    let from = dir.join(&img.file);
+                    if clash {
+                        img.file = format!("{prefix}{}", img.file);
+                    }
+                    let to = out.join(&img.file);
                     if from != to && from.exists() {
                         std::fs::copy(&from, &to)
                             .with_context(|| format!("copying {}", from.display()))?;

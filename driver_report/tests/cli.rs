@@ -241,6 +241,18 @@ fn merging_two_machines_reports_puts_their_devices_side_by_side() {
         "{}",
         merged.devices[5].id
     );
+    // The second machine's images are its own files, all present.
+    let files: Vec<&str> = merged
+        .probes
+        .iter()
+        .flat_map(|p| p.results.iter())
+        .flat_map(|r| r.images.iter().map(|i| i.file.as_str()))
+        .collect();
+    let unique: std::collections::HashSet<&str> = files.iter().copied().collect();
+    assert_eq!(unique.len(), files.len(), "two results share an image file");
+    for f in files {
+        assert!(out.join(f).exists(), "{f}");
+    }
     assert!(out.join("index.html").exists());
 }
 
