@@ -174,14 +174,38 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
         } else {
             "llvmpipe"
         };
-        match run_worker(&cli.out, filter, id, env, &machine) {
-            Ok((part, e, w)) => {
+        // A worker that crashes is run again, four times at most: lavapipe at 128-bit vectors
+        // corrupts its heap now and then (docs/lavapipe-findings.md). Every crash is kept
+        // and shown in the device's table.
+        let mut crashes = Vec::new();
+        let mut outcome = None;
+        for _ in 0..5 {
+            match run_worker(&cli.out, filter, id, env, &machine) {
+                Ok(done) => {
+                    outcome = Some(done);
+                    break;
+                }
+                Err(e) => {
+                    eprintln!("warning: {id}: {e:#}");
+                    crashes.push(format!("{e:#}"));
+                }
+            }
+        }
+        match outcome {
+            Some(((mut device, findings), e, w)) => {
                 errors += e;
                 warnings += w;
-                absorb(&mut report, part);
+                if !crashes.is_empty() {
+                    device.properties.push(Property {
+                        name: "(worker crashes before this run)".into(),
+                        reported: crashes.len().to_string(),
+                        note: crashes.join("; "),
+                        ..Property::default()
+                    });
+                }
+                absorb(&mut report, (device, findings));
             }
-            Err(e) => {
-                eprintln!("warning: {id}: {e:#}");
+            None => {
                 report.devices.push(Device {
                     id: id.clone(),
                     name: name.clone(),
@@ -189,8 +213,8 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
                     settings: env.clone(),
                     properties: vec![Property {
                         name: "(run)".into(),
-                        reported: "failed".into(),
-                        note: format!("{e:#}"),
+                        reported: "failed 5 times".into(),
+                        note: crashes.join("; "),
                         ..Property::default()
                     }],
                     ..Device::default()
