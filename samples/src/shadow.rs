@@ -48,6 +48,20 @@ impl Bias {
     };
 }
 
+/// Parses `--bias CONSTANT,SLOPE` (two finite numbers) for the samples' command lines.
+pub fn parse_bias(s: &str) -> Result<Bias, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|c| c.trim().parse::<f32>().map_err(|e| format!("'{c}': {e}")))
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [constant, slope] if constant.is_finite() && slope.is_finite() => {
+            Ok(Bias { constant, slope })
+        }
+        _ => Err(format!("'{s}' is not CONSTANT,SLOPE (two finite numbers)")),
+    }
+}
+
 /// The six faces' bases `(ma, s, t)`: major axis, the direction of +s (`sc`) and of +t
 /// (`tc`), from the specification's cube face table.
 pub const CUBE_FACES: [(Vec3, Vec3, Vec3); 6] = [

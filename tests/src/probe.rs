@@ -169,7 +169,8 @@ pub fn floats(bytes: &[u8]) -> Vec<[f32; 4]> {
 }
 
 /// A sampled image with `levels` (level 0 first, RGBA8 bytes, each half the previous size),
-/// uploaded and left in SHADER_READ_ONLY_OPTIMAL.
+/// uploaded and left in SHADER_READ_ONLY_OPTIMAL. Panics on any error (a test helper);
+/// see [`try_upload_texture`].
 pub fn upload_texture(
     ctx: &Context,
     format: vk::Format,
@@ -177,22 +178,42 @@ pub fn upload_texture(
     h: u32,
     levels: &[Vec<u8>],
 ) -> Image {
+    try_upload_texture(ctx, format, w, h, levels).unwrap()
+}
+
+/// [`upload_texture`] with errors returned: `levels` are tightly packed texels of
+/// `format` (each level's size is checked), level 0 first, each half the previous size.
+pub fn try_upload_texture(
+    ctx: &Context,
+    format: vk::Format,
+    w: u32,
+    h: u32,
+    levels: &[Vec<u8>],
+) -> engine::Result<Image> {
     let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
     let desc = ImageDesc::new(format, w, h).mips(levels.len() as u32);
-    let image = Image::new(ctx, "probe texture", desc, usage).unwrap();
+    let image = Image::new(ctx, "probe texture", desc, usage)?;
+    let texel = engine::graph::format_texel_size(format).ok_or_else(|| {
+        engine::EngineError::InvalidArgument(format!("{format:?} has no texel size"))
+    })?;
     let bytes: Vec<u8> = levels.concat();
     let staging = Buffer::with_data(
         ctx,
         "probe texels",
         &bytes,
         vk::BufferUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap();
+    )?;
     let mut regions = Vec::new();
     let mut offset = 0u64;
     for (i, l) in levels.iter().enumerate() {
         let (lw, lh) = ((w >> i).max(1), (h >> i).max(1));
-        assert_eq!(l.len() as u32, lw * lh * 4);
+        if l.len() as u64 != u64::from(lw * lh) * texel {
+            return Err(engine::EngineError::InvalidArgument(format!(
+                "level {i} has {} bytes, not {} ({lw}x{lh} texels of {format:?})",
+                l.len(),
+                u64::from(lw * lh) * texel
+            )));
+        }
         regions.push(
             vk::BufferImageCopy::default()
                 .buffer_offset(offset)
@@ -248,7 +269,6 @@ pub fn upload_texture(
             );
         }
         Ok(())
-    })
-    .unwrap();
-    image
+    })?;
+    Ok(image)
 }

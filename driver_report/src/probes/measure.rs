@@ -944,14 +944,10 @@ const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
 
 /// Whether `format` can be sampled with LINEAR filtering.
 fn filters_linearly(ctx: &Context, format: vk::Format) -> bool {
-    // SAFETY: the physical device belongs to this instance.
-    let props = unsafe {
-        ctx.instance()
-            .get_physical_device_format_properties(ctx.physical_device(), format)
-    };
-    props
-        .optimal_tiling_features
-        .contains(vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR)
+    engine::executor::device_caps(ctx, [format])
+        .format_features
+        .get(&format)
+        .is_some_and(|f| f.contains(vk::FormatFeatureFlags2::SAMPLED_IMAGE_FILTER_LINEAR))
 }
 
 /// A sampled image with `levels` (level 0 first, each half the previous size, tightly
@@ -962,77 +958,9 @@ fn upload_texture(
     (w, h): (u32, u32),
     levels: &[Vec<u8>],
 ) -> Result<Image> {
-    let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
-    let desc = ImageDesc::new(format, w, h).mips(levels.len() as u32);
-    let image = Image::new(ctx, "measure texture", desc, usage)?;
-    let bytes: Vec<u8> = levels.concat();
-    let staging = Buffer::with_data(
-        ctx,
-        "measure texels",
-        &bytes,
-        vk::BufferUsageFlags::TRANSFER_SRC,
-    )?;
-    let mut regions = Vec::new();
-    let mut offset = 0u64;
-    for (i, l) in levels.iter().enumerate() {
-        let (lw, lh) = ((w >> i).max(1), (h >> i).max(1));
-        regions.push(
-            vk::BufferImageCopy::default()
-                .buffer_offset(offset)
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: i as u32,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D {
-                    width: lw,
-                    height: lh,
-                    depth: 1,
-                }),
-        );
-        offset += l.len() as u64;
-    }
-    ctx.submit_and_wait("upload measure texture", |cmd| {
-        let range = image.full_range();
-        let to_dst = [vk::ImageMemoryBarrier2::default()
-            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-            .image(image.raw)
-            .subresource_range(range)];
-        let to_read = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
-            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)
-            .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-            .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
-            .image(image.raw)
-            .subresource_range(range)];
-        let device = ctx.device();
-        // SAFETY: image and staging buffer are alive until the wait; layouts as barriered.
-        unsafe {
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_dst),
-            );
-            device.cmd_copy_buffer_to_image(
-                cmd,
-                staging.raw,
-                image.raw,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &regions,
-            );
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_read),
-            );
-        }
-        Ok(())
-    })?;
-    Ok(image)
+    Ok(integration::probe::try_upload_texture(
+        ctx, format, w, h, levels,
+    )?)
 }
 
 /// Renders TX_W x TX_H with `probe_fullscreen.vert` and `fs` into an RGBA32F attachment and

@@ -1614,7 +1614,7 @@ mod lavapipe_all {
     /// Every probe on lavapipe, verdicts printed (`cargo test --release -p driver_report
     /// --lib pictures -- --ignored --nocapture`).
     #[test]
-    #[ignore]
+    #[ignore = "a report of every verdict for a person to read, not a check: the other tests assert the verdicts"]
     fn print_every_verdict_on_lavapipe() {
         let ctx = engine::Context::new(&engine::ContextDesc::for_lavapipe_tests("pictures-all"))
             .expect("lavapipe");

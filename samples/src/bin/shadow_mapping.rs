@@ -44,7 +44,7 @@ struct Cli {
     #[arg(long, default_value_t = 3, value_parser = parse_pcf)]
     pcf: u32,
     /// Depth bias "CONSTANT,SLOPE" of the shadow pass (vkCmdSetDepthBias).
-    #[arg(long, value_name = "C,S", default_value = "1.25,1.75", value_parser = parse_bias, allow_hyphen_values = true)]
+    #[arg(long, value_name = "C,S", default_value = "1.25,1.75", value_parser = shadow::parse_bias, allow_hyphen_values = true)]
     bias: Bias,
     /// No depth bias: shows shadow acne.
     #[arg(long)]
@@ -81,19 +81,6 @@ fn parse_pcf(s: &str) -> Result<u32, String> {
     match s.parse::<u32>() {
         Ok(n) if n % 2 == 1 && n <= 9 => Ok(n),
         _ => Err(format!("'{s}' is not an odd kernel size from 1 to 9")),
-    }
-}
-
-fn parse_bias(s: &str) -> Result<Bias, String> {
-    let v: Vec<f32> = s
-        .split(',')
-        .map(|c| c.trim().parse::<f32>().map_err(|e| format!("'{c}': {e}")))
-        .collect::<Result<_, _>>()?;
-    match v[..] {
-        [constant, slope] if constant.is_finite() && slope.is_finite() => {
-            Ok(Bias { constant, slope })
-        }
-        _ => Err(format!("'{s}' is not CONSTANT,SLOPE (two finite numbers)")),
     }
 }
 

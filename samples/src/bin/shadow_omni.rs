@@ -41,7 +41,7 @@ struct Cli {
     #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(16..=4096))]
     shadow_size: u32,
     /// Depth bias "CONSTANT,SLOPE" of the six face passes.
-    #[arg(long, value_name = "C,S", default_value = "2,2", value_parser = parse_bias, allow_hyphen_values = true)]
+    #[arg(long, value_name = "C,S", default_value = "2,2", value_parser = shadow::parse_bias, allow_hyphen_values = true)]
     bias: Bias,
     /// A glTF model to stand in the room next to the light.
     #[arg(long)]
@@ -51,19 +51,6 @@ struct Cli {
     /// drawn.
     #[arg(long, hide = true, value_parser = parse_axis, allow_hyphen_values = true)]
     look_from_light: Option<usize>,
-}
-
-fn parse_bias(s: &str) -> Result<Bias, String> {
-    let v: Vec<f32> = s
-        .split(',')
-        .map(|c| c.trim().parse::<f32>().map_err(|e| format!("'{c}': {e}")))
-        .collect::<Result<_, _>>()?;
-    match v[..] {
-        [constant, slope] if constant.is_finite() && slope.is_finite() => {
-            Ok(Bias { constant, slope })
-        }
-        _ => Err(format!("'{s}' is not CONSTANT,SLOPE (two finite numbers)")),
-    }
 }
 
 fn parse_axis(s: &str) -> Result<usize, String> {
