@@ -15,6 +15,7 @@ PKGS=(
   xauth                   # xvfb-run needs it to authorise clients on that display
   g++                     # nv-flip (the FLIP metric of the agreement tests) builds its C++ core
   chromium                # a headless browser for the driver report's page test
+  qemu-user               # qemu-x86_64: lavapipe on an emulated CPU whose rsqrtps differs (gallery test)
 )
 
 missing=()

@@ -29,6 +29,13 @@ if grep -rn unsafe samples/; then
 fi
 
 cargo build --release --workspace --all-targets
+# Where the tests run: exactness against lavapipe is claimed per CPU family (its rsqrtps
+# signature), so the CPU, the signature and the driver and layer versions come first.
+echo "== host"
+"$CARGO_TARGET_DIR/release/host-info" | sed 's/^/  /'
+for p in mesa-vulkan-drivers vulkan-validationlayers; do
+  echo "  package $p $(dpkg-query -W -f='${Version}' "$p" 2>/dev/null || echo 'not installed')"
+done
 # The window test (tests/tests/window.rs) needs an X display: without one, give it a
 # virtual one (setup.sh installs xvfb). Without xvfb-run it records its cases as skipped.
 display_run=()

@@ -318,6 +318,7 @@ pub struct Context {
     /// Command pools need external synchronisation: allocation and freeing lock it.
     command_pool: Mutex<vk::CommandPool>,
     validation_enabled: bool,
+    validation_layer_version: Option<String>,
 }
 
 fn cstr_array(bytes: &[c_char]) -> String {
@@ -348,9 +349,19 @@ impl Context {
         // SAFETY: plain enumeration queries on a loaded entry.
         let layers = unsafe { entry.enumerate_instance_layer_properties() }
             .map_err(EngineError::vk("vkEnumerateInstanceLayerProperties"))?;
-        let have_layer = layers
+        let layer_version = layers
             .iter()
-            .any(|l| l.layer_name_as_c_str() == Ok(validation::LAYER_NAME));
+            .find(|l| l.layer_name_as_c_str() == Ok(validation::LAYER_NAME))
+            .map(|l| {
+                let v = l.spec_version;
+                format!(
+                    "{}.{}.{}",
+                    vk::api_version_major(v),
+                    vk::api_version_minor(v),
+                    vk::api_version_patch(v)
+                )
+            });
+        let have_layer = layer_version.is_some();
         let use_layer = match desc.validation {
             Validation::Off => false,
             Validation::IfAvailable if !have_layer => {
@@ -514,7 +525,10 @@ impl Context {
                     queue_lock: Mutex::new(()),
                     presentation,
                 });
-                Self::finish(shared, queue_family, line_raster, use_layer)
+                Self::finish(shared, queue_family, line_raster, use_layer).map(|mut ctx| {
+                    ctx.validation_layer_version = layer_version.filter(|_| use_layer);
+                    ctx
+                })
             }
             Err(e) => {
                 destroy_instance(&instance, messenger);
@@ -583,6 +597,7 @@ impl Context {
             queue_family,
             command_pool: Mutex::new(command_pool),
             validation_enabled,
+            validation_layer_version: None,
         })
     }
 
@@ -847,6 +862,12 @@ impl Context {
     /// Whether the validation layer is active.
     pub fn validation_enabled(&self) -> bool {
         self.validation_enabled
+    }
+
+    /// The active validation layer's version (its `specVersion`, e.g. `1.3.239`), or
+    /// `None` when validation is off.
+    pub fn validation_layer_version(&self) -> Option<&str> {
+        self.validation_layer_version.as_deref()
     }
 
     /// The validation counters; keep a clone to read them after the context is dropped

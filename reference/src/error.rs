@@ -39,6 +39,13 @@ pub enum Error {
     BadViewport,
     /// A texture was constructed with inconsistent dimensions or data.
     BadTexture(&'static str),
+    /// A recording of a CPU's behaviour (a fixture file) is malformed or incomplete.
+    BadRecording {
+        /// 1-based line where the problem was found.
+        line: usize,
+        /// What is wrong there.
+        why: String,
+    },
 }
 
 impl fmt::Display for Error {
@@ -64,6 +71,7 @@ impl fmt::Display for Error {
             ),
             Error::BadViewport => write!(f, "viewport is not finite or out of range"),
             Error::BadTexture(why) => write!(f, "bad texture: {why}"),
+            Error::BadRecording { line, why } => write!(f, "bad recording, line {line}: {why}"),
         }
     }
 }

@@ -248,68 +248,96 @@ pub fn srgb8_to_linear_table() -> &'static [f32; 256] {
     TABLE.get_or_init(|| std::array::from_fn(|k| srgb8_to_linear(k as u8)))
 }
 
-/// Bit patterns of the smallest f32 that llvmpipe stores as each sRGB code 1..=255 in an
-/// `R8G8B8A8_SRGB` colour attachment (entry `k - 1` for code `k`), measured on this
-/// machine's lavapipe by bisection (`tests/tests/shader_math.rs` re-measures and compares).
-///
-/// llvmpipe encodes with `lp_build_linear_to_srgb` (`lp_bld_format_srgb.c`): a linear
-/// segment below 0.0031308 and above it `a * x^0.375 + b * x^0.5 + c` built from the
-/// x86 `rsqrtps` approximation (`lp_build_fast_rsqrt`), whose low bits are CPU-specific,
-/// so a closed form cannot be host-independent; the thresholds are (the encode is
-/// monotonic). Up to about 0.17 of a step from the exact curve, so codes can differ by
-/// one from a correctly rounded sRGB encode.
-const SRGB_ENCODE_THRESHOLDS: [u32; 255] = [
-    0x391f22b5, 0x39eeb40d, 0x3a46eb61, 0x3a8b3e5d, 0x3ab3070b, 0x3adacfb7, 0x3b014c33, 0x3b153088,
-    0x3b2914e0, 0x3b3cf935, 0x3b5428ad, 0x3b68f6ec, 0x3b7f1008, 0x3b8b1767, 0x3b974d03, 0x3ba4108f,
-    0x3bb178f1, 0x3bbf8724, 0x3bce17b4, 0x3bdd8dda, 0x3bed9b65, 0x3bfe4d27, 0x3c07b918, 0x3c10d1cb,
-    0x3c1a0d47, 0x3c23e7b7, 0x3c2dd48c, 0x3c383b66, 0x3c430eef, 0x3c4e2a55, 0x3c599904, 0x3c6572fa,
-    0x3c71b1fa, 0x3c7e6805, 0x3c85afa3, 0x3c8c635a, 0x3c9335db, 0x3c9a5201, 0x3ca1a450, 0x3ca918e3,
-    0x3cb0c9de, 0x3cb8b2aa, 0x3cc0ad3b, 0x3cc914e5, 0x3cd18b7b, 0x3cda1e10, 0x3ce315f0, 0x3cec28d3,
-    0x3cf57c37, 0x3cff0cbd, 0x3d046e05, 0x3d096e1b, 0x3d0e7bee, 0x3d13b128, 0x3d190a63, 0x3d1e5973,
-    0x3d23fbb6, 0x3d29abe9, 0x3d2f55bf, 0x3d353dfc, 0x3d3b4377, 0x3d414ffd, 0x3d47a6a0, 0x3d4de32b,
-    0x3d546f83, 0x3d5ae58d, 0x3d619052, 0x3d686f93, 0x3d6f69df, 0x3d766879, 0x3d7d71e8, 0x3d827495,
-    0x3d861563, 0x3d89e8a1, 0x3d8db16c, 0x3d91a603, 0x3d958970, 0x3d998a5e, 0x3d9d960d, 0x3da1c89e,
-    0x3da5f1bd, 0x3daa3293, 0x3dae91c4, 0x3db2f4f0, 0x3db765d2, 0x3dbbdcd1, 0x3dc08997, 0x3dc50fba,
-    0x3dc9e44b, 0x3dce9827, 0x3dd36fbc, 0x3dd8533d, 0x3ddd70f9, 0x3de26671, 0x3de77986, 0x3deca7d4,
-    0x3df1e295, 0x3df74e7f, 0x3dfcae07, 0x3e00f8d9, 0x3e03b8f2, 0x3e068f75, 0x3e09632f, 0x3e0c2f57,
-    0x3e0f19bc, 0x3e1214de, 0x3e14f404, 0x3e17f0f2, 0x3e1afee1, 0x3e1e02ab, 0x3e212503, 0x3e244c30,
-    0x3e2771b8, 0x3e2ab133, 0x3e2df0eb, 0x3e312de6, 0x3e348e06, 0x3e37cef8, 0x3e3b3960, 0x3e3e9f43,
-    0x3e422d21, 0x3e4587ba, 0x3e490616, 0x3e4caa74, 0x3e5045b1, 0x3e53dbd0, 0x3e578634, 0x3e5b4f3e,
-    0x3e5efca4, 0x3e62ce53, 0x3e66b107, 0x3e6a7548, 0x3e6e5afd, 0x3e725147, 0x3e7638c0, 0x3e7a4fff,
-    0x3e7e335b, 0x3e814411, 0x3e834fef, 0x3e85542f, 0x3e877059, 0x3e89925e, 0x3e8bb075, 0x3e8dcd6b,
-    0x3e900968, 0x3e923448, 0x3e94737e, 0x3e96a84f, 0x3e98e79d, 0x3e9b1919, 0x3e9d7104, 0x3e9fd0eb,
-    0x3ea22735, 0x3ea4854a, 0x3ea6d7a3, 0x3ea92fe8, 0x3eab96cf, 0x3eae1203, 0x3eb08f4d, 0x3eb2f1dc,
-    0x3eb56d39, 0x3eb80ce5, 0x3eba7bd5, 0x3ebd0b90, 0x3ebfa8a1, 0x3ec21b7c, 0x3ec4ccdc, 0x3ec7694b,
-    0x3eca18d4, 0x3eccb45f, 0x3ecf68b6, 0x3ed21d80, 0x3ed4e330, 0x3ed78f3a, 0x3eda58e3, 0x3edd2e1d,
-    0x3edff7bd, 0x3ee2d7b7, 0x3ee5b896, 0x3ee88fd2, 0x3eeb6c05, 0x3eee55d3, 0x3ef13795, 0x3ef44509,
-    0x3ef72f42, 0x3efa2ac0, 0x3efd2f0a, 0x3f0021f4, 0x3f019cd5, 0x3f032aa6, 0x3f04b77d, 0x3f065415,
-    0x3f07e877, 0x3f097604, 0x3f0b14d2, 0x3f0cb20d, 0x3f0e4712, 0x3f0fed90, 0x3f118dac, 0x3f1332d2,
-    0x3f14d7f0, 0x3f168b26, 0x3f182cc8, 0x3f19e6dd, 0x3f1b8f2a, 0x3f1d5322, 0x3f1f100e, 0x3f20c2d4,
-    0x3f228993, 0x3f2433ba, 0x3f260ebd, 0x3f27d14c, 0x3f298f9f, 0x3f2b502c, 0x3f2d1b6d, 0x3f2f0e24,
-    0x3f30cc28, 0x3f32a8d7, 0x3f34717f, 0x3f366ba5, 0x3f38625c, 0x3f3a3284, 0x3f3c113f, 0x3f3df459,
-    0x3f3ff607, 0x3f41d0ce, 0x3f43d179, 0x3f45b515, 0x3f47b043, 0x3f499955, 0x3f4ba6b1, 0x3f4d9692,
-    0x3f4fb58b, 0x3f51ac86, 0x3f53b29c, 0x3f55c90a, 0x3f57cd10, 0x3f59c843, 0x3f5bed34, 0x3f5e0d92,
-    0x3f60404c, 0x3f6233db, 0x3f6453fe, 0x3f668879, 0x3f68b6b7, 0x3f6aca11, 0x3f6d132d, 0x3f6f1098,
-    0x3f7170be, 0x3f7398ff, 0x3f75b8af, 0x3f77f03d, 0x3f7a3063, 0x3f7c6da1, 0x3f7eb80f,
-];
+/// `lp_build_linear_to_srgb`'s constants, as Mesa writes them: `a` and `b` are folded
+/// in double precision (`1.0622` is a double) and rounded to f32 by
+/// `lp_build_const_vec`; `c` and the linear slope are folded in f32.
+const SRGB_A: f32 = (0.675f32 as f64 * 1.0622 * 255.0) as f32;
+const SRGB_B: f32 = (0.325f32 as f64 * 1.0622 * 255.0) as f32;
+const SRGB_C: f32 = -0.0620f32 * 255.0f32;
+const SRGB_LIN: f32 = 12.92f32 * 255.0f32;
+const SRGB_LIN_THRESH: f32 = 0.0031308;
 
-/// Encodes a linear value to an 8-bit sRGB code as llvmpipe stores it to an sRGB colour
-/// attachment (rgb channels; alpha is stored linearly as `round(x * 255)`): NaN and
-/// values `<= 0` give 0, values `>= 1` give 255, otherwise the number of
-/// measured thresholds not above `x`.
-#[inline]
-pub fn linear_to_srgb8(x: f32) -> u8 {
-    if x.is_nan() || x <= 0.0 {
-        return 0;
+/// `lp_build_clamp(x, 0, 1)`: `minps(maxps(x, 0), 1)`, which return the second operand
+/// when either is NaN, so NaN becomes 0.
+#[inline(always)]
+fn clamp01_ps(x: f32) -> f32 {
+    let m = if x > 0.0 { x } else { 0.0 };
+    if m < 1.0 {
+        m
+    } else {
+        1.0
     }
-    if x >= 1.0 {
-        return 255;
-    }
-    SRGB_ENCODE_THRESHOLDS.partition_point(|&t| f32::from_bits(t) <= x) as u8
 }
 
-/// The measured threshold table behind [`linear_to_srgb8`] (smallest input for each code
-/// 1..=255), for tests that re-measure it.
-pub fn srgb_encode_thresholds() -> [f32; 255] {
-    SRGB_ENCODE_THRESHOLDS.map(f32::from_bits)
+/// Encodes four linear values to 8-bit sRGB codes as llvmpipe stores them to an sRGB
+/// colour attachment, following `lp_build_linear_to_srgb` (Mesa 22.3.6,
+/// `lp_bld_format_srgb.c`) operation by operation, with `rsqrt` standing for the
+/// `rsqrtps` of the CPU lavapipe runs on:
+///
+/// 1. `x = clamp(x, 0, 1)` (NaN to 0);
+/// 2. `x05 = x * rsqrt(x)`; `x0375 = rsqrt(rsqrt(x05 * x))`;
+/// 3. `pow = a * x0375 + fma(b, x05, c)` (`lp_build_mad`, fused on FMA hosts);
+/// 4. `lin = x * (12.92 * 255)`, chosen when `x <= 0.0031308`;
+/// 5. rounded to nearest even (`cvtps2dq`, `lp_build_iround`).
+///
+/// Up to about 0.17 of a step from the exact curve, so codes can differ by one from a
+/// correctly rounded sRGB encode; and not monotonic where rsqrtps steps.
+#[inline]
+pub fn linear_to_srgb8_x4_with(x: [f32; 4], rsqrt: &dyn crate::cpu::Rsqrt) -> [u8; 4] {
+    let x = x.map(clamp01_ps);
+    let r = rsqrt.rsqrt4(x);
+    let x05: [f32; 4] = std::array::from_fn(|i| x[i] * r[i]);
+    let x0375 = rsqrt.rsqrt4(rsqrt.rsqrt4(std::array::from_fn(|i| x05[i] * x[i])));
+    std::array::from_fn(|i| {
+        let v = if x[i] <= SRGB_LIN_THRESH {
+            x[i] * SRGB_LIN
+        } else {
+            SRGB_A * x0375[i] + SRGB_B.mul_add(x05[i], SRGB_C)
+        };
+        v.round_ties_even() as u8
+    })
+}
+
+/// [`linear_to_srgb8_x4_with`] for one value.
+#[inline]
+pub fn linear_to_srgb8_with(x: f32, rsqrt: &dyn crate::cpu::Rsqrt) -> u8 {
+    linear_to_srgb8_x4_with([x; 4], rsqrt)[0]
+}
+
+/// lavapipe's sRGB store on a host without `rsqrtps` (not x86-64, e.g. aarch64), by
+/// reading Mesa: `lp_build_linear_to_srgb` takes its square-root branch, `x05 = sqrt(x)`,
+/// `x0375 = sqrt(sqrt(x05 * x))`, the same fused `b * x05 + c`, and `lp_build_iround`
+/// rounds to nearest even (NEON `nearbyint`). Not confirmed against a running lavapipe:
+/// no such host is available here, so checks that compare with lavapipe count as
+/// skipped there.
+pub fn linear_to_srgb8_sqrt(x: [f32; 4]) -> [u8; 4] {
+    x.map(|x| {
+        let x = clamp01_ps(x);
+        let x05 = x.sqrt();
+        let x0375 = (x05 * x).sqrt().sqrt();
+        let v = if x <= SRGB_LIN_THRESH {
+            x * SRGB_LIN
+        } else {
+            SRGB_A * x0375 + SRGB_B.mul_add(x05, SRGB_C)
+        };
+        v.round_ties_even() as u8
+    })
+}
+
+/// Encodes four linear values as lavapipe on this host stores them to an sRGB colour
+/// attachment (rgb channels; alpha is stored linearly as `round(x * 255)`): with the
+/// host's own `rsqrtps` ([`crate::cpu::HostRsqrt`]), or Mesa's square-root branch where
+/// the host has none ([`linear_to_srgb8_sqrt`]).
+#[inline]
+pub fn linear_to_srgb8_x4(x: [f32; 4]) -> [u8; 4] {
+    match crate::cpu::HostRsqrt::detect() {
+        Some(host) => linear_to_srgb8_x4_with(x, &host),
+        None => linear_to_srgb8_sqrt(x),
+    }
+}
+
+/// [`linear_to_srgb8_x4`] for one value.
+#[inline]
+pub fn linear_to_srgb8(x: f32) -> u8 {
+    linear_to_srgb8_x4([x; 4])[0]
 }

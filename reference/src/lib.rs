@@ -59,13 +59,14 @@
 //! assert_eq!(target.covered_samples(63, 63), 0);
 //! ```
 
-// The only `unsafe` is calling the AVX2/FMA build of the tile rasteriser after run-time
-// feature detection (`raster::raster_bin`).
+// The only `unsafe`: calling the AVX2/FMA build of the tile rasteriser after run-time
+// feature detection (`raster::raster_bin`), and the host's `rsqrtps` (`cpu::host_rsqrtps`).
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod clip;
 pub mod color;
+pub mod cpu;
 mod error;
 pub mod fixed;
 pub mod gpu_math;

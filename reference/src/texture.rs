@@ -534,7 +534,8 @@ fn lerp_f32(w: f32, a: f32, b: f32) -> f32 {
 /// computes it. `R8G8B8A8_UNORM` filters in 8-bit fixed point (llvmpipe's AoS path,
 /// `lerp_u8_prescaled` along x then y); `R8G8B8A8_SRGB` decodes the four texels to
 /// float (`gpu_math::srgb8_to_linear`), filters in float and stores through the sRGB
-/// encode of a colour attachment (`gpu_math::linear_to_srgb8`; alpha `round(x * 255)`).
+/// encode of a colour attachment (`gpu_math::linear_to_srgb8_x4`, with the host's `rsqrtps`;
+/// alpha `round(x * 255)`).
 pub fn blit_level_lavapipe(
     sw: u32,
     sh: u32,
@@ -569,12 +570,9 @@ pub fn blit_level_lavapipe(
                     let bottom = lerp_f32(fx, t01[c], t11[c]);
                     lerp_f32(fy, top, bottom)
                 });
-                out.push([
-                    crate::gpu_math::linear_to_srgb8(v[0]),
-                    crate::gpu_math::linear_to_srgb8(v[1]),
-                    crate::gpu_math::linear_to_srgb8(v[2]),
-                    crate::color::float_to_unorm8(v[3]),
-                ]);
+                let mut p = crate::gpu_math::linear_to_srgb8_x4([v[0], v[1], v[2], 0.0]);
+                p[3] = crate::color::float_to_unorm8(v[3]);
+                out.push(p);
             } else {
                 let (x0, x1, wx) = blit_axis_unorm8(x, sw, dw);
                 let (y0, y1, wy) = blit_axis_unorm8(y, sh, dh);

@@ -1157,14 +1157,12 @@ pub fn resolve_srgb(target: &reference::Target) -> Vec<u8> {
     }
     let decode: Vec<f32> = (0..=255u8).map(shading::srgb::fetch).collect();
     let resolved = target.resolve_with(|s| {
-        let mut out = [0u8; 4];
-        for c in 0..3 {
-            // Summed in sample order, as lavapipe's resolve adds them.
-            let sum = ((decode[s[0][c] as usize] + decode[s[1][c] as usize])
-                + decode[s[2][c] as usize])
-                + decode[s[3][c] as usize];
-            out[c] = shading::srgb::store(sum * 0.25);
-        }
+        // Summed in sample order, as lavapipe's resolve adds them.
+        let sum = |c: usize| {
+            ((decode[s[0][c] as usize] + decode[s[1][c] as usize]) + decode[s[2][c] as usize])
+                + decode[s[3][c] as usize]
+        };
+        let mut out = shading::srgb::store4([sum(0) * 0.25, sum(1) * 0.25, sum(2) * 0.25, 0.0]);
         let a = |k: usize| s[k][3] as f32 / 255.0;
         out[3] = reference::color::float_to_unorm8((((a(0) + a(1)) + a(2)) + a(3)) * 0.25);
         out

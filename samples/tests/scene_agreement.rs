@@ -9,9 +9,12 @@
 //! - the fraction of those pixels that are exactly equal;
 //! - the FLIP mean (`nv-flip`) over the whole image.
 //!
-//! The bounds below are what was measured on this machine (Mesa 22.3.6 llvmpipe, LLVM
-//! 15, AVX2 + FMA), pinned tightly; on failure the two images and the FLIP error map are
-//! written next to the test's output and named in the message.
+//! Every sample agrees exactly: no pixel differs, FLIP 0. Measured on AMD Zen 4 (the
+//! CI machine) and under QEMU's emulated x86 CPU, whose `rsqrtps` differs, with Mesa
+//! 22.3.6 llvmpipe (LLVM 15, AVX2 + FMA). That holds on every CPU family because the
+//! reference's sRGB store uses the host's own `rsqrtps` (`reference::cpu`); a host without
+//! one counts the colour checks as skipped. On failure the two images and the FLIP
+//! error map are written next to the test's output and named in the message.
 
 mod common;
 
@@ -77,12 +80,10 @@ fn compare(vk: &Path, soft: &Path, flip_out: &Path) -> Agreement {
     }
 }
 
-/// Pinned bounds for one sample at one sample count: measured on this machine (the
-/// maximum difference and FLIP mean rounded up, the exact fraction and the covered
-/// pixels rounded down). The remaining one-step differences come from lavapipe's sRGB
-/// store, built on the CPU's approximate `rsqrtps` (see `reference::gpu_math`), which
-/// the measured threshold table matches to within one step, and from sRGB mip levels
-/// blitted by lavapipe (0.3% of their channels are one step off).
+/// Pinned bounds for one sample at one sample count: exact colour (the covered pixels
+/// rounded down from what was measured). Before the reference's sRGB store used the
+/// host's `rsqrtps` (a threshold table measured on another CPU), up to 1% of pixels were
+/// one step off here.
 struct Bound {
     max_diff: u8,
     min_exact: f64,
@@ -145,6 +146,13 @@ fn check(test: &str, sample: &str, bin: &str, extra: &[&str], msaa: &str, bound:
         "{sample} {msaa}x: only {} pixels covered {files}",
         a.covered
     );
+    if reference::cpu::HostRsqrt::detect().is_none() {
+        common::skip(
+            &format!("scene agreement colour, {sample} {msaa}x"),
+            "this host has no rsqrtps: the reference's sRGB store is Mesa's square-root branch, unverified",
+        );
+        return;
+    }
     assert!(
         a.max_diff <= bound.max_diff,
         "{sample} {msaa}x: max diff {} > {} {files}",
@@ -184,25 +192,25 @@ macro_rules! agreement_test {
 }
 
 agreement_test!(gltf_viewer_agrees_1x, "gltf_viewer", ["--model", CESIUM], "1",
-    max_diff 1, min_exact 0.999, max_flip 0.0001, min_covered 3000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 3000);
 agreement_test!(gltf_viewer_agrees_4x, "gltf_viewer", ["--model", CESIUM], "4",
-    max_diff 1, min_exact 0.999, max_flip 0.0001, min_covered 3000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 3000);
 agreement_test!(normal_mapping_agrees_1x, "normal_mapping", [], "1",
-    max_diff 1, min_exact 0.996, max_flip 0.0004, min_covered 28000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 28000);
 agreement_test!(normal_mapping_agrees_4x, "normal_mapping", [], "4",
-    max_diff 1, min_exact 0.996, max_flip 0.0004, min_covered 28000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 28000);
 agreement_test!(msaa_agrees_1x, "msaa", [], "1",
-    max_diff 1, min_exact 0.994, max_flip 0.0006, min_covered 30000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 30000);
 agreement_test!(msaa_agrees_4x, "msaa", [], "4",
-    max_diff 1, min_exact 0.994, max_flip 0.0006, min_covered 30000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 30000);
 agreement_test!(render_to_texture_agrees_1x, "render_to_texture", [], "1",
-    max_diff 1, min_exact 0.993, max_flip 0.0008, min_covered 40000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 40000);
 agreement_test!(render_to_texture_agrees_4x, "render_to_texture", [], "4",
-    max_diff 1, min_exact 0.993, max_flip 0.0008, min_covered 40000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 40000);
 agreement_test!(skybox_agrees_1x, "skybox", [], "1",
-    max_diff 1, min_exact 0.999, max_flip 0.0001, min_covered 57600);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
 agreement_test!(skybox_agrees_4x, "skybox", [], "4",
-    max_diff 1, min_exact 0.998, max_flip 0.0001, min_covered 57600);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
 // The sky alone (NEAREST cube lookups, no Phong): bit for bit.
 agreement_test!(skybox_sky_only_agrees_1x, "skybox", ["--no-objects"], "1",
     max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
@@ -211,32 +219,32 @@ agreement_test!(skybox_sky_only_agrees_4x, "skybox", ["--no-objects"], "4",
 // Shadow maps: D16 depth with depth bias, comparison sampling (lavapipe's PCF
 // arithmetic in `reference::shadow`).
 agreement_test!(shadow_mapping_agrees_1x, "shadow_mapping", [], "1",
-    max_diff 1, min_exact 0.995, max_flip 0.0006, min_covered 34000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 34000);
 agreement_test!(shadow_mapping_agrees_4x, "shadow_mapping", [], "4",
-    max_diff 1, min_exact 0.995, max_flip 0.0006, min_covered 34000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 34000);
 agreement_test!(shadow_mapping_nearest_directional_agrees_1x, "shadow_mapping",
     ["--light", "directional", "--filter", "nearest", "--pcf", "5"], "1",
-    max_diff 1, min_exact 0.995, max_flip 0.0006, min_covered 34000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 34000);
 agreement_test!(shadow_mapping_no_bias_agrees_1x, "shadow_mapping", ["--no-bias"], "1",
-    max_diff 1, min_exact 0.995, max_flip 0.0006, min_covered 34000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 34000);
 // A dynamic environment map: six capture passes (clockwise fronts), NEAREST lookups
 // along the reflected view vector.
 agreement_test!(cubemap_reflection_agrees_1x, "cubemap_reflection", [], "1",
-    max_diff 1, min_exact 0.99, max_flip 0.001, min_covered 50000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 50000);
 agreement_test!(cubemap_reflection_agrees_4x, "cubemap_reflection", [], "4",
-    max_diff 1, min_exact 0.99, max_flip 0.001, min_covered 50000);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 50000);
 agreement_test!(cubemap_reflection_six_walls_agrees_1x, "cubemap_reflection", ["--six-walls"], "1",
     max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
 // The showcase: every pass above in one graph.
 agreement_test!(showcase_agrees_1x, "showcase", [], "1",
-    max_diff 1, min_exact 0.99, max_flip 0.001, min_covered 57600);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
 agreement_test!(showcase_agrees_4x, "showcase", [], "4",
-    max_diff 1, min_exact 0.99, max_flip 0.001, min_covered 57600);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
 // A point light's cube shadow map: six face passes, NEAREST cube comparisons.
 agreement_test!(shadow_omni_agrees_1x, "shadow_omni", [], "1",
-    max_diff 1, min_exact 0.992, max_flip 0.0008, min_covered 57600);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
 agreement_test!(shadow_omni_agrees_4x, "shadow_omni", [], "4",
-    max_diff 1, min_exact 0.992, max_flip 0.0008, min_covered 57600);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
 
 #[test]
 fn the_comparison_reports_one_coverage_and_one_colour_difference() {
@@ -269,20 +277,25 @@ fn the_comparison_reports_one_coverage_and_one_colour_difference() {
     assert_eq!(same.flip_mean, 0.0);
 }
 // Mirror balls (NEAREST cube and sphere-map lookups of reflected vectors) over the sky:
-// bit for bit at 1x; at 4x 9 pixels one step off, all crossed by a triangle edge.
+// bit for bit at 1x and 4x (the 4x resolve's sRGB store included).
 agreement_test!(sphere_mapping_agrees_1x, "sphere_mapping", [], "1",
     max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
 agreement_test!(sphere_mapping_agrees_4x, "sphere_mapping", [], "4",
-    max_diff 1, min_exact 0.9998, max_flip 0.00003, min_covered 57600);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
+// LINEAR sphere-map filtering: sRGB texels decoded, then fused lerps, then the store.
+agreement_test!(sphere_mapping_linear_agrees_1x, "sphere_mapping", ["--linear"], "1",
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
+agreement_test!(sphere_mapping_linear_agrees_4x, "sphere_mapping", ["--linear"], "4",
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
 agreement_test!(sphere_mapping_yaw_agrees_1x, "sphere_mapping", ["--yaw", "90"], "1",
     max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 57600);
 // Light maps: the baked half samples an RGBA8 UNORM atlas bilinearly (no mips), the
 // dynamic half a shadow map; split mode, then the whole view baked.
 agreement_test!(lightmap_agrees_1x, "lightmap", ["--no-cache"], "1",
-    max_diff 1, min_exact 0.993, max_flip 0.0007, min_covered 55600);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 55600);
 agreement_test!(lightmap_agrees_4x, "lightmap", ["--no-cache"], "4",
-    max_diff 1, min_exact 0.992, max_flip 0.0007, min_covered 55700);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 55700);
 agreement_test!(lightmap_baked_agrees_1x, "lightmap", ["--no-cache", "--mode", "baked"], "1",
-    max_diff 1, min_exact 0.993, max_flip 0.0006, min_covered 55600);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 55600);
 agreement_test!(lightmap_baked_agrees_4x, "lightmap", ["--no-cache", "--mode", "baked"], "4",
-    max_diff 1, min_exact 0.993, max_flip 0.0006, min_covered 55700);
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 55700);

@@ -83,7 +83,7 @@ impl FragmentShader<0> for SkyShader<'_> {
         let c = fragment(&self.push, self.sky, f.frag_coord);
         // The attachment's sRGB encoding as llvmpipe stores it; k / 255 converts back to
         // exactly k in the reference's unorm8 store.
-        let e = |x: f32| srgb::store(x) as f32 / 255.0;
-        Some([e(c[0]), e(c[1]), e(c[2]), c[3]])
+        let e = srgb::store4([c[0], c[1], c[2], 0.0]).map(|k| k as f32 / 255.0);
+        Some([e[0], e[1], e[2], c[3]])
     }
 }

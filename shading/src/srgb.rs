@@ -28,45 +28,15 @@ pub fn decode_u8(b: u8) -> f32 {
 }
 
 /// Encodes linear `c` to an sRGB byte as lavapipe's `_SRGB` colour attachments store it
-/// (`reference::gpu_math::linear_to_srgb8`, within one step of [`encode`] rounded).
+/// on this host (`reference::gpu_math::linear_to_srgb8`: Mesa's closed form with the
+/// host CPU's `rsqrtps`; within one step of [`encode`] rounded).
 pub fn store(c: f32) -> u8 {
-    if c.is_nan() || c <= 0.0 {
-        return 0;
-    }
-    if c >= 1.0 {
-        return 255;
-    }
-    // The same count of thresholds <= c as `linear_to_srgb8`, without its binary search:
-    // a table of the code at the start of each 2^12-ulp bucket, then a step or two.
-    let (thresholds, buckets) = store_tables();
-    let bits = c.to_bits();
-    let mut k = match bits.checked_sub(BUCKET_BASE) {
-        Some(d) => buckets[(d >> BUCKET_SHIFT) as usize],
-        None => 0,
-    } as usize;
-    while k < 255 && thresholds[k] <= c {
-        k += 1;
-    }
-    k as u8
+    reference::gpu_math::linear_to_srgb8(c)
 }
 
-/// Smallest positive input the bucket table covers (2^-24); below it every code is 0.
-const BUCKET_BASE: u32 = 0x3380_0000;
-const BUCKET_SHIFT: u32 = 12;
-
-fn store_tables() -> &'static ([f32; 255], Vec<u8>) {
-    static TABLES: std::sync::OnceLock<([f32; 255], Vec<u8>)> = std::sync::OnceLock::new();
-    TABLES.get_or_init(|| {
-        let thresholds = reference::gpu_math::srgb_encode_thresholds();
-        let n = ((1.0f32.to_bits() - BUCKET_BASE) >> BUCKET_SHIFT) as usize + 1;
-        let buckets = (0..n)
-            .map(|i| {
-                let start = f32::from_bits(BUCKET_BASE + ((i as u32) << BUCKET_SHIFT));
-                reference::gpu_math::linear_to_srgb8(start)
-            })
-            .collect();
-        (thresholds, buckets)
-    })
+/// [`store`] for four channels at once (one `rsqrtps` per step for all four).
+pub fn store4(c: [f32; 4]) -> [u8; 4] {
+    reference::gpu_math::linear_to_srgb8_x4(c)
 }
 
 /// Decodes an sRGB byte as lavapipe's texture unit does
@@ -88,26 +58,24 @@ mod tests {
     }
 
     #[test]
-    fn store_is_linear_to_srgb8() {
-        // Every threshold, its neighbours, and a sweep of the range.
-        let mut xs: Vec<f32> = reference::gpu_math::srgb_encode_thresholds()
-            .iter()
-            .flat_map(|t| {
-                [
-                    f32::from_bits(t.to_bits() - 1),
-                    *t,
-                    f32::from_bits(t.to_bits() + 1),
-                ]
-            })
-            .collect();
-        xs.extend((0..200_000).map(|i| i as f32 / 199_999.0));
-        xs.extend([0.0, -0.0, 1e-30, 1.0, 1.5, f32::NAN, f32::INFINITY, -1.0]);
-        for x in xs {
+    fn store_is_within_one_step_of_the_exact_curve() {
+        let mut off = 0;
+        for i in 0..=100_000 {
+            let x = i as f32 / 100_000.0;
+            let exact = (super::encode(x) * 255.0).round() as i32;
+            let got = super::store(x) as i32;
+            assert!((got - exact).abs() <= 1, "{x}: {got} vs {exact}");
+            off += (got != exact) as usize;
             assert_eq!(
-                super::store(x),
-                reference::gpu_math::linear_to_srgb8(x),
-                "{x:e}"
+                super::store4([x, 0.0, 1.0, x]),
+                [got as u8, 0, 255, got as u8]
             );
+        }
+        // Mesa's approximation (up to 0.17 of a step) rounds to the other neighbour for
+        // about 6.5% of inputs (6,459 of these on AMD Zen 4; the count depends on rsqrtps).
+        assert!(off > 0 && off < 10_000, "{off}");
+        for (x, want) in [(f32::NAN, 0), (-1.0, 0), (0.0, 0), (1.0, 255), (7.0, 255)] {
+            assert_eq!(super::store(x), want, "{x}");
         }
     }
 }

@@ -6,6 +6,7 @@ pub mod agree;
 pub mod bench;
 pub mod cases;
 pub mod compare;
+pub mod cpu;
 pub mod fixtures;
 pub mod gltf_scene;
 pub mod lavapipe;

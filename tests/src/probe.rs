@@ -272,3 +272,92 @@ pub fn try_upload_texture(
     })?;
     Ok(image)
 }
+
+/// One input of `probe_ops.glsl` (std430: a `mat4` and three `vec4`s).
+#[repr(C)]
+#[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct OpsItem {
+    /// The `mat4` operand (column-major).
+    pub m: [[f32; 4]; 4],
+    /// First vector operand.
+    pub a: [f32; 4],
+    /// Second vector operand.
+    pub b: [f32; 4],
+    /// Third vector operand.
+    pub c: [f32; 4],
+}
+
+/// Draws `items` (at most W x H, padded with zeros) through `probe_ops` operation `op`
+/// with the shader pair `vs`/`fs` into attachments of `formats`, and returns each
+/// attachment's bytes.
+#[allow(clippy::too_many_arguments)]
+pub fn render_ops(
+    ctx: &Context,
+    vs: &str,
+    fs: &str,
+    topology: vk::PrimitiveTopology,
+    vertices: u32,
+    op: u32,
+    items: &[OpsItem],
+    formats: &[vk::Format],
+) -> Vec<Vec<u8>> {
+    let n = (W * H) as usize;
+    assert!(
+        items.len() <= n,
+        "{} probe items for {n} pixels",
+        items.len()
+    );
+    let mut all = items.to_vec();
+    all.resize(n, OpsItem::default());
+    let buf = Buffer::with_data(
+        ctx,
+        "probe items",
+        bytemuck::cast_slice(&all),
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+    )
+    .unwrap();
+    let push: Vec<u8> = [op, W, H, 0].iter().flat_map(|v| v.to_le_bytes()).collect();
+    render(
+        ctx,
+        vs,
+        fs,
+        topology,
+        vertices,
+        formats,
+        &[Binding::Storage(&buf)],
+        &push,
+    )
+}
+
+/// What lavapipe stores for each of `values` written by a fragment shader to an
+/// `R8G8B8A8_SRGB` colour attachment (`probe_ops` operation 5 writes the value to all
+/// four channels: rgb through the sRGB encode, alpha linearly), in batches of W x H.
+pub fn srgb_store(ctx: &Context, values: &[f32]) -> Vec<[u8; 4]> {
+    let mut out = Vec::with_capacity(values.len());
+    for batch in values.chunks((W * H) as usize) {
+        let items: Vec<OpsItem> = batch
+            .iter()
+            .map(|&v| OpsItem {
+                a: [v; 4],
+                ..OpsItem::default()
+            })
+            .collect();
+        let images = render_ops(
+            ctx,
+            "probe_fullscreen.vert",
+            "probe_math.frag",
+            vk::PrimitiveTopology::TRIANGLE_LIST,
+            3,
+            5,
+            &items,
+            &[vk::Format::R8G8B8A8_SRGB, F32X4],
+        );
+        out.extend(
+            images[0]
+                .chunks_exact(4)
+                .take(batch.len())
+                .map(|c| [c[0], c[1], c[2], c[3]]),
+        );
+    }
+    out
+}

@@ -8,7 +8,9 @@
 use engine::descriptors::{Binding, Sampler};
 use engine::resources::{Buffer, Image};
 use engine::{vk, Context};
-use integration::probe::{floats, render, upload_texture, F32X4, H, W};
+use integration::probe::{
+    floats, render, render_ops, srgb_store, upload_texture, OpsItem as Item, F32X4, H, W,
+};
 use integration::with_lavapipe_context;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -16,16 +18,6 @@ use reference::gpu_math as gm;
 use reference::Wrap;
 
 const N: usize = (W * H) as usize;
-
-/// One input of `probe_ops.glsl` (std430 layout).
-#[repr(C)]
-#[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
-struct Item {
-    m: [[f32; 4]; 4],
-    a: [f32; 4],
-    b: [f32; 4],
-    c: [f32; 4],
-}
 
 /// Which stage evaluates `probe_ops`.
 #[derive(Clone, Copy, PartialEq, Debug)]
@@ -36,40 +28,21 @@ enum Stage {
 
 /// Evaluates `op` of `probe_ops.glsl` on `items` (at most W*H) in `stage`.
 fn run_ops(ctx: &Context, stage: Stage, op: u32, items: &[Item]) -> Vec<([f32; 4], [f32; 4])> {
-    assert!(items.len() <= N);
-    let mut all = items.to_vec();
-    all.resize(N, Item::default());
-    let buf = Buffer::with_data(
-        ctx,
-        "probe items",
-        bytemuck::cast_slice(&all),
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-    )
-    .unwrap();
-    let push: Vec<u8> = [op, W, H, 0].iter().flat_map(|v| v.to_le_bytes()).collect();
-    let bindings = [Binding::Storage(&buf)];
-    let out = match stage {
-        Stage::Fragment => render(
-            ctx,
+    let (vs, fs, topology, vertices) = match stage {
+        Stage::Fragment => (
             "probe_fullscreen.vert",
             "probe_math.frag",
             vk::PrimitiveTopology::TRIANGLE_LIST,
             3,
-            &[F32X4, F32X4],
-            &bindings,
-            &push,
         ),
-        Stage::Vertex => render(
-            ctx,
+        Stage::Vertex => (
             "probe_math.vert",
             "probe_flat.frag",
             vk::PrimitiveTopology::POINT_LIST,
             N as u32,
-            &[F32X4, F32X4],
-            &bindings,
-            &push,
         ),
     };
+    let out = render_ops(ctx, vs, fs, topology, vertices, op, items, &[F32X4, F32X4]);
     let (o0, o1) = (floats(&out[0]), floats(&out[1]));
     (0..items.len()).map(|i| (o0[i], o1[i])).collect()
 }
@@ -173,44 +146,6 @@ fn run_tex(
 }
 
 /// Encodes `values` (as rgb and alpha) through an R8G8B8A8_SRGB colour attachment.
-fn srgb_store(ctx: &Context, values: &[f32]) -> Vec<[u8; 4]> {
-    let items: Vec<Item> = values
-        .iter()
-        .map(|&v| Item {
-            a: [v, v, v, v],
-            ..Item::default()
-        })
-        .collect();
-    let mut all = items.clone();
-    all.resize(N, Item::default());
-    let buf = Buffer::with_data(
-        ctx,
-        "probe items",
-        bytemuck::cast_slice(&all),
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-    )
-    .unwrap();
-    let push: Vec<u8> = [5u32, W, H, 0]
-        .iter()
-        .flat_map(|v| v.to_le_bytes())
-        .collect();
-    let out = render(
-        ctx,
-        "probe_fullscreen.vert",
-        "probe_math.frag",
-        vk::PrimitiveTopology::TRIANGLE_LIST,
-        3,
-        &[vk::Format::R8G8B8A8_SRGB, F32X4],
-        &[Binding::Storage(&buf)],
-        &push,
-    );
-    out[0]
-        .chunks_exact(4)
-        .take(values.len())
-        .map(|c| [c[0], c[1], c[2], c[3]])
-        .collect()
-}
-
 fn id_texels(w: u32, h: u32) -> Vec<u8> {
     (0..h)
         .flat_map(|y| {
@@ -466,42 +401,17 @@ fn transcendentals_match_llvmpipe_polynomials() {
 }
 
 /// Item 1d: sRGB store (encode) to an R8G8B8A8_SRGB attachment and sRGB texture decode.
+///
+/// The store is re-measured on the live lavapipe for the recorded sweep (every 1024th
+/// bit pattern from 2^-24 to 1.0, 196,608 inputs: the inputs of `tests/fixtures/cpu/`),
+/// every input one ulp around a code boundary of the sweep, random and edge values, and
+/// compared with Mesa's closed form computed with this host's own `rsqrtps`.
 #[test]
 fn srgb_encode_and_decode_match_gpu_math() {
     with_lavapipe_context("shader-math-srgb", |ctx| {
-        // Re-measure the encode thresholds by bisection and compare with the table.
-        let mut lo = vec![0u32; 256];
-        let mut hi = vec![1.0f32.to_bits(); 256];
-        for _ in 0..31 {
-            let mids: Vec<f32> = (0..256)
-                .map(|k| f32::from_bits(lo[k] + (hi[k] - lo[k]) / 2))
-                .collect();
-            let codes = srgb_store(ctx, &mids);
-            for k in 1..256 {
-                if hi[k] - lo[k] > 1 {
-                    let m = lo[k] + (hi[k] - lo[k]) / 2;
-                    if codes[k][0] as usize >= k {
-                        hi[k] = m
-                    } else {
-                        lo[k] = m
-                    }
-                }
-            }
-        }
-        let table = gm::srgb_encode_thresholds();
-        let table_bad = (1..256)
-            .filter(|&k| f32::from_bits(hi[k]) != table[k - 1])
-            .count();
-        // Random and edge values through the attachment.
+        let mut values = integration::cpu::srgb_sweep_inputs();
+        let sweep = values.len();
         let mut rng = ChaCha8Rng::seed_from_u64(4);
-        let mut values: Vec<f32> = Vec::new();
-        for t in table {
-            values.extend([
-                t,
-                f32::from_bits(t.to_bits() - 1),
-                f32::from_bits(t.to_bits() + 1),
-            ]);
-        }
         values.extend([
             0.0,
             -0.0,
@@ -511,43 +421,49 @@ fn srgb_encode_and_decode_match_gpu_math() {
             f32::NAN,
             f32::INFINITY,
             0.0031308,
+            f32::from_bits(0.0031308f32.to_bits() + 1),
             1e-30,
             0.5,
         ]);
-        let mut encode_bad = 0;
-        let mut encode_max = 0;
-        let mut exact_off = 0;
-        let mut n = 0;
-        let mut alpha_bad = 0;
-        for round in 0..4 {
-            let mut batch: Vec<f32> = if round == 0 {
-                values.clone()
+        for _ in 0..3 * N {
+            values.push(if rng.gen::<bool>() {
+                rng.gen_range(0.0f32..1.0)
             } else {
-                Vec::new()
-            };
-            while batch.len() < N {
-                batch.push(if rng.gen::<bool>() {
-                    rng.gen_range(0.0f32..1.0)
-                } else {
-                    rng.gen_range(0.0f32..0.01)
-                });
+                rng.gen_range(0.0f32..0.01)
+            });
+        }
+        let codes = srgb_store(ctx, &values);
+        // Where the sweep's code steps, every input in between (up to 1024 each side).
+        let mut near = Vec::new();
+        for i in 1..sweep {
+            if codes[i][0] != codes[i - 1][0] && near.len() < 64 * N {
+                let (lo, hi) = (values[i - 1].to_bits(), values[i].to_bits());
+                near.extend((lo + 1..hi).step_by(7).map(f32::from_bits));
             }
-            let codes = srgb_store(ctx, &batch);
-            for (v, c) in batch.iter().zip(&codes) {
-                n += 1;
-                let d = (c[0] as i32 - gm::linear_to_srgb8(*v) as i32).abs();
-                encode_bad += (d != 0) as usize;
-                encode_max = encode_max.max(d);
-                alpha_bad += (c[3] != reference::color::float_to_unorm8(*v)) as usize;
-                if v.is_finite() && (0.0..=1.0).contains(v) {
-                    let x = *v as f64;
-                    let e = if x <= 0.0031308 {
-                        x * 12.92
-                    } else {
-                        1.055 * x.powf(1.0 / 2.4) - 0.055
-                    };
-                    exact_off += (c[0] != (e * 255.0).round() as u8) as usize;
-                }
+        }
+        let near_codes = srgb_store(ctx, &near);
+        let values: Vec<f32> = values.into_iter().chain(near).collect();
+        let codes: Vec<[u8; 4]> = codes.into_iter().chain(near_codes).collect();
+        let n = values.len();
+
+        let mut host_bad = 0;
+        let mut exact_rsqrt_bad = 0;
+        let mut exact_off = 0;
+        let mut alpha_bad = 0;
+        let host = reference::cpu::HostRsqrt::detect();
+        for (v, c) in values.iter().zip(&codes) {
+            host_bad += (c[0] != gm::linear_to_srgb8(*v)) as usize;
+            exact_rsqrt_bad +=
+                (c[0] != gm::linear_to_srgb8_with(*v, &reference::cpu::ExactRsqrt)) as usize;
+            alpha_bad += (c[3] != reference::color::float_to_unorm8(*v)) as usize;
+            if v.is_finite() && (0.0..=1.0).contains(v) {
+                let x = *v as f64;
+                let e = if x <= 0.0031308 {
+                    x * 12.92
+                } else {
+                    1.055 * x.powf(1.0 / 2.4) - 0.055
+                };
+                exact_off += (c[0] != (e * 255.0).round() as u8) as usize;
             }
         }
         // Decode: every code through a NEAREST fetch of an sRGB texture.
@@ -581,21 +497,23 @@ fn srgb_encode_and_decode_match_gpu_math() {
             })
             .fold(0.0, f64::max);
         println!(
-            "item 1 sRGB: encode thresholds re-measured {table_bad}/255 differ; encode {encode_bad}/{n} \
-             differ from linear_to_srgb8 by at most {encode_max} ({exact_off} differ by one from exact sRGB rounding), \
-             alpha {alpha_bad}/{n}; decode {decode_bad}/256 differ from srgb8_to_linear, alpha \
-             {alpha_decode_bad}/256; decode max |error| vs exact curve {max_decode_err:.2e}"
+            "item 1 sRGB ({}): encode {host_bad}/{n} differ from the closed form with this \
+             host's rsqrtps, {exact_rsqrt_bad}/{n} with an exact 1/sqrt, {exact_off} differ by \
+             one from exact sRGB rounding; alpha {alpha_bad}/{n}; decode {decode_bad}/256 \
+             differ from srgb8_to_linear, alpha {alpha_decode_bad}/256; decode max |error| vs \
+             exact curve {max_decode_err:.2e}",
+            reference::cpu::RsqrtSignature::host()
+                .map_or("no rsqrtps on this host".into(), |s| s.to_string())
         );
-        assert_eq!(
-            (table_bad, alpha_bad, decode_bad, alpha_decode_bad),
-            (0, 0, 0, 0)
-        );
-        // The encode is not monotonic near a few thresholds (rsqrtps-based approximation):
-        // the threshold table is off by one for about 0.13% of random inputs.
-        assert!(
-            encode_max <= 1 && encode_bad * 500 <= n,
-            "{encode_bad}/{n} max {encode_max}"
-        );
+        assert_eq!((alpha_bad, decode_bad, alpha_decode_bad), (0, 0, 0));
+        if host.is_some() {
+            assert_eq!(host_bad, 0, "sRGB stores off the host closed form");
+        } else {
+            integration::skip::skip(
+                "sRGB store exactness",
+                "this host has no rsqrtps: the reference uses Mesa's square-root branch, unverified",
+            );
+        }
     });
 }
 

@@ -85,12 +85,13 @@ const TECHNIQUE_SAMPLES: [&str; 5] = [
 const TECHNIQUE_SIZE: (u32, u32) = (160, 90);
 
 const SRGB_EXPLANATION: &str = "lavapipe encodes linear values to sRGB with an \
-    approximation (llvmpipe's `lp_build_linear_to_srgb`, a polynomial with an rsqrt \
-    estimate) that is not monotonic near a few code thresholds: about 0.13% of inputs \
-    come out one code away from exact sRGB rounding (measured in \
-    tests/tests/shader_math.rs). The reference's `linear_to_srgb8` reproduces the \
-    thresholds lavapipe uses; elsewhere a one-step difference at an sRGB store is this \
-    approximation.";
+    approximation (llvmpipe's `lp_build_linear_to_srgb`, `a * x^0.375 + b * x^0.5 + c` \
+    built on the x86 `rsqrtps` estimate, whose low bits differ between CPU families): \
+    about 6.5% of inputs come out one code away from exact sRGB rounding, and the same \
+    input can store one code apart on two CPU families. The reference's \
+    `linear_to_srgb8` follows Mesa's function step by step with the host CPU's own \
+    `rsqrtps` (0 of 275,732 stores differ on lavapipe, tests/tests/shader_math.rs); elsewhere a \
+    one-step difference at an sRGB store is this approximation.";
 
 /// Runs the image probes on `target`, writing their pictures into `dir`.
 pub fn run(target: Target<'_>, dir: &Path) -> Vec<Finding> {
