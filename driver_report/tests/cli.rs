@@ -293,3 +293,48 @@ fn bad_expectations_name_the_file_and_line() {
     assert_eq!(code, 1);
     assert!(stderr.contains("/nonexistent/report.json"), "{stderr}");
 }
+
+/// The technique probes run the sample binaries found beside the report's executable.
+/// Without them each is skipped, and every skip is counted where the test command counts
+/// skipped checks (`ENGINE_SKIP_LOG`), not only shown in the report: 5 technique
+/// samples on 2 devices (lavapipe and the reference).
+#[test]
+fn missing_sample_binaries_are_counted_skips() {
+    let dir = scratch("no-samples");
+    let alone = dir.join("driver_report");
+    std::fs::copy(bin(), &alone).unwrap();
+    let log = dir.join("skips.txt");
+    let out = Command::new(&alone)
+        .args(["--device", "llvmpipe", "--no-settings", "--out"])
+        .arg(dir.join("report"))
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .env("ENGINE_SKIP_LOG", &log)
+        .output()
+        .expect("running the copied driver_report");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let skips = std::fs::read_to_string(&log).expect("skips recorded");
+    let lines: Vec<&str> = skips.lines().collect();
+    assert_eq!(lines.len(), 10, "{skips}");
+    assert!(
+        lines
+            .iter()
+            .all(|l| l.starts_with("SKIPPED: driver_report techniques/")
+                && l.contains("binary next to")),
+        "{skips}"
+    );
+    // The report shows them as skipped too.
+    let report = load(&dir.join("report/report.json"));
+    let skipped = report
+        .probes
+        .iter()
+        .filter(|p| p.id.starts_with("techniques/"))
+        .flat_map(|p| &p.results)
+        .filter(|r| matches!(&r.verdict, Verdict::Skipped(why) if why.contains("binary next to")))
+        .count();
+    assert_eq!(skipped, 10);
+}

@@ -17,6 +17,14 @@ fn cesium_dir() -> PathBuf {
     .to_path_buf()
 }
 
+/// [`fails`], and the most bytes the loader held allocated at once while failing (on
+/// this thread: the loader does not spawn threads).
+fn fails_measured(text: &str) -> (SceneError, u64) {
+    let mut e = None;
+    let info = allocation_counter::measure(|| e = Some(fails(text)));
+    (e.expect("measured"), info.bytes_max)
+}
+
 /// Loads `text` as "bad.gltf" and expects an error.
 fn fails(text: &str) -> SceneError {
     match scene::load_slice(text.as_bytes(), None, "bad.gltf") {
@@ -396,9 +404,11 @@ fn unsupported_primitive_mode() {
 fn absurd_counts() {
     let mut v: Value = serde_json::from_str(&triangle_doc(|_, _| {})).unwrap();
     v["accessors"][0]["count"] = json!(4_000_000_000u64);
-    let start = std::time::Instant::now();
-    let e = fails(&v.to_string());
-    assert!(start.elapsed().as_millis() < 100);
+    let text = v.to_string();
+    // Rejected before anything is allocated for it (48 GB of positions): the loader
+    // holds at most a small multiple of the document's size.
+    let (e, peak) = fails_measured(&text);
+    assert!(peak < 64 * 1024, "peak {peak} bytes");
     check(&e, "bad.gltf", "accessors[0]");
     assert_eq!(
         e.kind,
@@ -462,10 +472,13 @@ fn absurd_image_size() {
         png[20..24].copy_from_slice(&h.to_be_bytes());
         let crc = crc32(&png[12..29]);
         png[29..33].copy_from_slice(&crc.to_be_bytes());
-        let start = std::time::Instant::now();
-        let e =
-            fails(&Doc::new().finish(json!({"images": [{"uri": data_uri("image/png", &png)}]})));
-        assert!(start.elapsed().as_millis() < 100);
+        let text = Doc::new().finish(json!({"images": [{"uri": data_uri("image/png", &png)}]}));
+        let (e, peak) = fails_measured(&text);
+        // Rejected from the PNG header, before the pixels are decoded: the loader holds
+        // the document and the PNG decoder's fixed buffers (measured: 152,202 bytes for
+        // both sizes), not the pixels (160,000 bytes for 20000 x 2, which would take the
+        // peak past this bound; 512 MiB for 8192 x 16384).
+        assert!(peak < 192 * 1024, "{what}: peak {peak} bytes");
         check(&e, "bad.gltf", "images[0]");
         match e.kind {
             SceneErrorKind::TooLarge { what: got, .. } => assert_eq!(got, what),
@@ -576,17 +589,30 @@ fn other_spec_violations() {
 
 #[test]
 fn small_files_cannot_amplify_without_bound() {
-    let start = std::time::Instant::now();
     // 40 primitives expanding the same 2^20 all-zero accessors.
     let n = 1 << 20;
     let prims: Vec<Value> = (0..40)
         .map(|_| json!({"attributes": {"POSITION": 0, "NORMAL": 1}}))
         .collect();
-    let e = fails(&Doc::new().finish(json!({
-        "accessors": [{"componentType": 5126, "type": "VEC3", "count": n},
-                      {"componentType": 5126, "type": "VEC3", "count": n}],
-        "meshes": [{"primitives": prims}]
-    })));
+    let doc = |prims: &[Value]| {
+        Doc::new().finish(json!({
+            "accessors": [{"componentType": 5126, "type": "VEC3", "count": n},
+                          {"componentType": 5126, "type": "VEC3", "count": n}],
+            "meshes": [{"primitives": prims}]
+        }))
+    };
+    let (e, peak) = fails_measured(&doc(&prims));
+    // The second primitive is refused once its accessors are read, before it is expanded:
+    // the 40-primitive file holds less than two expanded primitives (measured: 151 MB
+    // against 101 MB for the first primitive alone; without the limit, 40 times that).
+    let one = allocation_counter::measure(|| {
+        scene::load_slice(doc(&prims[..1]).as_bytes(), None, "one.gltf").expect("one primitive");
+    });
+    assert!(
+        peak < 2 * one.bytes_max,
+        "peak {peak} bytes, one primitive {}",
+        one.bytes_max
+    );
     check(&e, "bad.gltf", "meshes[0].primitives[1]");
     assert!(
         matches!(
@@ -608,12 +634,26 @@ fn small_files_cannot_amplify_without_bound() {
     let images: Vec<Value> = (0..200)
         .map(|_| json!({"bufferView": view, "mimeType": "image/png"}))
         .collect();
-    let e = fails(&d.finish(json!({"images": images})));
+    let (e, peak) = fails_measured(&d.finish(json!({"images": images})));
+    // The loader stops at its budget (the error's limit): it holds at most that many
+    // decoded bytes, plus what decoding one more image takes (measured: one image alone).
+    let mut d1 = Doc::new();
+    let view1 = d1.view(&png);
+    let single = d1.finish(json!({"images": [{"bufferView": view1, "mimeType": "image/png"}]}));
+    let one = allocation_counter::measure(|| {
+        scene::load_slice(single.as_bytes(), None, "one.gltf").expect("one image");
+    });
+    let SceneErrorKind::TooLarge { limit, .. } = e.kind else {
+        panic!("{e}")
+    };
+    assert!(
+        peak <= limit + one.bytes_max,
+        "peak {peak} bytes, budget {limit}, one image {}",
+        one.bytes_max
+    );
     assert!(e.gltf_path.starts_with("images["), "{e}");
-    assert!(matches!(e.kind, SceneErrorKind::TooLarge { .. }), "{e}");
     assert!(
         e.to_string().contains("decoded RGBA8 bytes of all images"),
         "{e}"
     );
-    assert!(start.elapsed().as_secs_f64() < 2.0, "{:?}", start.elapsed());
 }

@@ -1,7 +1,8 @@
 //! Mutation test of the glTF loader: many deterministic mutants (bytes flipped,
 //! truncated, spliced, JSON numbers replaced by edge values) of the three CesiumMan
 //! containers and of small hand-written documents. Every load must return (Ok or a
-//! typed error) without panicking, within a second.
+//! typed error) without panicking, holding at most [`load_bound`] bytes at once
+//! (counted by `allocation_counter`, per thread; times are printed, never asserted).
 //!
 //! `catch_unwind` is used here, in the test only, to count panics.
 
@@ -229,8 +230,19 @@ struct Tally {
     errors: usize,
     ok: usize,
     max: Duration,
+    /// The most bytes one load held allocated at once, and which mutant it was.
+    max_bytes: u64,
     max_input: String,
     kinds: std::collections::BTreeMap<String, usize>,
+}
+
+/// The most bytes one load of a mutant may hold allocated at once: 16 MiB. Measured:
+/// 8,474,135 bytes, for a mutant of CesiumMan-embedded.gltf: its 1024 x 1024 JPEG
+/// decodes to 3 MiB of RGB, held beside its 4 MiB RGBA8 copy, plus the mesh. The count is the same on
+/// every run (fixed seeds, counted per thread), unlike a time. A loader that expanded one
+/// accessor past its limits (2^20 vertices take about 100 MB) would exceed it.
+fn load_bound() -> u64 {
+    16 << 20
 }
 
 fn run_input(input: &Input, index: usize, pool: &[&[u8]]) -> Tally {
@@ -267,14 +279,21 @@ fn run_input(input: &Input, index: usize, pool: &[&[u8]]) -> Tally {
             b
         };
         let start = Instant::now();
-        let result = std::panic::catch_unwind(|| {
-            scene::load_slice(&bytes, input.base.as_deref(), input.name)
+        let mut result = None;
+        let held = allocation_counter::measure(|| {
+            result = Some(std::panic::catch_unwind(|| {
+                scene::load_slice(&bytes, input.base.as_deref(), input.name)
+            }));
         });
+        let result = result.expect("measured");
         let took = start.elapsed();
         t.inputs += 1;
         if took > t.max {
             t.max = took;
-            t.max_input = format!("{} #{i}", input.name);
+        }
+        if held.bytes_max > t.max_bytes {
+            t.max_bytes = held.bytes_max;
+            t.max_input = format!("{} #{i} ({} bytes)", input.name, bytes.len());
         }
         match result {
             Err(_) => {
@@ -429,31 +448,35 @@ fn ten_thousand_mutants_neither_panic_nor_hang() {
         sum.panics += t.panics;
         sum.errors += t.errors;
         sum.ok += t.ok;
-        if t.max > sum.max {
-            sum.max = t.max;
+        sum.max = sum.max.max(t.max);
+        if t.max_bytes > sum.max_bytes {
+            sum.max_bytes = t.max_bytes;
             sum.max_input = t.max_input.clone();
         }
     }
     println!(
-        "mutation: {} inputs, {} panics, {} errors, {} ok, max load {} ms, total {:.1} s",
+        "mutation: {} inputs, {} panics, {} errors, {} ok, most memory held by one load {} bytes \
+         ({}), slowest load {} ms, total {:.1} s",
         sum.inputs,
         sum.panics,
         sum.errors,
         sum.ok,
+        sum.max_bytes,
+        sum.max_input,
         sum.max.as_millis(),
         total.as_secs_f64()
     );
-    eprintln!(
-        "slowest load: {}; errors by kind: {:?}",
-        sum.max_input, sum.kinds
-    );
+    eprintln!("errors by kind: {:?}", sum.kinds);
     assert!(sum.inputs >= 10_000);
     assert_eq!(sum.panics, 0);
+    // Counted work, not time: no mutant of these small files makes the loader hold more
+    // than its limits allow a small file (see `load_bound`).
     assert!(
-        sum.max < Duration::from_millis(1000),
-        "slowest load {:?} ({})",
-        sum.max,
-        sum.max_input
+        sum.max_bytes <= load_bound(),
+        "most memory held {} bytes ({}), bound {}",
+        sum.max_bytes,
+        sum.max_input,
+        load_bound()
     );
     assert!(sum.ok > 0 && sum.errors > 0);
 }

@@ -6,7 +6,9 @@
 //! - coverage mismatches: pixels whose covered share differs (must be 0);
 //! - the maximum per-channel colour difference over the pixels whose coverage agrees
 //!   (all of them, background included);
-//! - the fraction of those pixels that are exactly equal;
+//! - the fraction of the covered pixels (alpha above 0) that are exactly equal, and
+//!   apart from it the same for the background (alpha 0), so that a large background
+//!   cannot hide a differing model (CesiumMan covers about 3,400 of 57,600 pixels);
 //! - the FLIP mean (`nv-flip`) over the whole image.
 //!
 //! Every sample agrees exactly: no pixel differs, FLIP 0. Measured on AMD Zen 4 (the
@@ -34,7 +36,11 @@ struct Agreement {
     coverage_mismatches: usize,
     covered: usize,
     max_diff: u8,
+    /// Exactly equal covered pixels over covered pixels (1 when none is covered).
     exact_fraction: f64,
+    /// Background pixels, and how many of them are exactly equal.
+    background: usize,
+    background_exact: usize,
     flip_mean: f32,
 }
 
@@ -43,19 +49,24 @@ fn compare(vk: &Path, soft: &Path, flip_out: &Path) -> Agreement {
     let (w2, h2, b) = load(soft);
     assert_eq!((w, h), (w2, h2), "image sizes differ");
     let mut mismatches = 0;
-    let mut covered = 0;
-    let mut exact = 0;
+    let (mut covered, mut exact) = (0, 0);
+    let (mut background, mut background_exact) = (0, 0);
     let mut max_diff = 0u8;
     for (pa, pb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
         if pa[3] != pb[3] {
             mismatches += 1;
             continue;
         }
-        // Background pixels (alpha 0: the clear colour) count for colour too.
-        covered += (pa[3] != 0) as usize;
+        // Background pixels (alpha 0: the clear colour) count for colour too, apart.
         let d = (0..3).map(|c| pa[c].abs_diff(pb[c])).max().unwrap_or(0);
         max_diff = max_diff.max(d);
-        exact += (d == 0) as usize;
+        if pa[3] != 0 {
+            covered += 1;
+            exact += (d == 0) as usize;
+        } else {
+            background += 1;
+            background_exact += (d == 0) as usize;
+        }
     }
     let rgb = |p: &[u8]| {
         p.chunks_exact(4)
@@ -75,7 +86,9 @@ fn compare(vk: &Path, soft: &Path, flip_out: &Path) -> Agreement {
         coverage_mismatches: mismatches,
         covered,
         max_diff,
-        exact_fraction: exact as f64 / (a.len() / 4 - mismatches).max(1) as f64,
+        exact_fraction: exact as f64 / covered.max(1) as f64,
+        background,
+        background_exact,
         flip_mean,
     }
 }
@@ -128,8 +141,15 @@ fn check(test: &str, sample: &str, bin: &str, extra: &[&str], msaa: &str, bound:
     run("soft", &soft);
     let a = compare(&vk, &soft, &flip);
     println!(
-        "agreement {sample} {msaa}x: coverage mismatches {} of {} covered pixels, max channel diff {}, exact {:.4}, FLIP mean {:.6}",
-        a.coverage_mismatches, a.covered, a.max_diff, a.exact_fraction, a.flip_mean
+        "agreement {sample} {msaa}x: coverage mismatches {} of {} covered pixels, max channel diff {}, \
+         exact {:.4} of covered pixels, background {} of {} exact, FLIP mean {:.6}",
+        a.coverage_mismatches,
+        a.covered,
+        a.max_diff,
+        a.exact_fraction,
+        a.background_exact,
+        a.background,
+        a.flip_mean
     );
     let files = format!(
         "(images: {}, {}; FLIP map: {})",
@@ -158,6 +178,10 @@ fn check(test: &str, sample: &str, bin: &str, extra: &[&str], msaa: &str, bound:
         "{sample} {msaa}x: max diff {} > {} {files}",
         a.max_diff,
         bound.max_diff
+    );
+    assert_eq!(
+        a.background_exact, a.background,
+        "{sample} {msaa}x: background pixels differ {files}"
     );
     assert!(
         a.exact_fraction >= bound.min_exact,
@@ -263,12 +287,25 @@ fn the_comparison_reports_one_coverage_and_one_colour_difference() {
     assert_eq!(r.coverage_mismatches, 1);
     assert_eq!(r.covered, 7);
     assert_eq!(r.max_diff, 1);
+    // 7 covered pixels agree in coverage, one of them a step off; the 120 background
+    // pixels all agree.
     assert!(
-        (r.exact_fraction - 126.0 / 127.0).abs() < 1e-12,
+        (r.exact_fraction - 6.0 / 7.0).abs() < 1e-12,
         "{}",
         r.exact_fraction
     );
+    assert_eq!((r.background, r.background_exact), (120, 120));
     assert!(r.flip_mean > 0.0);
+    // A background step is counted apart from the covered pixels.
+    let mut c = a.clone();
+    c.put_pixel(0, 0, image::Rgba([11, 20, 30, 0]));
+    let pc = dir.join("c.png");
+    c.save(&pc).unwrap();
+    let r = compare(&pa, &pc, &dir.join("flip_bg.png"));
+    assert_eq!(
+        (r.exact_fraction, r.background, r.background_exact),
+        (1.0, 120, 119)
+    );
     let same = compare(&pa, &pa, &dir.join("flip_same.png"));
     assert_eq!(
         (same.coverage_mismatches, same.max_diff, same.exact_fraction),

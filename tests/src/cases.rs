@@ -21,15 +21,28 @@ pub struct Case {
 }
 
 impl Case {
-    /// Pixels of a `width` x `height` target that a triangle can reach: the target, the
-    /// viewport rounded to whole pixels and the scissor, intersected.
-    pub fn drawable_pixels(&self, width: u32, height: u32) -> u64 {
+    /// The pixels of a `width` x `height` target that a triangle can reach, row-major,
+    /// by lavapipe's rules (`shared/docs/lavapipe-rules.md`, `docs/lavapipe-findings.md`
+    /// finding 3), written out here rather than taken from the reference:
+    /// - the viewport rounded to whole pixels as llvmpipe rounds it, in f32: first
+    ///   column `(int)(x0 + 0.499)`, last column `(int)(2 * scale + x0 - 0.501)`
+    ///   inclusive (an edge at `k + 0.5` rounds down, unlike `f32::round`), the same
+    ///   for rows;
+    /// - the scissor and the target;
+    /// - under 4x MSAA, llvmpipe's scissor leak: samples with an offset above 127/256 in
+    ///   the column left of (row above) the draw region pass when that edge is not on a
+    ///   64-pixel tile boundary, so that column (row) is reachable too. The Vulkan
+    ///   specification discards them: these are lavapipe's fragments outside the scissor.
+    pub fn drawable_mask(&self, width: u32, height: u32, msaa4: bool) -> Vec<bool> {
         let (mut x0, mut y0, mut x1, mut y1) = (0i64, 0i64, width as i64, height as i64);
         if let Some(v) = self.viewport {
-            x0 = x0.max(v.x.round() as i64);
-            y0 = y0.max(v.y.round() as i64);
-            x1 = x1.min((v.x + v.width).round() as i64);
-            y1 = y1.min((v.y + v.height).round() as i64);
+            let (sx, sy) = (v.width * 0.5, (v.height * 0.5).abs());
+            let (tx, ty) = (v.x + v.width * 0.5, v.y + v.height * 0.5);
+            let (vx0, vy0) = (tx - sx, ty - sy);
+            x0 = x0.max((vx0 + 0.499) as i64);
+            y0 = y0.max((vy0 + 0.499) as i64);
+            x1 = x1.min((sx * 2.0 + vx0 - 0.501) as i64 + 1);
+            y1 = y1.min((sy * 2.0 + vy0 - 0.501) as i64 + 1);
         }
         if let Some(s) = self.scissor {
             x0 = x0.max(s.x as i64);
@@ -37,7 +50,26 @@ impl Case {
             x1 = x1.min(s.x as i64 + s.width as i64);
             y1 = y1.min(s.y as i64 + s.height as i64);
         }
-        ((x1 - x0).max(0) * (y1 - y0).max(0)) as u64
+        let mut mask = vec![false; width as usize * height as usize];
+        if x1 <= x0 || y1 <= y0 {
+            return mask;
+        }
+        let leak = |e: i64| msaa4 && e > 0 && e % 64 != 0;
+        let (lx0, ly0) = (x0 - leak(x0) as i64, y0 - leak(y0) as i64);
+        for y in ly0..y1 {
+            for x in lx0..x1 {
+                mask[(y * width as i64 + x) as usize] = true;
+            }
+        }
+        mask
+    }
+
+    /// How many pixels [`Case::drawable_mask`] holds.
+    pub fn drawable_pixels(&self, width: u32, height: u32, msaa4: bool) -> u64 {
+        self.drawable_mask(width, height, msaa4)
+            .iter()
+            .filter(|&&d| d)
+            .count() as u64
     }
 }
 
@@ -465,7 +497,7 @@ fn viewport(g: &mut Gen) -> Case {
     case.scissor = Some(scissor);
     // A scissor that misses the viewport draws nothing, which proves nothing: scissor to
     // the viewport's own pixels instead (no random draw, so other seeds are unchanged).
-    if case.drawable_pixels(w as u32, h as u32) == 0 {
+    if case.drawable_pixels(w as u32, h as u32, false) == 0 {
         let (x0, y0) = (vp.x.round() as u32, vp.y.round() as u32);
         case.scissor = Some(Rect {
             x: x0,
@@ -477,4 +509,84 @@ fn viewport(g: &mut Gen) -> Case {
         });
     }
     case
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn case(viewport: Option<Viewport>, scissor: Option<Rect>) -> Case {
+        Case {
+            triangles: Vec::new(),
+            viewport,
+            scissor,
+        }
+    }
+
+    /// Columns (x) of row `y` in the mask.
+    fn columns(mask: &[bool], width: u32, y: u32) -> Vec<u32> {
+        (0..width)
+            .filter(|&x| mask[(y * width + x) as usize])
+            .collect()
+    }
+
+    #[test]
+    fn drawable_region_rounds_the_viewport_as_llvmpipe_and_adds_the_4x_leak() {
+        // A viewport from x = 10.5 to 20.5: llvmpipe keeps columns 10..=19 (ties round
+        // down on both sides), where f32::round would keep 11..=20.
+        let vp = Viewport {
+            x: 10.5,
+            y: 2.0,
+            width: 10.0,
+            height: 3.0,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        let c = case(Some(vp), None);
+        let m = c.drawable_mask(32, 8, false);
+        assert_eq!(columns(&m, 32, 3), (10..20).collect::<Vec<_>>());
+        assert_eq!(columns(&m, 32, 1), Vec::<u32>::new());
+        assert_eq!(c.drawable_pixels(32, 8, false), 30);
+        // Under 4x the column left of x0 = 10 and the row above y0 = 2 are reachable.
+        let m4 = c.drawable_mask(32, 8, true);
+        assert_eq!(columns(&m4, 32, 3), (9..20).collect::<Vec<_>>());
+        assert_eq!(columns(&m4, 32, 1), (9..20).collect::<Vec<_>>());
+        assert_eq!(c.drawable_pixels(32, 8, true), 44);
+        // No leak at a tile boundary or at the target's edge, and a scissor intersects.
+        let s = case(
+            None,
+            Some(Rect {
+                x: 64,
+                y: 0,
+                width: 4,
+                height: 2,
+            }),
+        );
+        assert_eq!(s.drawable_pixels(80, 4, true), 8);
+        assert_eq!(s.drawable_pixels(80, 4, false), 8);
+        let both = case(
+            Some(vp),
+            Some(Rect {
+                x: 12,
+                y: 0,
+                width: 100,
+                height: 100,
+            }),
+        );
+        assert_eq!(
+            columns(&both.drawable_mask(32, 8, false), 32, 3),
+            (12..20).collect::<Vec<_>>()
+        );
+        // A scissor that misses the viewport leaves nothing, leak included.
+        let none = case(
+            Some(vp),
+            Some(Rect {
+                x: 25,
+                y: 0,
+                width: 4,
+                height: 8,
+            }),
+        );
+        assert_eq!(none.drawable_pixels(32, 8, true), 0);
+    }
 }

@@ -201,6 +201,19 @@ impl CoverageStats {
         self.covered.iter().filter(|&&c| c).count() as u64
     }
 
+    /// The target's size, `(width, height)`.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Whether the reference covered any sample of pixel `(x, y)` in any draw.
+    pub fn is_covered(&self, x: u32, y: u32) -> bool {
+        self.covered
+            .get((y * self.width + x) as usize)
+            .copied()
+            .unwrap_or(false)
+    }
+
     /// Pixels of the target.
     pub fn pixels(&self) -> u64 {
         self.mismatched.len() as u64

@@ -120,13 +120,16 @@ fn run_case(
     (one, failures)
 }
 
-/// Checks the merged figures of one family: every comparison within the tolerance and
-/// at least the family's share of the `drawable` pixels covered.
+/// Checks the merged figures of one family: every comparison within the tolerance, at
+/// least the family's share of the `drawable` pixels covered (the union of every
+/// merged case's [`Case::drawable_mask`]), and no covered pixel outside them. `inside`
+/// is the same without the 4x scissor leak: covered pixels outside it are lavapipe's
+/// (reproduced) fragments outside the scissor, counted in the printout.
 fn check_report(
     label: &str,
     family: &str,
     report: &Report,
-    drawable: u64,
+    (drawable, inside): (&[bool], &[bool]),
     failures: &mut Vec<String>,
 ) {
     eprintln!("{label}:\n{}", report.summary());
@@ -137,15 +140,40 @@ fn check_report(
             .map(|f| format!("{label}: {f}")),
     );
     let covered = report.coverage.covered_pixels();
-    let min = (min_covered_fraction(family) * drawable as f64)
-        .ceil()
-        .max(1.0) as u64;
-    eprintln!("{label}: covered {covered} of {drawable} drawable pixels (minimum {min})");
+    let n = drawable.iter().filter(|&&d| d).count() as u64;
+    let (w, h) = report.coverage.size();
+    let outside: Vec<(u32, u32)> = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&(x, y)| report.coverage.is_covered(x, y) && !drawable[(y * w + x) as usize])
+        .collect();
+    let leaked = (0..w * h)
+        .filter(|&i| report.coverage.is_covered(i % w, i / w) && !inside[i as usize])
+        .count();
+    let min = (min_covered_fraction(family) * n as f64).ceil().max(1.0) as u64;
+    eprintln!(
+        "{label}: covered {covered} of {n} drawable pixels (minimum {min}), {} outside; \
+         {leaked} in the 4x scissor leak",
+        outside.len()
+    );
     if covered < min {
         failures.push(format!(
-            "{label}: only {covered} of {drawable} drawable pixels covered (at least {min} \
+            "{label}: only {covered} of {n} drawable pixels covered (at least {min} \
              expected): agreement on an almost empty frame proves little"
         ));
+    }
+    if !outside.is_empty() {
+        failures.push(format!(
+            "{label}: {} covered pixels outside the drawable region (first {:?})",
+            outside.len(),
+            &outside[..outside.len().min(5)]
+        ));
+    }
+}
+
+/// `mask |= other`, pixel by pixel.
+fn union(mask: &mut [bool], other: &[bool]) {
+    for (m, o) in mask.iter_mut().zip(other) {
+        *m |= *o;
     }
 }
 
@@ -157,7 +185,8 @@ fn check_family(name: &str, msaa: Msaa) {
         let mut harness = Harness::new(ctx);
         let mut report = Report::new(W, H);
         let mut failures = Vec::new();
-        let mut drawable = 0;
+        let mut drawable = vec![false; (W * H) as usize];
+        let mut inside = vec![false; (W * H) as usize];
         for seed in 1..=SEEDS {
             let case =
                 cases::generate(name, seed, PER_SEED, W, H).expect("family from cases::list()");
@@ -168,10 +197,11 @@ fn check_family(name: &str, msaa: Msaa) {
             let (one, f) = run_case(&mut harness, &run_label, &case, (W, H), msaa);
             failures.extend(f);
             report.merge(&one).expect("same target size");
-            drawable = drawable.max(case.drawable_pixels(W, H));
+            union(&mut drawable, &case.drawable_mask(W, H, msaa == Msaa::X4));
+            union(&mut inside, &case.drawable_mask(W, H, false));
         }
         assert_eq!(report.triangles, SEEDS as usize * PER_SEED);
-        check_report(&label, name, &report, drawable, &mut failures);
+        check_report(&label, name, &report, (&drawable, &inside), &mut failures);
         failures
     });
     assert!(failures.is_empty(), "{}", failures.join("\n"));
@@ -210,8 +240,9 @@ fn check_family_unseen(name: &str, msaa: Msaa) {
         let mut harness = Harness::new(ctx);
         let size = (UNSEEN_W, UNSEEN_H);
         let (report, mut failures) = run_case(&mut harness, &label, &case, size, msaa);
-        let drawable = case.drawable_pixels(UNSEEN_W, UNSEEN_H);
-        check_report(&label, name, &report, drawable, &mut failures);
+        let drawable = case.drawable_mask(UNSEEN_W, UNSEEN_H, msaa == Msaa::X4);
+        let inside = case.drawable_mask(UNSEEN_W, UNSEEN_H, false);
+        check_report(&label, name, &report, (&drawable, &inside), &mut failures);
         failures
     });
     assert!(failures.is_empty(), "{}", failures.join("\n"));

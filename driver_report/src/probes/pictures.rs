@@ -934,12 +934,15 @@ impl Probes<'_> {
         // Test binaries live in target/<profile>/deps, the samples one level up.
         let candidates = [bin_dir.join(sample), bin_dir.join("..").join(sample)];
         let Some(bin) = candidates.into_iter().find(|p| p.is_file()) else {
-            return Err(Skip(format!(
+            let why = format!(
                 "no `{sample}` binary next to {}: build the samples: cargo build --release -p \
                  samples",
                 exe.display()
-            ))
-            .into());
+            );
+            // A check that cannot run is counted where the test command counts skips
+            // (ENGINE_SKIP_LOG), not only shown in the report.
+            integration::skip::skip(&format!("driver_report {} on {}", info.id, self.id()), &why);
+            return Err(Skip(why).into());
         };
         let tmp =
             std::env::temp_dir().join(format!("driver-report-{}-{sample}", std::process::id()));
