@@ -87,6 +87,49 @@ pub const OMNI_OCCLUDERS: [Vec3; 6] = [
     Vec3::new(-0.3, 0.3, -1.0),
 ];
 
+/// A shadow test scene of `shadow_mapping` (`--test-box`, `--test-tilted`): a 4 x 4
+/// white plane at y = 0 seen from straight above by an orthographic camera over
+/// [-2, 2]² (pixel centres map to world x, z exactly; image right is +x, image down is
+/// +z), one axis-aligned white box above it, and one light at `light` aimed at `aim`: a
+/// spot with these cones, or with `--light directional` a sun shining the same way.
+/// `samples/tests/shadow_geometry.rs` predicts the shadow from these numbers by ray
+/// casting.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowTestScene {
+    /// The light's position (the spot's apex; for the sun, where its direction starts).
+    pub light: Vec3,
+    /// The point on the floor the light is aimed at.
+    pub aim: Vec3,
+    /// The spot's inner and outer cone half-angles (radians).
+    pub cones: (f32, f32),
+    /// The box's centre.
+    pub box_centre: Vec3,
+    /// The box's size along x, y and z.
+    pub box_size: Vec3,
+}
+
+/// `--test-box`: a 0.6 box centred 1 above the plane's centre, the spot straight above
+/// it at height 3. Symmetric about x = 0, z = 0 and x = z: a mirrored or transposed
+/// shadow lookup gives the same image, so it cannot see one (`--test-tilted` can).
+pub const TEST_BOX: ShadowTestScene = ShadowTestScene {
+    light: Vec3::new(0.0, 3.0, 0.0),
+    aim: Vec3::ZERO,
+    cones: (0.75, 0.8),
+    box_centre: Vec3::new(0.0, 1.0, 0.0),
+    box_size: Vec3::splat(0.6),
+};
+
+/// `--test-tilted`: a 0.6 x 0.4 x 0.3 (x, y, z) box off both axes, under a spot tilted
+/// 28 degrees from the vertical, from the -x, +z side: the shadow is a skewed hexagon
+/// towards +x, -z with no symmetry, so a mirrored or transposed lookup moves it.
+pub const TEST_TILTED: ShadowTestScene = ShadowTestScene {
+    light: Vec3::new(-0.5, 3.0, 0.7),
+    aim: Vec3::new(0.6, 0.0, -0.5),
+    cones: (0.75, 0.8),
+    box_centre: Vec3::new(0.8, 0.8, -0.4),
+    box_size: Vec3::new(0.6, 0.4, 0.3),
+};
+
 /// Names of the faces, in layer order.
 pub const FACE_NAMES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
 

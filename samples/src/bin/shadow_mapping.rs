@@ -59,10 +59,16 @@ struct Cli {
     /// A glTF model to stand on the floor instead of the built-in objects.
     #[arg(long)]
     model: Option<PathBuf>,
-    /// The shadow test's scene: a box above a plane under a spot light straight above
-    /// it, seen from above with an orthographic camera.
-    #[arg(long, hide = true)]
+    /// Test scene: a 0.6 box above a 4 x 4 white plane, the light straight above it
+    /// (symmetric), seen from straight above with an orthographic camera over [-2, 2]²
+    /// (see the README's "Tests"). `--light` picks a spot or a sun.
+    #[arg(long, conflicts_with_all = ["model", "test_tilted"])]
     test_box: bool,
+    /// Test scene with no symmetry: a 0.6 x 0.4 x 0.3 box off the axes above the same
+    /// plane, under a light tilted 28 degrees from the vertical, same camera (see the
+    /// README's "Tests"). `--light` picks a spot or a sun.
+    #[arg(long, conflicts_with = "model")]
+    test_tilted: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -98,7 +104,9 @@ struct Frame {
     pcf_radius: u32,
     bias: Bias,
     linear: bool,
-    test_box: bool,
+    /// One of the shadow tests' scenes (`--test-box`, `--test-tilted`): orthographic
+    /// top-down camera.
+    test: Option<shadow::ShadowTestScene>,
 }
 
 /// The floor and the objects: a box, a ball, a pillar (or `model` on the floor).
@@ -150,9 +158,8 @@ fn build_scene(model: Option<Scene>) -> Scene {
     b.scene
 }
 
-/// The test scene: a 4 x 4 plane at y = 0, a 0.6 box centred 1 above it, a spot light
-/// at (0, 3, 0) pointing straight down.
-fn build_test_scene() -> Scene {
+/// A shadow test scene: a 4 x 4 white plane at y = 0 and `t`'s white box.
+fn build_test_scene(t: &shadow::ShadowTestScene) -> Scene {
     let mut b = SceneBuilder::new("shadow test (box above a plane)");
     let white = b.material(proc::material("white", None, None, 1.0));
     b.object(
@@ -162,8 +169,8 @@ fn build_test_scene() -> Scene {
     );
     b.object(
         "box",
-        proc::cuboid(Vec3::splat(0.6), [1.0, 1.0], white),
-        Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)),
+        proc::cuboid(t.box_size, [1.0, 1.0], white),
+        Mat4::from_translation(t.box_centre),
     );
     b.scene
 }
@@ -177,28 +184,36 @@ impl Frame {
             }
             None => None,
         };
-        let scene = if cli.test_box {
-            build_test_scene()
+        let test = if cli.test_box {
+            Some(shadow::TEST_BOX)
+        } else if cli.test_tilted {
+            Some(shadow::TEST_TILTED)
         } else {
-            build_scene(model)
+            None
+        };
+        let scene = match &test {
+            Some(t) => build_test_scene(t),
+            None => build_scene(model),
         };
         let spot = LightKind::Spot {
             inner_cone: 0.42,
             outer_cone: 0.52,
         };
-        let (lights, ambient) = if cli.test_box {
-            let spot = LightKind::Spot {
-                inner_cone: 0.75,
-                outer_cone: 0.8,
+        let (lights, ambient) = if let Some(t) = &test {
+            // White light of 1 on the plane below a spot at height 3 (9 / 3²), or a sun
+            // of 1: lit floor is bright, shadowed floor has the ambient 0.1 only.
+            let l = match cli.light {
+                LightChoice::Spot => {
+                    let spot = LightKind::Spot {
+                        inner_cone: t.cones.0,
+                        outer_cone: t.cones.1,
+                    };
+                    SceneLight::aimed("spot", spot, [1.0; 3], 9.0, t.light, t.aim)
+                }
+                LightChoice::Directional => {
+                    SceneLight::aimed("sun", LightKind::Directional, [1.0; 3], 1.0, t.light, t.aim)
+                }
             };
-            let l = SceneLight::aimed(
-                "spot",
-                spot,
-                [1.0; 3],
-                9.0,
-                Vec3::new(0.0, 3.0, 0.0),
-                Vec3::ZERO,
-            );
             (vec![l], [0.1; 3])
         } else {
             let from = Vec3::new(2.6, 4.2, 1.8);
@@ -228,13 +243,13 @@ impl Frame {
             pcf_radius: (cli.pcf - 1) / 2,
             bias: if cli.no_bias { Bias::NONE } else { cli.bias },
             linear: cli.filter == FilterChoice::Linear,
-            test_box: cli.test_box,
+            test,
         })
     }
 
     fn view(&self, extent: vk::Extent2D, time: FrameTime) -> View {
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
-        if self.test_box && time.orbit.is_none() {
+        if self.test.is_some() && time.orbit.is_none() {
             // Straight down, orthographic over [-2, 2]², image top = -Z.
             let eye = Vec3::new(0.0, 5.0, 0.0);
             return View {
