@@ -162,30 +162,227 @@ pub struct Shared {
     pub(crate) presentation: Option<Presentation>,
 }
 
-/// Counts of what the engine created, for leak and per-frame-allocation checks.
+/// The kinds of Vulkan object the engine counts in [`ObjectCounts`].
+///
+/// Every `vkCreate*` and `vkAllocate*` the engine makes, and every matching destroy or
+/// free, is counted under one of these, for the life of a [`Context`]. Not counted:
+/// - the objects that live exactly as long as the context's shared owner and are made
+///   once by [`Context::new`]: the instance, the device, the debug messenger and the
+///   allocator itself (their destruction is the last thing that happens, after nothing
+///   is left to read the counts);
+/// - swapchain images, which the swapchain owns (their views are counted);
+/// - device memory blocks that `gpu-allocator` makes inside
+///   [`ObjectKind::Allocation`]s (the allocations are counted, with their bytes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ObjectKind {
+    /// `VkBuffer`.
+    Buffer,
+    /// `VkImage` (not swapchain images).
+    Image,
+    /// `VkImageView`: default views, subviews, the renderer's views, swapchain image views.
+    ImageView,
+    /// A device memory allocation from the allocator (a sub-allocation or dedicated
+    /// `vkAllocateMemory`), for a buffer, an image or a render graph heap.
+    Allocation,
+    /// `VkSampler`.
+    Sampler,
+    /// `VkDescriptorSetLayout`.
+    DescriptorSetLayout,
+    /// `VkDescriptorPool`.
+    DescriptorPool,
+    /// `VkDescriptorSet`: allocated from a pool, freed when its pool is reset or
+    /// destroyed. Not part of [`ObjectCounts::objects_created`] (see there).
+    DescriptorSet,
+    /// `VkShaderModule` (made and destroyed while a pipeline is created).
+    ShaderModule,
+    /// `VkPipelineLayout`.
+    PipelineLayout,
+    /// `VkPipeline`, graphics or compute.
+    Pipeline,
+    /// `VkCommandPool`: the context's and each renderer frame slot's.
+    CommandPool,
+    /// `VkCommandBuffer`, freed one by one or with its pool.
+    CommandBuffer,
+    /// `VkFence`.
+    Fence,
+    /// `VkSemaphore`, the swapchain's "render finished" semaphores included.
+    Semaphore,
+    /// `VkQueryPool` (the renderer's timestamps).
+    QueryPool,
+    /// `VkSurfaceKHR`.
+    Surface,
+    /// `VkSwapchainKHR`.
+    Swapchain,
+}
+
+/// How many [`ObjectKind`]s there are.
+const KINDS: usize = 18;
+
+impl ObjectKind {
+    /// Every kind, in declaration order.
+    pub const ALL: [ObjectKind; KINDS] = [
+        Self::Buffer,
+        Self::Image,
+        Self::ImageView,
+        Self::Allocation,
+        Self::Sampler,
+        Self::DescriptorSetLayout,
+        Self::DescriptorPool,
+        Self::DescriptorSet,
+        Self::ShaderModule,
+        Self::PipelineLayout,
+        Self::Pipeline,
+        Self::CommandPool,
+        Self::CommandBuffer,
+        Self::Fence,
+        Self::Semaphore,
+        Self::QueryPool,
+        Self::Surface,
+        Self::Swapchain,
+    ];
+
+    /// A short lower-case name, as the samples print it (`image view`, `pipeline`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Buffer => "buffer",
+            Self::Image => "image",
+            Self::ImageView => "image view",
+            Self::Allocation => "allocation",
+            Self::Sampler => "sampler",
+            Self::DescriptorSetLayout => "descriptor set layout",
+            Self::DescriptorPool => "descriptor pool",
+            Self::DescriptorSet => "descriptor set",
+            Self::ShaderModule => "shader module",
+            Self::PipelineLayout => "pipeline layout",
+            Self::Pipeline => "pipeline",
+            Self::CommandPool => "command pool",
+            Self::CommandBuffer => "command buffer",
+            Self::Fence => "fence",
+            Self::Semaphore => "semaphore",
+            Self::QueryPool => "query pool",
+            Self::Surface => "surface",
+            Self::Swapchain => "swapchain",
+        }
+    }
+
+    /// Whether [`ObjectCounts::objects_created`] and [`ObjectCounts::objects_destroyed`]
+    /// include this kind: every kind but [`ObjectKind::DescriptorSet`].
+    pub fn in_totals(self) -> bool {
+        self != Self::DescriptorSet
+    }
+}
+
+impl std::fmt::Display for ObjectKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Counts of what the engine created and destroyed, per [`ObjectKind`], for leak and
+/// per-frame-allocation checks. Take one before and one after a stretch of frames:
+/// [`ObjectCounts::created_since`] says what those frames created, kind by kind.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct ObjectCounts {
-    /// Vulkan objects created so far (images, buffers, views, memory, pools, sync objects,
-    /// pipelines, samplers, layouts, ...).
+    /// Objects created so far, every kind but descriptor sets. A frame's descriptor sets
+    /// are allocated from its slot's pools on every frame by design and freed together
+    /// by `vkResetDescriptorPool` when the slot is reused; a new pool (counted) is
+    /// needed only when they outgrow the old ones. Their own count is
+    /// [`ObjectCounts::created`]`(`[`ObjectKind::DescriptorSet`]`)`.
     pub objects_created: u64,
     /// Of those, destroyed so far.
     pub objects_destroyed: u64,
     /// Device memory allocated so far, in bytes (blocks and dedicated allocations).
     pub bytes_allocated: u64,
+    created: [u64; KINDS],
+    destroyed: [u64; KINDS],
 }
 
 impl ObjectCounts {
-    /// Objects alive now.
+    /// Objects alive now (every kind but descriptor sets; see [`ObjectCounts::live_of`]).
     pub fn live(&self) -> u64 {
         self.objects_created.saturating_sub(self.objects_destroyed)
     }
+
+    /// Objects of `kind` created so far.
+    pub fn created(&self, kind: ObjectKind) -> u64 {
+        self.created[kind as usize]
+    }
+
+    /// Objects of `kind` destroyed (or freed) so far.
+    pub fn destroyed(&self, kind: ObjectKind) -> u64 {
+        self.destroyed[kind as usize]
+    }
+
+    /// Objects of `kind` alive now.
+    pub fn live_of(&self, kind: ObjectKind) -> u64 {
+        self.created(kind).saturating_sub(self.destroyed(kind))
+    }
+
+    /// The kinds with objects alive now and how many, in [`ObjectKind::ALL`] order
+    /// (descriptor sets included).
+    pub fn live_by_kind(&self) -> Vec<(ObjectKind, u64)> {
+        ObjectKind::ALL
+            .into_iter()
+            .map(|k| (k, self.live_of(k)))
+            .filter(|&(_, n)| n > 0)
+            .collect()
+    }
+
+    /// The kinds created since `earlier` (counts of the same context) and how many of
+    /// each, in [`ObjectKind::ALL`] order, descriptor sets included; empty if nothing was.
+    pub fn created_since(&self, earlier: &ObjectCounts) -> Vec<(ObjectKind, u64)> {
+        ObjectKind::ALL
+            .into_iter()
+            .map(|k| (k, self.created(k).saturating_sub(earlier.created(k))))
+            .filter(|&(_, n)| n > 0)
+            .collect()
+    }
+
+    /// Of the objects counted in the totals (every kind but descriptor sets), how many
+    /// were created since `earlier`.
+    pub fn objects_created_since(&self, earlier: &ObjectCounts) -> u64 {
+        self.objects_created.saturating_sub(earlier.objects_created)
+    }
+}
+
+/// `kind n, kind n, ...` for a by-kind list, or `none` for an empty one.
+pub fn format_kinds(kinds: &[(ObjectKind, u64)]) -> String {
+    if kinds.is_empty() {
+        return "none".into();
+    }
+    kinds
+        .iter()
+        .map(|(k, n)| format!("{k} {n}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 #[derive(Default)]
 struct Counters {
-    created: AtomicU64,
-    destroyed: AtomicU64,
+    created: [AtomicU64; KINDS],
+    destroyed: [AtomicU64; KINDS],
     bytes: AtomicU64,
+}
+
+impl Counters {
+    fn snapshot(&self) -> ObjectCounts {
+        let load = |a: &[AtomicU64; KINDS]| a.each_ref().map(|c| c.load(Ordering::Relaxed));
+        let (created, destroyed) = (load(&self.created), load(&self.destroyed));
+        let total = |v: &[u64; KINDS]| {
+            ObjectKind::ALL
+                .iter()
+                .filter(|k| k.in_totals())
+                .map(|&k| v[k as usize])
+                .sum()
+        };
+        ObjectCounts {
+            objects_created: total(&created),
+            objects_destroyed: total(&destroyed),
+            bytes_allocated: self.bytes.load(Ordering::Relaxed),
+            created,
+            destroyed,
+        }
+    }
 }
 
 /// What a context created with [`ContextDesc::display`] adds: the enabled surface
@@ -199,24 +396,35 @@ pub(crate) struct Presentation {
 }
 
 impl Shared {
-    /// Records that an object was created (and `bytes` of device memory allocated).
-    pub(crate) fn count_created(&self, bytes: u64) {
-        self.counters.created.fetch_add(1, Ordering::Relaxed);
+    /// Records that `n` objects of `kind` were created.
+    pub(crate) fn count_created_n(&self, kind: ObjectKind, n: u64) {
+        self.counters.created[kind as usize].fetch_add(n, Ordering::Relaxed);
+    }
+
+    /// Records that an object of `kind` was created.
+    pub(crate) fn count_created(&self, kind: ObjectKind) {
+        self.count_created_n(kind, 1);
+    }
+
+    /// Records a device memory allocation of `bytes`.
+    pub(crate) fn count_allocated(&self, bytes: u64) {
+        self.count_created(ObjectKind::Allocation);
         self.counters.bytes.fetch_add(bytes, Ordering::Relaxed);
     }
 
-    /// Records that an object was destroyed.
-    pub(crate) fn count_destroyed(&self) {
-        self.counters.destroyed.fetch_add(1, Ordering::Relaxed);
+    /// Records that `n` objects of `kind` were destroyed (or freed).
+    pub(crate) fn count_destroyed_n(&self, kind: ObjectKind, n: u64) {
+        self.counters.destroyed[kind as usize].fetch_add(n, Ordering::Relaxed);
+    }
+
+    /// Records that an object of `kind` was destroyed (or freed).
+    pub(crate) fn count_destroyed(&self, kind: ObjectKind) {
+        self.count_destroyed_n(kind, 1);
     }
 
     /// What the engine has created and destroyed so far.
     pub fn object_counts(&self) -> ObjectCounts {
-        ObjectCounts {
-            objects_created: self.counters.created.load(Ordering::Relaxed),
-            objects_destroyed: self.counters.destroyed.load(Ordering::Relaxed),
-            bytes_allocated: self.counters.bytes.load(Ordering::Relaxed),
-        }
+        self.counters.snapshot()
     }
 
     /// Takes the queue lock (see the field's docs). Poisoning is ignored: the guarded
@@ -316,7 +524,7 @@ pub struct Context {
     /// Family index of [`Context::queue`].
     pub queue_family: u32,
     /// Command pools need external synchronisation: allocation and freeing lock it.
-    command_pool: Mutex<vk::CommandPool>,
+    command_pool: Mutex<ContextPool>,
     validation_enabled: bool,
     validation_layer_version: Option<String>,
 }
@@ -555,6 +763,7 @@ impl Context {
         // SAFETY: valid create info for this device. On error `shared` drops and cleans up.
         let command_pool = unsafe { device.create_command_pool(&pool_info, None) }
             .map_err(EngineError::vk("vkCreateCommandPool"))?;
+        shared.count_created(ObjectKind::CommandPool);
         let instance = &shared.instance;
         // SAFETY: property queries on a valid physical device.
         let (props, driver, timestamps) = unsafe {
@@ -595,7 +804,10 @@ impl Context {
             info,
             queue,
             queue_family,
-            command_pool: Mutex::new(command_pool),
+            command_pool: Mutex::new(ContextPool {
+                raw: command_pool,
+                outstanding: 0,
+            }),
             validation_enabled,
             validation_layer_version: None,
         })
@@ -891,33 +1103,40 @@ impl Context {
     /// context's pool (as [`Context::submit_and_wait`] does, holding the pool's lock), or
     /// give each recording thread its own [`crate::renderer::Renderer`].
     pub fn allocate_command_buffer(&self, name: &str) -> Result<vk::CommandBuffer> {
-        self.allocate_in(&self.lock_pool(), name)
+        self.allocate_in(&mut self.lock_pool(), name)
     }
 
-    fn allocate_in(&self, pool: &vk::CommandPool, name: &str) -> Result<vk::CommandBuffer> {
+    fn allocate_in(&self, pool: &mut ContextPool, name: &str) -> Result<vk::CommandBuffer> {
         let info = vk::CommandBufferAllocateInfo::default()
-            .command_pool(*pool)
+            .command_pool(pool.raw)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
         // SAFETY: the pool belongs to this device; its lock is held.
         let cmd = unsafe { self.device().allocate_command_buffers(&info) }
             .map_err(EngineError::vk("vkAllocateCommandBuffers"))?[0];
+        self.shared.count_created(ObjectKind::CommandBuffer);
+        pool.outstanding += 1;
         self.set_name(cmd, name);
         Ok(cmd)
     }
 
     /// Frees a command buffer allocated by [`Context::allocate_command_buffer`].
     pub fn free_command_buffer(&self, cmd: vk::CommandBuffer) {
-        self.free_in(&self.lock_pool(), cmd);
+        self.free_in(&mut self.lock_pool(), cmd);
     }
 
-    fn free_in(&self, pool: &vk::CommandPool, cmd: vk::CommandBuffer) {
+    fn free_in(&self, pool: &mut ContextPool, cmd: vk::CommandBuffer) {
         // SAFETY: cmd came from this pool and is not pending (callers wait on its fence);
         // the pool's lock is held by the caller.
-        unsafe { self.device().free_command_buffers(*pool, &[cmd]) };
+        unsafe { self.device().free_command_buffers(pool.raw, &[cmd]) };
+        // Freeing a null handle does nothing (valid usage), so it is not counted.
+        if cmd != vk::CommandBuffer::null() && pool.outstanding > 0 {
+            pool.outstanding -= 1;
+            self.shared.count_destroyed(ObjectKind::CommandBuffer);
+        }
     }
 
-    fn lock_pool(&self) -> MutexGuard<'_, vk::CommandPool> {
+    fn lock_pool(&self) -> MutexGuard<'_, ContextPool> {
         self.command_pool.lock().unwrap_or_else(|p| p.into_inner())
     }
 
@@ -937,8 +1156,8 @@ impl Context {
         record: impl FnOnce(vk::CommandBuffer) -> Result<T>,
     ) -> Result<T> {
         let device = self.device();
-        let pool = self.lock_pool();
-        let cmd = self.allocate_in(&pool, name)?;
+        let mut pool = self.lock_pool();
+        let cmd = self.allocate_in(&mut pool, name)?;
         let result = (|| {
             let begin = vk::CommandBufferBeginInfo::default()
                 .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
@@ -975,7 +1194,7 @@ impl Context {
             }
             Ok(value)
         })();
-        self.free_in(&pool, cmd);
+        self.free_in(&mut pool, cmd);
         result
     }
 }
@@ -985,10 +1204,20 @@ impl Drop for Context {
         // SAFETY: wait for all work, then destroy the pool (which frees its command buffers).
         unsafe {
             let _ = self.shared.device.device_wait_idle();
-            let pool = *self.lock_pool();
-            self.shared.device.destroy_command_pool(pool, None);
+            let pool = self.lock_pool();
+            self.shared.device.destroy_command_pool(pool.raw, None);
+            self.shared
+                .count_destroyed_n(ObjectKind::CommandBuffer, pool.outstanding);
+            self.shared.count_destroyed(ObjectKind::CommandPool);
         }
     }
+}
+
+/// The context's command pool and how many of its command buffers are not freed yet
+/// (destroying the pool frees those: they are counted destroyed then).
+struct ContextPool {
+    raw: vk::CommandPool,
+    outstanding: u64,
 }
 
 /// An owned fence.
@@ -1007,6 +1236,7 @@ impl<'a> Fence<'a> {
                 .create_fence(&vk::FenceCreateInfo::default(), None)
         }
         .map_err(EngineError::vk("vkCreateFence"))?;
+        ctx.shared.count_created(ObjectKind::Fence);
         ctx.set_name(raw, name);
         Ok(Self { ctx, raw })
     }
@@ -1030,5 +1260,57 @@ impl Drop for Fence<'_> {
     fn drop(&mut self) {
         // SAFETY: callers wait (or idle the queue) before dropping a submitted fence.
         unsafe { self.ctx.device().destroy_fence(self.raw, None) };
+        self.ctx.shared.count_destroyed(ObjectKind::Fence);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_kind_has_its_own_slot_and_name() {
+        for (i, k) in ObjectKind::ALL.into_iter().enumerate() {
+            assert_eq!(k as usize, i, "{k:?} is out of order in ObjectKind::ALL");
+        }
+        let mut names: Vec<_> = ObjectKind::ALL.iter().map(|k| k.name()).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), KINDS);
+        assert_eq!(ObjectKind::ImageView.to_string(), "image view");
+    }
+
+    #[test]
+    fn totals_leave_out_descriptor_sets_and_by_kind_lists_keep_them() {
+        let counters = Counters::default();
+        let bump = |a: &[AtomicU64; KINDS], k: ObjectKind, n: u64| {
+            a[k as usize].fetch_add(n, Ordering::Relaxed);
+        };
+        bump(&counters.created, ObjectKind::Sampler, 2);
+        bump(&counters.created, ObjectKind::DescriptorSet, 5);
+        bump(&counters.destroyed, ObjectKind::DescriptorSet, 5);
+        let before = counters.snapshot();
+        assert_eq!((before.objects_created, before.objects_destroyed), (2, 0));
+        assert_eq!(before.live_by_kind(), [(ObjectKind::Sampler, 2)]);
+        assert_eq!(before.live(), 2);
+        bump(&counters.created, ObjectKind::Pipeline, 1);
+        bump(&counters.created, ObjectKind::DescriptorSet, 3);
+        bump(&counters.destroyed, ObjectKind::Sampler, 2);
+        let after = counters.snapshot();
+        assert_eq!(
+            after.created_since(&before),
+            [(ObjectKind::DescriptorSet, 3), (ObjectKind::Pipeline, 1)]
+        );
+        assert_eq!(after.objects_created_since(&before), 1);
+        assert_eq!(
+            after.live_by_kind(),
+            [(ObjectKind::DescriptorSet, 3), (ObjectKind::Pipeline, 1)]
+        );
+        assert_eq!(after.live(), 1);
+        assert_eq!(
+            format_kinds(&after.created_since(&before)),
+            "descriptor set 3, pipeline 1"
+        );
+        assert_eq!(format_kinds(&before.created_since(&before)), "none");
     }
 }

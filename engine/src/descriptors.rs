@@ -5,7 +5,7 @@
 //! set is bound: lavapipe 22.3.6 crashes on an unwritten sampler binding, so
 //! [`DescriptorSet::new`] takes the resources up front and writes all of them.
 
-use crate::context::{Context, Shared};
+use crate::context::{Context, ObjectKind, Shared};
 use crate::error::{EngineError, Result};
 use crate::resources::{Buffer, Image};
 use ash::vk;
@@ -92,7 +92,7 @@ impl DescriptorSetLayout {
             )
         }
         .map_err(EngineError::vk("vkCreateDescriptorSetLayout"))?;
-        ctx.shared().count_created(0);
+        ctx.shared().count_created(ObjectKind::DescriptorSetLayout);
         ctx.set_name(raw, name);
         Ok(Self {
             shared: ctx.shared().clone(),
@@ -111,7 +111,7 @@ impl Drop for DescriptorSetLayout {
                 .device
                 .destroy_descriptor_set_layout(self.raw, None)
         };
-        self.shared.count_destroyed();
+        self.shared.count_destroyed(ObjectKind::DescriptorSetLayout);
     }
 }
 
@@ -170,6 +170,7 @@ impl DescriptorSet {
             )
         }
         .map_err(EngineError::vk("vkCreateDescriptorSetLayout"))?;
+        ctx.shared().count_created(ObjectKind::DescriptorSetLayout);
         let mut this = Self {
             shared: ctx.shared().clone(),
             layout,
@@ -201,6 +202,7 @@ impl DescriptorSet {
             )
         }
         .map_err(EngineError::vk("vkCreateDescriptorPool"))?;
+        ctx.shared().count_created(ObjectKind::DescriptorPool);
         let layouts = [layout];
         // SAFETY: the pool has room for exactly this set.
         this.set = unsafe {
@@ -211,6 +213,7 @@ impl DescriptorSet {
             )
         }
         .map_err(EngineError::vk("vkAllocateDescriptorSets"))?[0];
+        ctx.shared().count_created(ObjectKind::DescriptorSet);
         ctx.set_name(this.set, name);
         Ok(this)
     }
@@ -286,12 +289,20 @@ impl Drop for DescriptorSet {
     fn drop(&mut self) {
         self.shared.wait_if_in_flight();
         // SAFETY: nothing pending uses the set (waited above); destroying the pool frees it.
+        // Null handles (creation failed midway) are ignored by Vulkan and not counted.
         unsafe {
             self.shared.device.destroy_descriptor_pool(self.pool, None);
             self.shared
                 .device
                 .destroy_descriptor_set_layout(self.layout, None);
         }
+        if self.set != vk::DescriptorSet::null() {
+            self.shared.count_destroyed(ObjectKind::DescriptorSet);
+        }
+        if self.pool != vk::DescriptorPool::null() {
+            self.shared.count_destroyed(ObjectKind::DescriptorPool);
+        }
+        self.shared.count_destroyed(ObjectKind::DescriptorSetLayout);
     }
 }
 
@@ -334,6 +345,7 @@ impl Sampler {
         // SAFETY: valid create info; destroyed in Drop.
         let raw = unsafe { ctx.device().create_sampler(info, None) }
             .map_err(EngineError::vk("vkCreateSampler"))?;
+        ctx.shared().count_created(ObjectKind::Sampler);
         ctx.set_name(raw, name);
         Ok(Self {
             shared: ctx.shared().clone(),
@@ -347,5 +359,6 @@ impl Drop for Sampler {
         self.shared.wait_if_in_flight();
         // SAFETY: nothing pending uses the sampler (waited above).
         unsafe { self.shared.device.destroy_sampler(self.raw, None) };
+        self.shared.count_destroyed(ObjectKind::Sampler);
     }
 }

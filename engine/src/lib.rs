@@ -38,7 +38,7 @@ pub mod validation;
 
 pub use ash;
 pub use ash::vk;
-pub use context::{Context, ContextDesc, DeviceInfo, ObjectCounts};
+pub use context::{Context, ContextDesc, DeviceInfo, ObjectCounts, ObjectKind};
 pub use error::{EngineError, Result};
 pub use glam;
 pub use raw_window_handle;

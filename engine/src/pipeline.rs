@@ -1,6 +1,6 @@
 //! Graphics pipelines for dynamic rendering (no render pass objects).
 
-use crate::context::{Context, Shared};
+use crate::context::{Context, ObjectKind, Shared};
 use crate::error::{EngineError, Result};
 use ash::vk;
 use std::sync::Arc;
@@ -166,14 +166,15 @@ pub struct Pipeline {
 }
 
 struct ShaderModule<'a> {
-    device: &'a ash::Device,
+    shared: &'a Shared,
     raw: vk::ShaderModule,
 }
 
 impl Drop for ShaderModule<'_> {
     fn drop(&mut self) {
         // SAFETY: modules are only needed during pipeline creation.
-        unsafe { self.device.destroy_shader_module(self.raw, None) };
+        unsafe { self.shared.device.destroy_shader_module(self.raw, None) };
+        self.shared.count_destroyed(ObjectKind::ShaderModule);
     }
 }
 
@@ -182,9 +183,10 @@ fn module<'a>(ctx: &'a Context, code: &[u32], name: &str) -> Result<ShaderModule
     // SAFETY: code is SPIR-V words (checked by the compiler or `shaders::spirv`).
     let raw = unsafe { ctx.device().create_shader_module(&info, None) }
         .map_err(EngineError::vk("vkCreateShaderModule"))?;
+    ctx.shared().count_created(ObjectKind::ShaderModule);
     ctx.set_name(raw, name);
     Ok(ShaderModule {
-        device: ctx.device(),
+        shared: ctx.shared(),
         raw,
     })
 }
@@ -199,6 +201,7 @@ impl Pipeline {
         // SAFETY: valid create info; destroyed in Drop (or below on error).
         let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
             .map_err(EngineError::vk("vkCreatePipelineLayout"))?;
+        ctx.shared().count_created(ObjectKind::PipelineLayout);
         ctx.set_name(layout, &format!("{} layout", desc.name));
         let mut pipeline = Self {
             shared: ctx.shared().clone(),
@@ -337,6 +340,7 @@ impl Pipeline {
         let raw =
             unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
                 .map_err(|(_, e)| EngineError::vk("vkCreateGraphicsPipelines")(e))?[0];
+        ctx.shared().count_created(ObjectKind::Pipeline);
         ctx.set_name(raw, desc.name);
         pipeline.raw = raw;
         Ok(pipeline)
@@ -350,11 +354,13 @@ impl Drop for Pipeline {
         unsafe {
             if self.raw != vk::Pipeline::null() {
                 self.shared.device.destroy_pipeline(self.raw, None);
+                self.shared.count_destroyed(ObjectKind::Pipeline);
             }
             self.shared
                 .device
                 .destroy_pipeline_layout(self.layout, None);
         }
+        self.shared.count_destroyed(ObjectKind::PipelineLayout);
     }
 }
 
@@ -396,6 +402,7 @@ impl Pipeline {
         // SAFETY: valid create info; destroyed in Drop.
         let layout = unsafe { ctx.device().create_pipeline_layout(&layout_info, None) }
             .map_err(EngineError::vk("vkCreatePipelineLayout"))?;
+        ctx.shared().count_created(ObjectKind::PipelineLayout);
         ctx.set_name(layout, &format!("{name} layout"));
         let mut pipeline = Self {
             shared: ctx.shared().clone(),
@@ -418,6 +425,7 @@ impl Pipeline {
                 .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
         }
         .map_err(|(_, e)| EngineError::vk("vkCreateComputePipelines")(e))?[0];
+        ctx.shared().count_created(ObjectKind::Pipeline);
         ctx.set_name(raw, name);
         pipeline.raw = raw;
         Ok(pipeline)

@@ -15,7 +15,7 @@
 //!    helper for single-frame headless samples) waits when asked.
 
 use crate::commands::{Commands, DeclaredAccess, RenderCommands};
-use crate::context::{Context, Shared};
+use crate::context::{Context, ObjectKind, Shared};
 use crate::descriptors::DescriptorSetLayout;
 use crate::error::{EngineError, Result};
 use crate::executor::{device_caps, DeviceMemoryModel, FrameReport, PassTiming};
@@ -376,7 +376,7 @@ impl Drop for TransientSet {
         for (_, view) in self.views.drain() {
             // SAFETY: nothing pending uses the view (waited above); we created it.
             unsafe { self.shared.device.destroy_image_view(view, None) };
-            self.shared.count_destroyed();
+            self.shared.count_destroyed(ObjectKind::ImageView);
         }
         self.images.clear();
         self.buffers.clear();
@@ -491,7 +491,7 @@ impl FrameState {
         // import); the range lies inside it (resolved above).
         let view = unsafe { shared.device.create_image_view(&info, None) }
             .map_err(EngineError::vk("vkCreateImageView"))?;
-        shared.count_created(0);
+        shared.count_created(ObjectKind::ImageView);
         shared.set_name(view, &format!("{} view {resolved}", self.resource_name(r)));
         if b.transient {
             self.transient_views.insert(key, view);
@@ -516,6 +516,8 @@ impl FrameState {
 struct DescriptorArena {
     pools: Vec<vk::DescriptorPool>,
     current: usize,
+    /// Sets allocated since the last reset (a reset or destroying the pools frees them).
+    sets: u64,
 }
 
 const SETS_PER_POOL: u32 = 256;
@@ -536,7 +538,11 @@ impl DescriptorArena {
                 .set_layouts(&layouts);
             // SAFETY: the pool belongs to this slot, which is not in flight while recording.
             match unsafe { shared.device.allocate_descriptor_sets(&info) } {
-                Ok(sets) => return Ok(sets[0]),
+                Ok(sets) => {
+                    shared.count_created(ObjectKind::DescriptorSet);
+                    self.sets += 1;
+                    return Ok(sets[0]);
+                }
                 Err(vk::Result::ERROR_OUT_OF_POOL_MEMORY | vk::Result::ERROR_FRAGMENTED_POOL) => {
                     self.current += 1;
                 }
@@ -563,7 +569,7 @@ impl DescriptorArena {
         // SAFETY: valid create info; destroyed with the slot.
         let pool = unsafe { shared.device.create_descriptor_pool(&info, None) }
             .map_err(EngineError::vk("vkCreateDescriptorPool"))?;
-        shared.count_created(0);
+        shared.count_created(ObjectKind::DescriptorPool);
         Ok(pool)
     }
 
@@ -578,8 +584,19 @@ impl DescriptorArena {
             }
             .map_err(EngineError::vk("vkResetDescriptorPool"))?;
         }
+        shared.count_destroyed_n(ObjectKind::DescriptorSet, std::mem::take(&mut self.sets));
         self.current = 0;
         Ok(())
+    }
+
+    /// Destroys the pools (which frees their sets). The slot's frame has finished.
+    fn destroy(self, shared: &Shared) {
+        for pool in self.pools {
+            // SAFETY: the caller waited for the slot's frame; the pools are the slot's.
+            unsafe { shared.device.destroy_descriptor_pool(pool, None) };
+            shared.count_destroyed(ObjectKind::DescriptorPool);
+        }
+        shared.count_destroyed_n(ObjectKind::DescriptorSet, self.sets);
     }
 }
 
@@ -670,27 +687,38 @@ impl Renderer {
     }
 
     fn new_slot(&self, ctx: &Context, i: u32) -> Result<Slot> {
-        let device = &self.shared.device;
+        let shared = &self.shared;
+        let device = &shared.device;
         let info = vk::CommandPoolCreateInfo::default()
             .flags(vk::CommandPoolCreateFlags::TRANSIENT)
             .queue_family_index(ctx.queue_family);
         // SAFETY: valid create info; destroyed in Drop.
         let pool = unsafe { device.create_command_pool(&info, None) }
             .map_err(EngineError::vk("vkCreateCommandPool"))?;
+        shared.count_created(ObjectKind::CommandPool);
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(pool)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
         // SAFETY: the pool was just created; only this slot uses it.
-        let cmd = unsafe { device.allocate_command_buffers(&alloc) }
-            .map_err(EngineError::vk("vkAllocateCommandBuffers"))?[0];
+        let cmd = match unsafe { device.allocate_command_buffers(&alloc) } {
+            Ok(cmds) => cmds[0],
+            Err(e) => {
+                destroy_slot_objects(shared, pool, 0, None);
+                return Err(EngineError::vk("vkAllocateCommandBuffers")(e));
+            }
+        };
+        shared.count_created(ObjectKind::CommandBuffer);
         let fence_info = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
         // SAFETY: valid create info; destroyed in Drop.
-        let fence = unsafe { device.create_fence(&fence_info, None) }
-            .map_err(EngineError::vk("vkCreateFence"))?;
-        for _ in 0..3 {
-            self.shared.count_created(0);
-        }
+        let fence = match unsafe { device.create_fence(&fence_info, None) } {
+            Ok(f) => f,
+            Err(e) => {
+                destroy_slot_objects(shared, pool, 1, None);
+                return Err(EngineError::vk("vkCreateFence")(e));
+            }
+        };
+        shared.count_created(ObjectKind::Fence);
         ctx.set_name(pool, &format!("frame {i} command pool"));
         ctx.set_name(cmd, &format!("frame {i}"));
         ctx.set_name(fence, &format!("frame {i} fence"));
@@ -766,7 +794,7 @@ impl Renderer {
         for view in slot.frame_views.drain(..) {
             // SAFETY: the frame that used the view has finished (fence waited).
             unsafe { device.destroy_image_view(view, None) };
-            self.shared.count_destroyed();
+            self.shared.count_destroyed(ObjectKind::ImageView);
         }
         slot.descriptors.reset(&self.shared)?;
         if let Some(p) = slot.pending.take() {
@@ -1092,7 +1120,8 @@ impl Renderer {
             }
             // SAFETY: the slot's frame finished; the pool is ours.
             unsafe { device.destroy_query_pool(pool, None) };
-            self.shared.count_destroyed();
+            self.shared.count_destroyed(ObjectKind::QueryPool);
+            s.queries = None;
         }
         let cap = (passes * 2).next_power_of_two().max(16);
         let info = vk::QueryPoolCreateInfo::default()
@@ -1101,7 +1130,7 @@ impl Renderer {
         // SAFETY: valid create info; destroyed with the slot.
         let pool = unsafe { device.create_query_pool(&info, None) }
             .map_err(EngineError::vk("vkCreateQueryPool"))?;
-        self.shared.count_created(0);
+        self.shared.count_created(ObjectKind::QueryPool);
         s.queries = Some((pool, cap));
         Ok(())
     }
@@ -1290,25 +1319,40 @@ impl Drop for Renderer {
             unsafe {
                 for view in &s.frame_views {
                     device.destroy_image_view(*view, None);
-                    self.shared.count_destroyed();
-                }
-                for pool in &s.descriptors.pools {
-                    device.destroy_descriptor_pool(*pool, None);
-                    self.shared.count_destroyed();
+                    self.shared.count_destroyed(ObjectKind::ImageView);
                 }
                 if let Some((pool, _)) = s.queries {
                     device.destroy_query_pool(pool, None);
-                    self.shared.count_destroyed();
+                    self.shared.count_destroyed(ObjectKind::QueryPool);
                 }
-                device.destroy_fence(s.fence, None);
-                device.destroy_command_pool(s.pool, None);
             }
-            for _ in 0..3 {
-                self.shared.count_destroyed();
-            }
+            s.descriptors.destroy(&self.shared);
+            destroy_slot_objects(&self.shared, s.pool, 1, Some(s.fence));
             drop(s.transients);
         }
     }
+}
+
+/// Destroys a frame slot's command pool (which frees its `buffers` command buffers) and
+/// its fence. Nothing pending uses them: the slot's frame finished, or never ran.
+fn destroy_slot_objects(
+    shared: &Shared,
+    pool: vk::CommandPool,
+    buffers: u64,
+    fence: Option<vk::Fence>,
+) {
+    let device = &shared.device;
+    // SAFETY: the caller guarantees nothing pending uses the pool or the fence; destroying
+    // the pool frees its command buffer.
+    unsafe {
+        if let Some(fence) = fence {
+            device.destroy_fence(fence, None);
+            shared.count_destroyed(ObjectKind::Fence);
+        }
+        device.destroy_command_pool(pool, None);
+    }
+    shared.count_destroyed_n(ObjectKind::CommandBuffer, buffers);
+    shared.count_destroyed(ObjectKind::CommandPool);
 }
 
 fn record_batch(

@@ -3,7 +3,7 @@
 //! Each holds an `Arc` of the device owner, so it can be dropped at any time before or
 //! after the [`Context`]: destruction order is correct by construction.
 
-use crate::context::{Context, Shared};
+use crate::context::{Context, ObjectKind, Shared};
 use crate::error::{EngineError, Result};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
@@ -39,7 +39,7 @@ impl Buffer {
         // SAFETY: valid create info; the buffer is destroyed in Drop.
         let raw = unsafe { shared.device.create_buffer(&info, None) }
             .map_err(EngineError::vk("vkCreateBuffer"))?;
-        shared.count_created(0);
+        shared.count_created(ObjectKind::Buffer);
         shared.set_name(raw, name);
         Ok(Self {
             shared,
@@ -81,17 +81,19 @@ impl Buffer {
                 name: name.to_owned(),
                 source,
             })?;
+        buffer.shared.count_allocated(allocation.size());
+        // Owned before binding, so a failed bind frees it in Drop.
+        // SAFETY: the handle only binds this object, while the allocation stays owned.
+        let (memory, offset) = (unsafe { allocation.memory() }, allocation.offset());
+        buffer.allocation = Some(allocation);
         // SAFETY: memory comes from an allocation satisfying `requirements`.
         unsafe {
-            buffer.shared.device.bind_buffer_memory(
-                buffer.raw,
-                allocation.memory(),
-                allocation.offset(),
-            )
+            buffer
+                .shared
+                .device
+                .bind_buffer_memory(buffer.raw, memory, offset)
         }
         .map_err(EngineError::vk("vkBindBufferMemory"))?;
-        buffer.shared.count_created(allocation.size());
-        buffer.allocation = Some(allocation);
         Ok(buffer)
     }
 
@@ -209,10 +211,10 @@ impl Drop for Buffer {
         self.shared.wait_if_in_flight();
         // SAFETY: no submitted work is pending (waited above), so nothing uses the buffer.
         unsafe { self.shared.device.destroy_buffer(self.raw, None) };
-        self.shared.count_destroyed();
+        self.shared.count_destroyed(ObjectKind::Buffer);
         if let Some(a) = self.allocation.take() {
             let _ = self.shared.allocator().free(a);
-            self.shared.count_destroyed();
+            self.shared.count_destroyed(ObjectKind::Allocation);
         }
     }
 }
@@ -276,16 +278,14 @@ impl Image {
                 name: name.to_owned(),
                 source,
             })?;
-        // SAFETY: the allocation satisfies the image's requirements.
-        unsafe {
-            image
-                .shared
-                .device
-                .bind_image_memory(raw, allocation.memory(), allocation.offset())
-        }
-        .map_err(EngineError::vk("vkBindImageMemory"))?;
-        image.shared.count_created(allocation.size());
+        image.shared.count_allocated(allocation.size());
+        // Owned before binding, so a failed bind frees it in Drop.
+        // SAFETY: the handle only binds this object, while the allocation stays owned.
+        let (memory, offset) = (unsafe { allocation.memory() }, allocation.offset());
         image.allocation = Some(allocation);
+        // SAFETY: the allocation satisfies the image's requirements.
+        unsafe { image.shared.device.bind_image_memory(raw, memory, offset) }
+            .map_err(EngineError::vk("vkBindImageMemory"))?;
         image.create_view()?;
         Ok(image)
     }
@@ -370,7 +370,7 @@ impl Image {
                 .create_image(&desc.to_create_info(usage), None)
         }
         .map_err(EngineError::vk("vkCreateImage"))?;
-        shared.count_created(0);
+        shared.count_created(ObjectKind::Image);
         shared.set_name(raw, name);
         Ok((shared, raw))
     }
@@ -423,7 +423,7 @@ impl Image {
         // SAFETY: the image is alive and the range lies within it (Vulkan validates the rest).
         let view = unsafe { self.shared.device.create_image_view(&info, None) }
             .map_err(EngineError::vk("vkCreateImageView"))?;
-        self.shared.count_created(0);
+        self.shared.count_created(ObjectKind::ImageView);
         self.shared.set_name(view, name);
         Ok(view)
     }
@@ -438,7 +438,7 @@ impl Image {
         self.shared.wait_if_in_flight();
         // SAFETY: the caller owns the view (contract above); nothing pending uses it.
         unsafe { self.shared.device.destroy_image_view(view, None) };
-        self.shared.count_destroyed();
+        self.shared.count_destroyed(ObjectKind::ImageView);
     }
 
     /// The full subresource range.
@@ -465,14 +465,14 @@ impl Drop for Image {
         unsafe {
             if self.view != vk::ImageView::null() {
                 self.shared.device.destroy_image_view(self.view, None);
-                self.shared.count_destroyed();
+                self.shared.count_destroyed(ObjectKind::ImageView);
             }
             self.shared.device.destroy_image(self.raw, None);
         }
-        self.shared.count_destroyed();
+        self.shared.count_destroyed(ObjectKind::Image);
         if let Some(a) = self.allocation.take() {
             let _ = self.shared.allocator().free(a);
-            self.shared.count_destroyed();
+            self.shared.count_destroyed(ObjectKind::Allocation);
         }
     }
 }
@@ -520,7 +520,7 @@ impl MemoryBlock {
                 name: name.to_owned(),
                 source,
             })?;
-        shared.count_created(allocation.size());
+        shared.count_allocated(allocation.size());
         Ok(Self {
             shared,
             allocation: Some(allocation),
@@ -552,7 +552,7 @@ impl Drop for MemoryBlock {
         self.shared.wait_if_in_flight();
         if let Some(a) = self.allocation.take() {
             let _ = self.shared.allocator().free(a);
-            self.shared.count_destroyed();
+            self.shared.count_destroyed(ObjectKind::Allocation);
         }
     }
 }

@@ -17,7 +17,7 @@
 //! should stop rendering and wait for events (`ControlFlow::Wait`) until a resize to a
 //! non-zero size arrives, instead of spinning on acquire.
 
-use crate::context::{Context, Shared, FENCE_TIMEOUT};
+use crate::context::{Context, ObjectKind, Shared, FENCE_TIMEOUT};
 use crate::error::{EngineError, Result};
 use ash::vk;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
@@ -104,6 +104,7 @@ impl Drop for SurfaceInner {
         // SAFETY: the last swapchain made from this surface is gone (each holds an Arc of
         // this), and `shared` keeps the instance alive until after this call.
         unsafe { self.loader.destroy_surface(self.raw, None) };
+        self.shared.count_destroyed(ObjectKind::Surface);
     }
 }
 
@@ -160,6 +161,7 @@ impl Surface {
             )
         }
         .map_err(EngineError::vk("vkCreateSurfaceKHR"))?;
+        shared.count_created(ObjectKind::Surface);
         let loader = presentation.surface.clone();
         let surface = Self {
             inner: Arc::new(SurfaceInner {
@@ -427,6 +429,7 @@ impl Chain {
             destroy_image_objects(shared, &self.images);
             loader.destroy_swapchain(self.raw, None);
         }
+        shared.count_destroyed(ObjectKind::Swapchain);
     }
 }
 
@@ -441,6 +444,8 @@ unsafe fn destroy_image_objects(shared: &Shared, images: &[ChainImage]) {
             shared.device.destroy_image_view(image.view, None);
             shared.device.destroy_semaphore(image.render_finished, None);
         }
+        shared.count_destroyed(ObjectKind::ImageView);
+        shared.count_destroyed(ObjectKind::Semaphore);
     }
 }
 
@@ -591,12 +596,14 @@ impl Swapchain {
         // The old swapchain is retired by the call even when it fails: destroy it either way.
         self.retire();
         let raw = created.map_err(EngineError::vk("vkCreateSwapchainKHR"))?;
+        self.shared.count_created(ObjectKind::Swapchain);
         self.created += 1;
         self.shared
             .set_name(raw, &format!("swapchain #{}", self.created));
         let images = self.chain_images(raw, format.format).inspect_err(|_| {
             // SAFETY: just created and never used.
             unsafe { self.loader.destroy_swapchain(raw, None) };
+            self.shared.count_destroyed(ObjectKind::Swapchain);
         })?;
         self.chain = Some(Chain { raw, images });
         self.extent = extent;
@@ -638,6 +645,7 @@ impl Swapchain {
         // SAFETY: a swapchain image of this device, with a matching format.
         let view = unsafe { device.create_image_view(&info, None) }
             .map_err(EngineError::vk("vkCreateImageView"))?;
+        self.shared.count_created(ObjectKind::ImageView);
         self.shared
             .set_name(view, &format!("swapchain image {i} view"));
         // SAFETY: default create info (a binary semaphore).
@@ -648,9 +656,11 @@ impl Swapchain {
             Err(e) => {
                 // SAFETY: the view was never used.
                 unsafe { device.destroy_image_view(view, None) };
+                self.shared.count_destroyed(ObjectKind::ImageView);
                 return Err(EngineError::vk("vkCreateSemaphore")(e));
             }
         };
+        self.shared.count_created(ObjectKind::Semaphore);
         self.shared.set_name(
             render_finished,
             &format!("swapchain image {i} render finished"),

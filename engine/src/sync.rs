@@ -1,7 +1,7 @@
 //! Owning synchronisation objects (the fences the engine waits on live in
 //! [`crate::context`]).
 
-use crate::context::{Context, Shared};
+use crate::context::{Context, ObjectKind, Shared};
 use crate::error::{EngineError, Result};
 use ash::vk;
 use std::sync::Arc;
@@ -24,7 +24,7 @@ impl Semaphore {
                 .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
         }
         .map_err(EngineError::vk("vkCreateSemaphore"))?;
-        shared.count_created(0);
+        shared.count_created(ObjectKind::Semaphore);
         shared.set_name(raw, name);
         Ok(Self { shared, raw })
     }
@@ -36,6 +36,6 @@ impl Drop for Semaphore {
         // SAFETY: no submitted work is pending (waited above), so nothing waits on or
         // signals the semaphore.
         unsafe { self.shared.device.destroy_semaphore(self.raw, None) };
-        self.shared.count_destroyed();
+        self.shared.count_destroyed(ObjectKind::Semaphore);
     }
 }

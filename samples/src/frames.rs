@@ -25,9 +25,18 @@
 //! memory: objects created after frame 3: K, bytes allocated after frame 3: B, resident KiB after frame 100: R1, after frame N: R2
 //! ```
 //!
-//! (`n/a` for the figure after frame 100 when fewer frames ran.)
+//! (`n/a` for the figure after frame 100 when fewer frames ran), and one about Vulkan
+//! objects, by kind ([`engine::ObjectKind`]; `none` for an empty list):
+//!
+//! ```text
+//! objects: created by kind: KIND N, KIND N, ...; after frame 3: KIND N, ...; live at the end: L
+//! ```
+//!
+//! Objects are every kind the engine counts but descriptor sets (a frame's sets come
+//! from its slot's recycled pools every frame by design); the by-kind lists include them.
 
 use clap::Args;
+use engine::context::format_kinds;
 use engine::executor::{FrameReport, Graph};
 use engine::renderer::{FrameSync, Renderer, RendererDesc};
 use engine::{Context, ObjectCounts};
@@ -135,6 +144,12 @@ impl FrameLoop {
         Some(i)
     }
 
+    /// The context's object counts as frame 3 began (once it has): what
+    /// [`FrameLoop::finish`]'s "after frame 3" figures are counted from.
+    pub fn counts_at_frame_3(&self) -> Option<ObjectCounts> {
+        self.after_3
+    }
+
     /// Whether every frame has been started.
     pub fn done(&self) -> bool {
         self.next >= self.total
@@ -222,11 +237,17 @@ impl FrameLoop {
             let fmt = |v: Option<u64>| v.map_or_else(|| "n/a".to_owned(), |v| v.to_string());
             println!(
                 "memory: objects created after frame 3: {}, bytes allocated after frame 3: {}, resident KiB after frame 100: {}, after frame {}: {}",
-                end.objects_created - after_3.objects_created,
+                end.objects_created_since(&after_3),
                 end.bytes_allocated - after_3.bytes_allocated,
                 fmt(self.resident_100),
                 self.total,
                 fmt(resident_kib()),
+            );
+            println!(
+                "objects: created by kind: {}; after frame 3: {}; live at the end: {}",
+                format_kinds(&end.created_since(&ObjectCounts::default())),
+                format_kinds(&end.created_since(&after_3)),
+                end.live(),
             );
         }
         Ok(report)

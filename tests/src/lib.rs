@@ -36,8 +36,9 @@ pub fn with_lavapipe_context<T>(name: &str, f: impl FnOnce(&Context) -> T) -> T 
 
 /// Runs `f` with a validation-enabled context (synchronization validation on), destroys
 /// the context, and panics if the layer reported any error or warning, including leak
-/// reports made during destruction. Panics with the Debian package names if Vulkan or
-/// the layer is missing.
+/// reports made during destruction, or if any object the engine counts
+/// ([`engine::ObjectKind`]) is still alive once the context is gone. Panics with the
+/// Debian package names if Vulkan or the layer is missing.
 pub fn with_validated_context<T>(name: &str, f: impl FnOnce(&Context) -> T) -> T {
     with_context(ContextDesc::for_tests(name), name, f)
 }
@@ -47,8 +48,12 @@ fn with_context<T>(desc: ContextDesc, name: &str, f: impl FnOnce(&Context) -> T)
         panic!("{name}: {e} (tests need the Debian packages mesa-vulkan-drivers and vulkan-validationlayers)")
     });
     let counter = ctx.validation();
+    // Keeps the device until the counts are read: they are the device owner's.
+    let shared = ctx.shared().clone();
     let value = f(&ctx);
     drop(ctx);
+    let objects = shared.object_counts();
+    drop(shared);
     let counts = counter.counts();
     assert_eq!(
         counts.total(),
@@ -56,5 +61,17 @@ fn with_context<T>(desc: ContextDesc, name: &str, f: impl FnOnce(&Context) -> T)
         "{name}: {counts}:\n{}",
         counter.messages().join("\n")
     );
+    assert_no_live_objects(name, &objects);
     value
+}
+
+/// Panics, naming each kind and how many, unless `counts` has no live object of any
+/// [`engine::ObjectKind`] (descriptor sets included).
+pub fn assert_no_live_objects(what: &str, counts: &engine::ObjectCounts) {
+    let live = counts.live_by_kind();
+    assert!(
+        live.is_empty(),
+        "{what}: objects alive after the context was dropped: {}",
+        engine::context::format_kinds(&live)
+    );
 }

@@ -1,9 +1,11 @@
 //! The persistent executor on lavapipe, with validation and synchronization validation:
 //! the compiled-graph cache, transient reuse across frames (no object created after the
-//! third frame), and the errors for bad declarations and undeclared handles.
+//! third frame, counted by kind, and shown to catch a sampler, a pipeline, a fence, ...
+//! made every frame), and the errors for bad declarations and undeclared handles.
 
 use engine::commands::Bind;
-use engine::descriptors::{DescriptorSetLayout, Sampler};
+use engine::context::{format_kinds, Fence};
+use engine::descriptors::{DescriptorSet, DescriptorSetLayout, Sampler};
 use engine::executor::{execute, Graph};
 use engine::graph::{
     AccessType, ClearValue, CompileOptions, GraphError, ImageDesc as GDesc, ResourceState,
@@ -12,7 +14,8 @@ use engine::graph::{
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::renderer::{FrameSync, Renderer, RendererDesc};
 use engine::resources::Image;
-use engine::{readback, shaders, vk, Context, EngineError};
+use engine::sync::Semaphore;
+use engine::{readback, shaders, vk, Context, EngineError, ObjectCounts, ObjectKind};
 use integration::fixtures::{invert_pipeline, nearest_sampler, CheckerPush};
 use integration::with_validated_context;
 
@@ -32,9 +35,7 @@ fn fixture(ctx: &Context) -> Fixture {
     let vs = shaders::spirv("fullscreen.vert").unwrap();
     let checker = shaders::spirv("checker.frag").unwrap();
     let mut d = GraphicsPipelineDesc::new("checker", &vs, Some(&checker), UNORM);
-    d.push_constants = vec![vk::PushConstantRange::default()
-        .stage_flags(vk::ShaderStageFlags::FRAGMENT)
-        .size(std::mem::size_of::<CheckerPush>() as u32)];
+    d.push_constants = checker_push_ranges();
     let fill = Pipeline::graphics(ctx, &d).unwrap();
     Fixture {
         sampler,
@@ -51,6 +52,17 @@ fn output(ctx: &Context, usage: vk::ImageUsageFlags) -> Image {
 /// A checkerboard into a transient, sampled and inverted into `out`; `first` says whether
 /// `out` holds nothing yet or the previous frame's result.
 fn frame<'a>(f: &'a Fixture, out: &'a Image, first: bool) -> Graph<'a> {
+    frame_with(f, &f.fill, &f.sampler, out, first)
+}
+
+/// [`frame`] drawing the checkerboard with `fill` and sampling it with `sampler`.
+fn frame_with<'a>(
+    f: &'a Fixture,
+    fill: &'a Pipeline,
+    sampler: &'a Sampler,
+    out: &'a Image,
+    first: bool,
+) -> Graph<'a> {
     let mut g = Graph::new();
     let initial = if first {
         ResourceState::UNDEFINED
@@ -64,7 +76,7 @@ fn frame<'a>(f: &'a Fixture, out: &'a Image, first: bool) -> Graph<'a> {
         let t = p
             .color_attachment(t, Some(ClearValue::Color([0.0; 4])))
             .unwrap();
-        let pipe = &f.fill;
+        let pipe = fill;
         p.render(move |cmd| {
             let push = CheckerPush {
                 a: [1.0, 0.0, 0.0, 1.0],
@@ -83,7 +95,7 @@ fn frame<'a>(f: &'a Fixture, out: &'a Image, first: bool) -> Graph<'a> {
     p.read(t, AccessType::Sampled(ShaderStage::Fragment))
         .unwrap();
     p.color_attachment(out_h, None).unwrap();
-    let (pipe, layout, sampler) = (&f.invert, &f.layout, &f.sampler);
+    let (pipe, layout) = (&f.invert, &f.layout);
     p.render(move |cmd| {
         cmd.bind_graphics_pipeline(pipe);
         cmd.bind_resources(pipe, 0, layout, &[Bind::Sampled(0, t, sampler)])?;
@@ -99,6 +111,7 @@ fn frames_reuse_the_compiled_graph_and_transients_and_create_nothing_after_the_t
         let f = fixture(ctx);
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
         let out = output(ctx, usage);
+        let without_renderer = ctx.object_counts();
         let mut r = Renderer::new(ctx, RendererDesc::default()).unwrap();
         let mut after_third = None;
         for i in 0..40 {
@@ -110,10 +123,17 @@ fn frames_reuse_the_compiled_graph_and_transients_and_create_nothing_after_the_t
         }
         let report = r.wait_idle().unwrap().unwrap();
         let (before, after) = (after_third.unwrap(), ctx.object_counts());
+        let created = after.created_since(&before);
+        println!("created after frame 3: {}", format_kinds(&created));
         assert_eq!(
-            after.objects_created, before.objects_created,
-            "objects created after frame 3"
+            after.objects_created_since(&before),
+            0,
+            "objects created after frame 3: {}",
+            format_kinds(&created)
         );
+        // Every kind, descriptor sets too: the invert pass's one set per frame comes from
+        // the slot's recycled pool (frames 3..40), and nothing else is made.
+        assert_eq!(created, [(ObjectKind::DescriptorSet, 37)]);
         assert_eq!(after.bytes_allocated, before.bytes_allocated);
         let s = r.stats();
         // Frame 0 imports from UNDEFINED and frame 1 from TRANSFER_SRC: two structures,
@@ -129,10 +149,200 @@ fn frames_reuse_the_compiled_graph_and_transients_and_create_nothing_after_the_t
         assert_eq!(&data[0..4], &[0, 255, 255, 255]);
         assert_eq!(&data[8 * 4..8 * 4 + 4], &[255, 255, 0, 255]);
         drop(r);
-        // Everything the renderer made is gone with it.
+        // Everything the renderer made is gone with it, kind by kind (with_validated_context
+        // checks that nothing at all is left once the fixture and the context are gone).
         let end = ctx.object_counts();
-        assert!(end.objects_destroyed > 0);
+        assert!(end.objects_destroyed > without_renderer.objects_destroyed);
+        assert_eq!(end.live_by_kind(), without_renderer.live_by_kind());
+        assert!(end.live_of(ObjectKind::Pipeline) == 2 && end.live_of(ObjectKind::Sampler) == 1);
     });
+}
+
+/// One object made (and dropped) in every frame of a loop, the mistake the "nothing
+/// created after frame 3" figure exists to catch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Fault {
+    /// None: the clean loop.
+    Clean,
+    /// A sampler, which the frame samples with.
+    Sampler,
+    /// A graphics pipeline (layout, two shader modules), which the frame draws with.
+    GraphicsPipeline,
+    /// A compute pipeline (layout, one shader module).
+    ComputePipeline,
+    /// A fence.
+    Fence,
+    /// A command buffer from the context's pool, freed again.
+    CommandBuffer,
+    /// A binary semaphore.
+    Semaphore,
+    /// A descriptor set with its own layout and pool.
+    DescriptorSet,
+}
+
+/// Frames in [`faulty_loop`]; frames 3.. are counted, as the samples count them.
+const LOOP_FRAMES: u64 = 40;
+const COUNTED: u64 = LOOP_FRAMES - 3;
+
+/// Runs [`LOOP_FRAMES`] frames through the samples' frame loop
+/// (`samples::frames::FrameLoop`, what prints their `memory:` line) with `fault` made in
+/// each, and returns what was created after frame 3, kind by kind, and the headline
+/// count (every kind but descriptor sets).
+fn faulty_loop(ctx: &Context, fault: Fault) -> (Vec<(ObjectKind, u64)>, u64) {
+    let f = fixture(ctx);
+    let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+    let out = output(ctx, usage);
+    let args = samples::frames::FrameArgs {
+        frames: LOOP_FRAMES,
+        bench: None,
+        frames_in_flight: 2,
+        no_timestamps: false,
+    };
+    let vs = shaders::spirv("fullscreen.vert").unwrap();
+    let checker = shaders::spirv("checker.frag").unwrap();
+    let compiler = shaders::ShaderCompiler::new(shaders::source_dir()).unwrap();
+    let empty_cs = compiler
+        .compile_source(
+            "#version 450\nlayout(local_size_x = 1) in;\nvoid main() {}\n",
+            std::path::Path::new("empty.comp"),
+        )
+        .unwrap();
+    let mut r = Renderer::new(ctx, args.renderer_desc()).unwrap();
+    let mut run = samples::frames::FrameLoop::new(&args);
+    while let Some(i) = run.next_frame(ctx) {
+        let mut sampler = None;
+        let mut fill = None;
+        // Made this frame and dropped at its end (dropping waits for the frame).
+        let mut other: Vec<Box<dyn std::any::Any>> = Vec::new();
+        match fault {
+            Fault::Clean => {}
+            Fault::Sampler => sampler = Some(nearest_sampler(ctx)),
+            Fault::GraphicsPipeline => {
+                let mut d =
+                    GraphicsPipelineDesc::new("checker (again)", &vs, Some(&checker), UNORM);
+                d.push_constants = checker_push_ranges();
+                fill = Some(Pipeline::graphics(ctx, &d).unwrap());
+            }
+            Fault::ComputePipeline => other.push(Box::new(
+                Pipeline::compute(ctx, "empty", &empty_cs, &[], &[]).unwrap(),
+            )),
+            Fault::Fence => drop(Fence::new(ctx, "per-frame fence").unwrap()),
+            Fault::CommandBuffer => {
+                let cmd = ctx.allocate_command_buffer("per-frame commands").unwrap();
+                ctx.free_command_buffer(cmd);
+            }
+            Fault::Semaphore => other.push(Box::new(Semaphore::new(ctx, "per-frame").unwrap())),
+            Fault::DescriptorSet => other.push(Box::new(
+                DescriptorSet::with_kinds(
+                    ctx,
+                    "per-frame set",
+                    vk::ShaderStageFlags::FRAGMENT,
+                    &[vk::DescriptorType::UNIFORM_BUFFER],
+                )
+                .unwrap(),
+            )),
+        }
+        let graph = frame_with(
+            &f,
+            fill.as_ref().unwrap_or(&f.fill),
+            sampler.as_ref().unwrap_or(&f.sampler),
+            &out,
+            i == 0,
+        );
+        run.render(ctx, &mut r, graph).unwrap();
+    }
+    run.finish(ctx, &mut r).unwrap();
+    let at_3 = run.counts_at_frame_3().expect("counts at frame 3");
+    let end = ctx.object_counts();
+    (end.created_since(&at_3), end.objects_created_since(&at_3))
+}
+
+/// The checkerboard's push-constant range.
+fn checker_push_ranges() -> Vec<vk::PushConstantRange> {
+    vec![vk::PushConstantRange::default()
+        .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+        .size(std::mem::size_of::<CheckerPush>() as u32)]
+}
+
+#[test]
+fn an_object_made_every_frame_is_counted_after_frame_3_by_kind() {
+    use ObjectKind as K;
+    // The frame's own descriptor set (bind_resources, from the slot's recycled pool).
+    let sets = (K::DescriptorSet, COUNTED);
+    let cases: [(Fault, Vec<(ObjectKind, u64)>); 8] = [
+        (Fault::Clean, vec![sets]),
+        (Fault::Sampler, vec![(K::Sampler, COUNTED), sets]),
+        (
+            Fault::GraphicsPipeline,
+            vec![
+                sets,
+                (K::ShaderModule, 2 * COUNTED),
+                (K::PipelineLayout, COUNTED),
+                (K::Pipeline, COUNTED),
+            ],
+        ),
+        (
+            Fault::ComputePipeline,
+            vec![
+                sets,
+                (K::ShaderModule, COUNTED),
+                (K::PipelineLayout, COUNTED),
+                (K::Pipeline, COUNTED),
+            ],
+        ),
+        (Fault::Fence, vec![sets, (K::Fence, COUNTED)]),
+        (
+            Fault::CommandBuffer,
+            vec![sets, (K::CommandBuffer, COUNTED)],
+        ),
+        (Fault::Semaphore, vec![sets, (K::Semaphore, COUNTED)]),
+        (
+            Fault::DescriptorSet,
+            vec![
+                (K::DescriptorSetLayout, COUNTED),
+                (K::DescriptorPool, COUNTED),
+                (K::DescriptorSet, 2 * COUNTED),
+            ],
+        ),
+    ];
+    // Every case runs before the verdict, so a failure names each kind that was missed.
+    let mut wrong = Vec::new();
+    for (fault, expected) in cases {
+        let (created, headline) = with_validated_context(&format!("per-frame {fault:?}"), |ctx| {
+            faulty_loop(ctx, fault)
+        });
+        println!(
+            "{fault:?}: objects created after frame 3: {headline} ({})",
+            format_kinds(&created)
+        );
+        let want: u64 = expected
+            .iter()
+            .filter(|(k, _)| k.in_totals())
+            .map(|(_, n)| n)
+            .sum();
+        assert_eq!(want > 0, fault != Fault::Clean, "{fault:?}: {want}");
+        if (&created, headline) != (&expected, want) {
+            wrong.push(format!(
+                "{fault:?}: {headline} ({}), expected {want} ({})",
+                format_kinds(&created),
+                format_kinds(&expected)
+            ));
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "created after frame 3:\n{}",
+        wrong.join("\n")
+    );
+}
+
+/// The counts a context starts with: its own command pool, nothing else.
+#[test]
+fn a_new_context_counts_only_its_command_pool_and_a_dropped_one_nothing() {
+    let start = with_validated_context("counts at start", |ctx| ctx.object_counts());
+    assert_eq!(start.live_by_kind(), [(ObjectKind::CommandPool, 1)]);
+    assert_eq!((start.objects_created, start.objects_destroyed), (1, 0));
+    assert_eq!(ObjectCounts::default().live(), 0);
 }
 
 #[test]

@@ -10,7 +10,7 @@
 //! `integration::skip` so that `scripts/test.sh` counts them.
 
 use engine::swapchain::{self, Acquire, PresentMode, PresentOutcome, Surface, Swapchain};
-use engine::{vk, Context, ContextDesc, EngineError};
+use engine::{vk, Context, ContextDesc, EngineError, ObjectKind};
 use integration::skip::skip;
 use std::panic::{self, AssertUnwindSafe};
 use std::process::Command;
@@ -310,11 +310,15 @@ fn presenting_context(event_loop: &EventLoop<()>, name: &str) -> Context {
 }
 
 /// Runs `f`, drops the context, and asserts the layer reported nothing, destruction
-/// included (leaked objects are reported when the instance goes).
+/// included (leaked objects are reported when the instance goes), and that no object the
+/// engine counts is left alive.
 fn validated(ctx: Context, f: impl FnOnce(&Context)) {
     let counter = ctx.validation();
+    let shared = ctx.shared().clone();
     f(&ctx);
     drop(ctx);
+    let objects = shared.object_counts();
+    drop(shared);
     let counts = counter.counts();
     assert_eq!(
         counts.total(),
@@ -322,6 +326,28 @@ fn validated(ctx: Context, f: impl FnOnce(&Context)) {
         "{counts}:\n{}",
         counter.messages().join("\n")
     );
+    integration::assert_no_live_objects("window test", &objects);
+}
+
+/// Live presentation objects: surfaces, swapchains, image views, semaphores. This file's
+/// tests make their fences and acquire semaphores by hand, so every live engine view and
+/// semaphore is a swapchain image's.
+fn live_presentation(ctx: &Context) -> [u64; 4] {
+    let c = ctx.object_counts();
+    [
+        ObjectKind::Surface,
+        ObjectKind::Swapchain,
+        ObjectKind::ImageView,
+        ObjectKind::Semaphore,
+    ]
+    .map(|k| c.live_of(k))
+}
+
+/// What a live `swapchain` of one surface should hold: one surface, one swapchain (none
+/// while suspended), a view and a semaphore per image.
+fn expected_presentation(swapchain: &Swapchain) -> [u64; 4] {
+    let n = swapchain.image_count() as u64;
+    [1, u64::from(!swapchain.is_suspended()), n, n]
 }
 
 // ---------------------------------------------------------------------------------------
@@ -572,7 +598,9 @@ fn fifo_render_resize_suspend(event_loop: &mut EventLoop<()>, app: &mut App, win
             swapchain.image_count()
         );
         assert_eq!(initial, extent_of(INITIAL), "the window's size at creation");
+        assert_eq!(live_presentation(ctx), expected_presentation(&swapchain));
         let mut frames = Frames::new(ctx);
+        let before_frames = ctx.object_counts();
 
         let resized_extent =
             render_with_resize(event_loop, app, ctx, &mut swapchain, &mut frames, window);
@@ -581,6 +609,25 @@ fn fifo_render_resize_suspend(event_loop: &mut EventLoop<()>, app: &mut App, win
             "the swapchain was recreated with a new extent"
         );
         assert_eq!(resized_extent, extent_of(RESIZED));
+        // Each recreation made one swapchain with a view and a semaphore per image, and
+        // destroyed the old ones: nothing else was made, and nothing of the old is left.
+        let recreated = swapchain.created_count() - 1;
+        let made = ctx.object_counts().created_since(&before_frames);
+        println!(
+            "    {recreated} recreations made: {}",
+            engine::context::format_kinds(&made)
+        );
+        assert!(recreated >= 1);
+        assert_eq!(made.len(), 3, "{made:?}");
+        assert_eq!(made[0].0, ObjectKind::ImageView);
+        assert_eq!(
+            (made[1].0, made[2].0),
+            (ObjectKind::Semaphore, ObjectKind::Swapchain)
+        );
+        assert_eq!(made[2].1, recreated);
+        assert_eq!(made[0].1, made[1].1);
+        assert!(made[0].1 >= 2 * recreated, "{made:?}");
+        assert_eq!(live_presentation(ctx), expected_presentation(&swapchain));
         assert_eq!(frames.next, FRAMES);
         assert_eq!(
             frames.presented + frames.suboptimal + frames.out_of_date,
@@ -595,9 +642,12 @@ fn fifo_render_resize_suspend(event_loop: &mut EventLoop<()>, app: &mut App, win
         );
 
         suspend_and_resume(ctx, &mut swapchain, &mut frames, window);
+        assert_eq!(live_presentation(ctx), expected_presentation(&swapchain));
         frames.destroy(ctx);
         drop(swapchain);
+        assert_eq!(live_presentation(ctx), [1, 0, 0, 0], "the surface alone");
         drop(surface);
+        assert_eq!(live_presentation(ctx), [0; 4]);
     });
 }
 
@@ -685,6 +735,11 @@ fn suspend_and_resume(
         .expect("zero-extent recreate");
     assert!(swapchain.is_suspended());
     assert_eq!(swapchain.image_count(), 0);
+    assert_eq!(
+        live_presentation(ctx),
+        [1, 0, 0, 0],
+        "suspended: the surface alone"
+    );
     assert_eq!(swapchain.raw(), vk::SwapchainKHR::null());
     assert_eq!(swapchain.extent(), vk::Extent2D::default());
     assert_eq!(swapchain.created_count(), created, "nothing was created");
