@@ -4,6 +4,11 @@
 //! that `Arc`, so the device and instance can only be destroyed after the last buffer or
 //! image is gone: the validation layer has nothing left to report as leaked.
 //!
+//! Every Vulkan object the engine creates or frees is counted, by [`ObjectKind`]
+//! ([`Context::object_counts`]): the tests assert that steady frames create none (but
+//! the descriptor sets they allocate from recycled pools) and that nothing is left alive
+//! at teardown.
+//!
 //! Presentation is opt-in: with [`ContextDesc::display`] set, the instance gets the
 //! surface extensions that display needs and the device `VK_KHR_swapchain`, so
 //! [`crate::swapchain`] can draw into windows.
@@ -1140,7 +1145,10 @@ impl Context {
         self.command_pool.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    /// What the engine has created and destroyed so far (objects and device memory).
+    /// What the engine has created and destroyed so far (objects and device memory), per
+    /// [`ObjectKind`]: every `vkCreate*` and `vkAllocate*` it makes and their destroys and
+    /// frees, the context's own command pool included (so a new context has one live
+    /// object, and none are left once it and everything made with it are dropped).
     pub fn object_counts(&self) -> ObjectCounts {
         self.shared.object_counts()
     }

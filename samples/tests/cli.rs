@@ -241,6 +241,8 @@ fn two_thousand_frames_create_nothing_after_the_third_and_hold_memory_steady() {
     let (objects, bytes, rss_100, rss_end) = memory_line(&stdout);
     println!("objects {objects}, bytes {bytes}, resident KiB after 100: {rss_100:?}, after 2000: {rss_end}");
     assert_eq!((objects, bytes), (0, 0), "{stdout}");
+    // Every kind, descriptor sets too (the triangle binds none).
+    assert_eq!(common::objects_line(&stdout).1, [], "{stdout}");
     let rss_100 = rss_100.expect("resident memory after frame 100");
     assert!(
         rss_end * 100 <= rss_100 * 105,

@@ -113,6 +113,23 @@ fn showcase_frames_allocate_nothing_after_the_third() {
         ),
         "{memory}"
     );
+    // Counted by kind: after frame 3 only the frames' descriptor sets, which come from
+    // the slots' recycled pools; the scene's pipelines, samplers, ... were all made first.
+    let (all, after_3) = common::objects_line(&stdout);
+    let kinds: Vec<&str> = after_3.iter().map(|(k, _)| k.as_str()).collect();
+    assert_eq!(kinds, ["descriptor set"], "{stdout}");
+    for kind in [
+        "pipeline",
+        "sampler",
+        "shader module",
+        "fence",
+        "command buffer",
+    ] {
+        assert!(
+            all.iter().any(|(k, n)| k == kind && *n > 0),
+            "{kind}: {stdout}"
+        );
+    }
     let gpu = stdout
         .lines()
         .find(|l| l.starts_with("gpu pass ms: "))

@@ -7,6 +7,8 @@
 
 use std::process::Command;
 
+mod common;
+
 const TRIANGLE: &str = env!("CARGO_BIN_EXE_triangle");
 
 /// Runs the triangle with `args` on a display; returns (status, stdout, stderr).
@@ -60,6 +62,10 @@ fn three_hundred_frames_in_a_window_validate_clean() {
         stdout.contains("memory: objects created after frame 3: 0,"),
         "{stdout}"
     );
+    let (all, after_3) = common::objects_line(&stdout);
+    assert_eq!(after_3, [], "{stdout}");
+    assert!(all.contains(&("swapchain".into(), 1)), "{stdout}");
+    assert!(all.contains(&("surface".into(), 1)), "{stdout}");
 }
 
 #[test]
@@ -81,6 +87,19 @@ fn a_resize_in_mid_run_recreates_the_swapchain_without_validation_messages() {
         "the resize must recreate the swapchain: {stdout}"
     );
     assert_eq!(extent, "400x288", "{stdout}");
+    // After frame 3, the recreations alone: one swapchain each, with a view and a
+    // semaphore per image.
+    let (_, after_3) = common::objects_line(&stdout);
+    let kinds: Vec<&str> = after_3.iter().map(|(k, _)| k.as_str()).collect();
+    assert_eq!(kinds, ["image view", "semaphore", "swapchain"], "{stdout}");
+    assert_eq!(after_3[2].1, created - 1, "{stdout}");
+    assert_eq!(after_3[0].1, after_3[1].1, "{stdout}");
+    assert!(after_3[0].1 >= 2 * (created - 1), "{stdout}");
+    let total: u64 = after_3.iter().map(|(_, n)| n).sum();
+    assert!(
+        stdout.contains(&format!("memory: objects created after frame 3: {total},")),
+        "{stdout}"
+    );
 }
 
 #[test]

@@ -49,3 +49,40 @@ pub fn skip(check: &str, reason: &str) {
         }
     }
 }
+
+/// The lists of the frame loop's `objects: created by kind: ...; after frame 3: ...;
+/// live at the end: L` line, as (all created, created after frame 3): `(kind, count)` in
+/// the printed order, empty for `none`.
+pub type KindList = Vec<(String, u64)>;
+
+/// Parses the `objects:` line of `stdout` (see [`KindList`]); panics if there is none.
+pub fn objects_line(stdout: &str) -> (KindList, KindList) {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("objects: "))
+        .unwrap_or_else(|| panic!("no objects line: {stdout}"));
+    let parts: Vec<&str> = line.split("; ").collect();
+    assert_eq!(parts.len(), 3, "{line}");
+    let list = |part: &str, prefix: &str| -> KindList {
+        let rest = part
+            .strip_prefix(prefix)
+            .unwrap_or_else(|| panic!("{part:?} should start with {prefix:?}"));
+        if rest == "none" {
+            return Vec::new();
+        }
+        rest.split(", ")
+            .map(|item| {
+                let (kind, n) = item.rsplit_once(' ').unwrap_or_else(|| panic!("{item}"));
+                (
+                    kind.to_owned(),
+                    n.parse().unwrap_or_else(|_| panic!("{item}")),
+                )
+            })
+            .collect()
+    };
+    assert!(parts[2].starts_with("live at the end: "), "{line}");
+    (
+        list(parts[0], "objects: created by kind: "),
+        list(parts[1], "after frame 3: "),
+    )
+}
