@@ -88,13 +88,15 @@ fn a_resize_in_mid_run_recreates_the_swapchain_without_validation_messages() {
     );
     assert_eq!(extent, "400x288", "{stdout}");
     // After frame 3, the recreations alone: one swapchain each, with a view and a
-    // semaphore per image.
+    // semaphore per image. At least the resize's falls after frame 3; the window system
+    // may send an early resize too, before it (so not every recreation need count).
     let (_, after_3) = common::objects_line(&stdout);
     let kinds: Vec<&str> = after_3.iter().map(|(k, _)| k.as_str()).collect();
     assert_eq!(kinds, ["image view", "semaphore", "swapchain"], "{stdout}");
-    assert_eq!(after_3[2].1, created - 1, "{stdout}");
+    let swapchains = after_3[2].1;
+    assert!((1..created).contains(&swapchains), "{stdout}");
     assert_eq!(after_3[0].1, after_3[1].1, "{stdout}");
-    assert!(after_3[0].1 >= 2 * (created - 1), "{stdout}");
+    assert!(after_3[0].1 >= 2 * swapchains, "{stdout}");
     let total: u64 = after_3.iter().map(|(_, n)| n).sum();
     assert!(
         stdout.contains(&format!("memory: objects created after frame 3: {total},")),
