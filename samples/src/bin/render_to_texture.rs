@@ -40,6 +40,11 @@ struct Cli {
     /// Size of the camera's image, `WxH`.
     #[arg(long, value_name = "WxH", default_value = "320x180", value_parser = parse_size)]
     camera_size: (u32, u32),
+    /// Hang a test card in the security camera's view: a white card with a red L (its
+    /// foot blue) and a green square at the top right, unlit, so the monitor's content
+    /// and orientation can be checked (samples/tests/monitor_orientation.rs).
+    #[arg(long)]
+    test_card: bool,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -55,6 +60,52 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 const CLEAR: [f32; 4] = [0.01, 0.01, 0.015, 0.0];
 const AMBIENT: [f32; 3] = [0.04, 0.04, 0.05];
 
+/// `--test-card`: the card's centre, turned 45 degrees about +Y so that its front (local
+/// +Z) faces the security camera's corner, and its size (width, height).
+const CARD_CENTRE: Vec3 = Vec3::new(1.2, 1.3, -0.4);
+const CARD_SIZE: (f32, f32) = (1.4, 1.0);
+/// The card's pattern over its white background: rectangles `[s0, t0, s1, t1]` in card
+/// coordinates (s from the left edge, t from the top, both 0..1) and their linear colours.
+/// Nothing in it is symmetric, so a mirrored or upside-down monitor shows another picture.
+const CARD_PATTERN: [([f32; 4], [f32; 3]); 3] = [
+    ([0.12, 0.12, 0.32, 0.88], [1.0, 0.0, 0.0]), // the L's bar: red
+    ([0.32, 0.68, 0.72, 0.88], [0.0, 0.0, 1.0]), // the L's foot: blue
+    ([0.62, 0.12, 0.88, 0.38], [0.0, 1.0, 0.0]), // a square at the top right: green
+];
+
+/// Adds the test card: a white unlit quad and, 5 mm in front of it, one unlit quad per
+/// pattern rectangle (flat colours, so the image shows exact bytes).
+fn add_test_card(b: &mut SceneBuilder) {
+    let card =
+        Mat4::from_translation(CARD_CENTRE) * Mat4::from_rotation_y(std::f32::consts::FRAC_PI_4);
+    let (w, h) = CARD_SIZE;
+    let mut flat = |name: &str, rgb: [f32; 3]| {
+        b.material(Material {
+            unlit: true,
+            base_color_factor: [rgb[0], rgb[1], rgb[2], 1.0],
+            ..proc::material(name, None, None, 1.0)
+        })
+    };
+    let white = flat("card", [1.0; 3]);
+    let parts: Vec<(usize, [f32; 4])> = CARD_PATTERN
+        .iter()
+        .map(|&(rect, rgb)| (flat("card mark", rgb), rect))
+        .collect();
+    b.object("test card", proc::quad(w, h, [1.0, 1.0], white), card);
+    for (material, [s0, t0, s1, t1]) in parts {
+        let centre = Vec3::new(
+            ((s0 + s1) * 0.5 - 0.5) * w,
+            (0.5 - (t0 + t1) * 0.5) * h,
+            0.005,
+        );
+        b.object(
+            "test card mark",
+            proc::quad((s1 - s0) * w, (t1 - t0) * h, [1.0, 1.0], material),
+            card * Mat4::from_translation(centre),
+        );
+    }
+}
+
 /// Indices of the scene's objects (meshes, one node each).
 struct Objects {
     ball: usize,
@@ -63,8 +114,8 @@ struct Objects {
     monitor_material: usize,
 }
 
-/// A floor, a brick wall, a ball and a monitor on the left wall.
-fn build_scene() -> (Scene, Objects) {
+/// A floor, a brick wall, a ball and a monitor on the left wall (and the test card).
+fn build_scene(test_card: bool) -> (Scene, Objects) {
     let mut b = SceneBuilder::new("render_to_texture (procedural)");
     let trilinear = SamplerDesc::default();
     let floor_tex = b.texture(
@@ -118,6 +169,9 @@ fn build_scene() -> (Scene, Objects) {
         proc::quad(1.6, 0.9, [1.0, 1.0], screen),
         at * Mat4::from_translation(Vec3::new(0.0, 0.0, 0.01)),
     );
+    if test_card {
+        add_test_card(&mut b);
+    }
     (
         b.scene,
         Objects {
@@ -387,7 +441,7 @@ impl SoftFrame for Soft<'_> {
 fn main() -> ExitCode {
     samples::init_logging();
     let cli: Cli = samples::parse();
-    let (scene, objects) = build_scene();
+    let (scene, objects) = build_scene(cli.test_card);
     let frame = Frame {
         scene,
         objects,

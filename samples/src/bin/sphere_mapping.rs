@@ -72,6 +72,14 @@ struct Cli {
     /// Vertical field of view, degrees.
     #[arg(long, default_value_t = 50.0)]
     fov: f32,
+    /// Use six flat faces of six colours (+X red, -X cyan, +Y green, -Y magenta, +Z blue,
+    /// -Z yellow) instead of the sky, for the sky, the cube map and the sphere map alike
+    /// (the geometric test's environment, samples/tests/sphere_map_faces.rs).
+    #[arg(long)]
+    six_colours: bool,
+    /// Also write the sphere map this run made to PATH (PNG, `--map-size` square).
+    #[arg(long, value_name = "PATH")]
+    write_map: Option<std::path::PathBuf>,
 }
 
 /// Cleared to alpha 0 (nothing covered); the sky writes alpha 1 everywhere.
@@ -102,8 +110,9 @@ fn srgb8(c: Vec3) -> [u8; 4] {
     [e(c.x), e(c.y), e(c.z), 255]
 }
 
-/// The sphere map of the procedural sky for a camera whose view rotation (eye from
-/// world) is `eye_from_world`: `size` x `size` RGBA8 sRGB texels, the picture of a mirror
+/// The sphere map of an environment (`color`: a world direction, unit length, to RGBA8
+/// sRGB bytes) for a camera whose view rotation (eye from world) is
+/// `eye_from_world`: `size` x `size` RGBA8 sRGB texels, the picture of a mirror
 /// ball seen from far away along the camera's -z. Texel (i, j) at u = (i + 0.5) / size,
 /// v = (j + 0.5) / size is the ball's point with normal n = (2u - 1, 1 - 2v, nz),
 /// nz = sqrt(1 - nx^2 - ny^2) (v = 0 is the image's first row, the ball's top); the eye
@@ -112,7 +121,7 @@ fn srgb8(c: Vec3) -> [u8; 4] {
 /// v = -r.y / m + 0.5. Texels outside the disc get the colour of the rim's direction,
 /// straight away from the eye (0, 0, -1), so filtering at the rim blends the right
 /// colour.
-fn sphere_map(size: u32, eye_from_world: Mat3) -> Vec<u8> {
+fn sphere_map(size: u32, eye_from_world: Mat3, color: impl Fn(Vec3) -> [u8; 4]) -> Vec<u8> {
     let world_from_eye = eye_from_world.transpose();
     let mut out = Vec::with_capacity(4 * size as usize * size as usize);
     for j in 0..size {
@@ -126,10 +135,24 @@ fn sphere_map(size: u32, eye_from_world: Mat3) -> Vec<u8> {
             } else {
                 Vec3::NEG_Z
             };
-            out.extend_from_slice(&srgb8(sky::sky_color((world_from_eye * r).normalize())));
+            out.extend_from_slice(&color((world_from_eye * r).normalize()));
         }
     }
     out
+}
+
+/// The colour of direction `d` in the six-colour environment: its major axis's face's
+/// (ties, which flat faces make invisible, go to x, then y).
+fn six_colour(d: Vec3) -> [u8; 4] {
+    let a = d.abs();
+    let face = if a.x >= a.y && a.x >= a.z {
+        (d.x < 0.0) as usize
+    } else if a.y >= a.z {
+        2 + (d.y < 0.0) as usize
+    } else {
+        4 + (d.z < 0.0) as usize
+    };
+    sky::SIX_COLOURS[face]
 }
 
 /// The unit sphere both balls are drawn from (moved and scaled by the push constants).
@@ -482,12 +505,29 @@ fn main() -> ExitCode {
     // The sphere map is made once, for the view rotation of the camera at `--map-yaw`
     // (any aspect: only the rotation matters).
     let made_for = orbit_view(cli.map_yaw.to_radians(), PITCH, DISTANCE, 1.0, 1.0);
+    let rotation = Mat3::from_mat4(made_for.view);
+    let (faces, map) = if cli.six_colours {
+        (
+            sky::six_colour_faces(cli.face_size),
+            sphere_map(cli.map_size, rotation, six_colour),
+        )
+    } else {
+        (
+            sky::sky_faces(cli.face_size),
+            sphere_map(cli.map_size, rotation, |d| srgb8(sky::sky_color(d))),
+        )
+    };
+    if let Some(path) = &cli.write_map {
+        if let Err(e) = samples::save_png(path, cli.map_size, cli.map_size, &map) {
+            return samples::finish(Err(e.context("--write-map")), None);
+        }
+    }
     let frame = Frame {
         scene: build_scene(),
         face_size: cli.face_size,
-        faces: sky::sky_faces(cli.face_size),
+        faces,
         map_size: cli.map_size,
-        map: sphere_map(cli.map_size, Mat3::from_mat4(made_for.view)),
+        map,
         linear: cli.linear,
         yaw: cli.yaw,
         fov: cli.fov,
