@@ -13,6 +13,10 @@ PKGS=(
   graphviz                # `dot`, to check the render graph's DOT export in tests
   xvfb                    # a virtual X display (`xvfb-run -a`) for the window/swapchain test
   xauth                   # xvfb-run needs it to authorise clients on that display
+  x11-apps                # `xwd`: window tests read back what a window shows from the X server
+  x11-utils               # `xprop`: window tests read the window manager's state of a window
+  xdotool                 # window tests minimise and restore a window as a taskbar would
+  jwm                     # a small EWMH window manager, so that minimising a window is real
   g++                     # nv-flip (the FLIP metric of the agreement tests) builds its C++ core
   chromium                # a headless browser for the driver report's page test
   qemu-user               # qemu-x86_64: lavapipe on an emulated CPU whose rsqrtps differs (gallery test)

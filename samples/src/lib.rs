@@ -15,6 +15,7 @@ pub mod scene_pass;
 pub mod shadow;
 pub mod sky;
 pub mod window;
+pub mod x11;
 
 use anyhow::Context as _;
 use clap::Args;

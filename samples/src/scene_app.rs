@@ -142,7 +142,7 @@ impl<V: VkFrame> WindowScene for Windowed<V> {
         graph: &mut Graph<'a>,
         target: ImageHandle,
         extent: vk::Extent2D,
-        camera: &OrbitCamera,
+        camera: Option<&OrbitCamera>,
     ) -> Result<()> {
         let index = self.counter.get();
         self.counter.set(index + 1);
@@ -152,7 +152,7 @@ impl<V: VkFrame> WindowScene for Windowed<V> {
             extent,
             FrameTime {
                 index,
-                orbit: Some(*camera),
+                orbit: camera.copied(),
             },
         )?;
         Ok(())

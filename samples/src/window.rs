@@ -4,8 +4,19 @@
 //! graph, renders through the same [`Renderer`] as headless runs and presents.
 //!
 //! Resizing recreates the swapchain; so do `VK_ERROR_OUT_OF_DATE_KHR` and
-//! `VK_SUBOPTIMAL_KHR`. A minimised (zero-extent) window has no swapchain: the loop then
-//! sleeps until the next window event instead of spinning.
+//! `VK_SUBOPTIMAL_KHR`. A zero-extent window has no swapchain: the loop then sleeps until
+//! the next window event instead of spinning.
+//!
+//! A window the window manager minimised is not zero-extent on X11: the window manager
+//! unmaps it, winit 0.30 reports no event for that, and lavapipe's X11 surface keeps
+//! reporting the window's size and presents `VK_SUCCESS` to the invisible window. So
+//! before each frame the loop asks winit whether the window is minimised (EWMH
+//! `_NET_WM_STATE_HIDDEN`, which the window manager sets), and while it is, renders
+//! nothing and sleeps; the restore maps the window again, and the `Occluded(false)` event
+//! that follows wakes the loop. (A window manager that restores a window without
+//! clearing `_NET_WM_STATE_HIDDEN` leaves the loop paused: jwm does so when a client maps
+//! the window itself, as `xdotool windowmap` does, but not on `_NET_ACTIVE_WINDOW`, the
+//! taskbar's restore.)
 
 use crate::frames::{FrameArgs, FrameLoop};
 use crate::CommonArgs;
@@ -15,13 +26,16 @@ use engine::renderer::{FrameSync, Renderer, ACQUIRE_WAIT_STAGE};
 use engine::swapchain::{self, Acquire, PresentMode, PresentOutcome, Surface, Swapchain};
 use engine::sync::Semaphore;
 use engine::{glam, vk, Context};
+use std::io::BufRead as _;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow};
 use winit::keyboard::{Key, NamedKey};
+use winit::raw_window_handle::{HasWindowHandle as _, RawWindowHandle};
 use winit::window::{Window, WindowId};
 
 /// Window options.
@@ -37,9 +51,19 @@ pub struct WindowArgs {
     /// Test aid: before frame N, resize the window to WxH (`N:WxH`).
     #[arg(long, value_name = "N:WxH", hide = true, value_parser = parse_resize)]
     pub resize_at: Option<(u64, u32, u32)>,
-    /// Test aid: before frame N, act as if minimised (zero extent) for 500 ms.
+    /// Start with the camera of the headless image (what `--out` renders at the same
+    /// size) instead of the orbit camera's default; the first drag or wheel turn
+    /// switches to the orbit camera.
+    #[arg(long)]
+    pub headless_view: bool,
+    /// Test aid: before frame N, stop rendering, print `hold: before frame N, window
+    /// 0xID, WxH` and go on after a line on standard input (or its end). Repeatable.
     #[arg(long, value_name = "N", hide = true)]
-    pub minimise_at: Option<u64>,
+    pub hold_at: Vec<u64>,
+    /// Test aid: before frame N, simulate a minimise: a zero-extent swapchain for
+    /// 500 ms (a real minimise on X11 keeps the extent; see the module docs).
+    #[arg(long, value_name = "N", hide = true)]
+    pub simulate_minimise_at: Option<u64>,
 }
 
 fn parse_resize(s: &str) -> Result<(u64, u32, u32), String> {
@@ -49,6 +73,23 @@ fn parse_resize(s: &str) -> Result<(u64, u32, u32), String> {
     match (n.parse(), w.parse(), h.parse()) {
         (Ok(n), Ok(w), Ok(h)) if w > 0 && h > 0 => Ok((n, w, h)),
         _ => Err(err()),
+    }
+}
+
+/// The X11 window id of `window` (what `xwd -id` and `xdotool` take).
+fn x11_window_id(window: &Window) -> anyhow::Result<u64> {
+    match window.window_handle()?.as_raw() {
+        RawWindowHandle::Xlib(h) => Ok(h.window),
+        RawWindowHandle::Xcb(h) => Ok(u64::from(h.window.get())),
+        other => anyhow::bail!("not an X11 window: {other:?}"),
+    }
+}
+
+/// CPU time used since `cpu0` (a [`cpu_time`] reading), as "N ms" or "n/a".
+fn cpu_since(cpu0: Option<std::time::Duration>) -> String {
+    match (cpu0, cpu_time()) {
+        (Some(a), Some(b)) => format!("{} ms", b.saturating_sub(a).as_millis()),
+        _ => "n/a".into(),
     }
 }
 
@@ -158,13 +199,14 @@ impl OrbitCamera {
 /// What a sample draws in its window.
 pub trait WindowScene {
     /// Declares one frame's passes into `graph`, drawing into `target` (the acquired
-    /// swapchain image, `extent` pixels) as seen from `camera`.
+    /// swapchain image, `extent` pixels) as seen from `camera`, or from the headless
+    /// image's camera when `None` (`--headless-view`, before the first drag).
     fn frame<'a>(
         &'a self,
         graph: &mut Graph<'a>,
         target: ImageHandle,
         extent: vk::Extent2D,
-        camera: &OrbitCamera,
+        camera: Option<&OrbitCamera>,
     ) -> anyhow::Result<()>;
 }
 
@@ -183,6 +225,21 @@ pub fn run_window<S: WindowScene>(
         Ok(l) => l,
         Err(e) => return crate::finish(Err(e.into()), None),
     };
+    let stdin_closed = Arc::new(AtomicBool::new(false));
+    if !window.hold_at.is_empty() {
+        // Each line on standard input releases one hold; its end releases them all.
+        let proxy = event_loop.create_proxy();
+        let closed = stdin_closed.clone();
+        std::thread::spawn(move || {
+            for line in std::io::stdin().lock().lines() {
+                if line.is_err() || proxy.send_event(()).is_err() {
+                    break;
+                }
+            }
+            closed.store(true, Ordering::SeqCst);
+            let _ = proxy.send_event(());
+        });
+    }
     let ctx = match common
         .context_desc(sample)
         .with_display(&event_loop)
@@ -200,9 +257,15 @@ pub fn run_window<S: WindowScene>(
             sample: sample.to_owned(),
             present_mode: window.present_mode,
             frames: frames.clone(),
+            size: (common.width, common.height),
+            headless_view: window.headless_view,
             resize_at: window.resize_at,
-            minimise_at: window.minimise_at,
+            simulate_minimise_at: window.simulate_minimise_at,
             suspended_since: None,
+            hold_at: window.hold_at.clone(),
+            holding: false,
+            stdin_closed,
+            minimised_since: None,
             presented: 0,
             limit: (frames.frames > 1 || frames.bench.is_some()).then(|| FrameLoop::new(frames)),
             make: Some(make),
@@ -241,10 +304,20 @@ struct App<'c, S, F> {
     make: Option<F>,
     state: Option<Viewer<S>>,
     result: anyhow::Result<()>,
+    /// The window's size at creation (`--width`, `--height`).
+    size: (u32, u32),
+    headless_view: bool,
     resize_at: Option<(u64, u32, u32)>,
-    minimise_at: Option<u64>,
+    simulate_minimise_at: Option<u64>,
     /// While a simulated minimise lasts: when it began and the CPU time then.
     suspended_since: Option<(Instant, Option<std::time::Duration>)>,
+    /// Frames to hold before (`--hold-at`), whether a hold is on, and whether standard
+    /// input ended (then nothing holds).
+    hold_at: Vec<u64>,
+    holding: bool,
+    stdin_closed: Arc<AtomicBool>,
+    /// While the window manager has the window minimised: since when, the CPU time then.
+    minimised_since: Option<(Instant, Option<std::time::Duration>)>,
     presented: u64,
 }
 
@@ -257,6 +330,8 @@ struct Viewer<S> {
     swapchain: Swapchain,
     window: Arc<Window>,
     camera: OrbitCamera,
+    /// Whether frames still use the headless image's camera (`--headless-view`).
+    headless: bool,
     drag_from: Option<(f64, f64)>,
     dragging: bool,
     frame_loop: FrameLoop,
@@ -280,7 +355,7 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
     fn open(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
         let attrs = Window::default_attributes()
             .with_title(self.sample.clone())
-            .with_inner_size(winit::dpi::PhysicalSize::new(1280, 720));
+            .with_inner_size(winit::dpi::PhysicalSize::new(self.size.0, self.size.1));
         let window = Arc::new(event_loop.create_window(attrs)?);
         let surface = Surface::new(self.ctx, window.clone())?;
         let size = window.inner_size();
@@ -309,6 +384,7 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
             swapchain,
             window,
             camera: OrbitCamera::default(),
+            headless: self.headless_view,
             drag_from: None,
             dragging: false,
             frame_loop: self
@@ -329,8 +405,48 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
         let Some(v) = self.state.as_mut() else {
             return Ok(false);
         };
+        if self.holding {
+            return Ok(false);
+        }
+        if let Some(i) = self.hold_at.iter().position(|&n| n == self.presented) {
+            self.hold_at.swap_remove(i);
+            if !self.stdin_closed.load(Ordering::SeqCst) {
+                // Every frame's commands have run (and were handed to the presentation
+                // engine) before the line goes out.
+                v.renderer.wait_idle()?;
+                let e = v.swapchain.extent();
+                println!(
+                    "hold: before frame {}, window {:#x}, {}x{}",
+                    self.presented,
+                    x11_window_id(&v.window)?,
+                    e.width,
+                    e.height
+                );
+                self.holding = true;
+                return Ok(false);
+            }
+        }
         if v.counted && v.frame_loop.done() {
             return Ok(true);
+        }
+        // A real minimise (see the module docs): render nothing until restored.
+        if v.window.is_minimized() == Some(true) {
+            if self.minimised_since.is_none() {
+                println!(
+                    "window: minimised by the window manager before frame {}: rendering paused",
+                    self.presented
+                );
+                self.minimised_since = Some((Instant::now(), cpu_time()));
+            }
+            return Ok(false);
+        }
+        if let Some((since, cpu0)) = self.minimised_since.take() {
+            println!(
+                "window: restored after {} ms minimised (cpu {}): rendering resumed at frame {}",
+                since.elapsed().as_millis(),
+                cpu_since(cpu0),
+                self.presented
+            );
         }
         if self.resize_at.is_some_and(|(n, _, _)| n == self.presented) {
             let (_, w, h) = self.resize_at.take().unwrap_or_default();
@@ -338,8 +454,8 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
                 .window
                 .request_inner_size(winit::dpi::PhysicalSize::new(w, h));
         }
-        if self.minimise_at == Some(self.presented) {
-            self.minimise_at = None;
+        if self.simulate_minimise_at == Some(self.presented) {
+            self.simulate_minimise_at = None;
             v.swapchain.recreate(vk::Extent2D::default())?;
             self.suspended_since = Some((Instant::now(), cpu_time()));
         }
@@ -361,7 +477,8 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
         }
         let mut graph = Graph::new();
         let target = graph.import_swapchain_image("swapchain", &v.swapchain, &image)?;
-        v.scene.frame(&mut graph, target, image.extent, &v.camera)?;
+        let camera = (!v.headless).then_some(&v.camera);
+        v.scene.frame(&mut graph, target, image.extent, camera)?;
         let sync = FrameSync {
             wait: vec![(sem, ACQUIRE_WAIT_STAGE)],
             signal: vec![image.render_finished],
@@ -381,7 +498,9 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
                 .set_title(&format!("{} — {:.2} ms/frame", self.sample, v.frame_ms));
             v.title_at = Instant::now();
         }
-        Ok(v.counted && v.frame_loop.done())
+        // A hold before the frame after the last one still holds.
+        let hold_next = self.hold_at.contains(&self.presented);
+        Ok(v.counted && v.frame_loop.done() && !hold_next)
     }
 }
 
@@ -426,13 +545,10 @@ impl<S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> Appli
         }
         self.suspended_since = None;
         event_loop.set_control_flow(ControlFlow::Wait);
-        let cpu = match (cpu0, cpu_time()) {
-            (Some(a), Some(b)) => format!("{} ms", b.saturating_sub(a).as_millis()),
-            _ => "n/a".into(),
-        };
         println!(
-            "minimised for {} ms: cpu {cpu}",
-            since.elapsed().as_millis()
+            "simulated minimise (zero extent) for {} ms: cpu {}",
+            since.elapsed().as_millis(),
+            cpu_since(cpu0)
         );
         if let Some(v) = self.state.as_mut() {
             if let Err(e) = recreate(v) {
@@ -441,6 +557,16 @@ impl<S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> Appli
                 return;
             }
             v.window.request_redraw();
+        }
+    }
+
+    /// A line on standard input (or its end): releases a `--hold-at` hold.
+    fn user_event(&mut self, _: &ActiveEventLoop, (): ()) {
+        if self.holding {
+            self.holding = false;
+            if let Some(v) = &self.state {
+                v.window.request_redraw();
+            }
         }
     }
 
@@ -476,6 +602,7 @@ impl<S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> Appli
                     if let Some((x, y)) = v.drag_from {
                         v.camera
                             .drag((position.x - x) as f32, (position.y - y) as f32);
+                        v.headless = false;
                     }
                     v.drag_from = Some((position.x, position.y));
                 }
@@ -488,11 +615,24 @@ impl<S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> Appli
                         MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
                     };
                     v.camera.zoom(steps);
+                    v.headless = false;
+                }
+                Ok(false)
+            }
+            // A restored window is mapped again, which winit reports as visible.
+            WindowEvent::Occluded(false) | WindowEvent::Focused(true) => {
+                if let Some(v) = self
+                    .state
+                    .as_ref()
+                    .filter(|_| self.minimised_since.is_some())
+                {
+                    v.window.request_redraw();
                 }
                 Ok(false)
             }
             WindowEvent::RedrawRequested => self.redraw().inspect(|&stop| {
-                if !stop {
+                let idle = self.holding || self.minimised_since.is_some();
+                if !stop && !idle {
                     if let Some(v) = self.state.as_ref().filter(|v| !v.swapchain.is_suspended()) {
                         v.window.request_redraw();
                     }

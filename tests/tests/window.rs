@@ -8,9 +8,20 @@
 //! cases run in child processes of this binary, with the display variables removed.
 //! Without a display the window cases are skipped, and recorded through
 //! `integration::skip` so that `scripts/test.sh` counts them.
+//!
+//! The FIFO case reads back what the window shows from the X server (`xwd`, parsed by
+//! `samples::x11`; Xvfb has no compositor, so that is what was presented) before the
+//! resize, after it and after a simulated minimise, and checks every pixel not within a
+//! pixel of the triangle's edges against a prediction from the vertices and the
+//! viewport. Without `xwd` (Debian package x11-apps) those checks are recorded as skipped.
 
+use engine::executor::Graph;
+use engine::graph::ClearValue;
+use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
+use engine::renderer::{FrameSync, Renderer, RendererDesc, ACQUIRE_WAIT_STAGE};
 use engine::swapchain::{self, Acquire, PresentMode, PresentOutcome, Surface, Swapchain};
-use engine::{vk, Context, ContextDesc, EngineError};
+use engine::sync::Semaphore;
+use engine::{shaders, vk, Context, ContextDesc, EngineError};
 use integration::skip::skip;
 use std::panic::{self, AssertUnwindSafe};
 use std::process::Command;
@@ -21,6 +32,7 @@ use winit::dpi::PhysicalSize;
 use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::platform::pump_events::{EventLoopExtPumpEvents, PumpStatus};
+use winit::raw_window_handle::{HasWindowHandle as _, RawWindowHandle};
 use winit::window::{Window, WindowId};
 
 /// Set in child processes: which no-display check to run instead of the cases.
@@ -54,7 +66,7 @@ fn main() {
             headless_context_refuses_surfaces,
         ),
         (
-            "fifo_swapchain_renders_resizes_and_suspends",
+            "fifo_swapchain_shows_the_triangle_across_a_resize_and_a_simulated_minimise",
             fifo_render_resize_suspend,
         ),
         (
@@ -327,18 +339,32 @@ fn validated(ctx: Context, f: impl FnOnce(&Context)) {
 // ---------------------------------------------------------------------------------------
 // Frames.
 
-/// What one frame in flight owns.
-struct FrameSlot {
-    cmd: vk::CommandBuffer,
-    /// Signalled when this slot's previous submission finished; created signalled.
-    fence: vk::Fence,
-    /// Signalled by acquire, waited by the submission.
-    image_available: vk::Semaphore,
+/// What a frame shows: a clear colour and, optionally, [`TRIANGLE`] in one colour (all
+/// linear RGBA, the swapchain's sRGB format encodes them).
+#[derive(Debug, Clone, Copy)]
+struct Content {
+    clear: [f32; 4],
+    triangle: Option<[f32; 4]>,
 }
 
-/// The frames in flight, and how the run went.
+/// The triangle's clip-space vertices (x, y): the pixels it covers are predicted from
+/// these and the viewport (the whole image), in [`expected_pixel`].
+const TRIANGLE: [[f32; 2]; 3] = [[-0.6, -0.7], [0.7, 0.5], [-0.4, 0.6]];
+
+/// Push constants of `triangle.vert`: three clip positions and three linear colours.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct TrianglePush {
+    positions: [[f32; 4]; 3],
+    colors: [[f32; 4]; 3],
+}
+
+/// The frames in flight (a [`Renderer`] and one acquire semaphore per slot), the
+/// triangle's pipeline, and how the run went.
 struct Frames {
-    slots: Vec<FrameSlot>,
+    renderer: Renderer,
+    acquire: Vec<Semaphore>,
+    pipeline: Pipeline,
     /// Frames submitted (each is then presented, whatever present reports).
     next: usize,
     presented: usize,
@@ -350,35 +376,30 @@ struct Frames {
 }
 
 impl Frames {
-    fn new(ctx: &Context) -> Self {
-        let device = ctx.device();
-        let slots = (0..IN_FLIGHT)
-            .map(|i| {
-                let signalled =
-                    vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
-                // SAFETY: plain create infos; destroyed in `destroy`.
-                let (fence, image_available) = unsafe {
-                    (
-                        device.create_fence(&signalled, None).expect("fence"),
-                        device
-                            .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
-                            .expect("semaphore"),
-                    )
-                };
-                ctx.set_name(fence, &format!("frame {i} fence"));
-                ctx.set_name(image_available, &format!("frame {i} image available"));
-                let cmd = ctx
-                    .allocate_command_buffer(&format!("frame {i} commands"))
-                    .expect("command buffer");
-                FrameSlot {
-                    cmd,
-                    fence,
-                    image_available,
-                }
-            })
+    /// Frames for swapchain images of `format` (recreating a swapchain keeps its format).
+    fn new(ctx: &Context, format: vk::Format) -> Self {
+        let renderer = Renderer::new(
+            ctx,
+            RendererDesc {
+                frames_in_flight: IN_FLIGHT as u32,
+                ..RendererDesc::default()
+            },
+        )
+        .expect("renderer");
+        let acquire = (0..IN_FLIGHT)
+            .map(|i| Semaphore::new(ctx, &format!("frame {i} image available")).expect("semaphore"))
             .collect();
+        let vs = shaders::spirv("triangle.vert").expect("triangle.vert");
+        let fs = shaders::spirv("triangle.frag").expect("triangle.frag");
+        let mut desc = GraphicsPipelineDesc::new("window triangle", &vs, Some(&fs), format);
+        desc.push_constants = vec![vk::PushConstantRange::default()
+            .stage_flags(vk::ShaderStageFlags::VERTEX)
+            .size(std::mem::size_of::<TrianglePush>() as u32)];
+        let pipeline = Pipeline::graphics(ctx, &desc).expect("triangle pipeline");
         Self {
-            slots,
+            renderer,
+            acquire,
+            pipeline,
             next: 0,
             presented: 0,
             suboptimal: 0,
@@ -387,28 +408,49 @@ impl Frames {
         }
     }
 
-    /// Renders and presents one frame cleared to a colour that changes every frame.
-    /// Returns whether the swapchain must be recreated (out of date or suboptimal), and
-    /// counts what happened.
-    fn draw(&mut self, ctx: &Context, swapchain: &mut Swapchain) -> bool {
-        let slot = &self.slots[self.next % IN_FLIGHT];
-        let device = ctx.device();
-        let timeout = engine::context::FENCE_TIMEOUT.as_nanos() as u64;
-        // SAFETY: our fence; waiting means the slot's command buffer and semaphore are free.
-        unsafe { device.wait_for_fences(&[slot.fence], true, timeout) }.expect("frame fence");
-        let image = match swapchain.acquire(slot.image_available).expect("acquire") {
+    /// Renders and presents one frame showing `content`. Returns whether the swapchain
+    /// must be recreated (out of date or suboptimal), and counts what happened.
+    fn draw(&mut self, ctx: &Context, swapchain: &mut Swapchain, content: Content) -> bool {
+        // Waiting for the slot frees its acquire semaphore (its last wait has run).
+        let slot = self.renderer.wait_next_slot().expect("frame slot");
+        let sem = self.acquire[slot].raw;
+        let image = match swapchain.acquire(sem).expect("acquire") {
             Acquire::Image(image) => image,
             Acquire::OutOfDate => {
-                // Nothing was signalled and the fence stays signalled: the slot is reusable.
+                // Nothing was signalled: the semaphore is reusable.
                 self.stale_acquires += 1;
                 return true;
             }
         };
-        // Reset only once work will be submitted, or the next wait would never return.
-        // SAFETY: the fence is signalled and not in use.
-        unsafe { device.reset_fences(&[slot.fence]) }.expect("reset fence");
-        record_clear(ctx, slot.cmd, image.image, colour(self.next));
-        submit(ctx, slot, image.render_finished);
+        {
+            let mut graph = Graph::new();
+            let target = graph
+                .import_swapchain_image("swapchain", swapchain, &image)
+                .expect("import the swapchain image");
+            let pipeline = &self.pipeline;
+            let mut pass = graph.add_pass("window frame");
+            pass.color_attachment(target, Some(ClearValue::Color(content.clear)))
+                .expect("colour attachment");
+            if let Some(color) = content.triangle {
+                let push = TrianglePush {
+                    positions: TRIANGLE.map(|[x, y]| [x, y, 0.0, 1.0]),
+                    colors: [color; 3],
+                };
+                pass.render(move |cmd| {
+                    cmd.bind_graphics_pipeline(pipeline);
+                    cmd.push_constants(pipeline, vk::ShaderStageFlags::VERTEX, 0, &push)?;
+                    cmd.draw(3, 1, 0, 0);
+                    Ok(())
+                });
+            }
+            let sync = FrameSync {
+                wait: vec![(sem, ACQUIRE_WAIT_STAGE)],
+                signal: vec![image.render_finished],
+            };
+            self.renderer
+                .render(ctx, graph, &sync)
+                .expect("render the frame");
+        }
         let outcome = swapchain
             .present(ctx.queue, image.index, image.render_finished)
             .expect("present");
@@ -421,17 +463,9 @@ impl Frames {
         image.suboptimal || outcome != PresentOutcome::Presented
     }
 
-    fn destroy(self, ctx: &Context) {
-        let device = ctx.device();
-        // SAFETY: after the device is idle, no submission uses the slots' objects.
-        unsafe {
-            device.device_wait_idle().expect("device idle");
-            for slot in self.slots {
-                device.destroy_fence(slot.fence, None);
-                device.destroy_semaphore(slot.image_available, None);
-                ctx.free_command_buffer(slot.cmd);
-            }
-        }
+    /// Waits for every frame; the objects go when `self` is dropped.
+    fn destroy(mut self) {
+        self.renderer.wait_idle().expect("wait for the frames");
     }
 }
 
@@ -442,82 +476,129 @@ fn colour(frame: usize) -> [f32; 4] {
     [channel(0.0), channel(2.1), channel(4.2), 1.0]
 }
 
-/// Records: UNDEFINED -> TRANSFER_DST, clear, TRANSFER_DST -> PRESENT_SRC.
-fn record_clear(ctx: &Context, cmd: vk::CommandBuffer, image: vk::Image, rgba: [f32; 4]) {
-    let device = ctx.device();
-    let range = vk::ImageSubresourceRange::default()
-        .aspect_mask(vk::ImageAspectFlags::COLOR)
-        .level_count(1)
-        .layer_count(1);
-    // The first barrier's source stage is the stage the submission waits for the acquire
-    // semaphore at, so the layout transition happens after the presentation engine let go
-    // of the image. The old contents are not needed: UNDEFINED.
-    let to_clear = vk::ImageMemoryBarrier2::default()
-        .src_stage_mask(vk::PipelineStageFlags2::CLEAR)
-        .dst_stage_mask(vk::PipelineStageFlags2::CLEAR)
-        .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-        .old_layout(vk::ImageLayout::UNDEFINED)
-        .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-        .image(image)
-        .subresource_range(range);
-    // Presentation needs no destination stage or access: the semaphore signal that
-    // present waits on orders it after everything in this submission.
-    let to_present = vk::ImageMemoryBarrier2::default()
-        .src_stage_mask(vk::PipelineStageFlags2::CLEAR)
-        .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-        .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-        .new_layout(vk::ImageLayout::PRESENT_SRC_KHR)
-        .image(image)
-        .subresource_range(range);
-    let clear = vk::ClearColorValue { float32: rgba };
-    // SAFETY: the slot's fence was waited on, so the command buffer is not pending; the
-    // image was acquired and stays alive until the swapchain is recreated after idling.
-    unsafe {
-        device
-            .begin_command_buffer(
-                cmd,
-                &vk::CommandBufferBeginInfo::default()
-                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-            )
-            .expect("begin");
-        let barriers = [to_clear];
-        device.cmd_pipeline_barrier2(
-            cmd,
-            &vk::DependencyInfo::default().image_memory_barriers(&barriers),
-        );
-        device.cmd_clear_color_image(
-            cmd,
-            image,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            &clear,
-            &[range],
-        );
-        let barriers = [to_present];
-        device.cmd_pipeline_barrier2(
-            cmd,
-            &vk::DependencyInfo::default().image_memory_barriers(&barriers),
-        );
-        device.end_command_buffer(cmd).expect("end");
+// ---------------------------------------------------------------------------------------
+// What the screen shows.
+
+/// The clear colour and the triangle's colours before the resize, after it, and after
+/// the simulated minimise (linear). Each has a channel at 0.21586, which the sRGB curve
+/// takes to 127.9999 (8-bit 128): a UNORM swapchain would show 55 there, and each
+/// colour's 0 and 255 channels sit elsewhere, so swapped channels show too.
+const CLEAR: [f32; 4] = [0.0, 0.21586, 1.0, 1.0];
+const BEFORE: [f32; 4] = [1.0, 0.21586, 0.0, 1.0];
+const AFTER: [f32; 4] = [0.0, 1.0, 0.21586, 1.0];
+const RESUMED: [f32; 4] = [1.0, 1.0, 0.21586, 1.0];
+
+/// The sRGB encoding (IEC 61966-2-1) of a linear colour, rounded to 8 bits.
+fn srgb8(linear: [f32; 4]) -> [u8; 3] {
+    let encode = |c: f32| {
+        let c = c as f64;
+        let s = if c <= 0.003_130_8 {
+            c * 12.92
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        };
+        (s * 255.0).round() as u8
+    };
+    [encode(linear[0]), encode(linear[1]), encode(linear[2])]
+}
+
+/// Whether pixel (`x`, `y`) of a `width` x `height` image lies inside [`TRIANGLE`]
+/// (`Some(true)`), outside (`Some(false)`), or within one pixel of an edge (`None`: the
+/// rasteriser's tie rules decide, so it is not checked). The viewport is the whole image,
+/// so clip (x, y) is at pixel ((x + 1) / 2 * width, (y + 1) / 2 * height), y down.
+fn expected_pixel(x: u32, y: u32, width: u32, height: u32) -> Option<bool> {
+    let p = TRIANGLE.map(|[cx, cy]| {
+        (
+            (cx as f64 + 1.0) / 2.0 * width as f64,
+            (cy as f64 + 1.0) / 2.0 * height as f64,
+        )
+    });
+    let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+    let mut signs = [0.0; 3];
+    for (i, s) in signs.iter_mut().enumerate() {
+        let (a, b) = (p[i], p[(i + 1) % 3]);
+        let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+        // Signed distance from the edge's line.
+        *s = (ex * (py - a.1) - ey * (px - a.0)) / (ex * ex + ey * ey).sqrt();
+    }
+    if signs.iter().any(|d| d.abs() < 1.0) {
+        None
+    } else {
+        Some(signs.iter().all(|&d| d > 0.0) || signs.iter().all(|&d| d < 0.0))
     }
 }
 
-/// Submits the slot's commands: waits for the acquired image at the clear stage,
-/// signals the image's "render finished" semaphore and the slot's fence.
-fn submit(ctx: &Context, slot: &FrameSlot, render_finished: vk::Semaphore) {
-    let waits = [vk::SemaphoreSubmitInfo::default()
-        .semaphore(slot.image_available)
-        .stage_mask(vk::PipelineStageFlags2::CLEAR)];
-    let signals = [vk::SemaphoreSubmitInfo::default()
-        .semaphore(render_finished)
-        .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)];
-    let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(slot.cmd)];
-    let submit = [vk::SubmitInfo2::default()
-        .wait_semaphore_infos(&waits)
-        .command_buffer_infos(&cmds)
-        .signal_semaphore_infos(&signals)];
-    // SAFETY: the command buffer is executable, the fence unsignalled, the semaphores
-    // belong to this device (the acquire semaphore has a pending signal).
-    unsafe { ctx.device().queue_submit2(ctx.queue, &submit, slot.fence) }.expect("submit");
+/// The X11 window id of `window`.
+fn x11_window_id(window: &Window) -> u64 {
+    match window.window_handle().expect("window handle").as_raw() {
+        RawWindowHandle::Xlib(h) => h.window,
+        RawWindowHandle::Xcb(h) => u64::from(h.window.get()),
+        other => panic!("not an X11 window: {other:?}"),
+    }
+}
+
+/// Waits for the frames, captures the window (`xwd`) and checks every pixel away from
+/// the triangle's edges: `triangle` inside, [`CLEAR`] outside, the capture `size` big.
+/// Without `xwd` the check is recorded as skipped.
+fn check_window(
+    what: &str,
+    frames: &mut Frames,
+    window: &Window,
+    size: PhysicalSize<u32>,
+    triangle: [f32; 4],
+) {
+    let missing = samples::x11::missing_tools(&["xwd"]);
+    if !missing.is_empty() {
+        skip(
+            &format!("window test: the presented triangle {what}"),
+            &format!("{} not found", missing.join(", ")),
+        );
+        return;
+    }
+    frames.renderer.wait_idle().expect("wait for the frames");
+    let display = std::env::var("DISPLAY").expect("DISPLAY");
+    let capture = samples::x11::capture(&display, x11_window_id(window)).expect("capture");
+    assert_eq!(
+        (capture.width, capture.height),
+        (size.width, size.height),
+        "the captured window's size"
+    );
+    let (inside, outside) = (srgb8(triangle), srgb8(CLEAR));
+    let (mut counts, mut wrong) = ([0usize; 3], Vec::new());
+    for y in 0..capture.height {
+        for x in 0..capture.width {
+            let got = capture.pixel(x, y);
+            let want = match expected_pixel(x, y, capture.width, capture.height) {
+                Some(true) => (0, inside),
+                Some(false) => (1, outside),
+                None => {
+                    counts[2] += 1;
+                    continue;
+                }
+            };
+            counts[want.0] += 1;
+            if got != want.1 {
+                wrong.push((x, y, got, want.1));
+            }
+        }
+    }
+    println!(
+        "    capture {what}, {}x{}: {} pixels inside the triangle {inside:?}, {} outside {outside:?}, \
+         {} within a pixel of an edge not checked; {} wrong",
+        capture.width,
+        capture.height,
+        counts[0],
+        counts[1],
+        counts[2],
+        wrong.len()
+    );
+    assert!(counts[0] > 0 && counts[1] > 0, "both sides are checked");
+    assert!(
+        wrong.is_empty(),
+        "{} pixels differ from the prediction, first (x, y, got, want): {:?}",
+        wrong.len(),
+        &wrong[..wrong.len().min(5)]
+    );
 }
 
 // ---------------------------------------------------------------------------------------
@@ -572,7 +653,7 @@ fn fifo_render_resize_suspend(event_loop: &mut EventLoop<()>, app: &mut App, win
             swapchain.image_count()
         );
         assert_eq!(initial, extent_of(INITIAL), "the window's size at creation");
-        let mut frames = Frames::new(ctx);
+        let mut frames = Frames::new(ctx, swapchain.format());
 
         let resized_extent =
             render_with_resize(event_loop, app, ctx, &mut swapchain, &mut frames, window);
@@ -595,7 +676,7 @@ fn fifo_render_resize_suspend(event_loop: &mut EventLoop<()>, app: &mut App, win
         );
 
         suspend_and_resume(ctx, &mut swapchain, &mut frames, window);
-        frames.destroy(ctx);
+        frames.destroy();
         drop(swapchain);
         drop(surface);
     });
@@ -619,6 +700,9 @@ fn render_with_resize(
     while frames.next < FRAMES {
         app.pump(event_loop);
         if frames.next == RESIZE_AT && resize_requested_at.is_none() {
+            // Every frame so far showed the same picture: whichever the screen holds now
+            // is one of them.
+            check_window("before the resize", frames, window, INITIAL, BEFORE);
             // X11 applies the size asynchronously: a Resized event follows.
             let _ = window.request_inner_size(RESIZED);
             resize_requested_at = Some(Instant::now());
@@ -640,7 +724,17 @@ fn render_with_resize(
             );
             resized_extent = Some(swapchain.extent());
         }
-        if frames.draw(ctx, swapchain) {
+        // The triangle changes colour once the swapchain has the new size.
+        let triangle = if resized_extent.is_some() {
+            AFTER
+        } else {
+            BEFORE
+        };
+        let content = Content {
+            clear: CLEAR,
+            triangle: Some(triangle),
+        };
+        if frames.draw(ctx, swapchain, content) {
             swapchain
                 .recreate(extent_of(window.inner_size()))
                 .expect("recreate");
@@ -664,12 +758,15 @@ fn render_with_resize(
     );
     let extent = resized_extent.expect("the resize reached the swapchain before the last frame");
     assert_eq!(swapchain.extent(), extent, "no further size change");
+    check_window("after the resize", frames, window, RESIZED, AFTER);
     extent
 }
 
-/// A zero extent (what a minimised window reports; a virtual display has no window
-/// manager to minimise it) creates nothing and is no error; a later recreate with the
-/// window's size brings the images back and frames render again.
+/// A simulated minimise: a zero extent creates nothing and is no error; a later recreate
+/// with the window's size brings the images back and frames render again. (A real
+/// minimise on X11 does not give a zero extent: the window manager unmaps the window,
+/// lavapipe's surface keeps its size and presents succeed; samples/tests/window_cli.rs
+/// minimises a window through a window manager.)
 fn suspend_and_resume(
     ctx: &Context,
     swapchain: &mut Swapchain,
@@ -689,8 +786,12 @@ fn suspend_and_resume(
     assert_eq!(swapchain.extent(), vk::Extent2D::default());
     assert_eq!(swapchain.created_count(), created, "nothing was created");
     let next = frames.next;
+    let resumed = Content {
+        clear: CLEAR,
+        triangle: Some(RESUMED),
+    };
     assert!(
-        frames.draw(ctx, swapchain),
+        frames.draw(ctx, swapchain, resumed),
         "a suspended swapchain asks to be recreated"
     );
     assert_eq!(frames.next, next, "and nothing was submitted");
@@ -701,13 +802,24 @@ fn suspend_and_resume(
     assert!(!swapchain.is_suspended());
     assert_eq!(swapchain.extent(), extent_of(RESIZED));
     for _ in 0..10 {
-        if frames.draw(ctx, swapchain) {
+        if frames.draw(ctx, swapchain, resumed) {
             swapchain
                 .recreate(extent_of(window.inner_size()))
                 .expect("recreate");
         }
     }
-    println!("    zero extent: suspended without a swapchain; resumed and rendered 10 frames");
+    println!(
+        "    simulated minimise (zero extent): suspended without a swapchain; resumed and \
+         rendered 10 frames"
+    );
+    // The new colour on the screen: frames after the suspension were presented.
+    check_window(
+        "after the simulated minimise",
+        frames,
+        window,
+        RESIZED,
+        RESUMED,
+    );
 }
 
 /// Each mode is used if the surface supports it, else FIFO with a note naming it (on
@@ -735,15 +847,19 @@ fn present_mode_fallback(event_loop: &mut EventLoop<()>, _: &mut App, window: &A
                     println!("    {mode}: {note}");
                 }
             }
-            let mut frames = Frames::new(ctx);
-            for _ in 0..5 {
-                if frames.draw(ctx, &mut swapchain) {
+            let mut frames = Frames::new(ctx, swapchain.format());
+            for i in 0..5 {
+                let content = Content {
+                    clear: colour(i),
+                    triangle: None,
+                };
+                if frames.draw(ctx, &mut swapchain, content) {
                     swapchain
                         .recreate(extent_of(window.inner_size()))
                         .expect("recreate");
                 }
             }
-            frames.destroy(ctx);
+            frames.destroy();
         }
         assert!("vsync".parse::<PresentMode>().is_err());
     });

@@ -30,7 +30,8 @@ struct Cli {
     msaa: u32,
 }
 
-/// The triangle in a window: the same pass, its vertices seen through the orbit camera.
+/// The triangle in a window: the same pass, its vertices seen through the orbit camera
+/// (or as headless, with `--headless-view`).
 struct Windowed {
     pipeline: Pipeline,
     format: vk::Format,
@@ -43,12 +44,15 @@ impl WindowScene for Windowed {
         graph: &mut Graph<'a>,
         target: ImageHandle,
         extent: vk::Extent2D,
-        camera: &OrbitCamera,
+        camera: Option<&OrbitCamera>,
     ) -> anyhow::Result<()> {
-        let view_proj = camera.view_proj(extent.width as f32 / extent.height.max(1) as f32);
+        // Without a camera (`--headless-view`), the headless frame's clip-space vertices.
         let mut push = PUSH;
-        for p in &mut push.positions {
-            *p = (view_proj * engine::glam::Vec4::from(*p)).to_array();
+        if let Some(camera) = camera {
+            let view_proj = camera.view_proj(extent.width as f32 / extent.height.max(1) as f32);
+            for p in &mut push.positions {
+                *p = (view_proj * engine::glam::Vec4::from(*p)).to_array();
+            }
         }
         add_triangle_pass(
             graph,
