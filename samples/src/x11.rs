@@ -243,15 +243,43 @@ impl VirtualDisplay {
     /// configuration (no tray, menus or key bindings), and waits until it manages the
     /// screen (`_NET_SUPPORTING_WM_CHECK` on the root window).
     pub fn start_window_manager(&mut self) -> Result<()> {
+        // Rarely (about 1 start in 20 here) jwm never takes the screen; it is started
+        // again, up to three times, and what each try printed goes into the error.
+        let mut tries = Vec::new();
+        for attempt in 1..=3 {
+            match self.try_window_manager(attempt) {
+                Ok(()) => {
+                    if !tries.is_empty() {
+                        eprintln!(
+                            "note: jwm took the screen on try {attempt}: {}",
+                            tries.join("; ")
+                        );
+                    }
+                    return Ok(());
+                }
+                Err(e) => tries.push(format!("try {attempt}: {e:#}")),
+            }
+        }
+        bail!("jwm did not take the screen: {}", tries.join("; "))
+    }
+
+    /// One start of jwm, waiting up to 5 s for it to manage the screen.
+    fn try_window_manager(&mut self, attempt: u32) -> Result<()> {
+        if let Some(mut old) = self.window_manager.take() {
+            let _ = old.kill();
+            let _ = old.wait();
+        }
         let config = self.scratch.join("jwmrc");
         std::fs::write(&config, "<?xml version=\"1.0\"?>\n<JWM></JWM>\n")?;
+        let log_path = self.scratch.join(format!("jwm-{attempt}.log"));
+        let log = std::fs::File::create(&log_path)?;
         let wm = self
             .command("jwm")
             .arg("-f")
             .arg(&config)
             .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
+            .stdout(log.try_clone()?)
+            .stderr(log)
             .spawn()
             .context("starting jwm (Debian package jwm)")?;
         self.window_manager = Some(wm);
@@ -265,8 +293,17 @@ impl VirtualDisplay {
             if root.contains("window id #") {
                 return Ok(());
             }
-            if start.elapsed() > Duration::from_secs(10) {
-                bail!("jwm did not take the screen within 10 s: {root}");
+            if start.elapsed() > Duration::from_secs(5) {
+                let exited = self
+                    .window_manager
+                    .as_mut()
+                    .and_then(|w| w.try_wait().ok().flatten());
+                bail!(
+                    "not within 5 s ({}); jwm {}; its output: {:?}",
+                    root.trim(),
+                    exited.map_or("still running".to_owned(), |s| format!("exited ({s})")),
+                    std::fs::read_to_string(&log_path).unwrap_or_default()
+                );
             }
             std::thread::sleep(Duration::from_millis(20));
         }
