@@ -1,4 +1,4 @@
-//! The light-map baker (`samples::lightmap`): baked light against the analytic direct
+//! The light-map baker (`lightmap`): baked light against the analytic direct
 //! light, shadows where geometry predicts them, the disk cache (hits, key changes,
 //! corrupt files) and the chart packer.
 //!
@@ -9,11 +9,11 @@
 
 use engine::glam::{DVec2, Mat4, Vec3};
 use engine::scene::{LightKind, Scene};
-use samples::lightmap::{self, mask, BakeSettings, CacheOutcome, LightMap, Unwrapped};
+use lightmap::{self, mask, BakeSettings, CacheOutcome, LightMap, Unwrapped};
 use samples::procedural::{cuboid, material, quad, SceneBuilder};
-use samples::scene_pass::SceneLight;
 use std::collections::HashMap;
 use std::path::PathBuf;
+use techniques::phong::SceneLight;
 
 /// A `floor` x `floor` floor at y = 0 facing +Y (item 0), then one box per
 /// (centre, size) (items 1..), all white.
@@ -595,8 +595,8 @@ fn baked_light_equals_the_phong_twin_diffuse() {
     // The Phong fragment twin with a white, non-specular material and no ambient light
     // outputs exactly its diffuse sum: what the baker stores for unshadowed texels.
     use reference::{Fragment, Sampler, Texture2D};
-    use shading::phong::{BoundTexture, MaterialBinding, VARYINGS};
-    use shading::MaterialData;
+    use techniques::phong::twin::{BoundTexture, MaterialBinding, VARYINGS};
+    use techniques::phong::MaterialData;
     let scene = floor_with_boxes(4.0, &[]);
     let settings = BakeSettings {
         texels_per_unit: 8.0,
@@ -634,15 +634,9 @@ fn baked_light_equals_the_phong_twin_diffuse() {
         ),
     ];
     let (map, _) = lightmap::bake(&scene, &[0], &lights, &settings, None).unwrap();
-    let view = samples::scene_pass::View::look_at(
-        Vec3::new(0.0, 3.0, 4.0),
-        Vec3::ZERO,
-        1.0,
-        1.0,
-        0.1,
-        20.0,
-    );
-    let frame = samples::scene_pass::frame_data(&view, [0.0; 3], &lights).unwrap();
+    let view =
+        techniques::phong::View::look_at(Vec3::new(0.0, 3.0, 4.0), Vec3::ZERO, 1.0, 1.0, 0.1, 20.0);
+    let frame = techniques::phong::frame_data(&view, [0.0; 3], &lights).unwrap();
     let white = Texture2D::from_rgba8(1, 1, &[[255; 4]]).unwrap();
     let tex = BoundTexture {
         raw: &white,
@@ -680,8 +674,13 @@ fn baked_light_equals_the_phong_twin_diffuse() {
             primitive_id: 0,
             coverage: 1,
         };
-        let phong =
-            shading::phong::fragment(&frame, &material, &shading::fx::Fx::NONE, &f).unwrap();
+        let phong = techniques::phong::twin::fragment(
+            &frame,
+            &material,
+            &techniques::phong::fx::Fx::NONE,
+            &f,
+        )
+        .unwrap();
         let got = map.texel(x, y);
         for k in 0..3 {
             worst = worst.max((got[k] - phong[k]).abs() / phong[k].abs().max(1e-3));

@@ -11,7 +11,7 @@
 //! That scene is symmetric about x = 0, z = 0 and x = z, so a mirrored or transposed
 //! shadow lookup would pass it (`the_symmetric_scene_cannot_see_a_flip`).
 //!
-//! `shadow_mapping --test-tilted` (`samples::shadow::TEST_TILTED`): the same plane and
+//! `shadow_mapping --test-tilted` (`techniques::shadow::TEST_TILTED`): the same plane and
 //! camera, a 0.6 x 0.4 x 0.3 box centred at (0.8, 0.8, -0.4), a spot at (-0.5, 3, 0.7)
 //! aimed at (0.6, 0, -0.5), or with `--light directional` a sun shining the same way. The
 //! prediction is written here, from those numbers only: a floor point is shadowed when
@@ -24,7 +24,7 @@
 mod common;
 
 use engine::glam::Vec3;
-use samples::shadow::{ShadowTestScene, TEST_BOX, TEST_TILTED};
+use techniques::shadow::{ShadowTestScene, TEST_BOX, TEST_TILTED};
 
 /// What shadowed floor is: the ambient 0.1 on white, sRGB 89 (measured on both backends
 /// in every case).
@@ -253,7 +253,7 @@ impl Geometry {
     /// 2x2 LINEAR footprint) map texels, each as wide on the floor as its width across
     /// the ray divided by the cosine of the ray's incidence, plus one pixel (4 / 256)
     /// for the pixel's own extent. Spot: the map spans 2 · tan(1.1 · outer cone) at unit
-    /// distance (`samples::shadow::spot_matrix`), and a texel across the ray at distance
+    /// distance (`techniques::shadow::spot_matrix`), and a texel across the ray at distance
     /// d is at most d times its width on the axis. Sun: the map spans the diameter of
     /// the scene's bounding sphere (`directional_matrix`).
     fn band(&self, p: Vec3) -> f32 {
@@ -520,7 +520,7 @@ fn the_symmetric_scene_cannot_see_a_flip() {
 /// or rotated face (in the shadow passes or in the lookup) moves the shadow there.
 #[test]
 fn a_point_light_casts_a_shadow_along_each_of_the_six_axes() {
-    use samples::shadow::{cube_face_matrix, FACE_NAMES, OMNI_LIGHT, OMNI_OCCLUDERS};
+    use techniques::shadow::{cube_face_matrix, FACE_NAMES, OMNI_LIGHT, OMNI_OCCLUDERS};
     let bin = env!("CARGO_BIN_EXE_shadow_omni");
     let dir = common::out_dir("shadow_geometry");
     let size = 64u32;

@@ -2,7 +2,7 @@
 //! of the courtyard (the scene's numbers from src/bin/showcase.rs: the floor, three
 //! walls, the crate, the pillar, the ball, the mirror sphere, the monitor; the cameras
 //! and the lights) and casts rays through it; it never calls the sample's code or
-//! shaders. The sky's colour along a direction, `samples::sky::sky_color`, is the sky
+//! shaders. The sky's colour along a direction, `techniques::sky::sky_color`, is the sky
 //! box's content (its faces are made from it), so the test uses it as the texture to
 //! look up; every direction and every region is the test's own. Four checks, on both
 //! backends (`--backend vulkan --device llvmpipe --validation`, `--backend soft`), at
@@ -41,7 +41,7 @@
 mod common;
 
 use engine::glam::Vec3;
-use samples::sky::{sky_color, sun_direction};
+use techniques::sky::{sky_color, sun_direction};
 
 // The scene's numbers (src/bin/showcase.rs).
 const MIRROR: Vec3 = Vec3::new(0.2, 0.75, 0.4);

@@ -1,6 +1,6 @@
 //! The classic cube-map bug is a mirrored or rotated face, which looks almost right. This
 //! test renders the `skybox` sample with six flat faces of six colours
-//! (`samples::sky::six_colour_faces`) on both backends (`--backend vulkan --device
+//! (`techniques::sky::six_colour_faces`) on both backends (`--backend vulkan --device
 //! llvmpipe` and `--backend soft`), looking along each of the six axes and along
 //! directions between two faces, and checks which face each of five pixels shows: the
 //! centre (the view direction) and the middle of each image edge (a 120-degree view, so
@@ -9,7 +9,7 @@
 mod common;
 
 use engine::glam::Vec3;
-use samples::sky::SIX_COLOURS;
+use techniques::sky::SIX_COLOURS;
 
 /// The face a direction's major axis selects (ties do not occur here).
 fn face_of(d: Vec3) -> usize {

@@ -26,7 +26,7 @@
 mod common;
 
 use engine::glam::Vec3;
-use samples::sky::SIX_COLOURS;
+use techniques::sky::SIX_COLOURS;
 
 const NAMES: [&str; 6] = ["+X", "-X", "+Y", "-Y", "+Z", "-Z"];
 // The scene's numbers (src/bin/sphere_mapping.rs).

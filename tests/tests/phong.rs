@@ -13,13 +13,13 @@ use engine::resources::{Image, ImageDesc};
 use engine::scene::{ImageData, Light, LightKind, Material, SamplerDesc, Scene, Vertex};
 use engine::{readback, vk, Context};
 use samples::procedural::{self as proc, SceneBuilder};
-use samples::scene_pass::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
+use techniques::phong::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
 
 /// Renders `scene` on lavapipe through the sample library's Phong pass.
 fn render_vk(
     ctx: &Context,
     scene: &Scene,
-    frame: shading::FrameData,
+    frame: techniques::phong::FrameData,
     w: u32,
     h: u32,
     msaa: u32,
@@ -53,14 +53,14 @@ fn render_vk(
     )
     .unwrap();
     let buffer = graph.import_buffer("readback", &host, ResourceState::UNDEFINED);
-    samples::add_readback_pass(&mut graph, "readback", out, buffer).unwrap();
+    app::add_readback_pass(&mut graph, "readback", out, buffer).unwrap();
     executor::execute(ctx, graph, CompileOptions::default()).unwrap();
     host.mapped().unwrap().to_vec()
 }
 
 fn render_soft(
     scene: &Scene,
-    frame: &shading::FrameData,
+    frame: &techniques::phong::FrameData,
     w: u32,
     h: u32,
     msaa: u32,

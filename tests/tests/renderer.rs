@@ -185,14 +185,14 @@ const LOOP_FRAMES: u64 = 40;
 const COUNTED: u64 = LOOP_FRAMES - 3;
 
 /// Runs [`LOOP_FRAMES`] frames through the samples' frame loop
-/// (`samples::frames::FrameLoop`, what prints their `memory:` line) with `fault` made in
+/// (`app::frames::FrameLoop`, what prints their `memory:` line) with `fault` made in
 /// each, and returns what was created after frame 3, kind by kind, and the headline
 /// count (every kind but descriptor sets).
 fn faulty_loop(ctx: &Context, fault: Fault) -> (Vec<(ObjectKind, u64)>, u64) {
     let f = fixture(ctx);
     let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
     let out = output(ctx, usage);
-    let args = samples::frames::FrameArgs {
+    let args = app::frames::FrameArgs {
         frames: LOOP_FRAMES,
         bench: None,
         frames_in_flight: 2,
@@ -208,7 +208,7 @@ fn faulty_loop(ctx: &Context, fault: Fault) -> (Vec<(ObjectKind, u64)>, u64) {
         )
         .unwrap();
     let mut r = Renderer::new(ctx, args.renderer_desc()).unwrap();
-    let mut run = samples::frames::FrameLoop::new(&args);
+    let mut run = app::frames::FrameLoop::new(&args);
     while let Some(i) = run.next_frame(ctx) {
         let mut sampler = None;
         let mut fill = None;

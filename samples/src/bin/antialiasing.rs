@@ -6,10 +6,13 @@
 //! prints the jitter measurement, and writes a grid picture comparing them all.
 //! See samples/antialiasing/README.md.
 
+#![forbid(unsafe_code)]
+
 use algorithms::aa::{self, CoverageImage, MethodReport, Point, Scene};
 use algorithms::image::{draw_text, text_width, FONT_HEIGHT};
 use algorithms::RgbaImage;
 use anyhow::{Context as _, Result};
+use app::{CommonArgs, InputError};
 use clap::Parser;
 use engine::commands::RenderCommands;
 use engine::executor::{self, FrameReport, Graph};
@@ -17,7 +20,7 @@ use engine::graph::{ClearValue, CompileOptions, ImageDesc as GraphImageDesc, Res
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
-use samples::{ColorPush, CommonArgs, InputError};
+use samples::ColorPush;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -228,7 +231,7 @@ fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavap
         pass.render(move |cmd| draw(cmd, tri1, 0, tri_verts));
         t
     };
-    samples::add_readback_pass(&mut graph, "read 1x", single, host[0])?;
+    app::add_readback_pass(&mut graph, "read 1x", single, host[0])?;
     // 4x MSAA, resolved at the end of the pass into a single-sample image.
     let msaa = graph.create_image(
         "pattern msaa 4x",
@@ -243,7 +246,7 @@ fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavap
         pass.render(move |cmd| draw(cmd, tri4, 0, tri_verts));
         r
     };
-    samples::add_readback_pass(&mut graph, "read msaa 4x", resolved, host[1])?;
+    app::add_readback_pass(&mut graph, "read msaa 4x", resolved, host[1])?;
     // Smooth lines: spokes as 1x triangles, thin lines as smooth lines.
     if let Some(smooth) = &smooth {
         let target = graph.create_image("pattern smooth lines", GraphImageDesc::new(UNORM, w, h));
@@ -257,7 +260,7 @@ fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavap
             });
             t
         };
-        samples::add_readback_pass(&mut graph, "read smooth lines", target, host[2])?;
+        app::add_readback_pass(&mut graph, "read smooth lines", target, host[2])?;
     }
     let drawn = if smooth.is_some() { 3 } else { 2 };
     let report = executor::execute(ctx, graph, CompileOptions::default())?;
@@ -517,7 +520,7 @@ fn run(cli: &Cli, ctx: Option<&Context>, w: u32, h: u32) -> Result<()> {
         println!("{}", line_cells_error(&reports, w, h));
     }
     if let Some(r) = &graph_report {
-        samples::report_graph(&cli.common, r)?;
+        app::report_graph(&cli.common, r)?;
     }
     let j = aa::jitter_structure(4, cli.seed);
     println!(
@@ -539,7 +542,7 @@ fn run(cli: &Cli, ctx: Option<&Context>, w: u32, h: u32) -> Result<()> {
         cli.common.height,
     );
     let img = labelled_comparison(&reports, w, h, zoom, columns);
-    samples::save_png(
+    app::save_png(
         &cli.common.out_path("antialiasing"),
         img.width,
         img.height,
@@ -548,8 +551,8 @@ fn run(cli: &Cli, ctx: Option<&Context>, w: u32, h: u32) -> Result<()> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     let (w, h) = match inputs(&cli) {
         Ok(v) => v,
         Err(e) => {
@@ -559,7 +562,7 @@ fn main() -> ExitCode {
     };
     // The algorithms run on the CPU either way; without Vulkan only the driver
     // comparison is skipped.
-    samples::run_with_fallback(
+    app::run_with_fallback(
         "antialiasing",
         &cli.common,
         "CPU (textbook algorithms, no Vulkan)",

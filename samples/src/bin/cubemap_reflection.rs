@@ -4,7 +4,13 @@
 //! cube up with the reflected view vector, blended by the material's reflectivity.
 //! See samples/cubemap_reflection/README.md.
 
+#![forbid(unsafe_code)]
+
 use anyhow::Result;
+use app::frames::FrameArgs;
+use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::window::WindowArgs;
+use app::{CommonArgs, InputError};
 use clap::Parser;
 use engine::descriptors::Sampler;
 use engine::executor::Graph;
@@ -12,18 +18,14 @@ use engine::glam::{Mat4, Vec3};
 use engine::graph::{ImageDesc, ImageHandle};
 use engine::scene::{DrawItem, LightKind, Material, SamplerDesc, Scene};
 use engine::{vk, Context};
-use samples::frames::FrameArgs;
 use samples::procedural::{self as proc, SceneBuilder};
-use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
-use samples::scene_pass::{
-    self as sp, Effects, PhongPass, SceneLight, ScenePassTarget, SoftScene, View, VkScene,
-};
-use samples::shadow::{cube_face_matrix, FACE_NAMES};
-use samples::window::WindowArgs;
-use samples::{CommonArgs, InputError};
-use shading::skybox::SkyCube;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use techniques::phong::{
+    self as sp, Effects, PhongPass, SceneLight, ScenePassTarget, SoftScene, View, VkScene,
+};
+use techniques::shadow::{cube_face_matrix, FACE_NAMES};
+use techniques::sky::twin::SkyCube;
 
 /// A mirror sphere reflecting its room through a cube map captured every frame.
 #[derive(Parser, Debug)]
@@ -104,7 +106,7 @@ fn build_scene(cli: &Cli, model: Option<Scene>) -> (Scene, usize) {
                 metallic: 0.0,
                 ..Material::default()
             });
-            let (ma, _, _) = samples::shadow::CUBE_FACES[f];
+            let (ma, _, _) = techniques::shadow::CUBE_FACES[f];
             let to_wall = Mat4::from_quat(engine::glam::Quat::from_rotation_arc(Vec3::Z, -ma));
             b.object(
                 &format!("wall {}", FACE_NAMES[f]),
@@ -257,7 +259,7 @@ impl Frame {
     }
 
     /// The frame block of cube face `face`: its projection from the sphere's centre.
-    fn face_data(&self, face: usize) -> Result<shading::FrameData> {
+    fn face_data(&self, face: usize) -> Result<techniques::phong::FrameData> {
         let c = self.centre();
         let view = View {
             view: Mat4::IDENTITY,
@@ -328,7 +330,11 @@ impl VkFrame for Vulkan<'_> {
             "frame block",
             sp::frame_data(&view, AMBIENT, &f.lights)?,
         )?;
-        let fx_block = sp::add_block_pass(graph, "effects block", shading::fx::FxData::default())?;
+        let fx_block = sp::add_block_pass(
+            graph,
+            "effects block",
+            techniques::phong::fx::FxData::default(),
+        )?;
         let at = ScenePassTarget {
             image: target,
             layer: None,
@@ -395,7 +401,7 @@ impl SoftFrame for Soft<'_> {
                     &f.around,
                     true,
                     None,
-                    &shading::fx::Fx::NONE,
+                    &techniques::phong::fx::Fx::NONE,
                     reference::FrontFace::Clockwise,
                 )?;
                 Ok(t.resolve().into_iter().flatten().collect())
@@ -407,9 +413,9 @@ impl SoftFrame for Soft<'_> {
         };
         let view = f.view(vk::Extent2D { width, height }, time);
         let data = sp::frame_data(&view, AMBIENT, &f.lights)?;
-        let fx = shading::fx::Fx {
+        let fx = techniques::phong::fx::Fx {
             env: Some(&cube),
-            ..shading::fx::Fx::NONE
+            ..techniques::phong::fx::Fx::NONE
         };
         let target = passes.time("phong + reflections", || {
             let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
@@ -431,11 +437,11 @@ impl SoftFrame for Soft<'_> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     let frame = match Frame::new(&cli) {
         Ok(f) => f,
-        Err(e) => return samples::finish(Err(e), None),
+        Err(e) => return app::finish(Err(e), None),
     };
     let msaa = cli.scene.msaa;
     scene_app::run(

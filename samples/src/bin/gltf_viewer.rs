@@ -3,19 +3,21 @@
 //! gives a camera, lit by the file's lights or a four-light rig.
 //! See samples/gltf_viewer/README.md.
 
+#![forbid(unsafe_code)]
+
 use anyhow::{Context as _, Result};
+use app::frames::FrameArgs;
+use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::window::WindowArgs;
+use app::{CommonArgs, InputError};
 use clap::Parser;
 use engine::executor::Graph;
 use engine::graph::ImageHandle;
 use engine::scene::{DrawItem, Scene};
 use engine::{vk, Context};
-use samples::frames::FrameArgs;
-use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
-use samples::scene_pass::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
-use samples::window::WindowArgs;
-use samples::{CommonArgs, InputError};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use techniques::phong::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
 
 /// Views a glTF model.
 #[derive(Parser, Debug)]
@@ -74,14 +76,14 @@ impl Model {
         if lights.is_empty() {
             lights = sp::default_lights(&scene);
         }
-        if lights.len() > shading::MAX_LIGHTS {
+        if lights.len() > techniques::phong::MAX_LIGHTS {
             eprintln!(
                 "note: {}: {} lights; the Phong pass takes the first {}",
                 cli.model.display(),
                 lights.len(),
-                shading::MAX_LIGHTS
+                techniques::phong::MAX_LIGHTS
             );
-            lights.truncate(shading::MAX_LIGHTS);
+            lights.truncate(techniques::phong::MAX_LIGHTS);
         }
         Ok(Model {
             items,
@@ -91,7 +93,11 @@ impl Model {
         })
     }
 
-    fn frame_data(&self, extent: vk::Extent2D, time: FrameTime) -> Result<shading::FrameData> {
+    fn frame_data(
+        &self,
+        extent: vk::Extent2D,
+        time: FrameTime,
+    ) -> Result<techniques::phong::FrameData> {
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
         let view = match time.orbit {
             Some(o) => View::framing(
@@ -180,11 +186,11 @@ impl SoftFrame for Soft<'_> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     let model = match Model::load(&cli) {
         Ok(m) => m,
-        Err(e) => return samples::finish(Err(e), None),
+        Err(e) => return app::finish(Err(e), None),
     };
     let msaa = cli.scene.msaa;
     scene_app::run(

@@ -1,11 +1,17 @@
 //! `lightmap`: baked against dynamic lighting, side by side. A small courtyard (a floor,
 //! two walls, three boxes) lit by one spot light is drawn twice with the same camera:
 //! the left half with its direct light (shadows included) baked into a light-map atlas
-//! by `samples::lightmap` (one texture read per pixel, `phong_lightmap.frag`), the right
+//! by the `lightmap` crate (one texture read per pixel, `phong_lightmap.frag`), the right
 //! half lit per pixel with a 2D shadow map (`phong_shadow.frag`). The bake is cached on
 //! disk. See samples/lightmap/README.md.
 
+#![forbid(unsafe_code)]
+
 use anyhow::Result;
+use app::frames::FrameArgs;
+use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::window::WindowArgs;
+use app::{CommonArgs, InputError};
 use clap::{Parser, ValueEnum};
 use engine::descriptors::Sampler;
 use engine::executor::Graph;
@@ -15,21 +21,17 @@ use engine::resources::Image;
 use engine::scene::gpu::TextureUse;
 use engine::scene::{DrawItem, Filter, LightKind, Material, SamplerDesc, Scene, Wrap};
 use engine::{vk, Context};
+use lightmap::{self, BakeSettings, CacheOutcome};
 use reference::shadow::ShadowSampler;
-use samples::frames::FrameArgs;
-use samples::lightmap::{self, BakeSettings, CacheOutcome};
 use samples::procedural::{self as proc, SceneBuilder};
-use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
-use samples::scene_pass::{
-    self as sp, Effects, PhongPass, SceneLight, SoftScene, SoftTexture, View, VkScene,
-};
-use samples::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline};
-use samples::window::WindowArgs;
-use samples::{CommonArgs, InputError};
-use shading::fx::FxData;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
+use techniques::phong::fx::FxData;
+use techniques::phong::{
+    self as sp, Effects, PhongPass, SceneLight, SoftScene, SoftTexture, View, VkScene,
+};
+use techniques::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline};
 
 /// Light maps: baked direct light and shadows next to the same light computed per frame.
 #[derive(Parser, Debug)]
@@ -506,7 +508,10 @@ impl SoftFrame for Soft<'_> {
         let f = self.frame;
         let view = f.view(vk::Extent2D { width, height }, time);
         let data = sp::frame_data(&view, f.ambient, &f.lights)?;
-        let draw = |scene: &Scene, soft: &SoftScene, fx: &shading::fx::Fx<'_>| -> Result<Vec<u8>> {
+        let draw = |scene: &Scene,
+                    soft: &SoftScene,
+                    fx: &techniques::phong::fx::Fx<'_>|
+         -> Result<Vec<u8>> {
             let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
             let front = reference::FrontFace::CounterClockwise;
             sp::draw_scene_soft_fx(
@@ -523,10 +528,10 @@ impl SoftFrame for Soft<'_> {
             Ok(sp::resolve_srgb(&target))
         };
         let baked = if f.draws_baked() {
-            let fx = shading::fx::Fx {
+            let fx = techniques::phong::fx::Fx {
                 data: f.fx_data(),
                 light_map: Some(self.light_map.bound()),
-                ..shading::fx::Fx::NONE
+                ..techniques::phong::fx::Fx::NONE
             };
             Some(passes.time("phong + light map", || draw(&f.baked, &self.baked, &fx))?)
         } else {
@@ -536,10 +541,10 @@ impl SoftFrame for Soft<'_> {
             let map = passes.time("shadow map", || {
                 shadow::render_shadow_soft(&f.dynamic, &f.items, f.light_matrix, SHADOW_SIZE, BIAS)
             })?;
-            let fx = shading::fx::Fx {
+            let fx = techniques::phong::fx::Fx {
                 data: f.fx_data(),
                 shadow_map: Some((&map, ShadowSampler::default())),
-                ..shading::fx::Fx::NONE
+                ..techniques::phong::fx::Fx::NONE
             };
             Some(passes.time("phong + shadows", || draw(&f.dynamic, &self.dynamic, &fx))?)
         } else {
@@ -563,11 +568,11 @@ impl SoftFrame for Soft<'_> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     let frame = match Frame::new(&cli) {
         Ok(f) => f,
-        Err(e) => return samples::finish(Err(e), None),
+        Err(e) => return app::finish(Err(e), None),
     };
     let msaa = cli.scene.msaa;
     scene_app::run(

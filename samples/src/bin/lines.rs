@@ -6,17 +6,20 @@
 //! picture of the pixel grid (textbook panel, then one panel per driver mode).
 //! See samples/lines/README.md.
 
+#![forbid(unsafe_code)]
+
 use algorithms::image::{draw_text, fit_zoom, text_width, FONT_HEIGHT};
 use algorithms::lines::{self, Method};
 use algorithms::{polygon::parse_point, Pixel, RgbaImage};
 use anyhow::{Context as _, Result};
+use app::{CommonArgs, InputError};
 use clap::Parser;
 use engine::executor::{self, Graph};
 use engine::graph::{ClearValue, CompileOptions, ImageDesc as GraphImageDesc, ResourceState};
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
-use samples::{ColorPush, CommonArgs, InputError};
+use samples::ColorPush;
 use std::process::ExitCode;
 
 /// Draws a line the textbook way, then on the driver, and shows which pixels each sets.
@@ -200,7 +203,7 @@ fn driver_lines(
             host,
             ResourceState::UNDEFINED,
         );
-        samples::add_readback_pass(&mut graph, &format!("{name} readback"), target, buffer)?;
+        app::add_readback_pass(&mut graph, &format!("{name} readback"), target, buffer)?;
     }
     let report = executor::execute(ctx, graph, CompileOptions::default())?;
 
@@ -441,7 +444,7 @@ fn run(cli: &Cli, ctx: Option<&Context>, p0: Pixel, p1: Pixel, method: Method) -
             let (d, report) = driver_lines(ctx, p0, p1)?;
             // The driver is always compared with Bresenham, whatever --method drew.
             print_comparison(&d, &lines::bresenham(p0, p1));
-            samples::report_graph(&cli.common, &report)?;
+            app::report_graph(&cli.common, &report)?;
             d
         }
         Some(ctx) => {
@@ -485,7 +488,7 @@ fn run(cli: &Cli, ctx: Option<&Context>, p0: Pixel, p1: Pixel, method: Method) -
     );
     let smooth = driver.iter().any(|d| d.name == "smooth");
     let img = picture(p0, p1, &drawn, smooth, cli.common.width, cli.common.height);
-    samples::save_png(
+    app::save_png(
         &cli.common.out_path("lines"),
         img.width,
         img.height,
@@ -494,11 +497,11 @@ fn run(cli: &Cli, ctx: Option<&Context>, p0: Pixel, p1: Pixel, method: Method) -
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     if cli.trace {
         // stdout is then exactly the trace (and the validation line, if asked for).
-        samples::device_line_to_stderr();
+        app::device_line_to_stderr();
     }
     let (p0, p1, method) = match inputs(&cli) {
         Ok(v) => v,
@@ -509,7 +512,7 @@ fn main() -> ExitCode {
     };
     // The algorithms run on the CPU either way; without Vulkan only the driver
     // comparison is skipped.
-    samples::run_with_fallback(
+    app::run_with_fallback(
         "lines",
         &cli.common,
         "CPU (textbook algorithms, no Vulkan)",

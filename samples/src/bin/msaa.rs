@@ -4,7 +4,13 @@
 //! pass; a compose pass puts both images side by side.
 //! See samples/msaa/README.md.
 
+#![forbid(unsafe_code)]
+
 use anyhow::{anyhow, Result};
+use app::frames::FrameArgs;
+use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::window::WindowArgs;
+use app::CommonArgs;
 use clap::Parser;
 use engine::commands::Bind;
 use engine::descriptors::{DescriptorSetLayout, Sampler};
@@ -14,13 +20,9 @@ use engine::graph::{AccessType, ClearValue, ImageDesc, ImageHandle, ShaderStage}
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
 use engine::{shaders, vk, Context};
-use samples::frames::FrameArgs;
 use samples::procedural::{self as proc, SceneBuilder};
-use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
-use samples::scene_pass::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
-use samples::window::WindowArgs;
-use samples::CommonArgs;
 use std::process::ExitCode;
+use techniques::phong::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
 
 /// 1x against 4x MSAA.
 #[derive(Parser, Debug)]
@@ -124,7 +126,7 @@ struct Frame {
 }
 
 impl Frame {
-    fn data(&self, extent: vk::Extent2D, time: FrameTime) -> Result<shading::FrameData> {
+    fn data(&self, extent: vk::Extent2D, time: FrameTime) -> Result<techniques::phong::FrameData> {
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
         let (yaw, pitch) = time
             .orbit
@@ -352,8 +354,8 @@ impl SoftFrame for Soft<'_> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     let scene = build_scene();
     let frame = Frame {
         items: scene.draw_items(),

@@ -4,20 +4,22 @@
 //! `--no-normal-map` draws the same frame with the maps off.
 //! See samples/normal_mapping/README.md.
 
+#![forbid(unsafe_code)]
+
 use anyhow::Result;
+use app::frames::FrameArgs;
+use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::window::WindowArgs;
+use app::CommonArgs;
 use clap::Parser;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
 use engine::graph::ImageHandle;
 use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
 use engine::{vk, Context};
-use samples::frames::FrameArgs;
 use samples::procedural::{self as proc, SceneBuilder};
-use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
-use samples::scene_pass::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
-use samples::window::WindowArgs;
-use samples::CommonArgs;
 use std::process::ExitCode;
+use techniques::phong::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
 
 /// Normal mapping with moving lights.
 #[derive(Parser, Debug)]
@@ -132,7 +134,7 @@ struct Frame {
 }
 
 impl Frame {
-    fn data(&self, extent: vk::Extent2D, time: FrameTime) -> Result<shading::FrameData> {
+    fn data(&self, extent: vk::Extent2D, time: FrameTime) -> Result<techniques::phong::FrameData> {
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
         let (yaw, pitch, zoom) = time
             .orbit
@@ -227,8 +229,8 @@ impl SoftFrame for Soft<'_> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     let scene = build_scene();
     let frame = Frame {
         items: scene.draw_items(),

@@ -5,17 +5,20 @@
 //! differ, prints the trace on request and writes a zoomed picture (textbook panel, then
 //! driver panel). See samples/polygon_fill/README.md.
 
+#![forbid(unsafe_code)]
+
 use algorithms::image::fit_zoom;
 use algorithms::polygon::{self, parse_polygon};
 use algorithms::{Pixel, RgbaImage};
 use anyhow::{bail, Context as _, Result};
+use app::{CommonArgs, InputError};
 use clap::Parser;
 use engine::executor::{self, Graph};
 use engine::graph::{ClearValue, CompileOptions, ImageDesc as GraphImageDesc, ResourceState};
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
-use samples::{ColorPush, CommonArgs, InputError};
+use samples::ColorPush;
 use std::process::ExitCode;
 
 /// Fills a polygon the textbook way and on the driver, and shows which pixels each sets.
@@ -165,7 +168,7 @@ fn driver_fill(ctx: &Context, poly: &[Pixel]) -> Result<(DriverFill, executor::F
         target
     };
     let host = graph.import_buffer("fill pixels (host)", &buffer, ResourceState::UNDEFINED);
-    samples::add_readback_pass(&mut graph, "fill readback", target, host)?;
+    app::add_readback_pass(&mut graph, "fill readback", target, host)?;
     let report = executor::execute(ctx, graph, CompileOptions::default())?;
     let rgba = buffer
         .mapped()
@@ -253,7 +256,7 @@ fn run(cli: &Cli, ctx: Option<&Context>, poly: &[Pixel]) -> Result<()> {
                 "driver vs textbook: {}",
                 diff.describe("driver", "textbook", 20)
             );
-            samples::report_graph(&cli.common, &report)?;
+            app::report_graph(&cli.common, &report)?;
             Some(fill.pixels)
         }
         None => {
@@ -278,7 +281,7 @@ fn run(cli: &Cli, ctx: Option<&Context>, poly: &[Pixel]) -> Result<()> {
         }
         None => polygon::render_zoomed(poly, &pixels, zoom),
     };
-    samples::save_png(
+    app::save_png(
         &cli.common.out_path("polygon_fill"),
         img.width,
         img.height,
@@ -287,11 +290,11 @@ fn run(cli: &Cli, ctx: Option<&Context>, poly: &[Pixel]) -> Result<()> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     if cli.trace {
         // stdout is then exactly the trace (and the validation line, if asked for).
-        samples::device_line_to_stderr();
+        app::device_line_to_stderr();
     }
     let poly = match inputs(&cli) {
         Ok(v) => v,
@@ -302,7 +305,7 @@ fn main() -> ExitCode {
     };
     // The algorithms run on the CPU either way; without Vulkan only the driver
     // comparison is skipped.
-    samples::run_with_fallback(
+    app::run_with_fallback(
         "polygon_fill",
         &cli.common,
         "CPU (textbook algorithms, no Vulkan)",

@@ -5,7 +5,13 @@
 //! right layout for each use.
 //! See samples/render_to_texture/README.md.
 
+#![forbid(unsafe_code)]
+
 use anyhow::Result;
+use app::frames::FrameArgs;
+use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::window::WindowArgs;
+use app::CommonArgs;
 use clap::Parser;
 use engine::descriptors::Sampler;
 use engine::executor::Graph;
@@ -13,15 +19,11 @@ use engine::glam::{Mat4, Vec3};
 use engine::graph::{ImageDesc, ImageHandle};
 use engine::scene::{DrawItem, Filter, LightKind, Material, SamplerDesc, Scene, Wrap};
 use engine::{vk, Context};
-use samples::frames::FrameArgs;
 use samples::procedural::{self as proc, SceneBuilder};
-use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
-use samples::scene_pass::{
+use std::process::ExitCode;
+use techniques::phong::{
     self as sp, LiveTexture, PhongPass, SceneLight, SoftScene, SoftTexture, View, VkScene,
 };
-use samples::window::WindowArgs;
-use samples::CommonArgs;
-use std::process::ExitCode;
 
 /// Render to texture: a security-camera monitor.
 #[derive(Parser, Debug)]
@@ -439,8 +441,8 @@ impl SoftFrame for Soft<'_> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     let (scene, objects) = build_scene(cli.test_card);
     let frame = Frame {
         scene,

@@ -4,7 +4,13 @@
 //! (2r+1)² depth comparisons around it (percentage-closer filtering) through a
 //! comparison sampler. See samples/shadow_mapping/README.md.
 
+#![forbid(unsafe_code)]
+
 use anyhow::Result;
+use app::frames::FrameArgs;
+use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::window::WindowArgs;
+use app::{CommonArgs, InputError};
 use clap::{Parser, ValueEnum};
 use engine::descriptors::Sampler;
 use engine::executor::Graph;
@@ -13,15 +19,11 @@ use engine::graph::{ImageDesc, ImageHandle};
 use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
 use engine::{vk, Context};
 use reference::shadow::ShadowSampler;
-use samples::frames::FrameArgs;
 use samples::procedural::{self as proc, SceneBuilder};
-use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
-use samples::scene_pass::{self as sp, Effects, PhongPass, SceneLight, SoftScene, View, VkScene};
-use samples::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline};
-use samples::window::WindowArgs;
-use samples::{CommonArgs, InputError};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use techniques::phong::{self as sp, Effects, PhongPass, SceneLight, SoftScene, View, VkScene};
+use techniques::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline};
 
 /// Shadow mapping with a spot or directional light.
 #[derive(Parser, Debug)]
@@ -392,10 +394,10 @@ impl SoftFrame for Soft<'_> {
         let map = passes.time("shadow map", || {
             shadow::render_shadow_soft(&f.scene, &f.items, f.light_matrix, f.size, f.bias)
         })?;
-        let fx = shading::fx::Fx {
+        let fx = techniques::phong::fx::Fx {
             data: f.block().fx_data(),
             shadow_map: Some((&map, f.soft_sampler())),
-            ..shading::fx::Fx::NONE
+            ..techniques::phong::fx::Fx::NONE
         };
         let target = passes.time("phong + shadows", || {
             let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
@@ -417,11 +419,11 @@ impl SoftFrame for Soft<'_> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     let frame = match Frame::new(&cli) {
         Ok(f) => f,
-        Err(e) => return samples::finish(Err(e), None),
+        Err(e) => return app::finish(Err(e), None),
     };
     let msaa = cli.scene.msaa;
     scene_app::run(

@@ -4,7 +4,13 @@
 //! the cube up along the direction from the light and compares the point's own depth in
 //! that face. See samples/shadow_omni/README.md.
 
+#![forbid(unsafe_code)]
+
 use anyhow::Result;
+use app::frames::FrameArgs;
+use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::window::WindowArgs;
+use app::{CommonArgs, InputError};
 use clap::Parser;
 use engine::descriptors::Sampler;
 use engine::executor::Graph;
@@ -12,18 +18,14 @@ use engine::glam::{Mat4, Vec3};
 use engine::graph::ImageHandle;
 use engine::scene::{DrawItem, LightKind, Material, SamplerDesc, Scene};
 use engine::{vk, Context};
-use samples::frames::FrameArgs;
 use samples::procedural::{self as proc, SceneBuilder};
-use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
-use samples::scene_pass::{self as sp, Effects, PhongPass, SceneLight, SoftScene, View, VkScene};
-use samples::shadow::{
+use std::path::PathBuf;
+use std::process::ExitCode;
+use techniques::phong::{self as sp, Effects, PhongPass, SceneLight, SoftScene, View, VkScene};
+use techniques::shadow::{
     self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline, OMNI_LIGHT as LIGHT,
     OMNI_OCCLUDERS as OCCLUDERS,
 };
-use samples::window::WindowArgs;
-use samples::{CommonArgs, InputError};
-use std::path::PathBuf;
-use std::process::ExitCode;
 
 /// Omnidirectional shadows from a point light.
 #[derive(Parser, Debug)]
@@ -313,10 +315,10 @@ impl SoftFrame for Soft<'_> {
                 &f.scene, &f.items, f.size, LIGHT, f.near, f.far, f.bias,
             )
         })?;
-        let fx = shading::fx::Fx {
+        let fx = techniques::phong::fx::Fx {
             data: f.block().fx_data(),
             shadow_cube: Some(&cube),
-            ..shading::fx::Fx::NONE
+            ..techniques::phong::fx::Fx::NONE
         };
         let target = passes.time("phong + cube shadow", || {
             let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
@@ -338,11 +340,11 @@ impl SoftFrame for Soft<'_> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     let frame = match Frame::new(&cli) {
         Ok(f) => f,
-        Err(e) => return samples::finish(Err(e), None),
+        Err(e) => return app::finish(Err(e), None),
     };
     let msaa = cli.scene.msaa;
     scene_app::run(

@@ -9,7 +9,13 @@
 //! point light's six cube faces, the security camera's view, the six environment faces,
 //! then sky + Phong into the multisampled target, resolved at the end of that pass.
 
+#![forbid(unsafe_code)]
+
 use anyhow::Result;
+use app::frames::FrameArgs;
+use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::window::WindowArgs;
+use app::{CommonArgs, InputError};
 use clap::Parser;
 use engine::descriptors::Sampler;
 use engine::executor::Graph;
@@ -18,21 +24,17 @@ use engine::graph::{ImageDesc, ImageHandle};
 use engine::scene::{DrawItem, Filter, LightKind, Material, SamplerDesc, Scene, Wrap};
 use engine::{vk, Context};
 use reference::shadow::ShadowSampler;
-use samples::frames::FrameArgs;
 use samples::procedural::{self as proc, SceneBuilder};
-use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
-use samples::scene_pass::{
+use std::path::PathBuf;
+use std::process::ExitCode;
+use techniques::phong::fx::{DepthCube, Fx, FxData};
+use techniques::phong::{
     self as sp, Effects, LiveTexture, PhongPass, SceneLight, ScenePassTarget, SoftScene,
     SoftTexture, View, VkFx, VkScene,
 };
-use samples::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline, FACE_NAMES};
-use samples::sky::{self, SkyPass};
-use samples::window::WindowArgs;
-use samples::{CommonArgs, InputError};
-use shading::fx::{DepthCube, Fx, FxData};
-use shading::skybox::SkyCube;
-use std::path::PathBuf;
-use std::process::ExitCode;
+use techniques::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline, FACE_NAMES};
+use techniques::sky::twin::SkyCube;
+use techniques::sky::{self, SkyPass};
 
 /// Every technique in one frame.
 #[derive(Parser, Debug)]
@@ -553,8 +555,8 @@ impl Soft<'_> {
         view: &View,
         items: &[DrawItem],
         fx: &Fx<'_>,
-        live: Option<(usize, shading::phong::BoundTexture<'_>)>,
-        sky_push: shading::skybox::SkyPush,
+        live: Option<(usize, techniques::phong::twin::BoundTexture<'_>)>,
+        sky_push: techniques::sky::twin::SkyPush,
         front: reference::FrontFace,
     ) -> Result<reference::Target> {
         let f = self.frame;
@@ -665,11 +667,11 @@ impl SoftFrame for Soft<'_> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     let frame = match Frame::new(&cli) {
         Ok(f) => f,
-        Err(e) => return samples::finish(Err(e), None),
+        Err(e) => return app::finish(Err(e), None),
     };
     let msaa = cli.scene.msaa;
     scene_app::run(

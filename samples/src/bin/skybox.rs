@@ -4,22 +4,24 @@
 //! the view direction through each pixel, then the Phong pass draws the objects over it
 //! with the depth test. See samples/skybox/README.md.
 
+#![forbid(unsafe_code)]
+
 use anyhow::Result;
+use app::frames::FrameArgs;
+use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::window::WindowArgs;
+use app::CommonArgs;
 use clap::Parser;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
 use engine::graph::ImageHandle;
 use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
 use engine::{vk, Context};
-use samples::frames::FrameArgs;
 use samples::procedural::{self as proc, SceneBuilder};
-use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
-use samples::scene_pass::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
-use samples::sky::{self, SkyPass};
-use samples::window::WindowArgs;
-use samples::CommonArgs;
-use shading::skybox::SkyCube;
 use std::process::ExitCode;
+use techniques::phong::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
+use techniques::sky::twin::SkyCube;
+use techniques::sky::{self, SkyPass};
 
 /// A sky box behind lit objects.
 #[derive(Parser, Debug)]
@@ -172,7 +174,7 @@ impl Frame {
         View::look_at(eye, CENTER, fov, aspect, 0.1, 50.0)
     }
 
-    fn data(&self, view: &View) -> Result<shading::FrameData> {
+    fn data(&self, view: &View) -> Result<techniques::phong::FrameData> {
         sp::frame_data(view, AMBIENT, &lights())
     }
 }
@@ -260,12 +262,12 @@ impl SoftFrame for Soft<'_> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     let model = match &cli.model {
         Some(path) => match engine::scene::load(path) {
             Ok(m) => Some(m),
-            Err(e) => return samples::finish(Err(samples::InputError(e.to_string()).into()), None),
+            Err(e) => return app::finish(Err(app::InputError(e.to_string()).into()), None),
         },
         None => None,
     };

@@ -5,7 +5,13 @@
 //! `--yaw` orbits the camera while the sphere map stays the one made for the default
 //! view, which shows the technique's view dependence. See samples/sphere_mapping/README.md.
 
+#![forbid(unsafe_code)]
+
 use anyhow::{anyhow, Result};
+use app::frames::FrameArgs;
+use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::window::WindowArgs;
+use app::CommonArgs;
 use clap::Parser;
 use engine::commands::Bind;
 use engine::descriptors::{Binding, DescriptorSet, DescriptorSetLayout, Sampler};
@@ -16,17 +22,13 @@ use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Image;
 use engine::scene::gpu::GpuScene;
 use engine::scene::{Primitive, Scene};
-use engine::{shaders, vk, Context};
-use samples::frames::FrameArgs;
+use engine::{vk, Context};
 use samples::procedural::{self as proc, SceneBuilder};
-use samples::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
-use samples::scene_pass::{self as sp, View};
-use samples::sky;
-use samples::window::WindowArgs;
-use samples::CommonArgs;
-use shading::envmap::{EnvPush, EnvShader, SphereMap, ENV_CUBE, ENV_SPHERE};
-use shading::skybox::{SkyCube, SkyPush, SkyShader};
 use std::process::ExitCode;
+use techniques::phong::{self as sp, View};
+use techniques::sky;
+use techniques::sky::twin::{SkyCube, SkyPush, SkyShader};
+use techniques::sphere_map::twin::{EnvPush, EnvShader, SphereMap, ENV_CUBE, ENV_SPHERE};
 
 /// A cube-mapped and a sphere-mapped mirror ball side by side.
 #[derive(Parser, Debug)]
@@ -106,7 +108,7 @@ fn orbit_view(yaw: f32, pitch: f32, distance: f32, fov: f32, aspect: f32) -> Vie
 
 /// Linear to sRGB bytes, correctly rounded, alpha 255 (as the cube faces are encoded).
 fn srgb8(c: Vec3) -> [u8; 4] {
-    let e = |x: f32| (shading::srgb::encode(x.clamp(0.0, 1.0)) * 255.0).round() as u8;
+    let e = |x: f32| (techniques::srgb::encode(x.clamp(0.0, 1.0)) * 255.0).round() as u8;
     [e(c.x), e(c.y), e(c.z), 255]
 }
 
@@ -229,7 +231,7 @@ impl Frame {
     }
 
     /// The frame block: only `view_proj` and `camera_pos` are read (no lights).
-    fn data(&self, view: &View) -> Result<shading::FrameData> {
+    fn data(&self, view: &View) -> Result<techniques::phong::FrameData> {
         sp::frame_data(view, [0.0; 3], &[])
     }
 
@@ -305,8 +307,8 @@ impl<'f> Vulkan<'f> {
         )?;
         let samples = vk::SampleCountFlags::from_raw(msaa);
 
-        let vs = shaders::spirv("skybox.vert")?;
-        let fs = shaders::spirv("skybox.frag")?;
+        let vs = techniques::shaders::SKYBOX_VERT.words();
+        let fs = techniques::shaders::SKYBOX_FRAG.words();
         let name = format!("skybox {msaa}x");
         let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
         // Inside the scene pass: its depth attachment, but no test and no writes.
@@ -330,8 +332,8 @@ impl<'f> Vulkan<'f> {
                 (2, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
             ],
         )?;
-        let vs = shaders::spirv("envmap.vert")?;
-        let fs = shaders::spirv("envmap.frag")?;
+        let vs = techniques::shaders::ENVMAP_VERT.words();
+        let fs = techniques::shaders::ENVMAP_FRAG.words();
         let name = format!("mirror {msaa}x");
         let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
         engine::scene::gpu::set_vertex_layout(&mut d);
@@ -456,7 +458,7 @@ impl SoftFrame for Soft<'_> {
             let mut pipeline = reference::Pipeline::new(reference::Viewport::full(width, height));
             pipeline.samples = target.samples();
             let vertices: Vec<ClipVertex<0>> = (0..3)
-                .map(|i| ClipVertex::new(shading::skybox::vertex(i), []))
+                .map(|i| ClipVertex::new(techniques::sky::twin::vertex(i), []))
                 .collect();
             let shader = SkyShader {
                 push: sky_push,
@@ -471,11 +473,13 @@ impl SoftFrame for Soft<'_> {
                 write: true,
             });
             for push in balls {
-                let vertices: Vec<ClipVertex<{ shading::envmap::VARYINGS }>> = ball
+                let vertices: Vec<ClipVertex<{ techniques::sphere_map::twin::VARYINGS }>> = ball
                     .vertices
                     .iter()
                     .map(|v| {
-                        let out = shading::envmap::vertex(&data, &push, v.position, v.normal);
+                        let out = techniques::sphere_map::twin::vertex(
+                            &data, &push, v.position, v.normal,
+                        );
                         ClipVertex::new(out.clip, out.varyings)
                     })
                     .collect();
@@ -500,8 +504,8 @@ impl SoftFrame for Soft<'_> {
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     // The sphere map is made once, for the view rotation of the camera at `--map-yaw`
     // (any aspect: only the rotation matters).
     let made_for = orbit_view(cli.map_yaw.to_radians(), PITCH, DISTANCE, 1.0, 1.0);
@@ -518,8 +522,8 @@ fn main() -> ExitCode {
         )
     };
     if let Some(path) = &cli.write_map {
-        if let Err(e) = samples::save_png(path, cli.map_size, cli.map_size, &map) {
-            return samples::finish(Err(e.context("--write-map")), None);
+        if let Err(e) = app::save_png(path, cli.map_size, cli.map_size, &map) {
+            return app::finish(Err(e.context("--write-map")), None);
         }
     }
     let frame = Frame {

@@ -2,7 +2,12 @@
 //! through the render graph with dynamic rendering and written to a PNG.
 //! See samples/triangle/README.md.
 
+#![forbid(unsafe_code)]
+
 use anyhow::Result;
+use app::frames::FrameArgs;
+use app::window::{OrbitCamera, WindowArgs, WindowScene};
+use app::CommonArgs;
 use clap::Parser;
 use engine::executor::Graph;
 use engine::graph::{AccessType, ClearValue, ImageHandle, ResourceState};
@@ -10,9 +15,6 @@ use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::renderer::Renderer;
 use engine::resources::{Image, ImageDesc};
 use engine::{readback, shaders, vk, Context};
-use samples::frames::FrameArgs;
-use samples::window::{OrbitCamera, WindowArgs, WindowScene};
-use samples::CommonArgs;
 use std::process::ExitCode;
 
 /// Renders one colour-interpolated triangle.
@@ -26,7 +28,7 @@ struct Cli {
     #[command(flatten)]
     window: WindowArgs,
     /// Samples per pixel: 1, or 4 (a transient 4x image resolved into the target).
-    #[arg(long, default_value_t = 1, value_parser = samples::scene_app::parse_msaa)]
+    #[arg(long, default_value_t = 1, value_parser = app::scene_app::parse_msaa)]
     msaa: u32,
 }
 
@@ -181,19 +183,19 @@ fn render(ctx: &Context, args: &CommonArgs, frames: &FrameArgs, msaa: u32) -> Re
     let pipeline = pipeline(ctx, format, msaa)?;
 
     let mut renderer = Renderer::new(ctx, frames.renderer_desc())?;
-    let mut run = samples::frames::FrameLoop::new(frames);
+    let mut run = app::frames::FrameLoop::new(frames);
     while let Some(i) = run.next_frame(ctx) {
         let graph = frame_graph(&target, &pipeline, i == 0, msaa)?;
         run.render(ctx, &mut renderer, graph)?;
     }
     let report = run.finish(ctx, &mut renderer)?;
-    samples::report_graph(args, &report)?;
-    samples::read_back_after_frames(ctx, &target, &readback)?;
+    app::report_graph(args, &report)?;
+    app::read_back_after_frames(ctx, &target, &readback)?;
 
     let pixels = readback
         .mapped()
         .ok_or_else(|| anyhow::anyhow!("readback buffer not mapped"))?;
-    samples::save_png(&args.out_path("triangle"), w, h, pixels)
+    app::save_png(&args.out_path("triangle"), w, h, pixels)
 }
 
 /// The sRGB transfer function (IEC 61966-2-1), what an `_SRGB` target applies on store.
@@ -207,7 +209,7 @@ fn linear_to_srgb(c: f32) -> f32 {
 
 /// The same frame on the software reference rasteriser (no Vulkan): same vertices, same
 /// rules; the sRGB encoding an `_SRGB` target does is done in the fragment function, as
-/// lavapipe's store computes it (`shading::srgb::store`), and the clear colour is
+/// lavapipe's store computes it (`techniques::srgb::store`), and the clear colour is
 /// encoded as lavapipe packs clear values (the exact curve, rounded).
 fn render_soft(args: &CommonArgs, msaa: u32) -> Result<()> {
     use reference::{
@@ -231,7 +233,7 @@ fn render_soft(args: &CommonArgs, msaa: u32) -> Result<()> {
     let mut pipeline = SoftPipeline::new(Viewport::full(w, h));
     pipeline.samples = samples;
     // The store's sRGB encoding as lavapipe does it (k / 255 is stored as exactly k).
-    let store = |c: f32| shading::srgb::store(c) as f32 / 255.0;
+    let store = |c: f32| techniques::srgb::store(c) as f32 / 255.0;
     let shade = |f: &Fragment<3>| {
         Some([
             store(f.varyings[0]),
@@ -242,15 +244,15 @@ fn render_soft(args: &CommonArgs, msaa: u32) -> Result<()> {
     };
     draw(&mut target, &pipeline, &vertices, None, &shade)?;
     // An sRGB target resolves in linear light, as lavapipe does.
-    let pixels = samples::scene_pass::resolve_srgb(&target);
-    samples::save_png(&args.out_path("triangle"), w, h, &pixels)
+    let pixels = techniques::phong::resolve_srgb(&target);
+    app::save_png(&args.out_path("triangle"), w, h, &pixels)
 }
 
 fn main() -> ExitCode {
-    samples::init_logging();
-    let cli: Cli = samples::parse();
+    app::init_logging();
+    let cli: Cli = app::parse();
     if cli.window.window {
-        return samples::window::run_window(
+        return app::window::run_window(
             "triangle",
             &cli.common,
             &cli.window,
@@ -266,7 +268,7 @@ fn main() -> ExitCode {
     }
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let soft = format!("software reference rasteriser (lavapipe rules, {threads} threads)");
-    samples::run_with_fallback(
+    app::run_with_fallback(
         "triangle",
         &cli.common,
         &soft,

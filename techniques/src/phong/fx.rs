@@ -1,10 +1,10 @@
-//! The Phong pass's effects (`shaders/phong_fx.glsl`, set 2): shadow maps, environment
+//! The Phong pass's effects (`techniques/shaders/phong_fx.glsl`, set 2): shadow maps, environment
 //! reflections and light maps, as the Rust side fills their block and as the twin of
-//! [`crate::phong::fragment`] evaluates them. Which effects a `phong_*.frag` variant has
+//! [`crate::phong::twin::fragment`] evaluates them. Which effects a `phong_*.frag` variant has
 //! is which fields of [`Fx`] are `Some`.
 
-use crate::phong::BoundTexture;
-use crate::skybox::SkyCube;
+use crate::phong::twin::BoundTexture;
+use crate::sky::twin::SkyCube;
 use reference::gpu_math::{mat4_mul_vec4, max, min};
 use reference::shadow::{DepthTexture, ShadowSampler};
 use reference::texture::cube_texel_nearest_lavapipe;

@@ -1,4 +1,4 @@
-//! Uniform blocks of the Phong pass. Mirrors `shaders/phong.glsl` field for field; the
+//! Uniform blocks of the Phong pass. Mirrors `techniques/shaders/phong.glsl` field for field; the
 //! layout tests below pin the std140 offsets that GLSL gives those blocks.
 
 /// Lights the frame block holds (`MAX_LIGHTS` in phong.glsl).

@@ -1,14 +1,15 @@
-//! The Phong pass shared by the scene samples (`gltf_viewer`, `normal_mapping`, `msaa`,
-//! `render_to_texture`), on both backends:
+//! The Blinn-Phong scene pass with its effects, on both backends:
 //!
-//! - [`View`] and [`frame_data`] turn a camera and placed lights into the frame block
-//!   ([`shading::FrameData`]) that both backends read, computed once on the CPU;
-//! - [`PhongPass`] + [`VkScene`] record the pass on Vulkan (`shaders/phong.*`): one
-//!   pipeline per (sample count, culling), materials as static descriptor sets, the frame
-//!   block per frame slot;
+//! - [`frame_data`] turns a [`View`] and placed lights into the frame block
+//!   ([`FrameData`]) that both backends read, computed once on the CPU;
+//! - [`PhongPass`] + [`VkScene`] record the pass on Vulkan (`techniques/shaders/phong*`):
+//!   one pipeline per (sample count, culling), materials as static descriptor sets, the
+//!   frame block per frame slot; [`Effects`] picks the fragment variant (shadow maps,
+//!   environment reflections, light maps) and [`VkFx`] binds its resources;
 //! - [`SoftScene`] draws the same draws on the reference rasteriser with the Rust twins
-//!   (`shading::phong`).
+//!   ([`twin`], [`fx`]); [`uniforms`] holds the blocks both read.
 
+use crate::shaders::{self, Shader};
 use anyhow::{anyhow, Context as _, Result};
 use engine::commands::{Bind, RenderCommands};
 use engine::descriptors::{Binding, DescriptorSet, DescriptorSetLayout, Sampler};
@@ -18,184 +19,22 @@ use engine::graph::{AccessType, BufferHandle, ShaderStage};
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::scene::gpu::{GpuScene, TextureUse};
-use engine::scene::{DrawItem, LightKind, Material, Placed, Scene};
-use engine::{shaders, vk, Context};
-use shading::uniforms::light_kind;
-use shading::{DrawPush, FrameData, LightData, MaterialData, MAX_LIGHTS};
+use engine::scene::{DrawItem, LightKind, Material, Scene};
+use engine::{vk, Context};
 use std::collections::HashMap;
+use uniforms::light_kind;
+
+pub mod fx;
+pub mod twin;
+pub mod uniforms;
+
+pub use crate::view::{default_lights, scene_lights, vulkan_projection, SceneLight, View};
+pub use uniforms::{DrawPush, FrameData, LightData, MaterialData, MAX_LIGHTS};
 
 /// Colour format of every scene target: linear shading, sRGB encoding on store.
 pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 /// Depth format (the reference's `D32Float`).
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
-
-/// A camera: where it is and what it projects.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct View {
-    /// View from world.
-    pub view: Mat4,
-    /// Clip from view, Vulkan conventions (y down, depth 0..1).
-    pub proj: Mat4,
-    /// Eye position in world space.
-    pub eye: Vec3,
-}
-
-/// Clip y points down in Vulkan; glam's projections point it up. This flip, applied to
-/// every projection here, is the one place the engine's samples reconcile the two.
-pub fn vulkan_projection(proj_gl_like: Mat4) -> Mat4 {
-    Mat4::from_scale(Vec3::new(1.0, -1.0, 1.0)) * proj_gl_like
-}
-
-impl View {
-    /// Looks from `eye` at `target` (+Y up) with a vertical field of view `fov_y`.
-    pub fn look_at(eye: Vec3, target: Vec3, fov_y: f32, aspect: f32, near: f32, far: f32) -> View {
-        View {
-            view: Mat4::look_at_rh(eye, target, Vec3::Y),
-            proj: vulkan_projection(Mat4::perspective_rh(fov_y, aspect, near, far)),
-            eye,
-        }
-    }
-
-    /// Frames `scene`'s bounds: from the front (+Z) and a little above, at a distance
-    /// that fits the bounding sphere in a 40-degree vertical field of view, orbited by
-    /// `yaw` and `pitch` (radians) and scaled by `zoom` (1: fit).
-    pub fn framing(scene: &Scene, aspect: f32, yaw: f32, pitch: f32, zoom: f32) -> View {
-        let b = scene.bounds();
-        let (center, radius) = if b.is_empty() {
-            (Vec3::ZERO, 1.0)
-        } else {
-            (b.center(), ((b.max - b.min).length() * 0.5).max(1e-3))
-        };
-        let fov = 40f32.to_radians();
-        let fit = radius / (fov * 0.5).sin() / aspect.clamp(0.25, 1.0);
-        let dist = fit * zoom;
-        let dir = Vec3::new(
-            pitch.cos() * yaw.sin(),
-            pitch.sin(),
-            pitch.cos() * yaw.cos(),
-        );
-        let eye = center + dir * dist;
-        View::look_at(
-            eye,
-            center,
-            fov,
-            aspect,
-            (dist - radius * 1.5).max(dist * 0.01),
-            dist + radius * 1.5,
-        )
-    }
-
-    /// The file's first camera, if it has one.
-    pub fn from_scene_camera(scene: &Scene, aspect: f32) -> Option<View> {
-        let placed = scene.placed_cameras().into_iter().next()?;
-        let camera = scene.cameras.get(placed.index)?;
-        let view = placed.world.inverse();
-        let proj = match camera.projection {
-            engine::scene::Projection::Perspective {
-                yfov,
-                aspect: a,
-                znear,
-                zfar,
-            } => {
-                let a = a.unwrap_or(aspect);
-                match zfar {
-                    Some(f) => Mat4::perspective_rh(yfov, a, znear, f),
-                    None => Mat4::perspective_infinite_rh(yfov, a, znear),
-                }
-            }
-            engine::scene::Projection::Orthographic {
-                xmag,
-                ymag,
-                znear,
-                zfar,
-            } => Mat4::orthographic_rh(-xmag, xmag, -ymag, ymag, znear, zfar),
-        };
-        Some(View {
-            view,
-            proj: vulkan_projection(proj),
-            eye: placed.world.w_axis.truncate(),
-        })
-    }
-
-    /// Clip from world.
-    pub fn view_proj(&self) -> Mat4 {
-        self.proj * self.view
-    }
-}
-
-/// A light with its world placement.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SceneLight {
-    /// The light.
-    pub light: engine::scene::Light,
-    /// World from light (it shines along -Z).
-    pub world: Mat4,
-}
-
-impl SceneLight {
-    /// A light `name` of `kind`, linear `color` times `intensity`, no range limit,
-    /// placed by `world` (it shines along the transform's -Z).
-    pub fn new(
-        name: &str,
-        kind: LightKind,
-        color: [f32; 3],
-        intensity: f32,
-        world: Mat4,
-    ) -> SceneLight {
-        let light = engine::scene::Light {
-            name: name.into(),
-            kind,
-            color,
-            intensity,
-            range: None,
-        };
-        SceneLight { light, world }
-    }
-
-    /// Like [`SceneLight::new`], at `from` and shining toward `to`.
-    pub fn aimed(
-        name: &str,
-        kind: LightKind,
-        color: [f32; 3],
-        intensity: f32,
-        from: Vec3,
-        to: Vec3,
-    ) -> SceneLight {
-        let d = to - from;
-        let up = if d.cross(Vec3::Y).length() < 1e-4 * d.length() {
-            Vec3::Z
-        } else {
-            Vec3::Y
-        };
-        SceneLight::new(
-            name,
-            kind,
-            color,
-            intensity,
-            Mat4::look_at_rh(from, to, up).inverse(),
-        )
-    }
-
-    /// With a range of influence (glTF's smooth falloff to zero at `range`).
-    pub fn with_range(mut self, range: f32) -> SceneLight {
-        self.light.range = Some(range);
-        self
-    }
-}
-
-/// The scene's lights placed in the world.
-pub fn scene_lights(scene: &Scene) -> Vec<SceneLight> {
-    scene
-        .placed_lights()
-        .iter()
-        .filter_map(|p: &Placed| {
-            Some(SceneLight {
-                light: scene.lights.get(p.index)?.clone(),
-                world: p.world,
-            })
-        })
-        .collect()
-}
 
 /// The frame block: camera, ambient light and up to [`MAX_LIGHTS`] lights (more is an
 /// error, so nothing is dropped silently).
@@ -309,7 +148,7 @@ const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
     vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
 );
 
-/// Which effects of `shaders/phong_fx.glsl` a Phong pipeline has: each is a `#define` of
+/// Which effects of `techniques/shaders/phong_fx.glsl` a Phong pipeline has: each is a `#define` of
 /// one `phong_*.frag` variant, and a binding of its set 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Effects {
@@ -333,7 +172,7 @@ impl Effects {
     };
 
     /// The fragment shader variant with exactly these effects.
-    pub fn shader(self) -> Result<&'static str> {
+    pub fn shader(self) -> Result<Shader> {
         let Effects {
             shadow_2d: s,
             shadow_cube: c,
@@ -341,13 +180,13 @@ impl Effects {
             light_map: l,
         } = self;
         Ok(match (s, c, e, l) {
-            (false, false, false, false) => "phong.frag",
-            (true, false, false, false) => "phong_shadow.frag",
-            (false, true, false, false) => "phong_omni.frag",
-            (false, false, true, false) => "phong_env.frag",
-            (false, false, false, true) => "phong_lightmap.frag",
-            (true, true, false, false) => "phong_shadows.frag",
-            (true, true, true, false) => "phong_showcase.frag",
+            (false, false, false, false) => shaders::PHONG_FRAG,
+            (true, false, false, false) => shaders::PHONG_SHADOW_FRAG,
+            (false, true, false, false) => shaders::PHONG_OMNI_FRAG,
+            (false, false, true, false) => shaders::PHONG_ENV_FRAG,
+            (false, false, false, true) => shaders::PHONG_LIGHTMAP_FRAG,
+            (true, true, false, false) => shaders::PHONG_SHADOWS_FRAG,
+            (true, true, true, false) => shaders::PHONG_SHOWCASE_FRAG,
             _ => return Err(anyhow!("no Phong variant has the effects {self:?}")),
         })
     }
@@ -378,7 +217,7 @@ impl Effects {
 /// the block as `Uniform`, the maps as `Sampled`).
 #[derive(Clone, Copy)]
 pub struct VkFx<'a> {
-    /// The `Effects` block ([`add_block_pass`] with a [`shading::fx::FxData`]).
+    /// The `Effects` block ([`add_block_pass`] with a [`crate::phong::fx::FxData`]).
     pub block: BufferHandle,
     /// The 2D shadow map and its comparison sampler.
     pub shadow_map: Option<(engine::graph::ImageHandle, &'a Sampler)>,
@@ -395,7 +234,7 @@ impl VkFx<'_> {
         let missing = |what: &str| {
             engine::EngineError::InvalidArgument(format!(
                 "the Phong variant {} needs {what}, which the frame did not bind",
-                effects.shader().unwrap_or("?")
+                effects.shader().map_or("?", |s| s.name)
             ))
         };
         let mut b = vec![Bind::UniformBuffer(0, self.block)];
@@ -440,7 +279,7 @@ impl PhongPass {
 
     /// As [`PhongPass::new`], with `effects` and `front_face` as the winding of front
     /// faces: `CLOCKWISE` for cube-map faces, whose projection mirrors the image (see
-    /// `samples::shadow::cube_face_matrix`).
+    /// `crate::shadow::cube_face_matrix`).
     pub fn with_effects(
         ctx: &Context,
         color_format: vk::Format,
@@ -466,8 +305,8 @@ impl PhongPass {
                 )
             })
             .transpose()?;
-        let vs = shaders::spirv("phong.vert")?;
-        let fs = shaders::spirv(effects.shader()?)?;
+        let vs = shaders::PHONG_VERT.words();
+        let fs = effects.shader()?.words();
         let mut pipelines = HashMap::new();
         for &samples in sample_counts {
             for cull in [false, true] {
@@ -491,7 +330,7 @@ impl PhongPass {
                     .size(std::mem::size_of::<DrawPush>() as u32)];
                 let name = format!(
                     "{} {samples}x{}",
-                    effects.shader()?.trim_end_matches(".frag"),
+                    effects.shader()?.name.trim_end_matches(".frag"),
                     if cull { " cull" } else { "" }
                 );
                 d.name = &name;
@@ -656,7 +495,7 @@ pub fn record_scene_fx(
             return Err(engine::EngineError::InvalidArgument(format!(
                 "pass `{}`: the Phong variant {} needs its effects bound",
                 cmd.pass_name(),
-                pass.effects.shader().unwrap_or("?")
+                pass.effects.shader().map_or("?", |s| s.name)
             )))
         }
     };
@@ -751,7 +590,7 @@ fn soft_sampler(s: &engine::scene::SamplerDesc) -> reference::Sampler {
 }
 
 /// A texture prepared for the reference rasteriser: level 0 as stored and the decoded
-/// values (with mips when `mipmapped`); see `shading::phong::BoundTexture`.
+/// values (with mips when `mipmapped`); see `crate::phong::twin::BoundTexture`.
 pub struct SoftTexture {
     raw: reference::Texture2D,
     decoded: reference::Texture2D,
@@ -782,7 +621,7 @@ impl SoftTexture {
             .iter()
             .map(|p| {
                 if srgb {
-                    let d = shading::srgb::fetch;
+                    let d = crate::srgb::fetch;
                     [d(p[0]), d(p[1]), d(p[2]), p[3] as f32 / 255.0]
                 } else {
                     p.map(|b| b as f32 / 255.0)
@@ -804,8 +643,8 @@ impl SoftTexture {
     }
 
     /// As the twin shader binds it.
-    pub fn bound(&self) -> shading::phong::BoundTexture<'_> {
-        shading::phong::BoundTexture {
+    pub fn bound(&self) -> crate::phong::twin::BoundTexture<'_> {
+        crate::phong::twin::BoundTexture {
             raw: &self.raw,
             decoded: &self.decoded,
             srgb: self.srgb,
@@ -855,7 +694,11 @@ impl SoftScene {
         })
     }
 
-    fn bound(&self, texture: Option<usize>, usage: TextureUse) -> shading::phong::BoundTexture<'_> {
+    fn bound(
+        &self,
+        texture: Option<usize>,
+        usage: TextureUse,
+    ) -> crate::phong::twin::BoundTexture<'_> {
         match texture.and_then(|t| self.textures.get(&(t, usage))) {
             Some(t) => t.bound(),
             None if usage == TextureUse::Color => self.white.bound(),
@@ -887,7 +730,7 @@ pub fn soft_target(
 pub fn clear_bytes(c: [f32; 4]) -> [u8; 4] {
     // lavapipe packs clear colours on the CPU (util_format), correctly rounded, not with
     // the shader's store approximation.
-    let e = |x: f32| (shading::srgb::encode(x) * 255.0).round() as u8;
+    let e = |x: f32| (crate::srgb::encode(x) * 255.0).round() as u8;
     [
         e(c[0]),
         e(c[1]),
@@ -906,9 +749,9 @@ pub fn draw_scene_soft(
     frame: &FrameData,
     items: &[DrawItem],
     normal_maps: bool,
-    live: Option<(usize, shading::phong::BoundTexture<'_>)>,
+    live: Option<(usize, crate::phong::twin::BoundTexture<'_>)>,
 ) -> Result<()> {
-    let fx = &shading::fx::Fx::NONE;
+    let fx = &crate::phong::fx::Fx::NONE;
     let front = reference::FrontFace::CounterClockwise;
     draw_scene_soft_fx(
         target,
@@ -933,8 +776,8 @@ pub fn draw_scene_soft_fx(
     frame: &FrameData,
     items: &[DrawItem],
     normal_maps: bool,
-    live: Option<(usize, shading::phong::BoundTexture<'_>)>,
-    fx: &shading::fx::Fx<'_>,
+    live: Option<(usize, crate::phong::twin::BoundTexture<'_>)>,
+    fx: &crate::phong::fx::Fx<'_>,
     front: reference::FrontFace,
 ) -> Result<()> {
     use reference::{ClipVertex, CompareOp, CullMode, DepthState as SoftDepth, Viewport};
@@ -954,19 +797,19 @@ pub fn draw_scene_soft_fx(
             CullMode::None
         };
         let push = draw_push(item.world);
-        let vertices: Vec<ClipVertex<{ shading::phong::VARYINGS }>> = prim
+        let vertices: Vec<ClipVertex<{ crate::phong::twin::VARYINGS }>> = prim
             .vertices
             .iter()
             .map(|v| {
                 let floats: &[f32; 18] = bytemuck::cast_ref(v);
-                let out = shading::phong::vertex(frame, &push, floats);
+                let out = crate::phong::twin::vertex(frame, &push, floats);
                 ClipVertex::new(out.clip, out.varyings)
             })
             .collect();
         let live_base = live.filter(|l| Some(l.0) == prim.material).map(|l| l.1);
-        let shader = shading::phong::PhongShader {
+        let shader = crate::phong::twin::PhongShader {
             frame,
-            material: shading::phong::MaterialBinding {
+            material: crate::phong::twin::MaterialBinding {
                 data: material_data(material, normal_maps),
                 base: live_base.unwrap_or_else(|| {
                     soft.bound(
@@ -1096,57 +939,6 @@ pub fn add_scene_pass_at<'a>(
     Ok(out)
 }
 
-/// The default light rig when a file brings none: four lights of the three kinds (a warm
-/// directional key, a cool point fill, a spot rim from behind, a dim directional from
-/// below), placed around `scene`'s bounds.
-pub fn default_lights(scene: &Scene) -> Vec<SceneLight> {
-    let b = scene.bounds();
-    let (c, r) = if b.is_empty() {
-        (Vec3::ZERO, 1.0)
-    } else {
-        (b.center(), (b.max - b.min).length() * 0.5)
-    };
-    let at = |offset: Vec3| c + offset * r;
-    let spot = LightKind::Spot {
-        inner_cone: 0.35,
-        outer_cone: 0.6,
-    };
-    vec![
-        SceneLight::aimed(
-            "key",
-            LightKind::Directional,
-            [1.0, 0.95, 0.85],
-            2.2,
-            at(Vec3::new(1.0, 1.5, 2.0)),
-            c,
-        ),
-        SceneLight::aimed(
-            "fill",
-            LightKind::Point,
-            [0.6, 0.7, 1.0],
-            2.0 * r * r,
-            at(Vec3::new(-2.0, 0.5, 1.5)),
-            c,
-        ),
-        SceneLight::aimed(
-            "rim",
-            spot,
-            [1.0, 1.0, 1.0],
-            6.0 * r * r,
-            at(Vec3::new(0.5, 1.5, -2.0)),
-            c,
-        ),
-        SceneLight::aimed(
-            "bounce",
-            LightKind::Directional,
-            [0.3, 0.25, 0.2],
-            0.6,
-            at(Vec3::new(0.0, -2.0, 0.5)),
-            c,
-        ),
-    ]
-}
-
 /// The resolved image of a reference target holding `R8G8B8A8_SRGB` samples, as
 /// lavapipe resolves that format: each sample's colour decoded to linear, the four
 /// averaged as floats (sum times 0.25), encoded back to sRGB; alpha (linear) as for
@@ -1155,14 +947,14 @@ pub fn resolve_srgb(target: &reference::Target) -> Vec<u8> {
     if target.samples() == reference::Samples::X1 {
         return target.resolve().into_iter().flatten().collect();
     }
-    let decode: Vec<f32> = (0..=255u8).map(shading::srgb::fetch).collect();
+    let decode: Vec<f32> = (0..=255u8).map(crate::srgb::fetch).collect();
     let resolved = target.resolve_with(|s| {
         // Summed in sample order, as lavapipe's resolve adds them.
         let sum = |c: usize| {
             ((decode[s[0][c] as usize] + decode[s[1][c] as usize]) + decode[s[2][c] as usize])
                 + decode[s[3][c] as usize]
         };
-        let mut out = shading::srgb::store4([sum(0) * 0.25, sum(1) * 0.25, sum(2) * 0.25, 0.0]);
+        let mut out = crate::srgb::store4([sum(0) * 0.25, sum(1) * 0.25, sum(2) * 0.25, 0.0]);
         let a = |k: usize| s[k][3] as f32 / 255.0;
         out[3] = reference::color::float_to_unorm8((((a(0) + a(1)) + a(2)) + a(3)) * 0.25);
         out

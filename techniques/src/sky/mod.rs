@@ -11,6 +11,8 @@
 
 use engine::glam::Vec3;
 
+pub mod twin;
+
 /// The direction (not normalised; its major coordinate is +-1) that face `face` of a cube
 /// map shows at face coordinates (`s`, `t`) in [0, 1] (t = 0 at the face image's first
 /// row). Inverts the specification's table: with sc = 2s - 1, tc = 2t - 1,
@@ -77,7 +79,7 @@ pub fn sky_color(d: Vec3) -> Vec3 {
 
 /// Linear to sRGB bytes, correctly rounded, alpha 255.
 fn srgb8(c: Vec3) -> [u8; 4] {
-    let e = |x: f32| (shading::srgb::encode(x.clamp(0.0, 1.0)) * 255.0).round() as u8;
+    let e = |x: f32| (crate::srgb::encode(x.clamp(0.0, 1.0)) * 255.0).round() as u8;
     [e(c.x), e(c.y), e(c.z), 255]
 }
 
@@ -104,7 +106,7 @@ pub fn six_colour_faces(size: u32) -> [Vec<u8>; 6] {
 }
 
 /// The sky pass on Vulkan: one pipeline per sample count drawing a fullscreen triangle
-/// that looks the cube map up along each pixel's view direction (`shaders/skybox.*`),
+/// that looks the cube map up along each pixel's view direction (`techniques/shaders/skybox.*`),
 /// inside a scene pass before the objects (its depth attachment, no test, no writes).
 pub struct SkyPass {
     pipelines: std::collections::HashMap<u32, engine::pipeline::Pipeline>,
@@ -125,7 +127,7 @@ impl SkyPass {
     ) -> anyhow::Result<SkyPass> {
         use engine::descriptors::{Binding, DescriptorSet, Sampler};
         use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
-        use engine::{shaders, vk};
+        use engine::vk;
         let faces = [0, 1, 2, 3, 4, 5].map(|i| faces[i].as_slice());
         let cube = engine::scene::gpu::upload_cube(
             ctx,
@@ -151,19 +153,19 @@ impl SkyPass {
             vk::ShaderStageFlags::FRAGMENT,
             &[Binding::sampled(&cube, &sampler)],
         )?;
-        let vs = shaders::spirv("skybox.vert")?;
-        let fs = shaders::spirv("skybox.frag")?;
+        let vs = crate::shaders::SKYBOX_VERT.words();
+        let fs = crate::shaders::SKYBOX_FRAG.words();
         let mut pipelines = std::collections::HashMap::new();
         for &s in samples {
             let name = format!("skybox {s}x");
             let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
-            d.depth_format = Some(crate::scene_pass::DEPTH_FORMAT);
+            d.depth_format = Some(crate::phong::DEPTH_FORMAT);
             d.depth = None;
             d.samples = vk::SampleCountFlags::from_raw(s);
             d.set_layouts = vec![set.layout];
             d.push_constants = vec![vk::PushConstantRange::default()
                 .stage_flags(vk::ShaderStageFlags::FRAGMENT)
-                .size(std::mem::size_of::<shading::skybox::SkyPush>() as u32)];
+                .size(std::mem::size_of::<crate::sky::twin::SkyPush>() as u32)];
             pipelines.insert(s, Pipeline::graphics(ctx, &d)?);
         }
         Ok(SkyPass {
@@ -179,7 +181,7 @@ impl SkyPass {
         &self,
         cmd: &mut engine::commands::RenderCommands<'_>,
         samples: u32,
-        push: &shading::skybox::SkyPush,
+        push: &crate::sky::twin::SkyPush,
     ) -> engine::Result<()> {
         let p = self.pipelines.get(&samples).ok_or_else(|| {
             engine::EngineError::InvalidArgument(format!("no sky pipeline for {samples} samples"))
@@ -195,19 +197,15 @@ impl SkyPass {
 /// The sky's push constants for `view` on a `width` x `height` target: the inverse of
 /// projection times the view's rotation alone (so the sky stays put however far the
 /// camera moves).
-pub fn sky_push(
-    view: &crate::scene_pass::View,
-    width: u32,
-    height: u32,
-) -> shading::skybox::SkyPush {
+pub fn sky_push(view: &crate::view::View, width: u32, height: u32) -> crate::sky::twin::SkyPush {
     use engine::glam::{Mat3, Mat4};
     let rotation = Mat4::from_mat3(Mat3::from_mat4(view.view));
     push_for(view.proj * rotation, width, height)
 }
 
 /// The sky's push constants for face `face` of a `size`² cube map captured anywhere
-/// (the face's projection without its translation, `samples::shadow::cube_face_matrix`).
-pub fn face_sky_push(face: usize, size: u32) -> shading::skybox::SkyPush {
+/// (the face's projection without its translation, `crate::shadow::cube_face_matrix`).
+pub fn face_sky_push(face: usize, size: u32) -> crate::sky::twin::SkyPush {
     push_for(
         crate::shadow::cube_face_matrix(face, Vec3::ZERO, 0.05, 50.0),
         size,
@@ -219,8 +217,8 @@ fn push_for(
     clip_from_direction: engine::glam::Mat4,
     width: u32,
     height: u32,
-) -> shading::skybox::SkyPush {
-    shading::skybox::SkyPush {
+) -> crate::sky::twin::SkyPush {
+    crate::sky::twin::SkyPush {
         inv_view_proj: clip_from_direction.inverse().to_cols_array_2d(),
         ndc_scale: [2.0 / width as f32, 2.0 / height as f32, 0.0, 0.0],
     }
@@ -229,16 +227,16 @@ fn push_for(
 /// The sky on the reference rasteriser: the twin of [`SkyPass::record`].
 pub fn draw_sky_soft(
     target: &mut reference::Target,
-    push: shading::skybox::SkyPush,
-    cube: &shading::skybox::SkyCube,
+    push: crate::sky::twin::SkyPush,
+    cube: &crate::sky::twin::SkyCube,
 ) -> anyhow::Result<()> {
     let mut pipeline =
         reference::Pipeline::new(reference::Viewport::full(target.width(), target.height()));
     pipeline.samples = target.samples();
     let vertices: Vec<reference::ClipVertex<0>> = (0..3)
-        .map(|i| reference::ClipVertex::new(shading::skybox::vertex(i), []))
+        .map(|i| reference::ClipVertex::new(crate::sky::twin::vertex(i), []))
         .collect();
-    let shader = shading::skybox::SkyShader { push, sky: cube };
+    let shader = crate::sky::twin::SkyShader { push, sky: cube };
     reference::draw(target, &pipeline, &vertices, None, &shader)?;
     Ok(())
 }

@@ -1,4 +1,4 @@
-//! The Rust twins of `shaders/skybox.vert` and `shaders/skybox.frag`, line for line: a
+//! The Rust twins of `techniques/shaders/skybox.vert` and `techniques/shaders/skybox.frag`, line for line: a
 //! fullscreen triangle whose fragments look the sky up in a cube map along the view
 //! direction through each pixel centre. The arithmetic is lavapipe's
 //! (`reference::gpu_math`: unfused, `mat * vec` accumulated from the last column), and
@@ -11,7 +11,7 @@ use reference::gpu_math::mat4_mul_vec4;
 use reference::raster::{Fragment, FragmentShader};
 use reference::texture::cube_texel_nearest_lavapipe;
 
-/// `SkyPush` of `shaders/skybox.frag` (std430 push constants, 80 bytes).
+/// `SkyPush` of `techniques/shaders/skybox.frag` (std430 push constants, 80 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SkyPush {

@@ -1,6 +1,6 @@
 //! Shadow passes on both backends: the lights' matrices (spot perspective, directional
 //! orthographic fitted to the scene, the six 90-degree faces of a point light's cube),
-//! the depth-only pass on Vulkan (`shaders/shadow.vert`, no fragment stage) and its twin
+//! the depth-only pass on Vulkan (`techniques/shaders/shadow.vert`, no fragment stage) and its twin
 //! on the reference rasteriser, and the effects block the Phong pass reads them with.
 //!
 //! **Cube-face convention.** Face `f` of a cube map (`+X, -X, +Y, -Y, +Z, -Z`, Vulkan's
@@ -12,7 +12,9 @@
 //! with no flip anywhere; but the basis is mirrored (`s × t = -ma`), so front faces wind
 //! clockwise in those passes.
 
-use crate::scene_pass::{SceneLight, VkScene};
+use crate::phong::fx::{FxData, ShadowPush};
+use crate::phong::VkScene;
+use crate::view::SceneLight;
 use anyhow::{anyhow, Context as _, Result};
 use engine::descriptors::Sampler;
 use engine::executor::Graph;
@@ -20,9 +22,8 @@ use engine::glam::{Mat4, Vec3, Vec4};
 use engine::graph::{ClearValue, ImageHandle, SubresourceRange};
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::scene::{Aabb, DrawItem, LightKind, Scene};
-use engine::{shaders, vk, Context};
+use engine::{vk, Context};
 use reference::shadow::DepthTexture;
-use shading::fx::{FxData, ShadowPush};
 
 /// Format of every shadow map: 16-bit depth is plenty for the ranges the samples use
 /// (the depth bias covers its steps) and halves the memory of 32-bit float depth.
@@ -158,7 +159,7 @@ pub fn spot_matrix(light: &SceneLight, near: f32, far: f32) -> Result<Mat4> {
         return Err(anyhow!("light `{}` is not a spot light", light.light.name));
     };
     let fov = (2.0 * outer_cone * 1.1).clamp(0.1, 3.0);
-    let proj = crate::scene_pass::vulkan_projection(Mat4::perspective_rh(fov, 1.0, near, far));
+    let proj = crate::view::vulkan_projection(Mat4::perspective_rh(fov, 1.0, near, far));
     Ok(proj * light.world.inverse())
 }
 
@@ -185,8 +186,7 @@ pub fn directional_matrix(light: &SceneLight, bounds: &Aabb) -> Mat4 {
     };
     let eye = c - dir * (2.0 * r);
     let view = Mat4::look_at_rh(eye, c, up);
-    let proj =
-        crate::scene_pass::vulkan_projection(Mat4::orthographic_rh(-r, r, -r, r, r, 3.0 * r));
+    let proj = crate::view::vulkan_projection(Mat4::orthographic_rh(-r, r, -r, r, r, 3.0 * r));
     proj * view
 }
 
@@ -254,7 +254,7 @@ pub struct ShadowPipeline {
 impl ShadowPipeline {
     /// Builds the pipeline for [`SHADOW_FORMAT`] maps.
     pub fn new(ctx: &Context) -> Result<ShadowPipeline> {
-        let vs = shaders::spirv("shadow.vert")?;
+        let vs = crate::shaders::SHADOW_VERT.words();
         let mut d = GraphicsPipelineDesc::new("shadow", &vs, None, vk::Format::UNDEFINED);
         engine::scene::gpu::set_vertex_layout(&mut d);
         // Only the position is read; the other attributes stay unbound in the shader.
@@ -415,7 +415,7 @@ pub fn render_shadow_soft(
         let vertices: Vec<ClipVertex<0>> = prim
             .vertices
             .iter()
-            .map(|v| ClipVertex::new(shading::fx::shadow_vertex(&m, v.position), []))
+            .map(|v| ClipVertex::new(crate::phong::fx::shadow_vertex(&m, v.position), []))
             .collect();
         reference::draw(
             &mut target,
@@ -452,7 +452,7 @@ pub fn render_cube_shadow_soft(
     near: f32,
     far: f32,
     bias: Bias,
-) -> Result<shading::fx::DepthCube> {
+) -> Result<crate::phong::fx::DepthCube> {
     let mut faces: [Vec<f32>; 6] = Default::default();
     for (face, out) in faces.iter_mut().enumerate() {
         let m = cube_face_matrix(face, light_pos, near, far);
@@ -460,7 +460,7 @@ pub fn render_cube_shadow_soft(
             .texels()
             .to_vec();
     }
-    Ok(shading::fx::DepthCube { size, faces })
+    Ok(crate::phong::fx::DepthCube { size, faces })
 }
 
 #[cfg(test)]

@@ -1,11 +1,11 @@
-//! Rust twins of `shaders/phong.vert` and `shaders/phong.frag`, line for line: the same
+//! Rust twins of `techniques/shaders/phong.vert` and `techniques/shaders/phong.frag`, line for line: the same
 //! operations in the same order, so the reference rasteriser shades what lavapipe shades.
 //! Where lavapipe's arithmetic differs from IEEE operations written plainly (fused
 //! multiply-adds, its `pow`), the [`glsl`] helpers say what they reproduce.
 
-use crate::fx::Fx;
+use crate::phong::fx::Fx;
+use crate::phong::uniforms::{DrawPush, FrameData, MaterialData};
 use crate::srgb;
-use crate::uniforms::{DrawPush, FrameData, MaterialData};
 use reference::{Fragment, FragmentShader, Sampler, Texture2D};
 
 /// Floats per vertex: position 3, normal 3, tangent 4, uv0 2, uv1 2, colour 4 (the

@@ -1,4 +1,4 @@
-//! The Rust twins of `shaders/envmap.vert` and `shaders/envmap.frag`, line for line:
+//! The Rust twins of `techniques/shaders/envmap.vert` and `techniques/shaders/envmap.frag`, line for line:
 //! mirror spheres that reflect the view ray about the normal and look the reflected
 //! direction up either in a cube map (by the world direction) or in a sphere map (by the
 //! direction in the current camera's eye space, OpenGL's `GL_SPHERE_MAP` formula with t
@@ -13,23 +13,23 @@
 //! (`reference::Texture2D::sample_implicit_lavapipe`: texels decoded to linear, then
 //! filtered in float).
 
-use crate::skybox::SkyCube;
+use crate::phong::uniforms::FrameData;
+use crate::sky::twin::SkyCube;
 use crate::srgb;
-use crate::uniforms::FrameData;
 use reference::gpu_math::normalize3 as normalize;
 use reference::gpu_math::{dot3, length3, mat3_from_mat4, mat3_mul_vec3, mat4_mul_vec4, max};
 use reference::raster::{Fragment, FragmentShader};
 use reference::{Sampler, Texture2D};
 
-/// `ENV_CUBE` of `shaders/envmap.glsl`: reflect through the cube map.
+/// `ENV_CUBE` of `techniques/shaders/envmap.glsl`: reflect through the cube map.
 pub const ENV_CUBE: u32 = 0;
-/// `ENV_SPHERE` of `shaders/envmap.glsl`: reflect through the sphere map.
+/// `ENV_SPHERE` of `techniques/shaders/envmap.glsl`: reflect through the sphere map.
 pub const ENV_SPHERE: u32 = 1;
 
 /// Varyings the vertex stage passes on: `v_world` 3, `v_normal` 3.
 pub const VARYINGS: usize = 6;
 
-/// `EnvPush` of `shaders/envmap.glsl` (std430 push constants, 96 bytes, both stages).
+/// `EnvPush` of `techniques/shaders/envmap.glsl` (std430 push constants, 96 bytes, both stages).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct EnvPush {

@@ -5,7 +5,6 @@
 //! `--dot`, `--window`, `--backend`, `--validation`.
 
 use crate::frames::{stats, FrameArgs, FrameLoop};
-use crate::scene_pass::COLOR_FORMAT;
 use crate::window::{OrbitCamera, WindowArgs, WindowScene};
 use crate::CommonArgs;
 use anyhow::Result;
@@ -18,6 +17,7 @@ use engine::{readback, vk, Context};
 use std::cell::Cell;
 use std::process::ExitCode;
 use std::time::Instant;
+use techniques::phong::COLOR_FORMAT;
 
 /// Options of every sample that draws geometry.
 #[derive(Debug, Clone, Args)]

@@ -10,7 +10,7 @@
 //! 2. [`bake`] rasterises the static triangles in `uv1` space at texel centres and, at
 //!    each covered texel's world position, sums the direct diffuse light of every light:
 //!    `light.color * attenuation * max(dot(n, l), 0) * shadow` with exactly the
-//!    attenuation of the Phong pass (`shading::phong::fragment`: inverse square, glTF's
+//!    attenuation of the Phong pass (`techniques::phong::twin::fragment`: inverse square, glTF's
 //!    range falloff, the spot cone), the shadow term a ray cast toward the light against
 //!    all static triangles. Then it dilates `padding` texels into the empty texels
 //!    around the charts, so bilinear filtering at chart edges reads no black.
@@ -35,8 +35,8 @@
 //!
 //! `xatlas-rs` (0.1.3, checked while writing this) does build here, compiling its
 //! vendored C++ `xatlas.cpp` from 2019 with `cc`, but it would add a C++ toolchain to
-//! every build of the samples, its bindings are raw FFI (and the samples crate keeps
-//! to safe code only), the crate is unmaintained, and for planar geometry its charting gains
+//! every build of the samples, its bindings are raw FFI (and this crate keeps to safe
+//! code only), the crate is unmaintained, and for planar geometry its charting gains
 //! nothing over projecting each plane. Its strength, unwrapping arbitrary curved meshes
 //! with little distortion, is what models with an authored second UV set already have
 //! ([`Uv1Source::Existing`]).
@@ -82,18 +82,25 @@
 //! a panic; files are written to a temporary name in the same directory and renamed, so
 //! a reader never sees half a file. A cache that cannot be written is a warning.
 
-use crate::scene_pass::{frame_data, SceneLight, View};
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
 use anyhow::{anyhow, bail, Context as _, Result};
 use engine::glam::{DVec2, Mat4, Vec2, Vec3};
 use engine::scene::{DrawItem, Scene, Vertex};
 use sha2::{Digest, Sha256};
-use shading::phong::glsl::{clamp, dot, inversesqrt, max, normalize};
-use shading::{LightData, MAX_LIGHTS};
 use std::collections::HashMap;
 use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
+use techniques::phong::frame_data;
+use techniques::phong::twin::glsl::{clamp, dot, inversesqrt, max, normalize};
+use techniques::phong::uniforms::{LightData, MAX_LIGHTS};
+use techniques::view::{SceneLight, View};
+
+/// Largest accepted atlas side in texels (the samples' largest image side).
+pub const MAX_ATLAS_SIZE: u32 = 16384;
 
 /// Version of the baker's output; part of every cache key, so changing what a bake
 /// computes (raise it then) never loads an older result.
@@ -152,11 +159,11 @@ impl BakeSettings {
                 self.texels_per_unit
             );
         }
-        if !(1..=crate::MAX_DIMENSION).contains(&self.atlas_size) {
+        if !(1..=MAX_ATLAS_SIZE).contains(&self.atlas_size) {
             bail!(
                 "light-map atlas_size {} must be in 1..={}",
                 self.atlas_size,
-                crate::MAX_DIMENSION
+                MAX_ATLAS_SIZE
             );
         }
         if self.padding > 64 {
@@ -696,7 +703,7 @@ fn light_data(lights: &[SceneLight]) -> Result<Vec<LightData>> {
 
 /// The direction toward `light` from `world`, its attenuation, and the distance to it
 /// (infinite for a directional light): line for line the light loop of
-/// `shading::phong::fragment` (and `phong_main.glsl`).
+/// `techniques::phong::twin::fragment` (and `phong_main.glsl`).
 fn light_at(light: &LightData, world: [f32; 3]) -> ([f32; 3], f32, f32) {
     let kind = light.position[3] as u32;
     if kind == 0 {
@@ -1297,7 +1304,7 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// white base colour at the world position of the texel centre, to f32 rounding: the
 /// tests bound the relative difference by 1e-5 against the formula written out
 /// (`unoccluded_floor_matches_analytic`, measured 2.2e-7, no RGBA8 step apart after
-/// [`LightMap::to_rgba8`]) and by 1e-6 against `shading::phong::fragment`
+/// [`LightMap::to_rgba8`]) and by 1e-6 against `techniques::phong::twin::fragment`
 /// (`baked_light_equals_the_phong_twin_diffuse`, measured 0).
 pub fn bake(
     scene: &Scene,
