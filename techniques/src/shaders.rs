@@ -65,9 +65,12 @@ mod tests {
             ENVMAP_FRAG,
         ] {
             assert_eq!(s.words()[0], 0x0723_0203, "{}", s.name);
-            assert!(s.source().contains("void main"), "{}", s.name);
+            // The variants' `main` is in an include (phong_main.glsl), so check the header.
+            assert!(s.source().starts_with("#version 450"), "{}", s.name);
         }
-        assert!(SOURCES.iter().any(|(n, _)| *n == "phong_fx.glsl"));
+        let source = |name: &str| SOURCES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s);
+        assert!(source("phong_main.glsl").is_some_and(|s| s.contains("void main")));
+        assert!(source("phong_fx.glsl").is_some());
     }
 
     #[test]
