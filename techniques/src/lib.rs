@@ -9,6 +9,7 @@
 //!   [`phong::fx`], blocks in [`phong::uniforms`].
 //! - [`shadow`]: shadow maps for spot and directional lights (2D) and point lights
 //!   (cube), with their bias and PCF parameters.
+//! - [`cube_capture`]: environment cube maps captured from a point (six face passes).
 //! - [`sky`]: the sky box (procedural cube map, drawn behind the scene).
 //! - [`sphere_map`]: the sphere-map (matcap-style environment) shader twins.
 //! - [`view`]: cameras and placed lights shared by all of them.
@@ -23,6 +24,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod cube_capture;
 pub mod phong;
 pub mod shaders;
 pub mod shadow;

@@ -12,20 +12,22 @@ use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
 use app::window::WindowArgs;
 use app::{CommonArgs, InputError};
 use clap::Parser;
+use engine::commands::RenderCommands;
 use engine::descriptors::Sampler;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
-use engine::graph::{ImageDesc, ImageHandle};
+use engine::graph::ImageHandle;
 use engine::scene::{DrawItem, LightKind, Material, SamplerDesc, Scene};
 use engine::{vk, Context};
 use samples::procedural::{self as proc, SceneBuilder};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use techniques::cube_capture::CubeCapture;
 use techniques::phong::{
     self as sp, Effects, PhongPass, SceneLight, ScenePassTarget, SoftScene, View, VkScene,
+    COLOR_FORMAT,
 };
-use techniques::shadow::{cube_face_matrix, FACE_NAMES};
-use techniques::sky::twin::SkyCube;
+use techniques::shadow::{CUBE_FACES, FACE_NAMES};
 
 /// A mirror sphere reflecting its room through a cube map captured every frame.
 #[derive(Parser, Debug)]
@@ -106,7 +108,7 @@ fn build_scene(cli: &Cli, model: Option<Scene>) -> (Scene, usize) {
                 metallic: 0.0,
                 ..Material::default()
             });
-            let (ma, _, _) = techniques::shadow::CUBE_FACES[f];
+            let (ma, _, _) = CUBE_FACES[f];
             let to_wall = Mat4::from_quat(engine::glam::Quat::from_rotation_arc(Vec3::Z, -ma));
             b.object(
                 &format!("wall {}", FACE_NAMES[f]),
@@ -258,15 +260,14 @@ impl Frame {
         )
     }
 
-    /// The frame block of cube face `face`: its projection from the sphere's centre.
-    fn face_data(&self, face: usize) -> Result<techniques::phong::FrameData> {
-        let c = self.centre();
-        let view = View {
-            view: Mat4::IDENTITY,
-            proj: cube_face_matrix(face, c, 0.05, 30.0),
-            eye: c,
-        };
-        sp::frame_data(&view, AMBIENT, &self.lights)
+    /// The environment map: `size`² faces seen from the sphere's centre.
+    fn capture(&self, format: vk::Format) -> CubeCapture {
+        CubeCapture {
+            far: 30.0,
+            format,
+            clear: CLEAR,
+            ..CubeCapture::new(self.size, self.centre())
+        }
     }
 }
 
@@ -289,28 +290,13 @@ impl VkFrame for Vulkan<'_> {
         time: FrameTime,
     ) -> Result<ImageHandle> {
         let f = self.frame;
-        let mut cube = graph.create_image("environment map", ImageDesc::cube(self.format, f.size));
-        for (face, name) in FACE_NAMES.iter().enumerate() {
-            let block =
-                sp::add_frame_block_pass(graph, &format!("env {name} block"), f.face_data(face)?)?;
-            let at = ScenePassTarget {
-                image: cube,
-                layer: Some(face as u32),
-                format: self.format,
-                extent: vk::Extent2D {
-                    width: f.size,
-                    height: f.size,
-                },
-                samples: 1,
-            };
-            cube = sp::add_scene_pass_at(
-                graph,
-                &format!("env {name}"),
-                at,
-                CLEAR,
-                &[block],
-                &[],
-                move |cmd| {
+        let cube = f.capture(self.format).add_passes(
+            graph,
+            |view| sp::frame_data(view, AMBIENT, &f.lights),
+            &[],
+            &[],
+            |_, block| {
+                move |cmd: &mut RenderCommands<'_>| {
                     sp::record_scene(
                         cmd,
                         &self.capture,
@@ -321,9 +307,9 @@ impl VkFrame for Vulkan<'_> {
                         1,
                         None,
                     )
-                },
-            )?;
-        }
+                }
+            },
+        )?;
         let view = f.view(extent, time);
         let block = sp::add_frame_block_pass(
             graph,
@@ -388,10 +374,9 @@ impl SoftFrame for Soft<'_> {
         passes: &mut PassTimes,
     ) -> Result<Vec<u8>> {
         let f = self.frame;
-        let mut faces: [Vec<u8>; 6] = Default::default();
-        for (face, name) in FACE_NAMES.iter().enumerate() {
-            let data = f.face_data(face)?;
-            faces[face] = passes.time(&format!("env {name}"), || {
+        let cube = f.capture(COLOR_FORMAT).render_soft(|_, name, view| {
+            let data = sp::frame_data(view, AMBIENT, &f.lights)?;
+            passes.time(&format!("env {name}"), || {
                 let mut t = sp::soft_target(f.size, f.size, 1, CLEAR)?;
                 sp::draw_scene_soft_fx(
                     &mut t,
@@ -405,12 +390,8 @@ impl SoftFrame for Soft<'_> {
                     reference::FrontFace::Clockwise,
                 )?;
                 Ok(t.resolve().into_iter().flatten().collect())
-            })?;
-        }
-        let cube = SkyCube {
-            size: f.size,
-            faces,
-        };
+            })
+        })?;
         let view = f.view(vk::Extent2D { width, height }, time);
         let data = sp::frame_data(&view, AMBIENT, &f.lights)?;
         let fx = techniques::phong::fx::Fx {

@@ -17,6 +17,7 @@ use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
 use app::window::WindowArgs;
 use app::{CommonArgs, InputError};
 use clap::Parser;
+use engine::commands::RenderCommands;
 use engine::descriptors::Sampler;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
@@ -27,12 +28,13 @@ use reference::shadow::ShadowSampler;
 use samples::procedural::{self as proc, SceneBuilder};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use techniques::cube_capture::CubeCapture;
 use techniques::phong::fx::{DepthCube, Fx, FxData};
 use techniques::phong::{
     self as sp, Effects, LiveTexture, PhongPass, SceneLight, ScenePassTarget, SoftScene,
-    SoftTexture, View, VkFx, VkScene,
+    SoftTexture, View, VkFx, VkScene, COLOR_FORMAT,
 };
-use techniques::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline, FACE_NAMES};
+use techniques::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline};
 use techniques::sky::twin::SkyCube;
 use techniques::sky::{self, SkyPass};
 
@@ -319,12 +321,12 @@ impl Frame {
         )
     }
 
-    /// Cube face `face` seen from the mirror's centre.
-    fn face_view(&self, face: usize) -> View {
-        View {
-            view: Mat4::IDENTITY,
-            proj: shadow::cube_face_matrix(face, MIRROR, 0.05, 60.0),
-            eye: MIRROR,
+    /// The environment map: `env_size`² faces seen from the mirror's centre.
+    fn capture(&self, format: vk::Format) -> CubeCapture {
+        CubeCapture {
+            format,
+            clear: CLEAR,
+            ..CubeCapture::new(self.env_size, MIRROR)
         }
     }
 
@@ -454,33 +456,14 @@ impl VkFrame for Vulkan<'_> {
         };
         // The environment map: six faces from the mirror's centre, sky and shadows
         // included, the mirror left out.
-        let mut env =
-            graph.create_image("environment map", ImageDesc::cube(self.format, f.env_size));
-        for (face, name) in FACE_NAMES.iter().enumerate() {
-            let block = sp::add_frame_block_pass(
-                graph,
-                &format!("env {name} block"),
-                sp::frame_data(&f.face_view(face), AMBIENT, &f.lights)?,
-            )?;
-            let push = sky::face_sky_push(face, f.env_size);
-            let at = ScenePassTarget {
-                image: env,
-                layer: Some(face as u32),
-                format: self.format,
-                extent: vk::Extent2D {
-                    width: f.env_size,
-                    height: f.env_size,
-                },
-                samples: 1,
-            };
-            env = sp::add_scene_pass_at(
-                graph,
-                &format!("env {name}"),
-                at,
-                CLEAR,
-                &[block, fx_block],
-                &[map, cube, feed],
-                move |cmd| {
+        let env = f.capture(self.format).add_passes(
+            graph,
+            |view| sp::frame_data(view, AMBIENT, &f.lights),
+            &[fx_block],
+            &[map, cube, feed],
+            move |face, block| {
+                let push = sky::face_sky_push(face, f.env_size);
+                move |cmd: &mut RenderCommands<'_>| {
                     self.sky.record(cmd, 1, &push)?;
                     sp::record_scene_fx(
                         cmd,
@@ -493,9 +476,9 @@ impl VkFrame for Vulkan<'_> {
                         Some(live),
                         Some(&shadows),
                     )
-                },
-            )?;
-        }
+                }
+            },
+        )?;
         // The main pass: sky, then everything with shadows and reflections, 4x, resolved.
         let view = f.main_view(extent, time);
         let block = sp::add_frame_block_pass(
@@ -627,12 +610,11 @@ impl SoftFrame for Soft<'_> {
             )
         })?;
         let live = Some((f.screen_material, feed.bound()));
-        let mut faces: [Vec<u8>; 6] = Default::default();
-        for (face, name) in FACE_NAMES.iter().enumerate() {
-            faces[face] = passes.time(&format!("env {name}"), || {
+        let env = f.capture(COLOR_FORMAT).render_soft(|face, name, view| {
+            passes.time(&format!("env {name}"), || {
                 let t = self.scene_pass(
                     (f.env_size, f.env_size, 1),
-                    &f.face_view(face),
+                    view,
                     &f.draws.around_mirror,
                     &shadows,
                     live,
@@ -640,12 +622,8 @@ impl SoftFrame for Soft<'_> {
                     reference::FrontFace::Clockwise,
                 )?;
                 Ok(t.resolve().into_iter().flatten().collect())
-            })?;
-        }
-        let env = SkyCube {
-            size: f.env_size,
-            faces,
-        };
+            })
+        })?;
         let all = Fx {
             env: Some(&env),
             ..shadows

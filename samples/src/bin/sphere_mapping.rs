@@ -13,12 +13,10 @@ use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
 use app::window::WindowArgs;
 use app::CommonArgs;
 use clap::Parser;
-use engine::commands::Bind;
-use engine::descriptors::{Binding, DescriptorSet, DescriptorSetLayout, Sampler};
+use engine::descriptors::Sampler;
 use engine::executor::Graph;
 use engine::glam::{Mat3, Mat4, Vec3};
 use engine::graph::ImageHandle;
-use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Image;
 use engine::scene::gpu::GpuScene;
 use engine::scene::{Primitive, Scene};
@@ -27,8 +25,9 @@ use samples::procedural::{self as proc, SceneBuilder};
 use std::process::ExitCode;
 use techniques::phong::{self as sp, View};
 use techniques::sky;
-use techniques::sky::twin::{SkyCube, SkyPush, SkyShader};
-use techniques::sphere_map::twin::{EnvPush, EnvShader, SphereMap, ENV_CUBE, ENV_SPHERE};
+use techniques::sky::twin::SkyCube;
+use techniques::sphere_map::twin::{EnvPush, SphereMap, ENV_CUBE, ENV_SPHERE};
+use techniques::sphere_map::{self, MirrorBindings, MirrorPass};
 
 /// A cube-mapped and a sphere-mapped mirror ball side by side.
 #[derive(Parser, Debug)]
@@ -112,37 +111,6 @@ fn srgb8(c: Vec3) -> [u8; 4] {
     [e(c.x), e(c.y), e(c.z), 255]
 }
 
-/// The sphere map of an environment (`color`: a world direction, unit length, to RGBA8
-/// sRGB bytes) for a camera whose view rotation (eye from world) is
-/// `eye_from_world`: `size` x `size` RGBA8 sRGB texels, the picture of a mirror
-/// ball seen from far away along the camera's -z. Texel (i, j) at u = (i + 0.5) / size,
-/// v = (j + 0.5) / size is the ball's point with normal n = (2u - 1, 1 - 2v, nz),
-/// nz = sqrt(1 - nx^2 - ny^2) (v = 0 is the image's first row, the ball's top); the eye
-/// ray (0, 0, -1) reflects there to r = (2 nz nx, 2 nz ny, 2 nz^2 - 1), which the
-/// fragment stage maps back with m = 2 |r + (0, 0, 1)| = 4 nz, u = r.x / m + 0.5,
-/// v = -r.y / m + 0.5. Texels outside the disc get the colour of the rim's direction,
-/// straight away from the eye (0, 0, -1), so filtering at the rim blends the right
-/// colour.
-fn sphere_map(size: u32, eye_from_world: Mat3, color: impl Fn(Vec3) -> [u8; 4]) -> Vec<u8> {
-    let world_from_eye = eye_from_world.transpose();
-    let mut out = Vec::with_capacity(4 * size as usize * size as usize);
-    for j in 0..size {
-        for i in 0..size {
-            let nx = 2.0 * (i as f32 + 0.5) / size as f32 - 1.0;
-            let ny = 1.0 - 2.0 * (j as f32 + 0.5) / size as f32;
-            let r2 = nx * nx + ny * ny;
-            let r = if r2 < 1.0 {
-                let nz = (1.0 - r2).sqrt();
-                Vec3::new(2.0 * nz * nx, 2.0 * nz * ny, 2.0 * nz * nz - 1.0)
-            } else {
-                Vec3::NEG_Z
-            };
-            out.extend_from_slice(&color((world_from_eye * r).normalize()));
-        }
-    }
-    out
-}
-
 /// The colour of direction `d` in the six-colour environment: its major axis's face's
 /// (ties, which flat faces make invisible, go to x, then y).
 fn six_colour(d: Vec3) -> [u8; 4] {
@@ -215,21 +183,6 @@ impl Frame {
         [push(-1.0, ENV_CUBE), push(1.0, ENV_SPHERE)]
     }
 
-    /// The sky's push constants for `view` (as in `skybox`): the inverse of projection
-    /// times the view's rotation alone.
-    fn sky_push(view: &View, extent: vk::Extent2D) -> SkyPush {
-        let rotation = Mat4::from_mat3(Mat3::from_mat4(view.view));
-        SkyPush {
-            inv_view_proj: (view.proj * rotation).inverse().to_cols_array_2d(),
-            ndc_scale: [
-                2.0 / extent.width as f32,
-                2.0 / extent.height as f32,
-                0.0,
-                0.0,
-            ],
-        }
-    }
-
     /// The frame block: only `view_proj` and `camera_pos` are read (no lights).
     fn data(&self, view: &View) -> Result<techniques::phong::FrameData> {
         sp::frame_data(view, [0.0; 3], &[])
@@ -240,46 +193,22 @@ impl Frame {
     }
 }
 
-/// The Vulkan side: the sky pipeline and the mirror pipeline, the cube map and the
-/// sphere map.
+/// The Vulkan side: the sky (whose cube map the left ball reflects too), the mirrors and
+/// the sphere map.
 struct Vulkan<'f> {
     frame: &'f Frame,
-    sky: Pipeline,
-    sky_set: DescriptorSet,
-    mirror: Pipeline,
-    mirror_layout: DescriptorSetLayout,
+    sky: sky::SkyPass,
+    mirror: MirrorPass,
     gpu: GpuScene,
-    cube: Image,
     map: Image,
-    cube_sampler: Sampler,
     map_sampler: Sampler,
     msaa: u32,
     format: vk::Format,
 }
 
-/// Clamp-to-edge sampler with one level and `filter` for both min and mag.
-fn sampler(ctx: &Context, name: &str, filter: vk::Filter) -> Result<Sampler> {
-    let info = vk::SamplerCreateInfo::default()
-        .mag_filter(filter)
-        .min_filter(filter)
-        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-        .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .max_lod(0.0);
-    Ok(Sampler::with_info(ctx, name, &info)?)
-}
-
 impl<'f> Vulkan<'f> {
     fn new(ctx: &Context, format: vk::Format, msaa: u32, frame: &'f Frame) -> Result<Self> {
-        let faces = [0, 1, 2, 3, 4, 5].map(|i| frame.faces[i].as_slice());
-        let cube = engine::scene::gpu::upload_cube(
-            ctx,
-            "sky cube",
-            frame.face_size,
-            faces,
-            vk::Format::R8G8B8A8_SRGB,
-        )?;
+        let sky = sky::SkyPass::new(ctx, format, &[msaa], frame.face_size, &frame.faces)?;
         let map = engine::scene::gpu::upload_texture(
             ctx,
             "sphere map",
@@ -289,76 +218,21 @@ impl<'f> Vulkan<'f> {
             vk::Format::R8G8B8A8_SRGB,
             1,
         )?;
-        // NEAREST cube and sphere-map sampling without mips: lavapipe's texel choice is
-        // reproduced exactly by the twins (`--linear` filters the sphere map, which the
-        // twin reproduces to within one step).
-        let cube_sampler = sampler(ctx, "sky cube sampler", vk::Filter::NEAREST)?;
+        // NEAREST sphere-map sampling without mips: lavapipe's texel choice is reproduced
+        // exactly by the twin (`--linear` filters it, which the twin reproduces to within
+        // one step).
         let map_filter = if frame.linear {
             vk::Filter::LINEAR
         } else {
             vk::Filter::NEAREST
         };
-        let map_sampler = sampler(ctx, "sphere map sampler", map_filter)?;
-        let sky_set = DescriptorSet::new(
-            ctx,
-            "sky",
-            vk::ShaderStageFlags::FRAGMENT,
-            &[Binding::sampled(&cube, &cube_sampler)],
-        )?;
-        let samples = vk::SampleCountFlags::from_raw(msaa);
-
-        let vs = techniques::shaders::SKYBOX_VERT.words();
-        let fs = techniques::shaders::SKYBOX_FRAG.words();
-        let name = format!("skybox {msaa}x");
-        let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
-        // Inside the scene pass: its depth attachment, but no test and no writes.
-        d.depth_format = Some(sp::DEPTH_FORMAT);
-        d.depth = None;
-        d.samples = samples;
-        d.set_layouts = vec![sky_set.layout];
-        d.push_constants = vec![vk::PushConstantRange::default()
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT)
-            .size(std::mem::size_of::<SkyPush>() as u32)];
-        let sky = Pipeline::graphics(ctx, &d)?;
-
-        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        let mirror_layout = DescriptorSetLayout::new(
-            ctx,
-            "mirror",
-            stages,
-            &[
-                (0, vk::DescriptorType::UNIFORM_BUFFER),
-                (1, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
-                (2, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
-            ],
-        )?;
-        let vs = techniques::shaders::ENVMAP_VERT.words();
-        let fs = techniques::shaders::ENVMAP_FRAG.words();
-        let name = format!("mirror {msaa}x");
-        let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
-        engine::scene::gpu::set_vertex_layout(&mut d);
-        // Position and normal only: the shader reads nothing else.
-        d.vertex_attributes.retain(|a| a.location < 2);
-        d.cull = vk::CullModeFlags::BACK;
-        d.front_face = vk::FrontFace::COUNTER_CLOCKWISE;
-        d.depth_format = Some(sp::DEPTH_FORMAT);
-        d.depth = Some(DepthState::default());
-        d.samples = samples;
-        d.set_layouts = vec![mirror_layout.raw];
-        d.push_constants = vec![vk::PushConstantRange::default()
-            .stage_flags(stages)
-            .size(std::mem::size_of::<EnvPush>() as u32)];
-        let mirror = Pipeline::graphics(ctx, &d)?;
+        let map_sampler = sphere_map::sampler(ctx, "sphere map sampler", map_filter)?;
         Ok(Vulkan {
             frame,
             sky,
-            sky_set,
-            mirror,
-            mirror_layout,
+            mirror: MirrorPass::new(ctx, format, msaa)?,
             gpu: GpuScene::upload(ctx, &frame.scene)?,
-            cube,
             map,
-            cube_sampler,
             map_sampler,
             msaa,
             format,
@@ -377,7 +251,7 @@ impl VkFrame for Vulkan<'_> {
         let f = self.frame;
         let view = f.view(extent, time);
         let block = sp::add_frame_block_pass(graph, "frame block", f.data(&view)?)?;
-        let sky_push = Frame::sky_push(&view, extent);
+        let sky_push = sky::sky_push(&view, extent.width, extent.height);
         let balls = Frame::balls(&view);
         let ball = self
             .gpu
@@ -399,30 +273,15 @@ impl VkFrame for Vulkan<'_> {
             block,
             &[],
             move |cmd| {
-                cmd.bind_graphics_pipeline(&self.sky);
-                cmd.bind_descriptor_set(&self.sky, 0, &self.sky_set);
-                cmd.push_constants(&self.sky, vk::ShaderStageFlags::FRAGMENT, 0, &sky_push)?;
-                cmd.draw(3, 1, 0, 0);
-                let m = &self.mirror;
-                cmd.bind_graphics_pipeline(m);
-                cmd.bind_resources(
-                    m,
-                    0,
-                    &self.mirror_layout,
-                    &[
-                        Bind::UniformBuffer(0, block),
-                        Bind::Texture(1, &self.cube, &self.cube_sampler),
-                        Bind::Texture(2, &self.map, &self.map_sampler),
-                    ],
-                )?;
-                cmd.bind_vertex_buffers(0, &[((&self.gpu.vertices).into(), 0)])?;
-                cmd.bind_index_buffer((&self.gpu.indices).into(), 0, vk::IndexType::UINT32)?;
-                for push in &balls {
-                    let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-                    cmd.push_constants(m, stages, 0, push)?;
-                    cmd.draw_indexed(ball.count, 1, ball.first_index, ball.first_vertex as i32, 0);
-                }
-                Ok(())
+                self.sky.record(cmd, self.msaa, &sky_push)?;
+                let bind = MirrorBindings {
+                    frame: block,
+                    cube: self.sky.cube(),
+                    sphere: (&self.map, &self.map_sampler),
+                    gpu: &self.gpu,
+                    ball,
+                };
+                self.mirror.record(cmd, &bind, &balls)
             },
         )
     }
@@ -444,59 +303,18 @@ impl SoftFrame for Soft<'_> {
         time: FrameTime,
         passes: &mut PassTimes,
     ) -> Result<Vec<u8>> {
-        use reference::{ClipVertex, CompareOp, CullMode, DepthState as SoftDepth, FrontFace};
         let extent = vk::Extent2D { width, height };
         let f = self.frame;
         let view = f.view(extent, time);
         let data = f.data(&view)?;
-        let sky_push = Frame::sky_push(&view, extent);
+        let sky_push = sky::sky_push(&view, extent.width, extent.height);
         let balls = Frame::balls(&view);
         let ball = f.ball();
         // The clear is part of the pass, as the Vulkan pass's load operation is.
         let target = passes.time("sky + mirrors", || {
             let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
-            let mut pipeline = reference::Pipeline::new(reference::Viewport::full(width, height));
-            pipeline.samples = target.samples();
-            let vertices: Vec<ClipVertex<0>> = (0..3)
-                .map(|i| ClipVertex::new(techniques::sky::twin::vertex(i), []))
-                .collect();
-            let shader = SkyShader {
-                push: sky_push,
-                sky: &self.cube,
-            };
-            reference::draw(&mut target, &pipeline, &vertices, None, &shader)?;
-
-            pipeline.front_face = FrontFace::CounterClockwise;
-            pipeline.cull = CullMode::Back;
-            pipeline.depth = Some(SoftDepth {
-                compare: CompareOp::Less,
-                write: true,
-            });
-            for push in balls {
-                let vertices: Vec<ClipVertex<{ techniques::sphere_map::twin::VARYINGS }>> = ball
-                    .vertices
-                    .iter()
-                    .map(|v| {
-                        let out = techniques::sphere_map::twin::vertex(
-                            &data, &push, v.position, v.normal,
-                        );
-                        ClipVertex::new(out.clip, out.varyings)
-                    })
-                    .collect();
-                let shader = EnvShader {
-                    frame: &data,
-                    push,
-                    cube: &self.cube,
-                    sphere: &self.map,
-                };
-                reference::draw(
-                    &mut target,
-                    &pipeline,
-                    &vertices,
-                    ball.indices.as_deref(),
-                    &shader,
-                )?;
-            }
+            sky::draw_sky_soft(&mut target, sky_push, &self.cube)?;
+            sphere_map::draw_mirrors_soft(&mut target, &data, &balls, ball, &self.cube, &self.map)?;
             Ok(target)
         })?;
         passes.time("resolve", || Ok(sp::resolve_srgb(&target)))
@@ -513,12 +331,12 @@ fn main() -> ExitCode {
     let (faces, map) = if cli.six_colours {
         (
             sky::six_colour_faces(cli.face_size),
-            sphere_map(cli.map_size, rotation, six_colour),
+            sphere_map::sphere_map(cli.map_size, rotation, six_colour),
         )
     } else {
         (
             sky::sky_faces(cli.face_size),
-            sphere_map(cli.map_size, rotation, |d| srgb8(sky::sky_color(d))),
+            sphere_map::sphere_map(cli.map_size, rotation, |d| srgb8(sky::sky_color(d))),
         )
     };
     if let Some(path) = &cli.write_map {

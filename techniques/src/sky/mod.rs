@@ -111,8 +111,8 @@ pub fn six_colour_faces(size: u32) -> [Vec<u8>; 6] {
 pub struct SkyPass {
     pipelines: std::collections::HashMap<u32, engine::pipeline::Pipeline>,
     set: engine::descriptors::DescriptorSet,
-    _cube: engine::resources::Image,
-    _sampler: engine::descriptors::Sampler,
+    cube: engine::resources::Image,
+    sampler: engine::descriptors::Sampler,
 }
 
 impl SkyPass {
@@ -171,9 +171,15 @@ impl SkyPass {
         Ok(SkyPass {
             pipelines,
             set,
-            _cube: cube,
-            _sampler: sampler,
+            cube,
+            sampler,
         })
+    }
+
+    /// The sky's cube map and its NEAREST sampler, for passes that reflect the same sky
+    /// (mirrors, environment reflections).
+    pub fn cube(&self) -> (&engine::resources::Image, &engine::descriptors::Sampler) {
+        (&self.cube, &self.sampler)
     }
 
     /// Records the sky (every pixel) with the pipeline for `samples`.

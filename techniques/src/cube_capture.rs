@@ -1,0 +1,124 @@
+//! Environment cube maps captured from a point in the scene: six 90-degree scene passes,
+//! one per face, in the cube-face convention of [`crate::shadow`] (so a face image is
+//! what a cube lookup reads, texel for texel; front faces wind clockwise in these
+//! passes). On Vulkan the faces are layers of one graph image that later passes sample
+//! ([`CubeCapture::add_passes`]); on the reference they become a
+//! [`SkyCube`] ([`CubeCapture::render_soft`]).
+
+use crate::phong::{self, FrameData, ScenePassTarget, View};
+use crate::shadow::{cube_face_matrix, FACE_NAMES};
+use crate::sky::twin::SkyCube;
+use anyhow::Result;
+use engine::commands::RenderCommands;
+use engine::executor::Graph;
+use engine::glam::{Mat4, Vec3};
+use engine::graph::ImageDesc;
+use engine::graph::{BufferHandle, ImageHandle};
+use engine::vk;
+
+/// Where and how a cube map is captured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CubeCapture {
+    /// Face size in texels.
+    pub size: u32,
+    /// Where the faces are seen from (a reflector's centre).
+    pub centre: Vec3,
+    /// Near plane of the faces' projections (default 0.05).
+    pub near: f32,
+    /// Far plane (default 60).
+    pub far: f32,
+    /// Colour format of the cube image (default [`phong::COLOR_FORMAT`]).
+    pub format: vk::Format,
+    /// What each face is cleared to first (default transparent black).
+    pub clear: [f32; 4],
+}
+
+impl CubeCapture {
+    /// `size`² faces seen from `centre`, with the defaults above.
+    pub fn new(size: u32, centre: Vec3) -> CubeCapture {
+        CubeCapture {
+            size,
+            centre,
+            near: 0.05,
+            far: 60.0,
+            format: phong::COLOR_FORMAT,
+            clear: [0.0; 4],
+        }
+    }
+
+    /// The camera of face `face` (0..6: +X, -X, +Y, -Y, +Z, -Z).
+    pub fn face_view(&self, face: usize) -> View {
+        View {
+            view: Mat4::IDENTITY,
+            proj: cube_face_matrix(face, self.centre, self.near, self.far),
+            eye: self.centre,
+        }
+    }
+
+    /// Adds the capture to `graph`: a cube image `environment map` and, per face, a
+    /// frame block pass `env <face> block` holding `frame(face view)` and a scene pass
+    /// `env <face>` into that layer that reads the block, `blocks` and `sampled`, and
+    /// records what `draw(face, block)` returns. Returns the cube image's last version,
+    /// for the passes that sample it.
+    pub fn add_passes<'a, D>(
+        &self,
+        graph: &mut Graph<'a>,
+        frame: impl Fn(&View) -> Result<FrameData>,
+        blocks: &[BufferHandle],
+        sampled: &[ImageHandle],
+        draw: impl Fn(usize, BufferHandle) -> D,
+    ) -> Result<ImageHandle>
+    where
+        D: FnOnce(&mut RenderCommands<'_>) -> engine::Result<()> + 'a,
+    {
+        let mut cube =
+            graph.create_image("environment map", ImageDesc::cube(self.format, self.size));
+        for (face, name) in FACE_NAMES.iter().enumerate() {
+            let block = phong::add_frame_block_pass(
+                graph,
+                &format!("env {name} block"),
+                frame(&self.face_view(face))?,
+            )?;
+            let at = ScenePassTarget {
+                image: cube,
+                layer: Some(face as u32),
+                format: self.format,
+                extent: vk::Extent2D {
+                    width: self.size,
+                    height: self.size,
+                },
+                samples: 1,
+            };
+            let reads: Vec<BufferHandle> = std::iter::once(block)
+                .chain(blocks.iter().copied())
+                .collect();
+            cube = phong::add_scene_pass_at(
+                graph,
+                &format!("env {name}"),
+                at,
+                self.clear,
+                &reads,
+                sampled,
+                draw(face, block),
+            )?;
+        }
+        Ok(cube)
+    }
+
+    /// The capture on the reference: `face(face, name, view)` draws one face (clockwise
+    /// front faces, into a `size`² single-sample target cleared to `clear`) and returns
+    /// its resolved RGBA8 bytes; the six become one [`SkyCube`].
+    pub fn render_soft(
+        &self,
+        mut face: impl FnMut(usize, &str, &View) -> Result<Vec<u8>>,
+    ) -> Result<SkyCube> {
+        let mut faces: [Vec<u8>; 6] = Default::default();
+        for (f, name) in FACE_NAMES.iter().enumerate() {
+            faces[f] = face(f, name, &self.face_view(f))?;
+        }
+        Ok(SkyCube {
+            size: self.size,
+            faces,
+        })
+    }
+}
