@@ -5,16 +5,40 @@
 //! ([`CubeCapture::add_passes`]); on the reference they become a
 //! [`SkyCube`] ([`CubeCapture::render_soft`]).
 
-use crate::phong::{self, FrameData, ScenePassTarget, View};
+use crate::phong::{self, Effects, FrameData, PhongPass, ScenePassTarget, View};
 use crate::shadow::{cube_face_matrix, FACE_NAMES};
 use crate::sky::twin::SkyCube;
 use anyhow::Result;
 use engine::commands::RenderCommands;
+use engine::descriptors::Sampler;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
 use engine::graph::ImageDesc;
 use engine::graph::{BufferHandle, ImageHandle};
-use engine::vk;
+use engine::scene::{Filter, SamplerDesc, Wrap};
+use engine::{vk, Context};
+
+/// How a captured cube is read back by the Phong pass's `FX_ENV`: NEAREST, clamped,
+/// level 0 only. That texel choice is what the reference reproduces exactly
+/// (`reference::texture::cube_texel_nearest_lavapipe`); filtering would not be.
+pub const ENV_SAMPLER: SamplerDesc = SamplerDesc {
+    mag: Filter::Nearest,
+    min: Filter::Nearest,
+    mipmap: None,
+    wrap_u: Wrap::ClampToEdge,
+    wrap_v: Wrap::ClampToEdge,
+};
+
+/// [`ENV_SAMPLER`] on the device.
+pub fn env_sampler(ctx: &Context) -> Result<Sampler> {
+    Ok(engine::scene::gpu::create_sampler(ctx, &ENV_SAMPLER)?)
+}
+
+/// The Phong pipelines a capture draws its faces with: single-sample, `effects`, and
+/// clockwise front faces, since the face projections mirror the image.
+pub fn phong_pass(ctx: &Context, format: vk::Format, effects: Effects) -> Result<PhongPass> {
+    PhongPass::with_effects(ctx, format, &[1], effects, vk::FrontFace::CLOCKWISE)
+}
 
 /// Where and how a cube map is captured.
 #[derive(Debug, Clone, Copy, PartialEq)]

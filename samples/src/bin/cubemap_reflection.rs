@@ -22,7 +22,7 @@ use engine::{vk, Context};
 use samples::procedural::{self as proc, SceneBuilder};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use techniques::cube_capture::CubeCapture;
+use techniques::cube_capture::{self, CubeCapture};
 use techniques::phong::{
     self as sp, Effects, PhongPass, SceneLight, ScenePassTarget, SoftScene, View, VkScene,
     COLOR_FORMAT,
@@ -436,26 +436,9 @@ fn main() -> ExitCode {
                 env: true,
                 ..Effects::NONE
             };
-            // NEAREST: the reference reproduces lavapipe's cube texel choice exactly.
-            let sampler = engine::scene::gpu::create_sampler(
-                ctx,
-                &SamplerDesc {
-                    mag: engine::scene::Filter::Nearest,
-                    min: engine::scene::Filter::Nearest,
-                    mipmap: None,
-                    wrap_u: engine::scene::Wrap::ClampToEdge,
-                    wrap_v: engine::scene::Wrap::ClampToEdge,
-                },
-            )?;
             Ok(Vulkan {
                 frame: &frame,
-                capture: PhongPass::with_effects(
-                    ctx,
-                    format,
-                    &[1],
-                    Effects::NONE,
-                    vk::FrontFace::CLOCKWISE,
-                )?,
+                capture: cube_capture::phong_pass(ctx, format, Effects::NONE)?,
                 pass: PhongPass::with_effects(
                     ctx,
                     format,
@@ -463,7 +446,7 @@ fn main() -> ExitCode {
                     env,
                     vk::FrontFace::COUNTER_CLOCKWISE,
                 )?,
-                sampler,
+                sampler: cube_capture::env_sampler(ctx)?,
                 gpu: VkScene::upload(ctx, &frame.scene, true)?,
                 format,
                 msaa,

@@ -28,7 +28,7 @@ use reference::shadow::ShadowSampler;
 use samples::procedural::{self as proc, SceneBuilder};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use techniques::cube_capture::CubeCapture;
+use techniques::cube_capture::{self, CubeCapture};
 use techniques::phong::fx::{DepthCube, Fx, FxData};
 use techniques::phong::{
     self as sp, Effects, LiveTexture, PhongPass, SceneLight, ScenePassTarget, SoftScene,
@@ -669,28 +669,15 @@ fn main() -> ExitCode {
                 ..shadows
             };
             let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
-            let nearest = SamplerDesc {
-                mag: Filter::Nearest,
-                min: Filter::Nearest,
-                mipmap: None,
-                wrap_u: Wrap::ClampToEdge,
-                wrap_v: Wrap::ClampToEdge,
-            };
             Ok(Vulkan {
                 frame: &frame,
                 shadow: ShadowPipeline::new(ctx)?,
                 spot_sampler: shadow::shadow_sampler(ctx, "spot shadow sampler", true)?,
                 cube_sampler: shadow::shadow_sampler(ctx, "cube shadow sampler", false)?,
-                env_sampler: engine::scene::gpu::create_sampler(ctx, &nearest)?,
+                env_sampler: cube_capture::env_sampler(ctx)?,
                 screen_sampler: engine::scene::gpu::create_sampler(ctx, &screen_sampler())?,
                 sky: SkyPass::new(ctx, format, &[1, msaa], SKY_SIZE, &frame.sky.faces)?,
-                capture: PhongPass::with_effects(
-                    ctx,
-                    format,
-                    &[1],
-                    shadows,
-                    vk::FrontFace::CLOCKWISE,
-                )?,
+                capture: cube_capture::phong_pass(ctx, format, shadows)?,
                 camera: PhongPass::with_effects(ctx, format, &[1], shadows, ccw)?,
                 main: PhongPass::with_effects(ctx, format, &[msaa], everything, ccw)?,
                 gpu: VkScene::upload(ctx, &frame.scene, true)?,
