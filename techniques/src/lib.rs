@@ -10,6 +10,7 @@
 //! - [`shadow`]: shadow maps for spot and directional lights (2D) and point lights
 //!   (cube), with their bias and PCF parameters.
 //! - [`cube_capture`]: environment cube maps captured from a point (six face passes).
+//! - [`render_to_texture`]: an offscreen scene pass sampled later in the frame.
 //! - [`sky`]: the sky box (procedural cube map, drawn behind the scene).
 //! - [`sphere_map`]: the sphere-map (matcap-style environment) shader twins.
 //! - [`view`]: cameras and placed lights shared by all of them.
@@ -26,6 +27,7 @@
 
 pub mod cube_capture;
 pub mod phong;
+pub mod render_to_texture;
 pub mod shaders;
 pub mod shadow;
 pub mod sky;

@@ -17,13 +17,12 @@ use engine::descriptors::Sampler;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
 use engine::graph::{ImageDesc, ImageHandle};
-use engine::scene::{DrawItem, Filter, LightKind, Material, SamplerDesc, Scene, Wrap};
+use engine::scene::{DrawItem, LightKind, Material, SamplerDesc, Scene};
 use engine::{vk, Context};
 use samples::procedural::{self as proc, SceneBuilder};
 use std::process::ExitCode;
-use techniques::phong::{
-    self as sp, LiveTexture, PhongPass, SceneLight, SoftScene, SoftTexture, View, VkScene,
-};
+use techniques::phong::{self as sp, LiveTexture, PhongPass, SceneLight, SoftScene, View, VkScene};
+use techniques::render_to_texture;
 
 /// Render to texture: a security-camera monitor.
 #[derive(Parser, Debug)]
@@ -142,7 +141,7 @@ fn build_scene(test_card: bool) -> (Scene, Objects) {
     // its own texture (a "no signal" pattern, what it shows without a feed).
     let no_signal = b.texture(
         proc::checker("no signal", 16, 4, [20, 30, 60, 255], [40, 50, 90, 255]),
-        screen_sampler(),
+        render_to_texture::FEED_SAMPLER,
     );
     let screen = b.material(Material {
         unlit: true,
@@ -371,17 +370,6 @@ impl VkFrame for Vulkan<'_> {
     }
 }
 
-/// The monitor shows the feed texel for texel where it can: nearest filtering.
-fn screen_sampler() -> SamplerDesc {
-    SamplerDesc {
-        mag: Filter::Nearest,
-        min: Filter::Nearest,
-        mipmap: None,
-        wrap_u: Wrap::ClampToEdge,
-        wrap_v: Wrap::ClampToEdge,
-    }
-}
-
 struct Soft<'f> {
     frame: &'f Frame,
     soft: SoftScene,
@@ -411,13 +399,7 @@ impl SoftFrame for Soft<'_> {
                 true,
                 None,
             )?;
-            SoftTexture::new(
-                cw,
-                ch,
-                &sp::resolve_srgb(&t),
-                engine::scene::gpu::TextureUse::Color,
-                &screen_sampler(),
-            )
+            render_to_texture::soft_feed(&t)
         })?;
         let data = sp::frame_data(
             &f.main_view(vk::Extent2D { width, height }, time),
@@ -461,7 +443,7 @@ fn main() -> ExitCode {
                 frame: &frame,
                 phong: PhongPass::new(ctx, format, &[msaa])?,
                 gpu: VkScene::upload(ctx, &frame.scene, true)?,
-                screen_sampler: engine::scene::gpu::create_sampler(ctx, &screen_sampler())?,
+                screen_sampler: render_to_texture::feed_sampler(ctx)?,
                 format,
                 msaa,
             })

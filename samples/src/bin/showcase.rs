@@ -22,7 +22,7 @@ use engine::descriptors::Sampler;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
 use engine::graph::{ImageDesc, ImageHandle};
-use engine::scene::{DrawItem, Filter, LightKind, Material, SamplerDesc, Scene, Wrap};
+use engine::scene::{DrawItem, LightKind, Material, SamplerDesc, Scene};
 use engine::{vk, Context};
 use reference::shadow::ShadowSampler;
 use samples::procedural::{self as proc, SceneBuilder};
@@ -31,9 +31,10 @@ use std::process::ExitCode;
 use techniques::cube_capture::{self, CubeCapture};
 use techniques::phong::fx::{DepthCube, Fx, FxData};
 use techniques::phong::{
-    self as sp, Effects, LiveTexture, PhongPass, SceneLight, ScenePassTarget, SoftScene,
-    SoftTexture, View, VkFx, VkScene, COLOR_FORMAT,
+    self as sp, Effects, LiveTexture, PhongPass, SceneLight, ScenePassTarget, SoftScene, View,
+    VkFx, VkScene, COLOR_FORMAT,
 };
+use techniques::render_to_texture;
 use techniques::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline};
 use techniques::sky::twin::SkyCube;
 use techniques::sky::{self, SkyPass};
@@ -107,17 +108,6 @@ struct Frame {
     shadow_size: u32,
     cube_size: u32,
     env_size: u32,
-}
-
-/// The monitor shows the feed texel for texel where it can: nearest filtering.
-fn screen_sampler() -> SamplerDesc {
-    SamplerDesc {
-        mag: Filter::Nearest,
-        min: Filter::Nearest,
-        mipmap: None,
-        wrap_u: Wrap::ClampToEdge,
-        wrap_v: Wrap::ClampToEdge,
-    }
 }
 
 /// The courtyard: a tiled floor, three normal-mapped brick walls, a crate, a pillar, a
@@ -212,7 +202,7 @@ fn build_scene(model: Option<Scene>) -> (Scene, [usize; 3], usize) {
     });
     let no_signal = b.texture(
         proc::checker("no signal", 16, 4, [20, 30, 60, 255], [40, 50, 90, 255]),
-        screen_sampler(),
+        render_to_texture::FEED_SAMPLER,
     );
     let screen = b.material(Material {
         unlit: true,
@@ -601,13 +591,7 @@ impl SoftFrame for Soft<'_> {
                 sky::sky_push(&view, fw, fh),
                 reference::FrontFace::CounterClockwise,
             )?;
-            SoftTexture::new(
-                fw,
-                fh,
-                &sp::resolve_srgb(&t),
-                engine::scene::gpu::TextureUse::Color,
-                &screen_sampler(),
-            )
+            render_to_texture::soft_feed(&t)
         })?;
         let live = Some((f.screen_material, feed.bound()));
         let env = f.capture(COLOR_FORMAT).render_soft(|face, name, view| {
@@ -675,7 +659,7 @@ fn main() -> ExitCode {
                 spot_sampler: shadow::shadow_sampler(ctx, "spot shadow sampler", true)?,
                 cube_sampler: shadow::shadow_sampler(ctx, "cube shadow sampler", false)?,
                 env_sampler: cube_capture::env_sampler(ctx)?,
-                screen_sampler: engine::scene::gpu::create_sampler(ctx, &screen_sampler())?,
+                screen_sampler: render_to_texture::feed_sampler(ctx)?,
                 sky: SkyPass::new(ctx, format, &[1, msaa], SKY_SIZE, &frame.sky.faces)?,
                 capture: cube_capture::phong_pass(ctx, format, shadows)?,
                 camera: PhongPass::with_effects(ctx, format, &[1], shadows, ccw)?,
