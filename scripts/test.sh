@@ -22,9 +22,10 @@ passed=0 failed=0
 cargo fmt --all -- --check
 cargo clippy --release --workspace --all-targets -- -D warnings
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
-# Samples record through the engine's safe command types: no `unsafe` at all.
-if grep -rn unsafe samples/; then
-  echo "error: samples/ must not contain unsafe (record through engine::commands)" >&2
+# Samples and the libraries they use record through the engine's safe command types: no
+# `unsafe` at all, beyond the `#![forbid(unsafe_code)]` at each crate root that says so.
+if grep -rn unsafe samples/ techniques/ app/ lightmap/ | grep -v '#!\[forbid(unsafe_code)\]'; then
+  echo "error: samples/, techniques/, app/ and lightmap/ must not contain unsafe (record through engine::commands)" >&2
   exit 1
 fi
 
