@@ -12,10 +12,13 @@
 //! with [`Pass::render`](crate::renderer::Pass::render), adds the draw calls: they only
 //! exist inside a rendering scope, so only passes with attachments can call them.
 
+use crate::binding::{access_words, check_set, BindError, DeclaredToken, ShaderBind, TokenOrigin};
 use crate::context::Shared;
 use crate::descriptors::{DescriptorSet, DescriptorSetLayout, Sampler};
 use crate::error::{EngineError, Result};
-use crate::graph::{format_aspect, AccessType, BufferHandle, ImageHandle, SubresourceRange};
+use crate::graph::{
+    format_aspect, AccessType, BufferHandle, ImageHandle, PassId, SubresourceRange,
+};
 use crate::pipeline::Pipeline;
 use crate::renderer::FrameState;
 use crate::resources::{Buffer, Image};
@@ -76,11 +79,24 @@ pub enum Bind<'a> {
     Uniform(u32, &'a Buffer),
 }
 
+/// One descriptor resolved to Vulkan objects, ready to write.
+struct Resolved {
+    binding: u32,
+    ty: vk::DescriptorType,
+    image: Option<vk::DescriptorImageInfo>,
+    buffer: Option<vk::Buffer>,
+}
+
 /// What every pass records through. See the module docs.
 pub struct Commands {
     pub(crate) shared: Arc<Shared>,
     pub(crate) cmd: vk::CommandBuffer,
     pub(crate) pass: String,
+    /// The recording pass, and its graph's serial: what a token must come from.
+    pub(crate) pass_id: PassId,
+    pub(crate) graph_serial: u64,
+    /// The tokens the pass declared, and whether `bind_set` has bound each yet.
+    pub(crate) tokens: Vec<(DeclaredToken, bool)>,
     pub(crate) accesses: Vec<DeclaredAccess>,
     pub(crate) frame: Rc<RefCell<FrameState>>,
     pub(crate) extent: Option<vk::Extent2D>,
@@ -295,11 +311,8 @@ impl Commands {
         layout: &DescriptorSetLayout,
         binds: &[Bind<'_>],
     ) -> Result<()> {
-        let set = self.frame.borrow_mut().allocate_set(&self.shared, layout)?;
-        let mut images = Vec::with_capacity(binds.len());
-        let mut buffers = Vec::with_capacity(binds.len());
         // First resolve everything (so errors come before any write), then write.
-        let mut writes: Vec<(u32, vk::DescriptorType, bool, usize)> = Vec::new();
+        let mut resolved = Vec::with_capacity(binds.len());
         let storage =
             |a: AccessType| matches!(a, AccessType::StorageRead(_) | AccessType::StorageWrite(_));
         for b in binds {
@@ -346,17 +359,41 @@ impl Commands {
                     (binding, T::UNIFORM_BUFFER, None, Some(buffer.raw))
                 }
             };
-            if let Some(info) = image {
+            resolved.push(Resolved {
+                binding,
+                ty,
+                image,
+                buffer,
+            });
+        }
+        self.write_and_bind(pipeline, index, layout, &resolved)
+    }
+
+    /// Allocates a set of `layout` from the frame's pool, writes the resolved descriptors
+    /// and binds it at `index` of `pipeline`'s layout.
+    fn write_and_bind(
+        &mut self,
+        pipeline: &Pipeline,
+        index: u32,
+        layout: &DescriptorSetLayout,
+        resolved: &[Resolved],
+    ) -> Result<()> {
+        let set = self.frame.borrow_mut().allocate_set(&self.shared, layout)?;
+        let mut images = Vec::with_capacity(resolved.len());
+        let mut buffers = Vec::with_capacity(resolved.len());
+        let mut writes: Vec<(u32, vk::DescriptorType, bool, usize)> = Vec::new();
+        for r in resolved {
+            if let Some(info) = r.image {
                 images.push(info);
-                writes.push((binding, ty, true, images.len() - 1));
+                writes.push((r.binding, r.ty, true, images.len() - 1));
             }
-            if let Some(buffer) = buffer {
+            if let Some(buffer) = r.buffer {
                 buffers.push(
                     vk::DescriptorBufferInfo::default()
                         .buffer(buffer)
                         .range(vk::WHOLE_SIZE),
                 );
-                writes.push((binding, ty, false, buffers.len() - 1));
+                writes.push((r.binding, r.ty, false, buffers.len() - 1));
             }
         }
         let vk_writes: Vec<vk::WriteDescriptorSet<'_>> = writes
@@ -388,6 +425,189 @@ impl Commands {
             )
         };
         Ok(())
+    }
+
+    /// Binds set `index` of `pipeline` (whose layout was reflected from its shaders) with
+    /// `binds`, checked against what the shaders declare: every declared binding given
+    /// once, with its declared type, and nothing else ([`BindError`] names the pass, the
+    /// pipeline, the set and the binding). Tokens must come from this pass's declarations;
+    /// each bound token counts as bound for the end-of-pass check
+    /// ([`BindError::DeclaredNotBound`]). Descriptors are written like
+    /// [`Commands::bind_resources`]: a fresh set from the frame's pool, graph images in
+    /// the layout and through the view of the declared range.
+    pub fn bind_set(
+        &mut self,
+        pipeline: &Pipeline,
+        index: u32,
+        binds: &[ShaderBind<'_>],
+    ) -> Result<()> {
+        let (Some(reflected), Some(layout)) = (pipeline.reflection(), pipeline.set_layout(index))
+        else {
+            return Err(match pipeline.reflection() {
+                None => BindError::NotReflected {
+                    pass: self.pass.clone(),
+                    pipeline: pipeline.name().into(),
+                },
+                Some(r) => BindError::NoSuchSet {
+                    pass: self.pass.clone(),
+                    pipeline: pipeline.name().into(),
+                    set: index,
+                    sets: r.sets.len() as u32,
+                },
+            }
+            .into());
+        };
+        let set = reflected
+            .set(index)
+            .expect("a reflected pipeline has a layout per reflected set");
+        check_set(&self.pass, pipeline.name(), set, binds)?;
+        let mut resolved = Vec::with_capacity(binds.len());
+        let mut bound = Vec::with_capacity(binds.len());
+        for b in binds {
+            use vk::DescriptorType as T;
+            let r = match *b {
+                ShaderBind::Sampled(binding, t, sampler) => {
+                    let (view, layout) = self.token_view(t.origin, &mut bound)?;
+                    Resolved {
+                        binding,
+                        ty: T::COMBINED_IMAGE_SAMPLER,
+                        image: Some(
+                            vk::DescriptorImageInfo::default()
+                                .sampler(sampler.raw)
+                                .image_view(view)
+                                .image_layout(layout),
+                        ),
+                        buffer: None,
+                    }
+                }
+                ShaderBind::StorageImage(binding, t) => {
+                    let (view, layout) = self.token_view(t.origin, &mut bound)?;
+                    Resolved {
+                        binding,
+                        ty: T::STORAGE_IMAGE,
+                        image: Some(
+                            vk::DescriptorImageInfo::default()
+                                .image_view(view)
+                                .image_layout(layout),
+                        ),
+                        buffer: None,
+                    }
+                }
+                ShaderBind::StorageBuffer(binding, t) => Resolved {
+                    binding,
+                    ty: T::STORAGE_BUFFER,
+                    image: None,
+                    buffer: Some(self.token_buffer(t.origin, &mut bound)?),
+                },
+                ShaderBind::UniformBuffer(binding, t) => Resolved {
+                    binding,
+                    ty: T::UNIFORM_BUFFER,
+                    image: None,
+                    buffer: Some(self.token_buffer(t.origin, &mut bound)?),
+                },
+                ShaderBind::Texture(binding, image, sampler) => Resolved {
+                    binding,
+                    ty: T::COMBINED_IMAGE_SAMPLER,
+                    image: Some(
+                        vk::DescriptorImageInfo::default()
+                            .sampler(sampler.raw)
+                            .image_view(image.view)
+                            .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                    ),
+                    buffer: None,
+                },
+                ShaderBind::Uniform(binding, buffer) => Resolved {
+                    binding,
+                    ty: T::UNIFORM_BUFFER,
+                    image: None,
+                    buffer: Some(buffer.raw),
+                },
+                ShaderBind::Storage(binding, buffer) => Resolved {
+                    binding,
+                    ty: T::STORAGE_BUFFER,
+                    image: None,
+                    buffer: Some(buffer.raw),
+                },
+            };
+            resolved.push(r);
+        }
+        self.write_and_bind(pipeline, index, layout, &resolved)?;
+        // Only a set actually bound marks its tokens bound.
+        for i in bound {
+            self.tokens[i].1 = true;
+        }
+        Ok(())
+    }
+
+    /// The index (in `tokens`) of the token `origin` names; an error unless this pass
+    /// declared it.
+    fn token_index(&self, origin: TokenOrigin) -> Result<usize> {
+        let found = (origin.graph == self.graph_serial && origin.pass == self.pass_id)
+            .then(|| {
+                self.tokens
+                    .iter()
+                    .position(|(t, _)| t.access == origin.access)
+            })
+            .flatten();
+        found.ok_or_else(|| {
+            let resource = if origin.graph == self.graph_serial {
+                self.accesses
+                    .get(origin.access)
+                    .map(|a| self.frame.borrow().resource_name(a.resource))
+                    .unwrap_or_else(|| "?".into())
+            } else {
+                "?".into()
+            };
+            let declared_by = if origin.graph == self.graph_serial {
+                format!("pass #{} of this graph", origin.pass.0)
+            } else {
+                "another graph".into()
+            };
+            BindError::ForeignToken {
+                pass: self.pass.clone(),
+                resource,
+                declared_by,
+            }
+            .into()
+        })
+    }
+
+    /// The view and layout of the image access a token names.
+    fn token_view(
+        &self,
+        origin: TokenOrigin,
+        bound: &mut Vec<usize>,
+    ) -> Result<(vk::ImageView, vk::ImageLayout)> {
+        let i = self.token_index(origin)?;
+        bound.push(i);
+        let a = self.accesses[self.tokens[i].0.access];
+        let view = self
+            .frame
+            .borrow_mut()
+            .view(&self.shared, a.resource, a.range, a.access)?;
+        Ok((view, a.layout))
+    }
+
+    /// The buffer of the buffer access a token names.
+    fn token_buffer(&self, origin: TokenOrigin, bound: &mut Vec<usize>) -> Result<vk::Buffer> {
+        let i = self.token_index(origin)?;
+        bound.push(i);
+        Ok(self.frame.borrow().buffer(self.tokens[i].0.resource))
+    }
+
+    /// The end-of-pass check: every token the pass declared was bound by
+    /// [`Commands::bind_set`] (a declared read nothing binds is a mistake, and its barrier
+    /// would be wasted).
+    pub(crate) fn check_tokens_bound(&self) -> Result<()> {
+        match self.tokens.iter().find(|(_, bound)| !bound) {
+            None => Ok(()),
+            Some((t, _)) => Err(BindError::DeclaredNotBound {
+                pass: self.pass.clone(),
+                resource: self.frame.borrow().resource_name(t.resource),
+                access: access_words(t.kind),
+            }
+            .into()),
+        }
     }
 
     /// `vkCmdSetViewport` (attachment passes start with the full render area).

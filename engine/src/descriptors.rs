@@ -7,6 +7,7 @@
 
 use crate::context::{Context, ObjectKind, Shared};
 use crate::error::{EngineError, Result};
+use crate::reflect::ReflectedSet;
 use crate::resources::{Buffer, Image};
 use ash::vk;
 use std::sync::Arc;
@@ -64,6 +65,8 @@ pub struct DescriptorSetLayout {
     pub raw: vk::DescriptorSetLayout,
     /// `(binding, type)` of every binding, for sizing pools.
     pub bindings: Vec<(u32, vk::DescriptorType)>,
+    /// The reflected set it was made from ([`DescriptorSetLayout::from_reflection`]).
+    reflected: Option<ReflectedSet>,
 }
 
 impl DescriptorSetLayout {
@@ -98,7 +101,47 @@ impl DescriptorSetLayout {
             shared: ctx.shared().clone(),
             raw,
             bindings: bindings.to_vec(),
+            reflected: None,
         })
+    }
+
+    /// The layout of a set the shaders declare (see [`crate::reflect`]): each binding with
+    /// its reflected type, count and stages. An empty set gives an empty layout (what a
+    /// pipeline layout needs for a set index no shader uses).
+    pub fn from_reflection(ctx: &Context, name: &str, set: &ReflectedSet) -> Result<Self> {
+        let vk_bindings: Vec<_> = set
+            .bindings
+            .iter()
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b.binding)
+                    .descriptor_type(b.ty)
+                    .descriptor_count(b.count)
+                    .stage_flags(b.stages)
+            })
+            .collect();
+        // SAFETY: valid create info (bindings are unique: reflection merges by number);
+        // destroyed in Drop.
+        let raw = unsafe {
+            ctx.device().create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&vk_bindings),
+                None,
+            )
+        }
+        .map_err(EngineError::vk("vkCreateDescriptorSetLayout"))?;
+        ctx.shared().count_created(ObjectKind::DescriptorSetLayout);
+        ctx.set_name(raw, name);
+        Ok(Self {
+            shared: ctx.shared().clone(),
+            raw,
+            bindings: set.bindings.iter().map(|b| (b.binding, b.ty)).collect(),
+            reflected: Some(set.clone()),
+        })
+    }
+
+    /// The reflected set this layout was made from, if it was.
+    pub fn reflected(&self) -> Option<&ReflectedSet> {
+        self.reflected.as_ref()
     }
 }
 

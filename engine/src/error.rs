@@ -106,6 +106,13 @@ pub enum EngineError {
     /// The render graph rejected a declaration or failed to compile.
     #[error("render graph: {0}")]
     Graph(#[from] crate::graph::GraphError),
+    /// A pass bound descriptors that do not match its pipeline's shaders, or declared a
+    /// shader access it never bound ([`crate::binding`]).
+    #[error("binding: {0}")]
+    Bind(#[from] crate::binding::BindError),
+    /// SPIR-V reflection failed ([`crate::reflect`]).
+    #[error("{0}")]
+    Reflect(#[from] crate::reflect::ReflectError),
 }
 
 impl EngineError {

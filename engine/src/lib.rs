@@ -9,7 +9,11 @@
 //! - [`shaders`] gives the SPIR-V compiled from `shaders/` at build time, and a runtime
 //!   compiler with the same options.
 //! - [`pipeline`] builds graphics pipelines for dynamic rendering, and compute pipelines.
+//! - [`binding`] checks what a pass binds against what its shaders declare, with tokens
+//!   only a declared access gives.
 //! - [`descriptors`] owns descriptor sets (all bindings written up front) and samplers.
+//! - [`reflect`] reads descriptor bindings and push constants from SPIR-V, so set layouts
+//!   and binding checks come from the shaders.
 //! - [`readback`] copies images to the host and writes PNG files atomically.
 //! - [`graph`] is the render graph: declared passes, derived barriers and layouts;
 //!   [`executor`] runs it on the device.
@@ -20,6 +24,7 @@
 
 #![warn(missing_docs)]
 
+pub mod binding;
 pub mod commands;
 pub mod context;
 pub mod descriptors;
@@ -28,6 +33,7 @@ pub mod executor;
 pub mod graph;
 pub mod pipeline;
 pub mod readback;
+pub mod reflect;
 pub mod renderer;
 pub mod resources;
 pub mod scene;

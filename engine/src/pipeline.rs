@@ -1,7 +1,18 @@
-//! Graphics pipelines for dynamic rendering (no render pass objects).
+//! Graphics pipelines for dynamic rendering (no render pass objects), and compute
+//! pipelines.
+//!
+//! A pipeline's layout is either written by hand ([`GraphicsPipelineDesc::set_layouts`]
+//! and [`GraphicsPipelineDesc::push_constants`]) or, the way forward, derived from its
+//! shaders by SPIR-V reflection ([`GraphicsPipelineDesc::reflect_layout`],
+//! [`ComputePipelineDesc::reflect_layout`]): the pipeline then owns one
+//! [`DescriptorSetLayout`] per set its shaders use ([`Pipeline::set_layout`]) and the
+//! binds of a pass are checked against them
+//! ([`Commands::bind_set`](crate::commands::Commands::bind_set)).
 
 use crate::context::{Context, ObjectKind, Shared};
+use crate::descriptors::DescriptorSetLayout;
 use crate::error::{EngineError, Result};
+use crate::reflect::{ReflectedLayout, ShaderReflection};
 use ash::vk;
 use std::sync::Arc;
 
@@ -109,10 +120,14 @@ pub struct GraphicsPipelineDesc<'a> {
     pub samples: vk::SampleCountFlags,
     /// Minimum sample shading fraction (`None`: per-pixel shading).
     pub sample_shading: Option<f32>,
-    /// Descriptor set layouts.
+    /// Descriptor set layouts (hand-written; leave empty with `reflect_layout`).
     pub set_layouts: Vec<vk::DescriptorSetLayout>,
-    /// Push constant ranges.
+    /// Push constant ranges (hand-written; leave empty with `reflect_layout`).
     pub push_constants: Vec<vk::PushConstantRange>,
+    /// Derive the set layouts and the push-constant range from the shaders' SPIR-V
+    /// ([`crate::reflect`]) instead of `set_layouts` and `push_constants`, which must
+    /// then be empty. The pipeline owns the layouts it makes ([`Pipeline::set_layout`]).
+    pub reflect_layout: bool,
 }
 
 impl<'a> GraphicsPipelineDesc<'a> {
@@ -150,8 +165,115 @@ impl<'a> GraphicsPipelineDesc<'a> {
             sample_shading: None,
             set_layouts: Vec::new(),
             push_constants: Vec::new(),
+            reflect_layout: false,
         }
     }
+
+    /// [`GraphicsPipelineDesc::new`] with the layout derived from the shaders
+    /// ([`GraphicsPipelineDesc::reflect_layout`]).
+    pub fn reflected(
+        name: &'a str,
+        vertex: &'a [u32],
+        fragment: Option<&'a [u32]>,
+        color_format: vk::Format,
+    ) -> Self {
+        Self {
+            reflect_layout: true,
+            ..Self::new(name, vertex, fragment, color_format)
+        }
+    }
+}
+
+/// Everything that defines a compute pipeline.
+#[derive(Debug, Clone)]
+pub struct ComputePipelineDesc<'a> {
+    /// Debug name.
+    pub name: &'a str,
+    /// Compute shader SPIR-V.
+    pub code: &'a [u32],
+    /// Descriptor set layouts (hand-written; leave empty with `reflect_layout`).
+    pub set_layouts: Vec<vk::DescriptorSetLayout>,
+    /// Push constant ranges (hand-written; leave empty with `reflect_layout`).
+    pub push_constants: Vec<vk::PushConstantRange>,
+    /// Derive the layout from the shader, as [`GraphicsPipelineDesc::reflect_layout`].
+    pub reflect_layout: bool,
+}
+
+impl<'a> ComputePipelineDesc<'a> {
+    /// A compute pipeline whose layout is derived from `code` by reflection.
+    pub fn reflected(name: &'a str, code: &'a [u32]) -> Self {
+        Self {
+            name,
+            code,
+            set_layouts: Vec::new(),
+            push_constants: Vec::new(),
+            reflect_layout: true,
+        }
+    }
+}
+
+/// The layout a pipeline derived from its shaders, and the set layouts it owns.
+pub struct PipelineReflection {
+    /// What the shaders declare, merged.
+    pub layout: ReflectedLayout,
+    /// One layout per set index, `set_layouts[i]` for set `i` (empty for unused sets).
+    pub set_layouts: Vec<DescriptorSetLayout>,
+}
+
+impl PipelineReflection {
+    /// Reflects `stages` (`(shader name, words)`) and creates their set layouts.
+    fn new(ctx: &Context, pipeline: &str, stages: &[(String, &[u32])]) -> Result<Self> {
+        let reflected = stages
+            .iter()
+            .map(|(name, words)| ShaderReflection::new(name, words))
+            .collect::<Result<Vec<_>, _>>()?;
+        let layout = ReflectedLayout::merge(&reflected)?;
+        let set_layouts = layout
+            .sets
+            .iter()
+            .map(|set| {
+                DescriptorSetLayout::from_reflection(
+                    ctx,
+                    &format!("{pipeline} set {}", set.index),
+                    set,
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Self {
+            layout,
+            set_layouts,
+        })
+    }
+
+    fn raw_layouts(&self) -> Vec<vk::DescriptorSetLayout> {
+        self.set_layouts.iter().map(|l| l.raw).collect()
+    }
+}
+
+/// The layout handles and push ranges for a pipeline layout: hand-written, or reflected
+/// (then `reflection` holds the set layouts the pipeline owns).
+fn layout_parts(
+    ctx: &Context,
+    name: &str,
+    reflect: bool,
+    set_layouts: &[vk::DescriptorSetLayout],
+    push_constants: &[vk::PushConstantRange],
+    stages: &[(String, &[u32])],
+) -> Result<(
+    Vec<vk::DescriptorSetLayout>,
+    Vec<vk::PushConstantRange>,
+    Option<PipelineReflection>,
+)> {
+    if !reflect {
+        return Ok((set_layouts.to_vec(), push_constants.to_vec(), None));
+    }
+    if !set_layouts.is_empty() || !push_constants.is_empty() {
+        return Err(EngineError::InvalidArgument(format!(
+            "pipeline '{name}': reflect_layout derives the layout from the shaders, so set_layouts and push_constants must be empty"
+        )));
+    }
+    let r = PipelineReflection::new(ctx, name, stages)?;
+    Ok((r.raw_layouts(), r.layout.push_constant_ranges(), Some(r)))
 }
 
 /// An owned pipeline and its layout.
@@ -163,6 +285,9 @@ pub struct Pipeline {
     pub layout: vk::PipelineLayout,
     bind_point: vk::PipelineBindPoint,
     push_ranges: Vec<vk::PushConstantRange>,
+    name: String,
+    /// Declared after the handles, so Drop destroys the pipeline layout before these.
+    reflection: Option<PipelineReflection>,
 }
 
 struct ShaderModule<'a> {
@@ -195,9 +320,21 @@ impl Pipeline {
     /// Creates a graphics pipeline for dynamic rendering.
     pub fn graphics(ctx: &Context, desc: &GraphicsPipelineDesc<'_>) -> Result<Self> {
         let device = ctx.device();
+        let mut stages_code = vec![(format!("{} vertex", desc.name), desc.vertex)];
+        if let Some(f) = desc.fragment {
+            stages_code.push((format!("{} fragment", desc.name), f));
+        }
+        let (set_layouts, push_constants, reflection) = layout_parts(
+            ctx,
+            desc.name,
+            desc.reflect_layout,
+            &desc.set_layouts,
+            &desc.push_constants,
+            &stages_code,
+        )?;
         let layout_info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(&desc.set_layouts)
-            .push_constant_ranges(&desc.push_constants);
+            .set_layouts(&set_layouts)
+            .push_constant_ranges(&push_constants);
         // SAFETY: valid create info; destroyed in Drop (or below on error).
         let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
             .map_err(EngineError::vk("vkCreatePipelineLayout"))?;
@@ -208,7 +345,9 @@ impl Pipeline {
             raw: vk::Pipeline::null(),
             layout,
             bind_point: vk::PipelineBindPoint::GRAPHICS,
-            push_ranges: desc.push_constants.clone(),
+            push_ranges: push_constants,
+            name: desc.name.to_owned(),
+            reflection,
         };
 
         let vs = module(ctx, desc.vertex, &format!("{} vs", desc.name))?;
@@ -388,7 +527,32 @@ impl Pipeline {
         self.bind_point
     }
 
-    /// Creates a compute pipeline.
+    /// The pipeline's debug name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// What the shaders declare, when the layout was derived from them
+    /// ([`GraphicsPipelineDesc::reflect_layout`]).
+    pub fn reflection(&self) -> Option<&ReflectedLayout> {
+        self.reflection.as_ref().map(|r| &r.layout)
+    }
+
+    /// The layout of set `index` the pipeline derived from its shaders (`None` for a
+    /// hand-written layout or an index past the last set).
+    pub fn set_layout(&self, index: u32) -> Option<&DescriptorSetLayout> {
+        self.reflection
+            .as_ref()
+            .and_then(|r| r.set_layouts.get(index as usize))
+    }
+
+    /// The push-constant ranges of the layout.
+    pub fn push_ranges(&self) -> &[vk::PushConstantRange] {
+        &self.push_ranges
+    }
+
+    /// Creates a compute pipeline with a hand-written layout (see also
+    /// [`Pipeline::compute_with`]).
     pub fn compute(
         ctx: &Context,
         name: &str,
@@ -396,9 +560,32 @@ impl Pipeline {
         set_layouts: &[vk::DescriptorSetLayout],
         push_constants: &[vk::PushConstantRange],
     ) -> Result<Self> {
+        Self::compute_with(
+            ctx,
+            &ComputePipelineDesc {
+                name,
+                code,
+                set_layouts: set_layouts.to_vec(),
+                push_constants: push_constants.to_vec(),
+                reflect_layout: false,
+            },
+        )
+    }
+
+    /// Creates a compute pipeline from `desc` (its layout reflected or hand-written).
+    pub fn compute_with(ctx: &Context, desc: &ComputePipelineDesc<'_>) -> Result<Self> {
+        let (name, code) = (desc.name, desc.code);
+        let (set_layouts, push_constants, reflection) = layout_parts(
+            ctx,
+            name,
+            desc.reflect_layout,
+            &desc.set_layouts,
+            &desc.push_constants,
+            &[(format!("{name} compute"), code)],
+        )?;
         let layout_info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(set_layouts)
-            .push_constant_ranges(push_constants);
+            .set_layouts(&set_layouts)
+            .push_constant_ranges(&push_constants);
         // SAFETY: valid create info; destroyed in Drop.
         let layout = unsafe { ctx.device().create_pipeline_layout(&layout_info, None) }
             .map_err(EngineError::vk("vkCreatePipelineLayout"))?;
@@ -409,7 +596,9 @@ impl Pipeline {
             raw: vk::Pipeline::null(),
             layout,
             bind_point: vk::PipelineBindPoint::COMPUTE,
-            push_ranges: push_constants.to_vec(),
+            push_ranges: push_constants,
+            name: name.to_owned(),
+            reflection,
         };
         let cs = module(ctx, code, &format!("{name} cs"))?;
         let stage = vk::PipelineShaderStageCreateInfo::default()

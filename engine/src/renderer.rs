@@ -14,6 +14,10 @@
 //! 5. **submit**: without waiting. [`Renderer::wait_idle`] (or [`execute`], the one-call
 //!    helper for single-frame headless samples) waits when asked.
 
+use crate::binding::{
+    next_graph_serial, DeclaredToken, SampledImage, StorageBuffer, StorageImage, TokenOrigin,
+    UniformBuffer,
+};
 use crate::commands::{Commands, DeclaredAccess, RenderCommands};
 use crate::context::{Context, ObjectKind, Shared};
 use crate::descriptors::DescriptorSetLayout;
@@ -21,9 +25,9 @@ use crate::error::{EngineError, Result};
 use crate::executor::{device_caps, DeviceMemoryModel, FrameReport, PassTiming};
 use crate::graph::{
     format_aspect, AccessType, AttachmentInfo, BarrierBatch, BufferHandle, CompileOptions,
-    CompiledGraph, DeviceCaps, ExternalId, GraphDecl, ImageDesc as GraphImageDesc, ImageHandle,
-    ImportedBuffer, ImportedImage, PassBuilder, RenderGraph, ResourceKind, ResourceState,
-    SubresourceRange,
+    CompiledGraph, DeviceCaps, ExternalId, GraphDecl, GraphError, ImageDesc as GraphImageDesc,
+    ImageHandle, ImportedBuffer, ImportedImage, PassBuilder, RenderGraph, ResourceKind,
+    ResourceState, ShaderStage, SubresourceRange,
 };
 use crate::resources::{Buffer, Image, MemoryBlock};
 use crate::swapchain::{AcquiredImage, Swapchain};
@@ -70,6 +74,10 @@ pub struct ExternalImage {
 pub struct Graph<'cb> {
     inner: RenderGraph<'cb, Commands>,
     imports: Vec<ImportObject>,
+    /// Distinguishes this graph's binding tokens from other graphs'.
+    serial: u64,
+    /// The binding tokens each pass declared (by pass index), checked when it records.
+    tokens: Vec<Vec<DeclaredToken>>,
     _borrows: std::marker::PhantomData<&'cb ()>,
 }
 
@@ -85,6 +93,8 @@ impl<'cb> Graph<'cb> {
         Self {
             inner: RenderGraph::new(),
             imports: Vec::new(),
+            serial: next_graph_serial(),
+            tokens: Vec::new(),
             _borrows: std::marker::PhantomData,
         }
     }
@@ -217,8 +227,15 @@ impl<'cb> Graph<'cb> {
 
     /// Starts declaring a pass (see [`Pass`]).
     pub fn add_pass(&mut self, name: &str) -> Pass<'_, 'cb> {
+        let inner = self.inner.add_pass(name);
+        let index = inner.id().0 as usize;
+        if self.tokens.len() <= index {
+            self.tokens.resize_with(index + 1, Vec::new);
+        }
         Pass {
-            inner: self.inner.add_pass(name),
+            inner,
+            tokens: &mut self.tokens[index],
+            serial: self.serial,
         }
     }
 }
@@ -238,8 +255,16 @@ impl DerefMut for Graph<'_> {
 
 /// Declares one pass: its accesses (the [`PassBuilder`] methods, through `Deref`) and
 /// what it records.
+///
+/// Shader reads and writes declared with [`Pass::sampled`], [`Pass::storage_image_read`],
+/// [`Pass::storage_image_write`], [`Pass::storage_buffer_read`],
+/// [`Pass::storage_buffer_write`] and [`Pass::uniform`] return the token the pass binds
+/// them with ([`crate::binding`]); the plain [`PassBuilder::read`] keeps working for
+/// passes that bind with [`Commands::bind_resources`].
 pub struct Pass<'g, 'cb> {
     inner: PassBuilder<'g, 'cb, Commands>,
+    tokens: &'g mut Vec<DeclaredToken>,
+    serial: u64,
 }
 
 impl<'g, 'cb> Deref for Pass<'g, 'cb> {
@@ -256,6 +281,114 @@ impl DerefMut for Pass<'_, '_> {
 }
 
 impl<'cb> Pass<'_, 'cb> {
+    /// Remembers the access just declared on `resource` as a token of this pass.
+    fn token(&mut self, resource: u32, kind: AccessType) -> TokenOrigin {
+        let access = self.inner.access_count() - 1;
+        self.tokens.push(DeclaredToken {
+            access,
+            resource,
+            kind,
+        });
+        TokenOrigin {
+            graph: self.serial,
+            pass: self.inner.id(),
+            access,
+        }
+    }
+
+    /// Declares that `stage` samples every subresource of `image`; the returned token is
+    /// what [`Commands::bind_set`] binds it with ([`ShaderBind::Sampled`](crate::binding::ShaderBind::Sampled)), and the pass
+    /// must bind it.
+    pub fn sampled(
+        &mut self,
+        image: ImageHandle,
+        stage: ShaderStage,
+    ) -> Result<SampledImage, GraphError> {
+        self.sampled_range(image, stage, SubresourceRange::ALL)
+    }
+
+    /// [`Pass::sampled`] for some mips/layers (a cube face, a mip chain's base).
+    pub fn sampled_range(
+        &mut self,
+        image: ImageHandle,
+        stage: ShaderStage,
+        range: SubresourceRange,
+    ) -> Result<SampledImage, GraphError> {
+        let access = AccessType::Sampled(stage);
+        self.inner.read_range(image, access, range)?;
+        Ok(SampledImage {
+            origin: self.token(image.id.0, access),
+        })
+    }
+
+    /// Declares that `stage` reads `image` as a storage image; bind the token with
+    /// [`ShaderBind::StorageImage`](crate::binding::ShaderBind::StorageImage).
+    pub fn storage_image_read(
+        &mut self,
+        image: ImageHandle,
+        stage: ShaderStage,
+    ) -> Result<StorageImage, GraphError> {
+        let access = AccessType::StorageRead(stage);
+        self.inner.read(image, access)?;
+        Ok(StorageImage {
+            origin: self.token(image.id.0, access),
+        })
+    }
+
+    /// Declares that `stage` writes `image` as a storage image: returns the image's new
+    /// version and the token to bind ([`ShaderBind::StorageImage`](crate::binding::ShaderBind::StorageImage)).
+    pub fn storage_image_write(
+        &mut self,
+        image: ImageHandle,
+        stage: ShaderStage,
+    ) -> Result<(ImageHandle, StorageImage), GraphError> {
+        let access = AccessType::StorageWrite(stage);
+        let written = self.inner.write(image, access)?;
+        let origin = self.token(image.id.0, access);
+        Ok((written, StorageImage { origin }))
+    }
+
+    /// Declares that `stage` reads `buffer` as a storage buffer; bind the token with
+    /// [`ShaderBind::StorageBuffer`](crate::binding::ShaderBind::StorageBuffer).
+    pub fn storage_buffer_read(
+        &mut self,
+        buffer: BufferHandle,
+        stage: ShaderStage,
+    ) -> Result<StorageBuffer, GraphError> {
+        let access = AccessType::StorageRead(stage);
+        self.inner.read_buffer(buffer, access)?;
+        Ok(StorageBuffer {
+            origin: self.token(buffer.id.0, access),
+        })
+    }
+
+    /// Declares that `stage` writes `buffer` as a storage buffer: returns its new version
+    /// and the token to bind ([`ShaderBind::StorageBuffer`](crate::binding::ShaderBind::StorageBuffer)).
+    pub fn storage_buffer_write(
+        &mut self,
+        buffer: BufferHandle,
+        stage: ShaderStage,
+    ) -> Result<(BufferHandle, StorageBuffer), GraphError> {
+        let access = AccessType::StorageWrite(stage);
+        let written = self.inner.write_buffer(buffer, access)?;
+        let origin = self.token(buffer.id.0, access);
+        Ok((written, StorageBuffer { origin }))
+    }
+
+    /// Declares that `stage` reads `buffer` as a uniform buffer; bind the token with
+    /// [`ShaderBind::UniformBuffer`](crate::binding::ShaderBind::UniformBuffer).
+    pub fn uniform(
+        &mut self,
+        buffer: BufferHandle,
+        stage: ShaderStage,
+    ) -> Result<UniformBuffer, GraphError> {
+        let access = AccessType::Uniform(stage);
+        self.inner.read_buffer(buffer, access)?;
+        Ok(UniformBuffer {
+            origin: self.token(buffer.id.0, access),
+        })
+    }
+
     /// Records a pass without draws (compute, copies). Its error stops the frame.
     pub fn record(&mut self, f: impl FnOnce(&mut Commands) -> Result<()> + 'cb) -> &mut Self {
         self.inner.record(move |c: &mut Commands| {
@@ -1203,11 +1336,20 @@ impl Renderer {
                 begin_rendering(shared, cmd, r, &mut state.borrow_mut())?;
                 extent = Some(r.extent);
             }
-            if let Some(record) = graph.take_record(sp.pass) {
+            let tokens = graph
+                .tokens
+                .get_mut(sp.pass.0 as usize)
+                .map(std::mem::take)
+                .unwrap_or_default();
+            let record = graph.take_record(sp.pass);
+            if record.is_some() || !tokens.is_empty() {
                 let mut c = Commands {
                     shared: shared.clone(),
                     cmd,
                     pass: pass.name.clone(),
+                    pass_id: sp.pass,
+                    graph_serial: graph.serial,
+                    tokens: tokens.into_iter().map(|t| (t, false)).collect(),
                     accesses: pass
                         .accesses
                         .iter()
@@ -1223,7 +1365,12 @@ impl Renderer {
                     extent,
                     result: Ok(()),
                 };
-                record(&mut c);
+                if let Some(record) = record {
+                    record(&mut c);
+                }
+                if c.result.is_ok() {
+                    c.result = c.check_tokens_bound();
+                }
                 if let Err(e) = c.result {
                     if sp.rendering.is_some() {
                         // SAFETY: closes the scope begun above before giving up.

@@ -280,6 +280,11 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         self.pass
     }
 
+    /// How many accesses the pass has declared so far (the next one gets this index).
+    pub fn access_count(&self) -> usize {
+        self.graph.decl.passes[self.pass.0 as usize].accesses.len()
+    }
+
     /// Keeps the pass even if nothing uses its results.
     pub fn side_effect(&mut self) -> &mut Self {
         self.pass_decl_mut().side_effect = true;
