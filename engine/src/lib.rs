@@ -14,6 +14,8 @@
 //! - [`descriptors`] owns descriptor sets (all bindings written up front) and samplers.
 //! - [`reflect`] reads descriptor bindings and push constants from SPIR-V, so set layouts
 //!   and binding checks come from the shaders.
+//! - [`one_shot`] records work outside the graph (uploads, probes) through safe methods
+//!   ([`Context::one_shot`]).
 //! - [`readback`] copies images to the host and writes PNG files atomically.
 //! - [`graph`] is the render graph: declared passes, derived barriers and layouts;
 //!   [`executor`] runs it on the device.
@@ -31,6 +33,7 @@ pub mod descriptors;
 pub mod error;
 pub mod executor;
 pub mod graph;
+pub mod one_shot;
 pub mod pipeline;
 pub mod readback;
 pub mod reflect;
