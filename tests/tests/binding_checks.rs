@@ -1,0 +1,326 @@
+//! Binds checked against the shaders, on lavapipe with validation and synchronization
+//! validation: a pipeline whose layout is reflected from its SPIR-V, a pass that declares
+//! its sampled read with `Pass::sampled` and binds the token with `Commands::bind_set`.
+//! Each way of getting the bind wrong is a typed error naming the pass, the pipeline, the
+//! set and the binding (or the resource); the right bind renders the texture's colour
+//! times the uniform tint, with no validation message.
+
+#![forbid(unsafe_code)]
+
+use engine::binding::{BindError, ShaderBind};
+use engine::descriptors::Sampler;
+use engine::executor::{execute, Graph};
+use engine::graph::{ClearValue, CompileOptions, ImageDesc as GDesc, ResourceState, ShaderStage};
+use engine::pipeline::{ComputePipelineDesc, GraphicsPipelineDesc, Pipeline};
+use engine::resources::{Buffer, Image};
+use engine::shaders::{source_dir, ShaderCompiler};
+use engine::{readback, vk, Context, EngineError, Result};
+use gpu_allocator::MemoryLocation;
+use integration::fixtures::nearest_sampler;
+use integration::with_validated_context;
+use std::path::Path;
+
+const N: u32 = 8;
+const UNORM: vk::Format = vk::Format::R8G8B8A8_UNORM;
+
+/// A full-screen triangle from the vertex index (no inputs, no descriptors).
+const VERT: &str = "#version 450
+void main() {
+    vec2 p = vec2((gl_VertexIndex << 1) & 2, gl_VertexIndex & 2);
+    gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+}
+";
+
+/// Set 0: binding 0 a sampled texture, binding 1 a uniform tint.
+const FRAG: &str = "#version 450
+layout(set = 0, binding = 0) uniform sampler2D tex;
+layout(set = 0, binding = 1) uniform Tint { vec4 tint; } u;
+layout(location = 0) out vec4 o;
+void main() { o = texture(tex, vec2(0.5)) * u.tint; }
+";
+
+/// The texture's colour: bytes 51, 102, 204, 255 (exact in UNORM8).
+const TEXTURE: [f32; 4] = [0.2, 0.4, 0.8, 1.0];
+/// The tint multiplies it.
+const TINT: [f32; 4] = [1.0, 0.5, 0.5, 1.0];
+/// `TEXTURE * TINT` in bytes: (0.2, 0.2, 0.4, 1.0) * 255.
+const EXPECTED: [u8; 4] = [51, 51, 102, 255];
+
+fn compile(name: &str, src: &str) -> Vec<u32> {
+    ShaderCompiler::new(source_dir())
+        .unwrap()
+        .compile_source(src, Path::new(name))
+        .unwrap()
+}
+
+struct Fixture {
+    pipeline: Pipeline,
+    sampler: Sampler,
+    tint: Buffer,
+    out: Image,
+}
+
+fn fixture(ctx: &Context) -> Fixture {
+    let (vs, fs) = (compile("bind.vert", VERT), compile("bind.frag", FRAG));
+    let pipeline = Pipeline::graphics(
+        ctx,
+        &GraphicsPipelineDesc::reflected("sample", &vs, Some(&fs), UNORM),
+    )
+    .unwrap();
+    let tint = Buffer::with_data(
+        ctx,
+        "tint",
+        bytemuck::cast_slice(&TINT),
+        vk::BufferUsageFlags::UNIFORM_BUFFER,
+    )
+    .unwrap();
+    let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+    let out = Image::new(ctx, "out", GDesc::new(UNORM, N, N), usage).unwrap();
+    Fixture {
+        pipeline,
+        sampler: nearest_sampler(ctx),
+        tint,
+        out,
+    }
+}
+
+/// What the "lit" pass binds.
+#[derive(Clone, Copy)]
+enum Case {
+    /// Binding 0 and 1, as declared.
+    Right,
+    /// Only binding 0: binding 1 is missing.
+    Missing,
+    /// Bindings 0 and 1, and a binding 2 no shader declares.
+    Undeclared,
+    /// Binding 1 as a storage buffer: the shader declares a uniform buffer.
+    WrongType,
+    /// Declares a second sampled read (`spare`) and binds only the first.
+    DeclaredNotBound,
+}
+
+/// A pass "fill" clears a transient to `TEXTURE`; the pass "lit" samples it with the
+/// reflected pipeline into `out` (left in TRANSFER_SRC), binding as `case` says. Returns
+/// `out`'s bytes.
+fn run(ctx: &Context, f: &Fixture, case: Case) -> Result<Vec<u8>> {
+    let mut g = Graph::new();
+    let out = g.import_image_to(
+        "out",
+        &f.out,
+        ResourceState::UNDEFINED,
+        ResourceState::TRANSFER_SRC,
+    );
+    let fill = |g: &mut Graph<'_>, name: &str| -> Result<_> {
+        let t = g.create_image(name, GDesc::new(UNORM, N, N));
+        let mut p = g.add_pass(&format!("fill {name}"));
+        let t = p.color_attachment(t, Some(ClearValue::Color(TEXTURE)))?;
+        p.render(|_| Ok(()));
+        Ok(t)
+    };
+    let texture = fill(&mut g, "texture")?;
+    let spare = match case {
+        Case::DeclaredNotBound => Some(fill(&mut g, "spare")?),
+        _ => None,
+    };
+    let mut p = g.add_pass("lit");
+    let tex = p.sampled(texture, ShaderStage::Fragment)?;
+    if let Some(spare) = spare {
+        // Declared, so the graph orders and barriers it, but never bound below.
+        let _unbound = p.sampled(spare, ShaderStage::Fragment)?;
+    }
+    p.color_attachment(out, Some(ClearValue::Color([0.0; 4])))?;
+    let (pipe, sampler, tint) = (&f.pipeline, &f.sampler, &f.tint);
+    p.render(move |cmd| {
+        cmd.bind_graphics_pipeline(pipe);
+        let sampled = ShaderBind::Sampled(0, tex, sampler);
+        match case {
+            Case::Right | Case::DeclaredNotBound => {
+                cmd.bind_set(pipe, 0, &[sampled, ShaderBind::Uniform(1, tint)])?
+            }
+            Case::Missing => cmd.bind_set(pipe, 0, &[sampled])?,
+            Case::Undeclared => cmd.bind_set(
+                pipe,
+                0,
+                &[
+                    sampled,
+                    ShaderBind::Uniform(1, tint),
+                    ShaderBind::Uniform(2, tint),
+                ],
+            )?,
+            Case::WrongType => cmd.bind_set(pipe, 0, &[sampled, ShaderBind::Storage(1, tint)])?,
+        }
+        cmd.draw(3, 1, 0, 0);
+        Ok(())
+    });
+    execute(ctx, g, CompileOptions::default())?;
+    readback::read_image(ctx, &f.out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0)
+}
+
+/// Runs `case`, which must fail with a [`BindError`]; returns it and the whole message.
+fn bind_error(name: &str, case: Case) -> (BindError, String) {
+    with_validated_context(name, |ctx| {
+        let f = fixture(ctx);
+        match run(ctx, &f, case) {
+            Err(EngineError::Bind(e)) => {
+                let text = EngineError::Bind(e.clone()).to_string();
+                (e, text)
+            }
+            Err(other) => panic!("expected a bind error, got {other}"),
+            Ok(_) => panic!("expected a bind error, the frame rendered"),
+        }
+    })
+}
+
+#[test]
+fn a_binding_the_shaders_declare_but_the_pass_does_not_give_names_pass_set_and_binding() {
+    let (err, text) = bind_error("bind-missing", Case::Missing);
+    assert_eq!(
+        err,
+        BindError::Missing {
+            pass: "lit".into(),
+            pipeline: "sample".into(),
+            set: 0,
+            binding: 1,
+            name: "u".into(),
+            declared: "uniform buffer",
+        }
+    );
+    assert_eq!(
+        text,
+        "binding: pass `lit`: pipeline `sample` set 0 binding 1 (`u`, uniform buffer) is declared in the shaders but not given"
+    );
+}
+
+#[test]
+fn a_binding_given_but_not_declared_names_pass_set_and_binding() {
+    let (err, text) = bind_error("bind-undeclared", Case::Undeclared);
+    assert_eq!(
+        err,
+        BindError::Undeclared {
+            pass: "lit".into(),
+            pipeline: "sample".into(),
+            set: 0,
+            binding: 2,
+            given: "uniform buffer",
+        }
+    );
+    assert_eq!(
+        text,
+        "binding: pass `lit`: pipeline `sample` set 0 binding 2 is given (uniform buffer) but not declared in the shaders"
+    );
+}
+
+#[test]
+fn a_binding_given_with_the_wrong_descriptor_type_names_both_types() {
+    let (err, text) = bind_error("bind-wrong-type", Case::WrongType);
+    assert_eq!(
+        err,
+        BindError::WrongType {
+            pass: "lit".into(),
+            pipeline: "sample".into(),
+            set: 0,
+            binding: 1,
+            name: "u".into(),
+            declared: "uniform buffer",
+            given: "storage buffer",
+        }
+    );
+    assert_eq!(
+        text,
+        "binding: pass `lit`: pipeline `sample` set 0 binding 1 (`u`) is declared as uniform buffer but given as storage buffer"
+    );
+}
+
+#[test]
+fn a_declared_read_never_bound_fails_at_the_end_of_the_pass_naming_pass_and_resource() {
+    let (err, text) = bind_error("bind-declared-not-bound", Case::DeclaredNotBound);
+    assert_eq!(
+        err,
+        BindError::DeclaredNotBound {
+            pass: "lit".into(),
+            resource: "spare".into(),
+            access: "a sampled read",
+        }
+    );
+    assert_eq!(
+        text,
+        "binding: pass `lit` declared a sampled read of `spare` but bound it to no set"
+    );
+}
+
+#[test]
+fn the_right_bind_renders_the_texture_times_the_tint() {
+    with_validated_context("bind-right", |ctx| {
+        let f = fixture(ctx);
+        // The reflected layout: set 0 with the two bindings, fragment stage only.
+        let set = f.pipeline.reflection().unwrap().set(0).unwrap().clone();
+        let got: Vec<_> = set
+            .bindings
+            .iter()
+            .map(|b| (b.binding, b.ty, b.count, b.stages, b.name.as_str()))
+            .collect();
+        let fs = vk::ShaderStageFlags::FRAGMENT;
+        assert_eq!(
+            got,
+            [
+                (0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1, fs, "tex"),
+                (1, vk::DescriptorType::UNIFORM_BUFFER, 1, fs, "u"),
+            ]
+        );
+        assert_eq!(f.pipeline.set_layout(0).unwrap().bindings.len(), 2);
+        let bytes = run(ctx, &f, Case::Right).unwrap();
+        assert_eq!(bytes.len(), (N * N * 4) as usize);
+        for (i, px) in bytes.chunks_exact(4).enumerate() {
+            assert_eq!(px, EXPECTED, "pixel {i}");
+        }
+    });
+}
+
+/// A compute shader writing `value * 3` into a storage buffer, its layout reflected, the
+/// buffer declared with `Pass::storage_buffer_write` and bound with its token.
+#[test]
+fn a_reflected_compute_pipeline_writes_through_a_bound_storage_token() {
+    const COMP: &str = "#version 450
+layout(local_size_x = 4) in;
+layout(set = 0, binding = 0) buffer Out { uint v[]; } outs;
+layout(push_constant) uniform Push { uint value; } pc;
+void main() { outs.v[gl_GlobalInvocationID.x] = pc.value * 3u + gl_GlobalInvocationID.x; }
+";
+    with_validated_context("bind-compute", |ctx| {
+        let cs = compile("bind.comp", COMP);
+        let pipe =
+            Pipeline::compute_with(ctx, &ComputePipelineDesc::reflected("triple", &cs)).unwrap();
+        let r = pipe.reflection().unwrap();
+        assert_eq!(r.sets[0].bindings[0].ty, vk::DescriptorType::STORAGE_BUFFER);
+        assert_eq!(r.sets[0].bindings[0].stages, vk::ShaderStageFlags::COMPUTE);
+        let push: Vec<_> = pipe
+            .push_ranges()
+            .iter()
+            .map(|r| (r.stage_flags, r.offset, r.size))
+            .collect();
+        assert_eq!(push, [(vk::ShaderStageFlags::COMPUTE, 0, 4)]);
+        let host = Buffer::new(
+            ctx,
+            "triple out",
+            16,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::GpuToCpu,
+        )
+        .unwrap();
+        let mut g = Graph::new();
+        let b = g.import_buffer("out", &host, ResourceState::UNDEFINED);
+        let mut p = g.add_pass("triple");
+        let (_, out) = p.storage_buffer_write(b, ShaderStage::Compute).unwrap();
+        let pipe = &pipe;
+        p.record(move |cmd| {
+            cmd.bind_compute_pipeline(pipe);
+            cmd.bind_set(pipe, 0, &[ShaderBind::StorageBuffer(0, out)])?;
+            cmd.push_constants(pipe, vk::ShaderStageFlags::COMPUTE, 0, &14u32)?;
+            cmd.dispatch(1, 1, 1)
+        });
+        p.side_effect();
+        execute(ctx, g, CompileOptions::default()).unwrap();
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(host.mapped().unwrap());
+        assert_eq!(words, [42, 43, 44, 45]);
+    });
+}
