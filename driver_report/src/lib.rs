@@ -8,6 +8,8 @@
 //! - [`baseline`]: comparison with an earlier report (new, fixed, regressed, changed),
 //!   merging reports from several machines, and expectations of known differences.
 
+#![forbid(unsafe_code)]
+
 pub mod baseline;
 pub mod html;
 pub mod images;

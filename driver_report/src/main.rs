@@ -6,6 +6,8 @@
 //! `LP_NATIVE_VECTOR_WIDTH` reach the driver before it loads, and a driver crash costs
 //! one device, not the report. The reference runs in this process.
 
+#![forbid(unsafe_code)]
+
 use anyhow::{anyhow, Context as _, Result};
 use clap::{Parser, Subcommand};
 use driver_report::baseline::{self, Expectations, Expected};

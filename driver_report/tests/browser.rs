@@ -7,6 +7,8 @@
 //! Without a browser (`scripts/setup.sh` installs `chromium`) each test records itself
 //! with `integration::skip` so that `scripts/test.sh` counts it, and returns.
 
+#![forbid(unsafe_code)]
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};

@@ -3,6 +3,8 @@
 //! (against itself: no change; one altered result: exactly one change), merging, and
 //! bad input.
 
+#![forbid(unsafe_code)]
+
 use driver_report::model::{Report, Verdict};
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -13,6 +13,8 @@
 //!
 //! `cargo bench -p integration --bench executor`
 
+#![forbid(unsafe_code)]
+
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use engine::executor::Graph;
 use engine::graph::AccessType;

@@ -5,6 +5,8 @@
 //! `reference::draw` call. `cargo run --release -p integration --bin agreement -- --bench`
 //! prints the reference/lavapipe ratios as a table.
 
+#![forbid(unsafe_code)]
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use engine::{Context, ContextDesc};
 use integration::agree::pin_lavapipe_cpu;

@@ -8,6 +8,8 @@
 //! and fails unless both equal the committed `tests/digest-baseline.txt`. A change that
 //! alters the reference's output on purpose regenerates that file in the same commit.
 
+#![forbid(unsafe_code)]
+
 use integration::cases;
 use reference::*;
 

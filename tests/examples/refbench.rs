@@ -1,6 +1,8 @@
 //! Reference-only timing of the benchmark configurations (no Vulkan), for profiling:
 //! `cargo run --release -p integration --example refbench -- [count] [width] [height] [runs] [filter]`.
 
+#![forbid(unsafe_code)]
+
 use integration::{bench, refdraw::RefDrawer};
 
 fn main() {

@@ -5,7 +5,7 @@
 //! [`DrawConfig`], so a test can draw many batches without re-creating them.
 //!
 //! Readback: at 1x the attachments are copied to host-visible buffers
-//! ([`engine::readback::record_copy_to_buffer`], the machinery behind `read_image`); at 4x
+//! ([`engine::one_shot::OneShot::read_back`], the machinery behind `read_image`); at 4x
 //! transfer commands cannot address single samples, so `msaa_unpack.comp` `texelFetch`es
 //! each sample (colour and the depth aspect) into storage buffers, and the resolved image
 //! comes from the rendering's resolve attachment (AVERAGE), copied like a 1x image.
@@ -13,6 +13,7 @@
 
 use crate::scene::{BlendMode, ColorMode, DrawConfig, Frame, Msaa, Triangle};
 use engine::descriptors::{Binding, DescriptorSet, Sampler};
+use engine::one_shot::{Attachment, ImageBarrier, OneShot, Rendering, Scope};
 use engine::pipeline::{Blend, DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::readback;
 use engine::resources::{Buffer, Image, ImageDesc};
@@ -59,20 +60,12 @@ pub struct Drawer<'a> {
 
 fn image_barrier(
     image: &Image,
-    (src_stage, src_access): (vk::PipelineStageFlags2, vk::AccessFlags2),
-    (dst_stage, dst_access): (vk::PipelineStageFlags2, vk::AccessFlags2),
+    src: Scope,
+    dst: Scope,
     old_layout: vk::ImageLayout,
     new_layout: vk::ImageLayout,
-) -> vk::ImageMemoryBarrier2<'static> {
-    vk::ImageMemoryBarrier2::default()
-        .src_stage_mask(src_stage)
-        .src_access_mask(src_access)
-        .dst_stage_mask(dst_stage)
-        .dst_access_mask(dst_access)
-        .old_layout(old_layout)
-        .new_layout(new_layout)
-        .image(image.raw)
-        .subresource_range(image.full_range())
+) -> ImageBarrier<'_> {
+    ImageBarrier::new(image, src, dst, old_layout, new_layout)
 }
 
 const COLOR_OUT: (vk::PipelineStageFlags2, vk::AccessFlags2) = (
@@ -392,8 +385,7 @@ impl<'a> Drawer<'a> {
 
     /// Records the draw of the uploaded triangles: layout transitions, a cleared render
     /// (colour 0, depth 1.0) with resolve at 4x, and nothing else.
-    fn record_draw(&self, cmd: vk::CommandBuffer) {
-        let device = self.ctx.device();
+    fn record_draw<'r>(&'r self, cmd: &mut OneShot<'r>) -> Result<()> {
         let mut barriers = Vec::new();
         for img in self.color.iter().chain(self.resolve.iter()) {
             barriers.push(image_barrier(
@@ -413,51 +405,44 @@ impl<'a> Drawer<'a> {
                 vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
             ));
         }
-        let mut color_attachments = Vec::new();
+        let mut color = Vec::new();
         if let Some(c) = &self.color {
-            let mut a = vk::RenderingAttachmentInfo::default()
-                .image_view(c.view)
-                .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(vk::AttachmentStoreOp::STORE)
-                .clear_value(vk::ClearValue {
+            let mut a = Attachment::cleared(
+                c,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                vk::ClearValue {
                     color: vk::ClearColorValue { float32: [0.0; 4] },
-                });
+                },
+            );
             if let Some(r) = &self.resolve {
-                a = a
-                    .resolve_mode(vk::ResolveModeFlags::AVERAGE)
-                    .resolve_image_view(r.view)
-                    .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+                a = a.resolve(
+                    r,
+                    vk::ResolveModeFlags::AVERAGE,
+                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                );
             }
-            color_attachments.push(a);
+            color.push(a);
         }
-        let depth_attachment = self.depth.as_ref().map(|d| {
-            vk::RenderingAttachmentInfo::default()
-                .image_view(d.view)
-                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(vk::AttachmentStoreOp::STORE)
-                .clear_value(vk::ClearValue {
+        let depth = self.depth.as_ref().map(|d| {
+            Attachment::cleared(
+                d,
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+                vk::ClearValue {
                     depth_stencil: vk::ClearDepthStencilValue {
                         depth: 1.0,
                         stencil: 0,
                     },
-                })
+                },
+            )
         });
-        let extent = vk::Extent2D {
-            width: self.config.width,
-            height: self.config.height,
+        let rendering = Rendering {
+            extent: vk::Extent2D {
+                width: self.config.width,
+                height: self.config.height,
+            },
+            color,
+            depth,
         };
-        let mut rendering = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D { x: 0, y: 0 },
-                extent,
-            })
-            .layer_count(1)
-            .color_attachments(&color_attachments);
-        if let Some(d) = &depth_attachment {
-            rendering = rendering.depth_attachment(d);
-        }
         let vp = self.config.viewport();
         let viewport = vk::Viewport {
             x: vp.x,
@@ -478,32 +463,22 @@ impl<'a> Drawer<'a> {
                 height: s.height,
             },
         };
-        // SAFETY: every handle is owned by self and alive; the caller submits and waits
-        // before anything is dropped or re-recorded.
-        unsafe {
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&barriers),
-            );
-            device.cmd_begin_rendering(cmd, &rendering);
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
-            device.cmd_set_viewport(cmd, 0, &[viewport]);
-            device.cmd_set_scissor(cmd, 0, &[scissor]);
+        cmd.image_barriers(&barriers);
+        cmd.render(&rendering, |r| {
+            r.bind_pipeline(&self.pipeline);
+            r.set_viewport(viewport);
+            r.set_scissor(scissor);
             if let (Some(vb), true) = (&self.vertices, self.vertex_count > 0) {
-                device.cmd_bind_vertex_buffers(cmd, 0, &[vb.raw], &[0]);
-                device.cmd_draw(cmd, self.vertex_count, 1, 0, 0);
+                r.bind_vertex_buffers(0, &[(vb, 0)]);
+                r.draw(self.vertex_count, 1, 0, 0);
             }
-            device.cmd_end_rendering(cmd);
-        }
+            Ok(())
+        })
     }
 
     /// Barriers taking the colour and depth attachments, as the draw left them, to `dst`
     /// in `layout`.
-    fn attachment_barriers(
-        &self,
-        dst: (vk::PipelineStageFlags2, vk::AccessFlags2),
-        layout: vk::ImageLayout,
-    ) -> Vec<vk::ImageMemoryBarrier2<'static>> {
+    fn attachment_barriers(&self, dst: Scope, layout: vk::ImageLayout) -> Vec<ImageBarrier<'_>> {
         let color = self.color.iter().map(|c| {
             image_barrier(
                 c,
@@ -526,8 +501,7 @@ impl<'a> Drawer<'a> {
     }
 
     /// Records the readback of everything the draw wrote into host-visible buffers.
-    fn record_readback(&self, cmd: vk::CommandBuffer) {
-        let device = self.ctx.device();
+    fn record_readback<'r>(&'r self, cmd: &mut OneShot<'r>) -> Result<()> {
         if let Some(unpack) = &self.unpack {
             let mut barriers =
                 self.attachment_barriers(COMPUTE_SAMPLE, vk::ImageLayout::READ_ONLY_OPTIMAL);
@@ -554,76 +528,42 @@ impl<'a> Drawer<'a> {
                 .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
                 .dst_stage_mask(vk::PipelineStageFlags2::HOST)
                 .dst_access_mask(vk::AccessFlags2::HOST_READ)];
-            // SAFETY: handles owned by self; the descriptor set refers to this drawer's
-            // images in READ_ONLY_OPTIMAL, the layout the barrier above establishes.
-            unsafe {
-                device.cmd_pipeline_barrier2(
-                    cmd,
-                    &vk::DependencyInfo::default().image_memory_barriers(&barriers),
-                );
-                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, unpack.pipeline.raw);
-                device.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::COMPUTE,
-                    unpack.pipeline.layout,
-                    0,
-                    &[unpack.set.set],
-                    &[],
-                );
-                device.cmd_push_constants(
-                    cmd,
-                    unpack.pipeline.layout,
-                    vk::ShaderStageFlags::COMPUTE,
-                    0,
-                    &push,
-                );
-                device.cmd_dispatch(
-                    cmd,
-                    self.config.width.div_ceil(8),
-                    self.config.height.div_ceil(8),
-                    1,
-                );
-                device.cmd_pipeline_barrier2(
-                    cmd,
-                    &vk::DependencyInfo::default().memory_barriers(&to_host),
-                );
-            }
+            // The descriptor set refers to this drawer's images in READ_ONLY_OPTIMAL, the
+            // layout the barrier establishes.
+            cmd.image_barriers(&barriers);
+            cmd.bind_pipeline(&unpack.pipeline);
+            cmd.bind_descriptor_set(&unpack.pipeline, 0, &unpack.set);
+            cmd.push_constant_bytes(&unpack.pipeline, vk::ShaderStageFlags::COMPUTE, 0, &push)?;
+            cmd.dispatch(
+                self.config.width.div_ceil(8),
+                self.config.height.div_ceil(8),
+                1,
+            )?;
+            cmd.memory_barriers(&to_host);
             if let (Some(r), Some(buf)) = (&self.resolve, &self.color_readback) {
-                // SAFETY: recording outside rendering; self owns both until the wait ends.
-                unsafe { readback::record_copy_to_buffer(self.ctx, cmd, r, 0, buf) };
+                cmd.read_back(r, 0, buf)?;
             }
         } else {
             let barriers =
                 self.attachment_barriers(COPY_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
-            // SAFETY: images owned by self, in the layouts the draw left them in.
-            unsafe {
-                device.cmd_pipeline_barrier2(
-                    cmd,
-                    &vk::DependencyInfo::default().image_memory_barriers(&barriers),
-                )
-            };
-            // SAFETY: recording outside rendering; self owns the images and buffers until
-            // the wait ends.
-            unsafe {
-                if let (Some(c), Some(buf)) = (&self.color, &self.color_readback) {
-                    readback::record_copy_to_buffer(self.ctx, cmd, c, 0, buf);
-                }
-                if let (Some(d), Some(buf)) = (&self.depth, &self.depth_readback) {
-                    readback::record_copy_to_buffer(self.ctx, cmd, d, 0, buf);
-                }
+            cmd.image_barriers(&barriers);
+            if let (Some(c), Some(buf)) = (&self.color, &self.color_readback) {
+                cmd.read_back(c, 0, buf)?;
+            }
+            if let (Some(d), Some(buf)) = (&self.depth, &self.depth_readback) {
+                cmd.read_back(d, 0, buf)?;
             }
         }
+        Ok(())
     }
 
     /// Draws `triangles` into cleared attachments and reads every sample back.
     pub fn draw(&mut self, triangles: &[Triangle]) -> Result<Frame> {
         self.set_triangles(triangles)?;
-        self.ctx
-            .submit_and_wait("agreement draw + readback", |cmd| {
-                self.record_draw(cmd);
-                self.record_readback(cmd);
-                Ok(())
-            })?;
+        self.ctx.one_shot("agreement draw + readback", |cmd| {
+            self.record_draw(cmd)?;
+            self.record_readback(cmd)
+        })?;
         self.frame()
     }
 
@@ -632,10 +572,8 @@ impl<'a> Drawer<'a> {
     /// lavapipe time).
     pub fn render(&self) -> Result<Duration> {
         let start = Instant::now();
-        self.ctx.submit_and_wait("agreement draw", |cmd| {
-            self.record_draw(cmd);
-            Ok(())
-        })?;
+        self.ctx
+            .one_shot("agreement draw", |cmd| self.record_draw(cmd))?;
         Ok(start.elapsed())
     }
 

@@ -1,5 +1,6 @@
 //! Shared helpers for the integration tests and the `agreement` binary.
 
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod agree;

@@ -4,6 +4,7 @@
 //! compared with `reference::gpu_math` and `reference::texture` value for value.
 
 use engine::descriptors::{Binding, DescriptorSet};
+use engine::one_shot::{Attachment, ImageBarrier, Rendering, Scope};
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::readback;
 use engine::resources::{Buffer, Image, ImageDesc};
@@ -55,107 +56,71 @@ pub fn render(
         .iter()
         .map(|i| readback::readback_buffer(ctx, i).unwrap())
         .collect();
-    let device = ctx.device();
-    ctx.submit_and_wait("shader probe", |cmd| {
+    const NOTHING: Scope = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
+    const COLOR_WRITE: Scope = (
+        vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+    );
+    const COPY_READ: Scope = (
+        vk::PipelineStageFlags2::COPY,
+        vk::AccessFlags2::TRANSFER_READ,
+    );
+    ctx.one_shot("shader probe", |cmd| {
         let to_attachment: Vec<_> = images
             .iter()
             .map(|img| {
-                vk::ImageMemoryBarrier2::default()
-                    .dst_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
-                    .dst_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
-                    .old_layout(vk::ImageLayout::UNDEFINED)
-                    .new_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .image(img.raw)
-                    .subresource_range(img.full_range())
+                ImageBarrier::new(
+                    img,
+                    NOTHING,
+                    COLOR_WRITE,
+                    vk::ImageLayout::UNDEFINED,
+                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                )
             })
             .collect();
         let to_copy: Vec<_> = images
             .iter()
             .map(|img| {
-                vk::ImageMemoryBarrier2::default()
-                    .src_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
-                    .src_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
-                    .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-                    .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-                    .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-                    .image(img.raw)
-                    .subresource_range(img.full_range())
+                ImageBarrier::new(
+                    img,
+                    COLOR_WRITE,
+                    COPY_READ,
+                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                )
             })
             .collect();
-        let attachments: Vec<_> = images
-            .iter()
-            .map(|img| {
-                vk::RenderingAttachmentInfo::default()
-                    .image_view(img.view)
-                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(vk::ClearValue {
-                        color: vk::ClearColorValue {
-                            float32: [-7.0, -7.0, -7.0, -7.0],
-                        },
-                    })
-            })
-            .collect();
+        let clear = vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: [-7.0, -7.0, -7.0, -7.0],
+            },
+        };
         let extent = vk::Extent2D {
             width: W,
             height: H,
         };
-        let rendering = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D { x: 0, y: 0 },
-                extent,
-            })
-            .layer_count(1)
-            .color_attachments(&attachments);
-        // SAFETY: every handle is alive until submit_and_wait returns; the images are in
-        // the layouts the barriers establish.
-        unsafe {
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_attachment),
-            );
-            device.cmd_begin_rendering(cmd, &rendering);
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-            device.cmd_set_viewport(
-                cmd,
-                0,
-                &[vk::Viewport {
-                    x: 0.0,
-                    y: 0.0,
-                    width: W as f32,
-                    height: H as f32,
-                    min_depth: 0.0,
-                    max_depth: 1.0,
-                }],
-            );
-            device.cmd_set_scissor(
-                cmd,
-                0,
-                &[vk::Rect2D {
-                    offset: vk::Offset2D { x: 0, y: 0 },
-                    extent,
-                }],
-            );
-            device.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                pipe.layout,
-                0,
-                &[set.set],
-                &[],
-            );
-            device.cmd_push_constants(cmd, pipe.layout, STAGES, 0, push);
-            device.cmd_draw(cmd, vertices, 1, 0, 0);
-            device.cmd_end_rendering(cmd);
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_copy),
-            );
-            for (img, buf) in images.iter().zip(&bufs) {
-                readback::record_copy_to_buffer(ctx, cmd, img, 0, buf);
-            }
+        let rendering = Rendering {
+            extent,
+            color: images
+                .iter()
+                .map(|img| {
+                    Attachment::cleared(img, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL, clear)
+                })
+                .collect(),
+            depth: None,
+        };
+        cmd.image_barriers(&to_attachment);
+        cmd.render(&rendering, |r| {
+            r.bind_pipeline(&pipe);
+            r.set_full_viewport(extent);
+            r.bind_descriptor_set(&pipe, 0, &set);
+            r.push_constant_bytes(&pipe, STAGES, 0, push)?;
+            r.draw(vertices, 1, 0, 0);
+            Ok(())
+        })?;
+        cmd.image_barriers(&to_copy);
+        for (img, buf) in images.iter().zip(&bufs) {
+            cmd.read_back(img, 0, buf)?;
         }
         Ok(())
     })
@@ -231,43 +196,39 @@ pub fn try_upload_texture(
         );
         offset += l.len() as u64;
     }
-    ctx.submit_and_wait("upload probe texture", |cmd| {
-        let range = image.full_range();
-        let to_dst = [vk::ImageMemoryBarrier2::default()
-            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-            .image(image.raw)
-            .subresource_range(range)];
-        let to_read = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
-            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)
-            .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-            .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
-            .image(image.raw)
-            .subresource_range(range)];
-        let device = ctx.device();
-        // SAFETY: image and staging buffer are alive until the wait; layouts as barriered.
-        unsafe {
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_dst),
-            );
-            device.cmd_copy_buffer_to_image(
-                cmd,
-                staging.raw,
-                image.raw,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &regions,
-            );
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_read),
-            );
-        }
+    ctx.one_shot("upload probe texture", |cmd| {
+        let to_dst = ImageBarrier::new(
+            &image,
+            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE),
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_WRITE,
+            ),
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+        );
+        let to_read = ImageBarrier::new(
+            &image,
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_WRITE,
+            ),
+            (
+                vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                vk::AccessFlags2::SHADER_SAMPLED_READ,
+            ),
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        );
+        // Image and staging buffer are alive until the wait; layouts as barriered.
+        cmd.image_barriers(&[to_dst]);
+        cmd.copy_buffer_to_image(
+            &staging,
+            &image,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            &regions,
+        )?;
+        cmd.image_barriers(&[to_read]);
         Ok(())
     })?;
     Ok(image)

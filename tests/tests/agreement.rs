@@ -17,6 +17,8 @@
 //! `AGREEMENT_SEED=N`), 3,000 triangles at 229x157 (odd, non-square, over three tiles
 //! wide and two high) through a viewport offset from the origin.
 
+#![forbid(unsafe_code)]
+
 use integration::agree::{explain, pin_lavapipe_cpu, Harness, Passes, Report, Tolerance};
 use integration::cases::Case;
 use integration::scene::{Msaa, Viewport};

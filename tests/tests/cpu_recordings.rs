@@ -4,6 +4,8 @@
 //! that CPU's `rsqrtps`, must reproduce every one; given an exact `1 / sqrt`, it must
 //! not (the check can fail). No Vulkan device is needed.
 
+#![forbid(unsafe_code)]
+
 use integration::cpu::{recording_roots, recordings_under, srgb_sweep_inputs, CpuRecording};
 use integration::skip::skip;
 use reference::cpu::{ExactRsqrt, HostRsqrt, RecordedRsqrt, RsqrtSignature};

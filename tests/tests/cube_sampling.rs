@@ -6,6 +6,8 @@
 //! returned is compared with the reference's choice. Also checks
 //! `engine::scene::gpu::upload_cube` (six layers, cube view, layer order).
 
+#![forbid(unsafe_code)]
+
 use engine::descriptors::{Binding, Sampler};
 use engine::resources::Buffer;
 use engine::{vk, Context};

@@ -6,6 +6,9 @@
 //! zero clamps) into `D32_SFLOAT` and `D16_UNORM` depth attachments, depth compare
 //! ALWAYS with writes, read back and compared with the reference bit for bit.
 
+#![forbid(unsafe_code)]
+
+use engine::one_shot::{Attachment, ImageBarrier, Rendering};
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::readback;
 use engine::resources::{Buffer, Image, ImageDesc};
@@ -159,94 +162,65 @@ fn lavapipe_depth(ctx: &Context, format: vk::Format, tris: &[BiasedTri]) -> Vec<
     )
     .unwrap();
     let rb = readback::readback_buffer(ctx, &depth).unwrap();
-    let device = ctx.device();
-    ctx.submit_and_wait("depth bias draws", |cmd| {
-        let range = depth.full_range();
+    ctx.one_shot("depth bias draws", |cmd| {
         let depth_stages = vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
             | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS;
-        let to_attachment = [vk::ImageMemoryBarrier2::default()
-            .dst_stage_mask(depth_stages)
-            .dst_access_mask(
+        let to_attachment = ImageBarrier::new(
+            &depth,
+            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE),
+            (
+                depth_stages,
                 vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
                     | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-            )
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .image(depth.raw)
-            .subresource_range(range)];
-        let to_copy = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(depth_stages)
-            .src_access_mask(vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-            .old_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-            .image(depth.raw)
-            .subresource_range(range)];
-        let attachment = vk::RenderingAttachmentInfo::default()
-            .image_view(depth.view)
-            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
-                    stencil: 0,
-                },
-            });
+            ),
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+        );
+        let to_copy = ImageBarrier::new(
+            &depth,
+            (
+                depth_stages,
+                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            ),
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_READ,
+            ),
+            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        );
         let extent = vk::Extent2D {
             width: N,
             height: N,
         };
-        let rendering = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D { x: 0, y: 0 },
-                extent,
-            })
-            .layer_count(1)
-            .depth_attachment(&attachment);
-        // SAFETY: every handle is alive until submit_and_wait returns; layouts as
-        // barriered; the pipeline has dynamic depth bias and depth bias enabled.
-        unsafe {
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_attachment),
-            );
-            device.cmd_begin_rendering(cmd, &rendering);
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-            device.cmd_set_viewport(
-                cmd,
-                0,
-                &[vk::Viewport {
-                    x: 0.0,
-                    y: 0.0,
-                    width: N as f32,
-                    height: N as f32,
-                    min_depth: 0.0,
-                    max_depth: 1.0,
-                }],
-            );
-            device.cmd_set_scissor(
-                cmd,
-                0,
-                &[vk::Rect2D {
-                    offset: vk::Offset2D { x: 0, y: 0 },
-                    extent,
-                }],
-            );
-            device.cmd_bind_vertex_buffers(cmd, 0, &[vbuf.raw], &[0]);
+        let rendering = Rendering {
+            extent,
+            color: Vec::new(),
+            depth: Some(Attachment::cleared(
+                &depth,
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+                vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: 1.0,
+                        stencil: 0,
+                    },
+                },
+            )),
+        };
+        // The pipeline has dynamic depth bias and depth bias enabled.
+        cmd.image_barriers(&[to_attachment]);
+        cmd.render(&rendering, |r| {
+            r.bind_pipeline(&pipe);
+            r.set_full_viewport(extent);
+            r.bind_vertex_buffers(0, &[(&vbuf, 0)]);
             for (i, t) in tris.iter().enumerate() {
-                device.cmd_set_depth_bias(cmd, t.bias.constant, t.bias.clamp, t.bias.slope);
-                device.cmd_draw(cmd, 3, 1, 3 * i as u32, 0);
+                r.set_depth_bias(t.bias.constant, t.bias.clamp, t.bias.slope);
+                r.draw(3, 1, 3 * i as u32, 0);
             }
-            device.cmd_end_rendering(cmd);
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_copy),
-            );
-            readback::record_copy_to_buffer(ctx, cmd, &depth, 0, &rb);
-        }
-        Ok(())
+            Ok(())
+        })?;
+        cmd.image_barriers(&[to_copy]);
+        cmd.read_back(&depth, 0, &rb)
     })
     .unwrap();
     let bytes = rb.mapped().unwrap();
@@ -294,11 +268,7 @@ fn depth_bias_matches_reference() {
             (vk::Format::D32_SFLOAT, DepthFormat::D32Float),
             (vk::Format::D16_UNORM, DepthFormat::D16Unorm),
         ] {
-            // SAFETY: valid physical device of this instance.
-            let props = unsafe {
-                ctx.instance()
-                    .get_physical_device_format_properties(ctx.physical_device(), format)
-            };
+            let props = ctx.format_properties(format);
             if !props
                 .optimal_tiling_features
                 .contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)

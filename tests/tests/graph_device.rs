@@ -1,6 +1,8 @@
 //! Render graphs on lavapipe, with validation and synchronization validation: every
 //! access type the graph derives barriers for, checked by the pixels it produces.
 
+#![forbid(unsafe_code)]
+
 use engine::commands::{Bind, RenderCommands};
 use engine::descriptors::{DescriptorSetLayout, Sampler};
 use engine::executor::{execute, Graph};

@@ -3,6 +3,8 @@
 //! attachment resolved into a single-sample image, a blend state per colour attachment,
 //! and a depth-stencil image sampled through its depth aspect.
 
+#![forbid(unsafe_code)]
+
 use engine::commands::{Bind, RenderCommands};
 use engine::executor::{execute, Graph};
 use engine::graph::{

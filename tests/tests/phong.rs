@@ -6,6 +6,8 @@
 //! - MSAA: a white triangle on black at 4x: its resolved edge pixels hold intermediate
 //!   values, and equal the reference's resolve of the same triangle.
 
+#![forbid(unsafe_code)]
+
 use engine::executor::{self, Graph};
 use engine::glam::{Mat4, Vec3};
 use engine::graph::{CompileOptions, ResourceState};

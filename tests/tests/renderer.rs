@@ -3,6 +3,8 @@
 //! third frame, counted by kind, and shown to catch a sampler, a pipeline, a fence, ...
 //! made every frame), and the errors for bad declarations and undeclared handles.
 
+#![forbid(unsafe_code)]
+
 use engine::commands::Bind;
 use engine::context::{format_kinds, Fence};
 use engine::descriptors::{DescriptorSet, DescriptorSetLayout, Sampler};

@@ -5,6 +5,8 @@
 //! engine's passes use (fragment; vertex for position transforms), reads the results
 //! back from R32G32B32A32_SFLOAT (or 8-bit) colour attachments and compares bit for bit.
 
+#![forbid(unsafe_code)]
+
 use engine::descriptors::{Binding, Sampler};
 use engine::resources::{Buffer, Image};
 use engine::{vk, Context};

@@ -7,7 +7,10 @@
 //! non-finite coordinates, references equal to a texel (ties), outside [0, 1], denormal
 //! and NaN, and texels 0, 1, -0, negative, above 1, denormal and NaN.
 
+#![forbid(unsafe_code)]
+
 use engine::descriptors::{Binding, Sampler};
+use engine::one_shot::ImageBarrier;
 use engine::resources::{Buffer, Image, ImageDesc};
 use engine::{vk, Context};
 use integration::probe::{floats, render, F32X4, H, W};
@@ -87,17 +90,7 @@ fn make_sampler(ctx: &Context, s: &ShadowSampler) -> Sampler {
 
 /// Optimal-tiling format features of `format` (`VkFormatProperties3`).
 fn features(ctx: &Context, format: vk::Format) -> vk::FormatFeatureFlags2 {
-    let mut p3 = vk::FormatProperties3::default();
-    let mut p2 = vk::FormatProperties2::default().push_next(&mut p3);
-    // SAFETY: valid physical device of this instance; p2/p3 outlive the call.
-    unsafe {
-        ctx.instance().get_physical_device_format_properties2(
-            ctx.physical_device(),
-            format,
-            &mut p2,
-        )
-    };
-    p3.optimal_tiling_features
+    ctx.optimal_tiling_features2(format)
 }
 
 /// A depth image (`format`, texel bytes row-major) uploaded and left in
@@ -130,43 +123,38 @@ fn upload_depth(ctx: &Context, format: vk::Format, w: u32, h: u32, bytes: &[u8])
             height: h,
             depth: 1,
         });
-    ctx.submit_and_wait("upload shadow probe depth", |cmd| {
-        let range = image.full_range();
-        let to_dst = [vk::ImageMemoryBarrier2::default()
-            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-            .image(image.raw)
-            .subresource_range(range)];
-        let to_read = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
-            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)
-            .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-            .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
-            .image(image.raw)
-            .subresource_range(range)];
-        let device = ctx.device();
-        // SAFETY: image and staging buffer are alive until the wait; layouts as barriered.
-        unsafe {
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_dst),
-            );
-            device.cmd_copy_buffer_to_image(
-                cmd,
-                staging.raw,
-                image.raw,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[region],
-            );
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_read),
-            );
-        }
+    ctx.one_shot("upload shadow probe depth", |cmd| {
+        let to_dst = ImageBarrier::new(
+            &image,
+            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE),
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_WRITE,
+            ),
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+        );
+        let to_read = ImageBarrier::new(
+            &image,
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_WRITE,
+            ),
+            (
+                vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                vk::AccessFlags2::SHADER_SAMPLED_READ,
+            ),
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        );
+        cmd.image_barriers(&[to_dst]);
+        cmd.copy_buffer_to_image(
+            &staging,
+            &image,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            &[region],
+        )?;
+        cmd.image_barriers(&[to_read]);
         Ok(())
     })
     .unwrap();

@@ -6,6 +6,8 @@
 //! `ENGINE_SYNC_VALIDATION=off cargo test --release -p integration --test sync_hazard`
 //! runs it without synchronization validation; it must then fail.
 
+#![forbid(unsafe_code)]
+
 use engine::executor::{execute, Graph};
 use engine::graph::{AccessType, CompileOptions, ResourceState};
 use engine::{readback, vk, Context, ContextDesc};

@@ -3,7 +3,10 @@
 //! (`engine::scene::gpu::upload_texture`), and `texture()` with implicit derivatives on
 //! mipmapped unorm8 and sRGB8 textures (per-quad LOD, trilinear and nearest-mipmap).
 
+#![forbid(unsafe_code)]
+
 use engine::descriptors::{Binding, Sampler};
+use engine::one_shot::ImageBarrier;
 use engine::readback;
 use engine::resources::Image;
 use engine::scene::gpu::upload_texture as upload_blit;
@@ -52,51 +55,41 @@ fn read_levels(ctx: &Context, image: &Image) -> Vec<Vec<u8>> {
         );
         offset += 4 * a as u64 * b as u64;
     }
-    ctx.submit_and_wait("read mips", |cmd| {
-        let to_src = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
-            .src_access_mask(vk::AccessFlags2::MEMORY_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-            .old_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
-            .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-            .image(image.raw)
-            .subresource_range(image.full_range())];
+    ctx.one_shot("read mips", |cmd| {
+        let to_src = ImageBarrier::new(
+            image,
+            (
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                vk::AccessFlags2::MEMORY_WRITE,
+            ),
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_READ,
+            ),
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        );
         let to_host = [vk::MemoryBarrier2::default()
             .src_stage_mask(vk::PipelineStageFlags2::COPY)
             .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
             .dst_stage_mask(vk::PipelineStageFlags2::HOST)
             .dst_access_mask(vk::AccessFlags2::HOST_READ)];
-        let to_read = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_READ)
-            .dst_stage_mask(vk::PipelineStageFlags2::FRAGMENT_SHADER)
-            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)
-            .old_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-            .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
-            .image(image.raw)
-            .subresource_range(image.full_range())];
-        let device = ctx.device();
-        // SAFETY: image and buffer are alive until the wait; layouts as barriered.
-        unsafe {
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_src),
-            );
-            device.cmd_copy_image_to_buffer(
-                cmd,
-                image.raw,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                buf.raw,
-                &regions,
-            );
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default()
-                    .memory_barriers(&to_host)
-                    .image_memory_barriers(&to_read),
-            );
-        }
+        let to_read = ImageBarrier::new(
+            image,
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_READ,
+            ),
+            (
+                vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                vk::AccessFlags2::SHADER_SAMPLED_READ,
+            ),
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        );
+        cmd.image_barriers(&[to_src]);
+        cmd.copy_image_to_buffer(image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, &buf, &regions)?;
+        cmd.pipeline_barrier(&to_host, &[to_read]);
         Ok(())
     })
     .unwrap();

@@ -1,6 +1,9 @@
 //! The validation counter is real: a deliberately invalid Vulkan call raises it.
 
+#![forbid(unsafe_code)]
+
 use engine::context::{ContextDesc, Validation};
+use engine::one_shot::Rendering;
 use engine::{vk, Context};
 
 #[test]
@@ -16,18 +19,23 @@ fn invalid_call_raises_the_error_count() {
         ctx.validation().messages()
     );
 
-    // Invalid: a draw recorded with no bound pipeline and outside any rendering scope.
-    // The command buffer is never submitted, so the driver never executes it.
-    let cmd = ctx.allocate_command_buffer("deliberately invalid").unwrap();
-    // SAFETY: recording only; the buffer is freed without submission.
-    unsafe {
-        ctx.device()
-            .begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
-            .unwrap();
-        ctx.device().cmd_draw(cmd, 3, 1, 0, 0);
-        let _ = ctx.device().end_command_buffer(cmd);
-    }
-    ctx.free_command_buffer(cmd);
+    // Invalid: a draw recorded with no bound pipeline (in an empty rendering scope: the
+    // safe API has draws only there). The command buffer is never submitted
+    // (`record_only`), so the driver never executes it.
+    ctx.record_only("deliberately invalid", |cmd| {
+        let nothing = Rendering {
+            extent: vk::Extent2D {
+                width: 1,
+                height: 1,
+            },
+            ..Rendering::default()
+        };
+        cmd.render(&nothing, |r| {
+            r.draw(3, 1, 0, 0);
+            Ok(())
+        })
+    })
+    .unwrap();
 
     let counts = ctx.validation_counts();
     assert!(
@@ -95,19 +103,8 @@ fn submissions_from_several_threads_are_externally_synchronised() {
             let ctx = &ctx;
             s.spawn(move || {
                 for k in 0..25u32 {
-                    ctx.submit_and_wait("fill", |cmd| {
-                        // SAFETY: `cmd` is recording, outside rendering; the buffer
-                        // outlives the wait.
-                        unsafe {
-                            ctx.device().cmd_fill_buffer(
-                                cmd,
-                                b.raw,
-                                0,
-                                vk::WHOLE_SIZE,
-                                i as u32 * 100 + k,
-                            )
-                        };
-                        Ok(())
+                    ctx.one_shot("fill", |cmd| {
+                        cmd.fill_buffer(b, 0, vk::WHOLE_SIZE, i as u32 * 100 + k)
                     })
                     .unwrap();
                 }

@@ -15,6 +15,8 @@
 //! pixel of the triangle's edges against a prediction from the vertices and the
 //! viewport. Without `xwd` (Debian package x11-apps) those checks are recorded as skipped.
 
+#![forbid(unsafe_code)]
+
 use engine::executor::Graph;
 use engine::graph::ClearValue;
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};

@@ -20,6 +20,7 @@ use super::{Finding, ProbeInfo, Target};
 use crate::model::{ProbeResult, Verdict};
 use anyhow::{anyhow, bail, Result};
 use engine::descriptors::{Binding, DescriptorSet, Sampler};
+use engine::one_shot::{Attachment, ImageBarrier, Rendering};
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::readback;
 use engine::resources::{Buffer, Image, ImageDesc};
@@ -561,103 +562,64 @@ fn vulkan_depth(ctx: &Context, case: DepthCase) -> Result<Vec<f64>> {
         u64::from(DB_W * DB_H) * texel,
         vk::BufferUsageFlags::TRANSFER_DST,
     )?;
-    let device = ctx.device();
-    ctx.submit_and_wait("measure depth bias", |cmd| {
-        let range = depth.full_range();
+    ctx.one_shot("measure depth bias", |cmd| {
         let stages = vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
             | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS;
         let layout = vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
-        let to_attachment = [vk::ImageMemoryBarrier2::default()
-            .dst_stage_mask(stages)
-            .dst_access_mask(
+        let to_attachment = ImageBarrier::new(
+            &depth,
+            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE),
+            (
+                stages,
                 vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
                     | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-            )
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(layout)
-            .image(depth.raw)
-            .subresource_range(range)];
-        let to_copy = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(stages)
-            .src_access_mask(vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-            .old_layout(layout)
-            .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-            .image(depth.raw)
-            .subresource_range(range)];
-        let attachment = vk::RenderingAttachmentInfo::default()
-            .image_view(depth.view)
-            .image_layout(layout)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
-                    stencil: 0,
-                },
-            });
+            ),
+            vk::ImageLayout::UNDEFINED,
+            layout,
+        );
+        let to_copy = ImageBarrier::new(
+            &depth,
+            (stages, vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE),
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_READ,
+            ),
+            layout,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        );
         let extent = vk::Extent2D {
             width: DB_W,
             height: DB_H,
         };
-        let rendering = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D { x: 0, y: 0 },
-                extent,
-            })
-            .layer_count(1)
-            .depth_attachment(&attachment);
-        // SAFETY: every handle is alive until submit_and_wait returns; layouts as
-        // barriered; the pipeline has dynamic depth bias with depth bias enabled.
-        unsafe {
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_attachment),
-            );
-            device.cmd_begin_rendering(cmd, &rendering);
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-            device.cmd_set_viewport(
-                cmd,
-                0,
-                &[vk::Viewport {
-                    x: 0.0,
-                    y: 0.0,
-                    width: DB_W as f32,
-                    height: DB_H as f32,
-                    min_depth: 0.0,
-                    max_depth: 1.0,
-                }],
-            );
-            device.cmd_set_scissor(
-                cmd,
-                0,
-                &[vk::Rect2D {
-                    offset: vk::Offset2D { x: 0, y: 0 },
-                    extent,
-                }],
-            );
-            device.cmd_bind_vertex_buffers(cmd, 0, &[vbuf.raw], &[0]);
+        let rendering = Rendering {
+            extent,
+            color: Vec::new(),
+            depth: Some(Attachment::cleared(
+                &depth,
+                layout,
+                vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: 1.0,
+                        stencil: 0,
+                    },
+                },
+            )),
+        };
+        // The pipeline has dynamic depth bias with depth bias enabled.
+        cmd.image_barriers(&[to_attachment]);
+        cmd.render(&rendering, |r| {
+            r.bind_pipeline(&pipe);
+            r.set_full_viewport(extent);
+            r.bind_vertex_buffers(0, &[(&vbuf, 0)]);
             for (i, (_, (constant, clamp, slope))) in draws.iter().enumerate() {
-                device.cmd_set_depth_bias(cmd, *constant, *clamp, *slope);
-                device.cmd_draw(cmd, 6, 1, 6 * i as u32, 0);
+                r.set_depth_bias(*constant, *clamp, *slope);
+                r.draw(6, 1, 6 * i as u32, 0);
             }
-            device.cmd_end_rendering(cmd);
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_copy),
-            );
-            readback::record_copy_raw(
-                device,
-                cmd,
-                depth.raw,
-                vk::ImageAspectFlags::DEPTH,
-                extent,
-                0,
-                rb.raw,
-            );
-        }
-        Ok(())
+            Ok(())
+        })?;
+        cmd.image_barriers(&[to_copy]);
+        // The depth aspect, as the readback of a depth/stencil image takes it.
+        cmd.read_back(&depth, 0, &rb)
     })?;
     let bytes = rb
         .mapped()
@@ -753,11 +715,7 @@ fn d24_format(ctx: &Context) -> Option<vk::Format> {
 }
 
 fn is_depth_attachment(ctx: &Context, format: vk::Format) -> bool {
-    // SAFETY: the physical device belongs to this instance.
-    let props = unsafe {
-        ctx.instance()
-            .get_physical_device_format_properties(ctx.physical_device(), format)
-    };
+    let props = ctx.format_properties(format);
     props
         .optimal_tiling_features
         .contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
@@ -990,91 +948,54 @@ fn render_probe(
         usage,
     )?;
     let buf = readback::readback_buffer(ctx, &image)?;
-    let device = ctx.device();
-    ctx.submit_and_wait("measure probe", |cmd| {
-        let range = image.full_range();
-        let to_attachment = [vk::ImageMemoryBarrier2::default()
-            .dst_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
-            .dst_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .image(image.raw)
-            .subresource_range(range)];
-        let to_copy = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
-            .src_access_mask(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
-            .dst_access_mask(vk::AccessFlags2::TRANSFER_READ)
-            .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-            .image(image.raw)
-            .subresource_range(range)];
-        let attachment = [vk::RenderingAttachmentInfo::default()
-            .image_view(image.view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue {
-                color: vk::ClearColorValue { float32: [-7.0; 4] },
-            })];
+    ctx.one_shot("measure probe", |cmd| {
+        let color_write = (
+            vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+        );
+        let to_attachment = ImageBarrier::new(
+            &image,
+            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE),
+            color_write,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        );
+        let to_copy = ImageBarrier::new(
+            &image,
+            color_write,
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_READ,
+            ),
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        );
         let extent = vk::Extent2D {
             width: TX_W,
             height: TX_H,
         };
-        let rendering = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D { x: 0, y: 0 },
-                extent,
-            })
-            .layer_count(1)
-            .color_attachments(&attachment);
-        // SAFETY: every handle is alive until submit_and_wait returns; the image is in the
-        // layouts the barriers establish.
-        unsafe {
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_attachment),
-            );
-            device.cmd_begin_rendering(cmd, &rendering);
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipe.raw);
-            device.cmd_set_viewport(
-                cmd,
-                0,
-                &[vk::Viewport {
-                    x: 0.0,
-                    y: 0.0,
-                    width: TX_W as f32,
-                    height: TX_H as f32,
-                    min_depth: 0.0,
-                    max_depth: 1.0,
-                }],
-            );
-            device.cmd_set_scissor(
-                cmd,
-                0,
-                &[vk::Rect2D {
-                    offset: vk::Offset2D { x: 0, y: 0 },
-                    extent,
-                }],
-            );
-            device.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                pipe.layout,
-                0,
-                &[set.set],
-                &[],
-            );
-            device.cmd_push_constants(cmd, pipe.layout, STAGES, 0, push);
-            device.cmd_draw(cmd, 3, 1, 0, 0);
-            device.cmd_end_rendering(cmd);
-            device.cmd_pipeline_barrier2(
-                cmd,
-                &vk::DependencyInfo::default().image_memory_barriers(&to_copy),
-            );
-            readback::record_copy_to_buffer(ctx, cmd, &image, 0, &buf);
-        }
-        Ok(())
+        let rendering = Rendering {
+            extent,
+            color: vec![Attachment::cleared(
+                &image,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                vk::ClearValue {
+                    color: vk::ClearColorValue { float32: [-7.0; 4] },
+                },
+            )],
+            depth: None,
+        };
+        cmd.image_barriers(&[to_attachment]);
+        cmd.render(&rendering, |r| {
+            r.bind_pipeline(&pipe);
+            r.set_full_viewport(extent);
+            r.bind_descriptor_set(&pipe, 0, &set);
+            r.push_constant_bytes(&pipe, STAGES, 0, push)?;
+            r.draw(3, 1, 0, 0);
+            Ok(())
+        })?;
+        cmd.image_barriers(&[to_copy]);
+        cmd.read_back(&image, 0, &buf)
     })?;
     let bytes = buf
         .mapped()

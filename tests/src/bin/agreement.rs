@@ -13,6 +13,8 @@
 //! 3 a runtime failure (no Vulkan device, a failed Vulkan call), 4 validation messages
 //! with `--validation`.
 
+#![forbid(unsafe_code)]
+
 use anyhow::Context as _;
 use clap::Parser;
 use engine::context::Validation;

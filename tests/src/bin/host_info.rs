@@ -14,6 +14,8 @@
 //! Exit status 0, or 2 with a one-line error on a bad argument. A missing Vulkan device
 //! is printed as such, not an error: the CPU lines stand on their own.
 
+#![forbid(unsafe_code)]
+
 use std::process::ExitCode;
 
 use engine::context::Validation;
