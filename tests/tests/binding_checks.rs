@@ -8,10 +8,14 @@
 #![forbid(unsafe_code)]
 
 use engine::binding::{BindError, ShaderBind};
-use engine::descriptors::Sampler;
+use engine::commands::Bind;
+use engine::descriptors::{DescriptorSetLayout, Sampler};
 use engine::executor::{execute, Graph};
-use engine::graph::{ClearValue, CompileOptions, ImageDesc as GDesc, ResourceState, ShaderStage};
+use engine::graph::{
+    AccessType, ClearValue, CompileOptions, ImageDesc as GDesc, ResourceState, ShaderStage,
+};
 use engine::pipeline::{ComputePipelineDesc, GraphicsPipelineDesc, Pipeline};
+use engine::reflect::ReflectedLayout;
 use engine::resources::{Buffer, Image};
 use engine::shaders::{source_dir, ShaderCompiler};
 use engine::{readback, vk, Context, EngineError, Result};
@@ -322,5 +326,92 @@ void main() { outs.v[gl_GlobalInvocationID.x] = pc.value * 3u + gl_GlobalInvocat
         execute(ctx, g, CompileOptions::default()).unwrap();
         let words: Vec<u32> = bytemuck::pod_collect_to_vec(host.mapped().unwrap());
         assert_eq!(words, [42, 43, 44, 45]);
+    });
+}
+
+/// A pipeline with a hand-written layout (here made from the reflected set with
+/// `DescriptorSetLayout::from_reflection`) still binds with the old `bind_resources`
+/// and gives the same pixels; `bind_set` on it is a typed error, since there is nothing
+/// reflected to check against.
+#[test]
+fn a_hand_written_layout_binds_with_bind_resources_and_refuses_bind_set() {
+    with_validated_context("bind-hand-written", |ctx| {
+        let f = fixture(ctx);
+        let (vs, fs) = (compile("bind.vert", VERT), compile("bind.frag", FRAG));
+        let reflected =
+            ReflectedLayout::from_spirv(&[("bind.vert", &vs), ("bind.frag", &fs)]).unwrap();
+        let layout =
+            DescriptorSetLayout::from_reflection(ctx, "hand set 0", reflected.set(0).unwrap())
+                .unwrap();
+        assert_eq!(
+            layout.bindings,
+            [
+                (0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+                (1, vk::DescriptorType::UNIFORM_BUFFER)
+            ]
+        );
+        let mut d = GraphicsPipelineDesc::new("hand", &vs, Some(&fs), UNORM);
+        d.set_layouts = vec![layout.raw];
+        let hand = Pipeline::graphics(ctx, &d).unwrap();
+        assert!(hand.reflection().is_none());
+        // reflect_layout with a hand-written layout as well is refused.
+        let mut both = GraphicsPipelineDesc::reflected("both", &vs, Some(&fs), UNORM);
+        both.set_layouts = vec![layout.raw];
+        let err = Pipeline::graphics(ctx, &both).err().expect("must fail");
+        assert_eq!(
+            err.to_string(),
+            "invalid argument: pipeline 'both': reflect_layout derives the layout from the shaders, so set_layouts and push_constants must be empty"
+        );
+        for use_bind_set in [false, true] {
+            let mut g = Graph::new();
+            let out = g.import_image_to(
+                "out",
+                &f.out,
+                ResourceState::UNDEFINED,
+                ResourceState::TRANSFER_SRC,
+            );
+            let t = g.create_image("texture", GDesc::new(UNORM, N, N));
+            let mut p = g.add_pass("fill texture");
+            let t = p
+                .color_attachment(t, Some(ClearValue::Color(TEXTURE)))
+                .unwrap();
+            p.render(|_| Ok(()));
+            let mut p = g.add_pass("old api");
+            p.read(t, AccessType::Sampled(ShaderStage::Fragment))
+                .unwrap();
+            p.color_attachment(out, Some(ClearValue::Color([0.0; 4])))
+                .unwrap();
+            let (hand, layout, sampler, tint) = (&hand, &layout, &f.sampler, &f.tint);
+            p.render(move |cmd| {
+                cmd.bind_graphics_pipeline(hand);
+                if use_bind_set {
+                    cmd.bind_set(hand, 0, &[ShaderBind::Uniform(1, tint)])?;
+                }
+                cmd.bind_resources(
+                    hand,
+                    0,
+                    layout,
+                    &[Bind::Sampled(0, t, sampler), Bind::Uniform(1, tint)],
+                )?;
+                cmd.draw(3, 1, 0, 0);
+                Ok(())
+            });
+            let result = execute(ctx, g, CompileOptions::default());
+            if use_bind_set {
+                let err = result.err().expect("must fail");
+                assert!(
+                    matches!(&err, EngineError::Bind(BindError::NotReflected { pass, pipeline })
+                        if pass == "old api" && pipeline == "hand"),
+                    "{err}"
+                );
+                continue;
+            }
+            result.unwrap();
+            let bytes = readback::read_image(ctx, &f.out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0)
+                .unwrap();
+            for (i, px) in bytes.chunks_exact(4).enumerate() {
+                assert_eq!(px, EXPECTED, "pixel {i}");
+            }
+        }
     });
 }
