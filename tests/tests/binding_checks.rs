@@ -398,7 +398,7 @@ fn a_hand_written_layout_binds_with_bind_resources_and_refuses_bind_set() {
             });
             let result = execute(ctx, g, CompileOptions::default());
             if use_bind_set {
-                let err = result.err().expect("must fail");
+                let err = result.expect_err("must fail");
                 assert!(
                     matches!(&err, EngineError::Bind(BindError::NotReflected { pass, pipeline })
                         if pass == "old api" && pipeline == "hand"),
