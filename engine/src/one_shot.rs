@@ -14,6 +14,30 @@
 //! [`vk::MemoryBarrier2`]) as before: the graph derives them for frames, but one-shot
 //! work is where learners and probes state them. The validation layer checks layouts,
 //! ranges and sizes, as it does for [`Commands`](crate::commands::Commands).
+//!
+//! ```no_run
+//! # use engine::{vk, Context};
+//! # use engine::one_shot::ImageBarrier;
+//! # use engine::resources::{Buffer, Image};
+//! # fn f(ctx: &Context, staging: &Buffer, texture: &Image, regions: &[vk::BufferImageCopy])
+//! #     -> engine::Result<()> {
+//! // Upload texels and leave the texture ready for sampling.
+//! ctx.one_shot("upload", |cmd| {
+//!     let none = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
+//!     let copy = (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE);
+//!     let sample = (
+//!         vk::PipelineStageFlags2::FRAGMENT_SHADER,
+//!         vk::AccessFlags2::SHADER_SAMPLED_READ,
+//!     );
+//!     let dst = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
+//!     cmd.image_barriers(&[ImageBarrier::new(texture, none, copy, vk::ImageLayout::UNDEFINED, dst)]);
+//!     cmd.copy_buffer_to_image(staging, texture, dst, regions)?;
+//!     let read = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+//!     cmd.image_barriers(&[ImageBarrier::new(texture, copy, sample, dst, read)]);
+//!     Ok(())
+//! })
+//! # }
+//! ```
 
 use crate::context::{Context, Shared};
 use crate::descriptors::DescriptorSet;
