@@ -10,7 +10,7 @@ bash scripts/setup.sh >/dev/null
 source scripts/env.sh
 command -v cargo >/dev/null || { echo "cargo not found: install Rust (rustup) first" >&2; exit 2; }
 
-# Tests that cannot run a check append one line to this file (integration::skip).
+# Tests that cannot run a check append one line to this file (probekit::skip).
 export ENGINE_SKIP_LOG
 ENGINE_SKIP_LOG=$(mktemp)
 scratch=$(mktemp -d)

@@ -5,7 +5,7 @@
 //! not there and must report exactly one failed image, so the check is shown to fail.
 //!
 //! Without a browser (`scripts/setup.sh` installs `chromium`) each test records itself
-//! with `integration::skip` so that `scripts/test.sh` counts it, and returns.
+//! with `probekit::skip` so that `scripts/test.sh` counts it, and returns.
 
 #![forbid(unsafe_code)]
 
@@ -17,7 +17,7 @@ use driver_report::html::{self, Flags};
 use driver_report::model::{
     Device, ImageRef, Probe, ProbeResult, Property, Report, Stats, Verdict, FORMAT_VERSION,
 };
-use integration::skip::skip;
+use probekit::skip::skip;
 
 /// Longest a browser run may take before the test fails (it takes about a second).
 const BROWSER_TIMEOUT: Duration = Duration::from_secs(120);
@@ -230,7 +230,8 @@ fn every_image_loads_in_a_headless_browser() {
         skip(
             "driver_report browser test (all images load)",
             "no chromium on PATH (scripts/setup.sh installs it)",
-        );
+        )
+        .unwrap();
         return;
     };
     let dir = scratch("complete");
@@ -255,7 +256,8 @@ fn a_missing_image_is_counted_as_failed() {
         skip(
             "driver_report browser test (a missing image fails)",
             "no chromium on PATH (scripts/setup.sh installs it)",
-        );
+        )
+        .unwrap();
         return;
     };
     let dir = scratch("missing");

@@ -1,20 +1,20 @@
 //! Shared helpers for the integration tests and the `agreement` binary.
+//!
+//! The helpers the driver report shares (probes, drawers, scenes, cases, skips) live in
+//! `probekit` and are re-exported here under their old paths, so the tests keep
+//! `integration::probe::...` and friends.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod agree;
 pub mod bench;
-pub mod cases;
 pub mod compare;
 pub mod cpu;
 pub mod fixtures;
 pub mod gltf_scene;
-pub mod lavapipe;
-pub mod probe;
-pub mod refdraw;
-pub mod scene;
-pub mod skip;
+
+pub use probekit::{cases, lavapipe, probe, refdraw, scene, skip};
 
 use engine::{Context, ContextDesc};
 

@@ -335,7 +335,8 @@ fn cesium_man_agrees_at_4x() {
                 "glTF fixture not found under {} (the shared fixtures are not checked out)",
                 dir.display()
             ),
-        );
+        )
+        .unwrap();
         return;
     }
     let models: Vec<_> = files

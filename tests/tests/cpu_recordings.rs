@@ -19,7 +19,8 @@ fn all_recordings() -> Vec<CpuRecording> {
         None => skip(
             "cpu recordings (shared)",
             "../shared/fixtures/cpu not found beside the clone",
-        ),
+        )
+        .unwrap(),
     }
     dirs.extend(recordings_under(&project).unwrap());
     dirs.iter()
@@ -88,7 +89,8 @@ fn exact_rsqrt_gets_the_amd_zen4_recording_wrong() {
         skip(
             "amd-zen4 recording with exact rsqrt",
             "../shared/fixtures/cpu not found beside the clone",
-        );
+        )
+        .unwrap();
         return;
     };
     let rec = CpuRecording::load(&shared.join("amd-zen4")).unwrap();
@@ -109,7 +111,8 @@ fn recordings_of_the_host_family_match_the_live_instruction() {
         skip(
             "recordings against the host's rsqrtps",
             "this host has no rsqrtps (not x86-64)",
-        );
+        )
+        .unwrap();
         return;
     };
     let host_sig = RsqrtSignature::of(&host);

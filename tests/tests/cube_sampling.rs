@@ -162,7 +162,8 @@ fn lavapipe_texels(ctx: &Context, size: u32, dirs: &[[f32; 3]]) -> Vec<(usize, u
         &[F32X4],
         &[Binding::Storage(&buf), Binding::sampled(&cube, &sampler)],
         bytemuck::bytes_of(&push),
-    );
+    )
+    .unwrap();
     floats(&out[0])
         .iter()
         .map(|p| {

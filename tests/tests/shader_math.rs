@@ -44,7 +44,7 @@ fn run_ops(ctx: &Context, stage: Stage, op: u32, items: &[Item]) -> Vec<([f32; 4
             N as u32,
         ),
     };
-    let out = render_ops(ctx, vs, fs, topology, vertices, op, items, &[F32X4, F32X4]);
+    let out = render_ops(ctx, vs, fs, topology, vertices, op, items, &[F32X4, F32X4]).unwrap();
     let (o0, o1) = (floats(&out[0]), floats(&out[1]));
     (0..items.len()).map(|i| (o0[i], o1[i])).collect()
 }
@@ -143,7 +143,8 @@ fn run_tex(
         &[out_format],
         &bindings,
         &push,
-    );
+    )
+    .unwrap();
     out.remove(0)
 }
 
@@ -434,7 +435,7 @@ fn srgb_encode_and_decode_match_gpu_math() {
                 rng.gen_range(0.0f32..0.01)
             });
         }
-        let codes = srgb_store(ctx, &values);
+        let codes = srgb_store(ctx, &values).unwrap();
         // Where the sweep's code steps, every input in between (up to 1024 each side).
         let mut near = Vec::new();
         for i in 1..sweep {
@@ -443,7 +444,7 @@ fn srgb_encode_and_decode_match_gpu_math() {
                 near.extend((lo + 1..hi).step_by(7).map(f32::from_bits));
             }
         }
-        let near_codes = srgb_store(ctx, &near);
+        let near_codes = srgb_store(ctx, &near).unwrap();
         let values: Vec<f32> = values.into_iter().chain(near).collect();
         let codes: Vec<[u8; 4]> = codes.into_iter().chain(near_codes).collect();
         let n = values.len();
@@ -472,7 +473,7 @@ fn srgb_encode_and_decode_match_gpu_math() {
         let texels: Vec<u8> = (0..256u32)
             .flat_map(|k| [k as u8, k as u8, k as u8, k as u8])
             .collect();
-        let img = upload_texture(ctx, vk::Format::R8G8B8A8_SRGB, 256, 1, &[texels]);
+        let img = upload_texture(ctx, vk::Format::R8G8B8A8_SRGB, 256, 1, &[texels]).unwrap();
         let s = sampler(
             ctx,
             vk::Filter::NEAREST,
@@ -514,7 +515,7 @@ fn srgb_encode_and_decode_match_gpu_math() {
             integration::skip::skip(
                 "sRGB store exactness",
                 "this host has no rsqrtps: the reference uses Mesa's square-root branch, unverified",
-            );
+            ).unwrap();
         }
     });
 }
@@ -534,7 +535,7 @@ fn nearest_texel_selection_matches_reference() {
             (64, 37, vk::Format::R8G8B8A8_SRGB),
         ] {
             let bytes = id_texels(w, h);
-            let img = upload_texture(ctx, fmt, w, h, std::slice::from_ref(&bytes));
+            let img = upload_texture(ctx, fmt, w, h, std::slice::from_ref(&bytes)).unwrap();
             let reference = reference::Texture2D::from_rgba8(
                 w,
                 h,
@@ -609,7 +610,7 @@ fn bilinear_unorm8_matches_reference() {
                 .map(|c| [c[0], c[1], c[2], c[3]])
                 .collect();
             let reference = reference::Texture2D::from_rgba8(w, h, &texels).unwrap();
-            let img = upload_texture(ctx, vk::Format::R8G8B8A8_UNORM, w, h, &[bytes]);
+            let img = upload_texture(ctx, vk::Format::R8G8B8A8_UNORM, w, h, &[bytes]).unwrap();
             for mode in MODES {
                 let s = sampler(
                     ctx,

@@ -189,7 +189,8 @@ fn lavapipe_sample(
         &[F32X4],
         &bindings,
         bytemuck::bytes_of(&push),
-    );
+    )
+    .unwrap();
     floats(&out[0])
 }
 

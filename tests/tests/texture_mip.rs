@@ -170,7 +170,7 @@ fn blit_mip_chain_matches_reference() {
                     integration::skip::skip(
                         &format!("sRGB blit exactness {w}x{h}"),
                         "this host has no rsqrtps: the reference's sRGB store is Mesa's square-root branch, unverified",
-                    );
+                    ).unwrap();
                 } else if srgb && !(w.is_power_of_two() && h.is_power_of_two()) {
                     // The sRGB store is exact (Mesa's closed form with this host's
                     // rsqrtps, 0 differences at power-of-two sizes); the blitter's float
@@ -249,7 +249,8 @@ fn run_mip(
         &[out_format, F32X4],
         &bindings,
         &push,
-    );
+    )
+    .unwrap();
     let texels: Vec<[f32; 4]> = if out_format == F32X4 {
         floats(&out[0])
     } else {
@@ -292,7 +293,7 @@ fn mipmapped_sampling_matches_reference() {
                         (0..a * b * 4).map(|_| rng.gen()).collect()
                     })
                     .collect();
-                let img = upload_texture(ctx, fmt, tw, th, &levels);
+                let img = upload_texture(ctx, fmt, tw, th, &levels).unwrap();
                 let mut reference =
                     reference::Texture2D::from_rgba8(tw, th, &texels(&levels[0])).unwrap();
                 reference

@@ -141,7 +141,7 @@ impl Runner {
     /// Reports a selected case as ignored, and records the skip for `scripts/test.sh`.
     fn skip(&mut self, name: &str, reason: &str) {
         if self.selected(name) {
-            skip(&format!("window test {name}"), reason);
+            skip(&format!("window test {name}"), reason).unwrap();
             println!("test {name} ... ignored, no display");
             self.ignored += 1;
         } else {
@@ -581,7 +581,8 @@ fn check_window(
         skip(
             &format!("window test: the presented triangle {what}"),
             &format!("{} not found", missing.join(", ")),
-        );
+        )
+        .unwrap();
         return;
     }
     frames.renderer.wait_idle().expect("wait for the frames");

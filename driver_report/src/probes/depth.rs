@@ -9,8 +9,8 @@
 //!
 //! On a Vulkan device the answer is the reference's rendering of the same draw; on the
 //! reference the reference is recorded as identical to itself (with a note) and measured
-//! against the exact answer. Every error, or a panic inside a helper, becomes a skipped
-//! finding.
+//! against the exact answer. Every error (the `probekit` helpers return them rather than
+//! panic) becomes a skipped finding.
 
 use super::{Finding, ProbeInfo, Target};
 use crate::images::{self, Picture};
@@ -98,15 +98,14 @@ impl std::fmt::Display for Skip {
 
 impl std::error::Error for Skip {}
 
-/// Runs one probe; an error or a panic becomes a skipped finding.
+/// Runs one probe; an error becomes a skipped finding.
 fn guarded(
     probe: ProbeInfo,
     target: Target<'_>,
     f: impl FnOnce(&ProbeInfo) -> Result<ProbeResult>,
 ) -> Finding {
-    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&probe)));
-    match run {
-        Ok(Ok(mut result)) => {
+    match f(&probe) {
+        Ok(mut result) => {
             result.device = target.id().to_owned();
             Finding {
                 probe,
@@ -114,20 +113,12 @@ fn guarded(
                 measured: Vec::new(),
             }
         }
-        Ok(Err(e)) => {
+        Err(e) => {
             let why = match e.downcast_ref::<Skip>() {
                 Some(s) => s.0.clone(),
                 None => format!("error: {e:#}"),
             };
             Finding::skipped(probe, &target, why)
-        }
-        Err(panic) => {
-            let msg = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| (*s).to_owned()))
-                .unwrap_or_else(|| "unknown panic".into());
-            Finding::skipped(probe, &target, format!("panicked: {msg}"))
         }
     }
 }

@@ -25,9 +25,9 @@ use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::readback;
 use engine::resources::{Buffer, Image, ImageDesc};
 use engine::{shaders, vk, Context};
-use integration::lavapipe::Drawer;
-use integration::refdraw::RefDrawer;
-use integration::scene::{DrawConfig, Frame, Msaa, Triangle};
+use probekit::lavapipe::Drawer;
+use probekit::refdraw::RefDrawer;
+use probekit::scene::{DrawConfig, Frame, Msaa, Triangle};
 use std::path::Path;
 
 const GROUP_RASTER: &str = "Triangles and MSAA";
@@ -916,9 +916,7 @@ fn upload_texture(
     (w, h): (u32, u32),
     levels: &[Vec<u8>],
 ) -> Result<Image> {
-    Ok(integration::probe::try_upload_texture(
-        ctx, format, w, h, levels,
-    )?)
+    Ok(probekit::probe::upload_texture(ctx, format, w, h, levels)?)
 }
 
 /// Renders TX_W x TX_H with `probe_fullscreen.vert` and `fs` into an RGBA32F attachment and

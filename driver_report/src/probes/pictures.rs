@@ -8,8 +8,8 @@
 //! exists, and otherwise records the reference's picture as identical to itself (with a
 //! note), so that the report can show it.
 //!
-//! Every probe is small (at most 256x256) and fast; any error, or a panic inside a
-//! helper, becomes a skipped finding with the reason.
+//! Every probe is small (at most 256x256) and fast; any error (the `probekit` helpers
+//! return them rather than panic) becomes a skipped finding with the reason.
 
 use super::{Finding, ProbeInfo, Target};
 use crate::images::{self, Picture};
@@ -25,11 +25,11 @@ use engine::graph::{
 use engine::pipeline::{Blend, DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
 use engine::{readback, shaders, vk, Context};
-use integration::cases;
-use integration::lavapipe::Drawer;
-use integration::probe::{self as shader_probe, F32X4, H as PROBE_H, W as PROBE_W};
-use integration::refdraw::RefDrawer;
-use integration::scene::{ColorMode, DrawConfig, Frame, Msaa, Triangle, COUNT_STEP};
+use probekit::cases;
+use probekit::lavapipe::Drawer;
+use probekit::probe::{self as shader_probe, F32X4, H as PROBE_H, W as PROBE_W};
+use probekit::refdraw::RefDrawer;
+use probekit::scene::{ColorMode, DrawConfig, Frame, Msaa, Triangle, COUNT_STEP};
 use std::path::Path;
 use std::process::Command;
 
@@ -260,15 +260,14 @@ impl Probes<'_> {
         self.target.id()
     }
 
-    /// Runs one probe; an error or a panic becomes a skipped finding.
+    /// Runs one probe; an error becomes a skipped finding.
     fn finding(
         &self,
         info: ProbeInfo,
         f: impl FnOnce(&ProbeInfo) -> Result<ProbeResult>,
     ) -> Finding {
-        let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&info)));
-        match run {
-            Ok(Ok(mut result)) => {
+        match f(&info) {
+            Ok(mut result) => {
                 result.device = self.id().to_owned();
                 Finding {
                     probe: info,
@@ -276,20 +275,12 @@ impl Probes<'_> {
                     measured: Vec::new(),
                 }
             }
-            Ok(Err(e)) => {
+            Err(e) => {
                 let why = match e.downcast_ref::<Skip>() {
                     Some(s) => s.0.clone(),
                     None => format!("error: {e:#}"),
                 };
                 Finding::skipped(info, &self.target, why)
-            }
-            Err(panic) => {
-                let msg = panic
-                    .downcast_ref::<String>()
-                    .cloned()
-                    .or_else(|| panic.downcast_ref::<&str>().map(|s| (*s).to_owned()))
-                    .unwrap_or_else(|| "unknown panic".into());
-                Finding::skipped(info, &self.target, format!("panicked: {msg}"))
             }
         }
     }
@@ -615,7 +606,7 @@ impl Probes<'_> {
         let texels: Vec<u8> = (0..256u32)
             .flat_map(|k| [k as u8, k as u8, k as u8, 255])
             .collect();
-        let img = shader_probe::upload_texture(ctx, vk::Format::R8G8B8A8_SRGB, 256, 1, &[texels]);
+        let img = shader_probe::upload_texture(ctx, vk::Format::R8G8B8A8_SRGB, 256, 1, &[texels])?;
         let sampler = Sampler::new(
             ctx,
             "report srgb",
@@ -636,7 +627,7 @@ impl Probes<'_> {
             &[vk::Format::R8G8B8A8_SRGB],
             &[Binding::Storage(&buf), Binding::sampled(&img, &sampler)],
             &push,
-        );
+        )?;
         let got = Picture::new(w, h, out[0].clone())?;
         let mut r = images::compare(
             self.dir,
@@ -757,7 +748,7 @@ impl Probes<'_> {
                     &[UNORM],
                     &[Binding::Storage(&buf), Binding::sampled(&cube, &sampler)],
                     &u32_bytes(&[w, 0, 0, 0]),
-                );
+                )?;
                 Some(Picture::new(w, h, out[0].clone())?)
             }
             None => None,
@@ -875,7 +866,7 @@ impl Probes<'_> {
             &[F32X4],
             &[],
             &u32_bytes(&[0, 0, 0, 0]),
-        );
+        )?;
         let got = shader_probe::floats(&out[0]);
         let count = |c: usize| {
             got.iter()
@@ -940,8 +931,9 @@ impl Probes<'_> {
                 exe.display()
             );
             // A check that cannot run is counted where the test command counts skips
-            // (ENGINE_SKIP_LOG), not only shown in the report.
-            integration::skip::skip(&format!("driver_report {} on {}", info.id, self.id()), &why);
+            // (ENGINE_SKIP_LOG), not only shown in the report; one that cannot be counted
+            // is this probe's error instead.
+            probekit::skip::skip(&format!("driver_report {} on {}", info.id, self.id()), &why)?;
             return Err(Skip(why).into());
         };
         let tmp =

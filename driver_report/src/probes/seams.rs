@@ -22,7 +22,7 @@ use anyhow::{anyhow, Result};
 use engine::descriptors::{Binding, Sampler};
 use engine::resources::Buffer;
 use engine::{vk, Context};
-use integration::probe::{self as shader_probe, F32X4, H, W};
+use probekit::probe::{self as shader_probe, F32X4, H, W};
 use std::path::Path;
 
 /// Texels along a face's side.
@@ -341,7 +341,7 @@ fn device_samples(ctx: &Context, dirs: &[[f32; 4]]) -> Result<Vec<[f32; 4]>> {
         &[F32X4],
         &[Binding::Storage(&buf), Binding::sampled(&cube, &sampler)],
         &push,
-    );
+    )?;
     let px = shader_probe::floats(out.first().ok_or_else(|| anyhow!("no attachment"))?);
     if px.len() != (W * H) as usize {
         return Err(anyhow!("{} pixels read back, not {}", px.len(), W * H));
@@ -547,8 +547,8 @@ fn probe(ctx: &Context, id: &str, dir: &Path, info: &ProbeInfo) -> Result<ProbeR
 }
 
 /// Runs `texturing/cube-seams` on `target`, writing its pictures into `dir`. On the
-/// reference the finding is skipped ([`REFERENCE_SKIP`]); any error or panic on a device
-/// becomes a skipped finding with the reason.
+/// reference the finding is skipped ([`REFERENCE_SKIP`]); any error on a device becomes a
+/// skipped finding with the reason.
 pub fn run(target: Target<'_>, dir: &Path) -> Vec<Finding> {
     let info = ProbeInfo {
         id: "texturing/cube-seams".to_owned(),
@@ -567,11 +567,8 @@ pub fn run(target: Target<'_>, dir: &Path) -> Vec<Finding> {
         Target::Vulkan { ctx, .. } => ctx,
         Target::Reference => return vec![Finding::skipped(info, &target, REFERENCE_SKIP)],
     };
-    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        probe(ctx, target.id(), dir, &info)
-    }));
-    let finding = match run {
-        Ok(Ok(mut result)) => {
+    let finding = match probe(ctx, target.id(), dir, &info) {
+        Ok(mut result) => {
             result.device = target.id().to_owned();
             Finding {
                 probe: info,
@@ -579,15 +576,7 @@ pub fn run(target: Target<'_>, dir: &Path) -> Vec<Finding> {
                 measured: Vec::new(),
             }
         }
-        Ok(Err(e)) => Finding::skipped(info, &target, format!("error: {e:#}")),
-        Err(panic) => {
-            let msg = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| (*s).to_owned()))
-                .unwrap_or_else(|| "unknown panic".into());
-            Finding::skipped(info, &target, format!("panicked: {msg}"))
-        }
+        Err(e) => Finding::skipped(info, &target, format!("error: {e:#}")),
     };
     vec![finding]
 }

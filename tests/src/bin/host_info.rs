@@ -148,7 +148,7 @@ fn record(dir: &std::path::Path) -> anyhow::Result<()> {
         info.name
     );
     let inputs = integration::cpu::srgb_sweep_inputs();
-    let codes = integration::probe::srgb_store(&ctx, &inputs);
+    let codes = integration::probe::srgb_store(&ctx, &inputs).context("the sRGB store probe")?;
     let device = format!("{} [{}]", info.name, info.driver);
     drop(ctx);
     let sig = RsqrtSignature::of(&host);

@@ -2,13 +2,16 @@
 //! `tests/tests/texture_mip.rs`): draw one W x H frame with a probe shader pair into
 //! float attachments and read every pixel back, so a shader's results on lavapipe can be
 //! compared with `reference::gpu_math` and `reference::texture` value for value.
+//!
+//! Every helper returns [`engine::Result`]: the tests unwrap it, the driver report records
+//! an error as a skipped finding.
 
 use engine::descriptors::{Binding, DescriptorSet};
 use engine::one_shot::{Attachment, ImageBarrier, Rendering, Scope};
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::readback;
 use engine::resources::{Buffer, Image, ImageDesc};
-use engine::{shaders, vk, Context};
+use engine::{shaders, vk, Context, EngineError, Result};
 
 /// Probe target width: one item per pixel.
 pub const W: u32 = 128;
@@ -33,11 +36,14 @@ pub fn render(
     formats: &[vk::Format],
     bindings: &[Binding<'_>],
     push: &[u8],
-) -> Vec<Vec<u8>> {
-    let set = DescriptorSet::new(ctx, "probe set", STAGES, bindings).unwrap();
-    let vs_code = shaders::spirv(vs).unwrap();
-    let fs_code = shaders::spirv(fs).unwrap();
-    let mut d = GraphicsPipelineDesc::new("probe", &vs_code, Some(&fs_code), formats[0]);
+) -> Result<Vec<Vec<u8>>> {
+    let first = *formats
+        .first()
+        .ok_or_else(|| EngineError::InvalidArgument("a probe needs an attachment".into()))?;
+    let set = DescriptorSet::new(ctx, "probe set", STAGES, bindings)?;
+    let vs_code = shaders::spirv(vs)?;
+    let fs_code = shaders::spirv(fs)?;
+    let mut d = GraphicsPipelineDesc::new("probe", &vs_code, Some(&fs_code), first);
     d.color_formats = formats.to_vec();
     d.topology = topology;
     d.set_layouts = vec![set.layout];
@@ -46,16 +52,16 @@ pub fn render(
         offset: 0,
         size: push.len() as u32,
     }];
-    let pipe = Pipeline::graphics(ctx, &d).unwrap();
+    let pipe = Pipeline::graphics(ctx, &d)?;
     let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
     let images: Vec<Image> = formats
         .iter()
-        .map(|&f| Image::new(ctx, "probe target", ImageDesc::new(f, W, H), usage).unwrap())
-        .collect();
+        .map(|&f| Image::new(ctx, "probe target", ImageDesc::new(f, W, H), usage))
+        .collect::<Result<_>>()?;
     let bufs: Vec<Buffer> = images
         .iter()
-        .map(|i| readback::readback_buffer(ctx, i).unwrap())
-        .collect();
+        .map(|i| readback::readback_buffer(ctx, i))
+        .collect::<Result<_>>()?;
     const NOTHING: Scope = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
     const COLOR_WRITE: Scope = (
         vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
@@ -123,9 +129,14 @@ pub fn render(
             cmd.read_back(img, 0, buf)?;
         }
         Ok(())
-    })
-    .unwrap();
-    bufs.iter().map(|b| b.mapped().unwrap().to_vec()).collect()
+    })?;
+    bufs.iter()
+        .map(|b| {
+            b.mapped().map(<[u8]>::to_vec).ok_or_else(|| {
+                EngineError::InvalidArgument("probe readback buffer is not host visible".into())
+            })
+        })
+        .collect()
 }
 
 /// RGBA32F texels from read-back bytes.
@@ -133,34 +144,21 @@ pub fn floats(bytes: &[u8]) -> Vec<[f32; 4]> {
     bytemuck::cast_slice::<u8, [f32; 4]>(bytes).to_vec()
 }
 
-/// A sampled image with `levels` (level 0 first, RGBA8 bytes, each half the previous size),
-/// uploaded and left in SHADER_READ_ONLY_OPTIMAL. Panics on any error (a test helper);
-/// see [`try_upload_texture`].
+/// A sampled image with `levels`, uploaded and left in SHADER_READ_ONLY_OPTIMAL: `levels`
+/// are tightly packed texels of `format` (each level's size is checked), level 0 first,
+/// each half the previous size.
 pub fn upload_texture(
     ctx: &Context,
     format: vk::Format,
     w: u32,
     h: u32,
     levels: &[Vec<u8>],
-) -> Image {
-    try_upload_texture(ctx, format, w, h, levels).unwrap()
-}
-
-/// [`upload_texture`] with errors returned: `levels` are tightly packed texels of
-/// `format` (each level's size is checked), level 0 first, each half the previous size.
-pub fn try_upload_texture(
-    ctx: &Context,
-    format: vk::Format,
-    w: u32,
-    h: u32,
-    levels: &[Vec<u8>],
-) -> engine::Result<Image> {
+) -> Result<Image> {
     let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
     let desc = ImageDesc::new(format, w, h).mips(levels.len() as u32);
     let image = Image::new(ctx, "probe texture", desc, usage)?;
-    let texel = engine::graph::format_texel_size(format).ok_or_else(|| {
-        engine::EngineError::InvalidArgument(format!("{format:?} has no texel size"))
-    })?;
+    let texel = engine::graph::format_texel_size(format)
+        .ok_or_else(|| EngineError::InvalidArgument(format!("{format:?} has no texel size")))?;
     let bytes: Vec<u8> = levels.concat();
     let staging = Buffer::with_data(
         ctx,
@@ -173,7 +171,7 @@ pub fn try_upload_texture(
     for (i, l) in levels.iter().enumerate() {
         let (lw, lh) = ((w >> i).max(1), (h >> i).max(1));
         if l.len() as u64 != u64::from(lw * lh) * texel {
-            return Err(engine::EngineError::InvalidArgument(format!(
+            return Err(EngineError::InvalidArgument(format!(
                 "level {i} has {} bytes, not {} ({lw}x{lh} texels of {format:?})",
                 l.len(),
                 u64::from(lw * lh) * texel
@@ -250,7 +248,7 @@ pub struct OpsItem {
 
 /// Draws `items` (at most W x H, padded with zeros) through `probe_ops` operation `op`
 /// with the shader pair `vs`/`fs` into attachments of `formats`, and returns each
-/// attachment's bytes.
+/// attachment's bytes. More items than pixels is an [`EngineError::InvalidArgument`].
 #[allow(clippy::too_many_arguments)]
 pub fn render_ops(
     ctx: &Context,
@@ -261,13 +259,14 @@ pub fn render_ops(
     op: u32,
     items: &[OpsItem],
     formats: &[vk::Format],
-) -> Vec<Vec<u8>> {
+) -> Result<Vec<Vec<u8>>> {
     let n = (W * H) as usize;
-    assert!(
-        items.len() <= n,
-        "{} probe items for {n} pixels",
-        items.len()
-    );
+    if items.len() > n {
+        return Err(EngineError::InvalidArgument(format!(
+            "{} probe items for {n} pixels",
+            items.len()
+        )));
+    }
     let mut all = items.to_vec();
     all.resize(n, OpsItem::default());
     let buf = Buffer::with_data(
@@ -275,8 +274,7 @@ pub fn render_ops(
         "probe items",
         bytemuck::cast_slice(&all),
         vk::BufferUsageFlags::STORAGE_BUFFER,
-    )
-    .unwrap();
+    )?;
     let push: Vec<u8> = [op, W, H, 0].iter().flat_map(|v| v.to_le_bytes()).collect();
     render(
         ctx,
@@ -293,7 +291,7 @@ pub fn render_ops(
 /// What lavapipe stores for each of `values` written by a fragment shader to an
 /// `R8G8B8A8_SRGB` colour attachment (`probe_ops` operation 5 writes the value to all
 /// four channels: rgb through the sRGB encode, alpha linearly), in batches of W x H.
-pub fn srgb_store(ctx: &Context, values: &[f32]) -> Vec<[u8; 4]> {
+pub fn srgb_store(ctx: &Context, values: &[f32]) -> Result<Vec<[u8; 4]>> {
     let mut out = Vec::with_capacity(values.len());
     for batch in values.chunks((W * H) as usize) {
         let items: Vec<OpsItem> = batch
@@ -312,7 +310,8 @@ pub fn srgb_store(ctx: &Context, values: &[f32]) -> Vec<[u8; 4]> {
             5,
             &items,
             &[vk::Format::R8G8B8A8_SRGB, F32X4],
-        );
+        )?;
+        // One byte vector per format: [0] is the sRGB attachment.
         out.extend(
             images[0]
                 .chunks_exact(4)
@@ -320,5 +319,5 @@ pub fn srgb_store(ctx: &Context, values: &[f32]) -> Vec<[u8; 4]> {
                 .map(|c| [c[0], c[1], c[2], c[3]]),
         );
     }
-    out
+    Ok(out)
 }
