@@ -44,3 +44,34 @@ pub fn skip(check: &str, reason: &str) -> Result<(), SkipLogError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // One test for both cases: it sets the process-wide SKIP_LOG_ENV, which a second
+    // test running in parallel would race with.
+    #[test]
+    fn a_skip_is_appended_and_an_unwritable_log_is_an_error() {
+        let dir = std::env::temp_dir().join(format!("probekit-skip-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let log = dir.join("skips.log");
+        std::env::set_var(SKIP_LOG_ENV, &log);
+        skip("first check", "no reason").unwrap();
+        skip("second check", "another").unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&log).unwrap(),
+            "SKIPPED: first check: no reason\nSKIPPED: second check: another\n"
+        );
+        // A directory cannot be opened for appending.
+        std::env::set_var(SKIP_LOG_ENV, &dir);
+        let e = skip("third check", "unlogged").unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with(&format!("third check: skipped, and {}: ", dir.display())),
+            "{e}"
+        );
+        std::env::remove_var(SKIP_LOG_ENV);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
