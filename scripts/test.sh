@@ -22,12 +22,19 @@ passed=0 failed=0
 cargo fmt --all -- --check
 cargo clippy --release --workspace --all-targets -- -D warnings
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
-# Samples and the libraries they use record through the engine's safe command types: no
-# `unsafe` at all, beyond the `#![forbid(unsafe_code)]` at each crate root that says so.
-if grep -rn unsafe samples/ techniques/ app/ lightmap/ | grep -v '#!\[forbid(unsafe_code)\]'; then
-  echo "error: samples/, techniques/, app/ and lightmap/ must not contain unsafe (record through engine::commands)" >&2
+# Everything but the engine (and the reference's CPU intrinsics) records through the
+# engine's safe types: no `unsafe` at all, and every crate root forbids it.
+safe_crates="samples techniques app lightmap probekit tests driver_report"
+if grep -rn unsafe $safe_crates | grep -v '#!\[forbid(unsafe_code)\]'; then
+  echo "error: $safe_crates must not contain unsafe (record through engine::commands or Context::one_shot)" >&2
   exit 1
 fi
+roots=0
+for root in $(ls -d $(for c in $safe_crates; do echo "$c/src/lib.rs $c/src/main.rs $c/src/bin/*.rs $c/tests/*.rs $c/benches/*.rs $c/examples/*.rs"; done) 2>/dev/null); do
+  grep -qx '#!\[forbid(unsafe_code)\]' "$root" || { echo "error: $root: a crate root without #![forbid(unsafe_code)]" >&2; exit 1; }
+  roots=$((roots + 1))
+done
+echo "unsafe: none in $safe_crates; $roots crate roots forbid it"
 
 cargo build --release --workspace --all-targets
 # Where the tests run: exactness against lavapipe is claimed per CPU family (its rsqrtps

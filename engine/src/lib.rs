@@ -23,6 +23,56 @@
 //!   modes.
 //! - [`scene`] holds scenes on the host (meshes, materials, textures, a node hierarchy,
 //!   cameras, lights) and loads them from glTF 2.0 files.
+//!
+//! # A frame, worked through
+//!
+//! Open a context with validation, make a target, declare one pass that clears it and
+//! draws a triangle, and read the pixels back. The graph derives the layout transitions,
+//! the barriers and the final copy's synchronization from what the passes declare.
+//!
+//! ```no_run
+//! use engine::graph::{AccessType, ClearValue, ImageDesc, ResourceState};
+//! use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
+//! use engine::resources::Image;
+//! use engine::shaders::ShaderCompiler;
+//! use engine::{executor, readback, vk, Context, ContextDesc};
+//!
+//! # fn main() -> engine::Result<()> {
+//! let ctx = Context::new(&ContextDesc::for_tests("worked example"))?;
+//! let format = vk::Format::R8G8B8A8_SRGB;
+//! let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+//! let target = Image::new(&ctx, "target", ImageDesc::new(format, 64, 64), usage)?;
+//!
+//! // GLSL compiled at run time with the engine's options (a crate embeds its own shaders
+//! // at build time the same way: see the `techniques` crate).
+//! let compiler = ShaderCompiler::new(".")?;
+//! let vs = compiler.compile_source("#version 450
+//!     void main() { vec2 p[3] = vec2[](vec2(-1, 1), vec2(1, 1), vec2(0, -1));
+//!                   gl_Position = vec4(p[gl_VertexIndex], 0, 1); }", "tri.vert".as_ref())?;
+//! let fs = compiler.compile_source("#version 450
+//!     layout(location = 0) out vec4 c; void main() { c = vec4(1, 0.5, 0, 1); }", "tri.frag".as_ref())?;
+//! let pipeline = Pipeline::graphics(&ctx, &GraphicsPipelineDesc::new("tri", &vs, Some(&fs), format))?;
+//!
+//! let mut graph = executor::Graph::new();
+//! let color = graph.import_image("target", &target, ResourceState::UNDEFINED);
+//! let mut pass = graph.add_pass("triangle");
+//! let color = pass.color_attachment(color, Some(ClearValue::Color([0.0, 0.0, 0.0, 1.0])))?;
+//! pass.render(|cmd| {
+//!     cmd.bind_graphics_pipeline(&pipeline);
+//!     cmd.draw(3, 1, 0, 0);
+//!     Ok(())
+//! });
+//! let _ = color;
+//! executor::execute(&ctx, graph, Default::default())?;
+//!
+//! let layout = ResourceState::of(AccessType::ColorAttachmentWrite).layout;
+//! let rgba = readback::read_image(&ctx, &target, layout, 0)?;
+//! readback::write_png(std::path::Path::new("triangle.png"), 64, 64, &rgba)?;
+//! # Ok(()) }
+//! ```
+//!
+//! Techniques (shadow maps, the Phong pass, sky boxes, cube captures) are functions over
+//! such a graph in the `techniques` crate; `docs/architecture.md` shows the crates.
 
 #![warn(missing_docs)]
 

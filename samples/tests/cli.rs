@@ -1,6 +1,8 @@
 //! The command-line contract of the samples, checked on the real binaries with the
 //! validation layer on.
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use common::{run, run_env};

@@ -10,6 +10,8 @@
 //! difference explains: one step per sRGB store on the pixel's path (the `srgb_stores`
 //! column of `docs/gallery.tsv`), in the colour channels only, with alpha and size equal.
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use std::path::{Path, PathBuf};

@@ -8,6 +8,8 @@
 //! device line names that driver and Mesa version, so a different driver fails loudly
 //! instead of disagreeing with the pins in confusing ways.
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use common::run;

@@ -7,6 +7,8 @@
 //! bits; 1 step allows a rounding boundary between two f32 results that differ in the
 //! last place). The measured numbers are printed (`--nocapture`).
 
+#![forbid(unsafe_code)]
+
 use engine::glam::{DVec2, Mat4, Vec3};
 use engine::scene::{LightKind, Scene};
 use lightmap::{self, mask, BakeSettings, CacheOutcome, LightMap, Unwrapped};

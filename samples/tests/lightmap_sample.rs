@@ -3,6 +3,8 @@
 //! right half, a second run loads the light map from the cache, and bad light-map options
 //! are usage errors. The measured numbers are printed (`--nocapture`).
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use std::path::Path;

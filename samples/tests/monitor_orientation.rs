@@ -12,6 +12,8 @@
 //! counted. The same check with the prediction mirrored (u flipped) and upside down
 //! (v flipped) must fail, on both backends.
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use engine::glam::Vec3;

@@ -8,6 +8,8 @@
 //! of the largest) or near the sphere's silhouette (n·v < 0.15, where the 64-segment
 //! tessellation departs from the sphere) are skipped and counted.
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use engine::glam::Vec3;

@@ -18,6 +18,8 @@
 //! one counts the colour checks as skipped. On failure the two images and the FLIP
 //! error map are written next to the test's output and named in the message.
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use std::path::Path;

@@ -3,6 +3,8 @@
 //! exit status 2 with the loader's message, the software backend's bench lines, and each
 //! scene sample in a window under the validation layer.
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use std::process::Command;

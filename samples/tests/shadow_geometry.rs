@@ -21,6 +21,8 @@
 //! prediction mirrored in x or transposed (x and z swapped) about the box's centre must
 //! fail on many pixels, and does.
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use engine::glam::Vec3;

@@ -5,6 +5,8 @@
 //! every pass the DOT holds. And `--bench` frames create no device objects and allocate
 //! no device memory after the third frame, on lavapipe.
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 #[test]

@@ -38,6 +38,8 @@
 //! moved up), the monitor mirrored and upside down, and the spot shadow predicted for a
 //! spot 1.5 m to the right must each fail.
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use engine::glam::Vec3;

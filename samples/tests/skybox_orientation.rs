@@ -6,6 +6,8 @@
 //! centre (the view direction) and the middle of each image edge (a 120-degree view, so
 //! the edges reach the neighbouring faces: right, left, up and down of the camera).
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use engine::glam::Vec3;

@@ -23,6 +23,8 @@
 //! map with +X and -X swapped, and (after the camera turns) a sphere map that would
 //! follow the camera.
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use engine::glam::Vec3;

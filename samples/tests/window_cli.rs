@@ -11,6 +11,8 @@
 //! wrapped in `xvfb-run -a` when `DISPLAY` is unset (setup.sh installs xvfb). The
 //! capture tests start their own Xvfb; without a tool they need they record a skip.
 
+#![forbid(unsafe_code)]
+
 mod common;
 
 use samples::x11::{missing_tools, VirtualDisplay};

@@ -47,6 +47,19 @@ impl Bias {
         constant: 0.0,
         slope: 0.0,
     };
+    /// The default: 1.25 steps plus 1.75 times the slope, the least that leaves the
+    /// samples' floors free of acne at 3x3 PCF on a 2048² D16 map (see
+    /// samples/shadow_mapping/README.md).
+    pub const DEFAULT: Bias = Bias {
+        constant: 1.25,
+        slope: 1.75,
+    };
+}
+
+impl Default for Bias {
+    fn default() -> Self {
+        Bias::DEFAULT
+    }
 }
 
 /// Parses `--bias CONSTANT,SLOPE` (two finite numbers) for the samples' command lines.

@@ -8,6 +8,7 @@
 
 pub mod gltf;
 pub mod gpu;
+pub mod procedural;
 pub mod tangents;
 
 use glam::{Mat4, Vec3};

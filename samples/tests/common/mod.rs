@@ -31,22 +31,12 @@ pub fn run(bin: &str, args: &[&str]) -> (i32, String, String) {
     run_env(bin, args, &[])
 }
 
-/// Records a skipped check as `integration::skip::skip` does (this crate cannot depend on
-/// `integration`, which depends on it): a line on stderr and one appended to the file
-/// `ENGINE_SKIP_LOG` names, which `scripts/test.sh` counts.
+/// Records a skipped check with [`probekit::skip::skip`] (a line on stderr and one in
+/// the file `ENGINE_SKIP_LOG` names, which `scripts/test.sh` counts); a skip that cannot
+/// be logged fails the test.
 pub fn skip(check: &str, reason: &str) {
-    use std::io::Write as _;
-    let line = format!("SKIPPED: {check}: {reason}");
-    eprintln!("{line}");
-    if let Some(path) = std::env::var_os("ENGINE_SKIP_LOG") {
-        let written = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&path)
-            .and_then(|mut f| writeln!(f, "{line}"));
-        if let Err(e) = written {
-            panic!("{check}: skipped, and {}: {e}", path.to_string_lossy());
-        }
+    if let Err(e) = probekit::skip::skip(check, reason) {
+        panic!("{e}");
     }
 }
 

@@ -1,17 +1,17 @@
-//! Procedural content, so the scene samples run with no asset: a brick normal map from a
-//! height function, a checker colour texture, and meshes (a quad, a UV sphere) with
-//! MikkTSpace tangents.
+//! Procedural content, so a scene needs no asset (the samples use it, and a game can for
+//! a test level): a brick normal map from a height function, a checker colour texture, and
+//! meshes (a quad, a UV sphere, a cuboid) with MikkTSpace tangents, and a [`SceneBuilder`].
 //!
 //! Tangent-space convention (glTF's): x along +u, y toward the image's top (decreasing
 //! v, since v = 0 is the first row), z out of the surface. The pass builds the frame as
 //! t, b = w * cross(n, t), n, so a map's green channel is the normal's component toward
 //! the image top ("OpenGL" / "green up" maps).
 
-use engine::glam::{Mat4, Vec3};
-use engine::scene::{
+use crate::scene::{
     Aabb, ImageData, Material, Mesh, Node, Primitive, SamplerDesc, Scene, Texture, TextureRef,
     Vertex,
 };
+use glam::{Mat4, Vec3};
 
 /// A square normal map of `size` texels encoding the height field `h(u, v)` (u, v in
 /// [0, 1)), with `strength` scaling its slopes: n = normalize(-dh/du, dh/dv, 1) x
@@ -92,7 +92,7 @@ pub fn checker(name: &str, size: u32, cells: u32, a: [u8; 4], b: [u8; 4]) -> Ima
 }
 
 fn primitive(mut vertices: Vec<Vertex>, indices: Vec<u32>, material: usize) -> Primitive {
-    engine::scene::tangents::generate(&mut vertices, Some(&indices), 0);
+    crate::scene::tangents::generate(&mut vertices, Some(&indices), 0);
     let mut bounds = Aabb::EMPTY;
     for v in &vertices {
         bounds.grow(Vec3::from(v.position));
@@ -317,7 +317,7 @@ impl SceneBuilder {
 
 /// The transform that scales `bounds` to `height` tall and stands it on the origin
 /// (its lowest point at y = 0, centred in x and z).
-pub fn stand_on_floor(bounds: &engine::scene::Aabb, height: f32) -> Mat4 {
+pub fn stand_on_floor(bounds: &crate::scene::Aabb, height: f32) -> Mat4 {
     if bounds.is_empty() {
         return Mat4::IDENTITY;
     }
