@@ -21,7 +21,8 @@
 //! # use engine::resources::{Buffer, Image};
 //! # fn f(ctx: &Context, staging: &Buffer, texture: &Image, regions: &[vk::BufferImageCopy])
 //! #     -> engine::Result<()> {
-//! // Upload texels and leave the texture ready for sampling.
+//! // Upload texels and leave the texture ready for sampling: the barriers spelled out
+//! // (`OneShot::upload_for_sampling` records the same three commands).
 //! ctx.one_shot("upload", |cmd| {
 //!     let none = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
 //!     let copy = (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE);
@@ -239,6 +240,38 @@ impl<'r> OneShot<'r> {
             self.device()
                 .cmd_copy_buffer_to_image(self.cmd, src.raw, dst.raw, layout, regions)
         };
+        Ok(())
+    }
+
+    /// The usual upload: `image` from undefined to `TRANSFER_DST_OPTIMAL`, `regions` of
+    /// `staging` copied in, then `SHADER_READ_ONLY_OPTIMAL` for fragment-shader sampling
+    /// (what was in the image before is discarded).
+    pub fn upload_for_sampling(
+        &mut self,
+        staging: &'r Buffer,
+        image: &'r Image,
+        regions: &[vk::BufferImageCopy],
+    ) -> Result<()> {
+        let none = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
+        let copy = (
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_WRITE,
+        );
+        let sample = (
+            vk::PipelineStageFlags2::FRAGMENT_SHADER,
+            vk::AccessFlags2::SHADER_SAMPLED_READ,
+        );
+        let dst = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
+        let read = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+        self.image_barriers(&[ImageBarrier::new(
+            image,
+            none,
+            copy,
+            vk::ImageLayout::UNDEFINED,
+            dst,
+        )]);
+        self.copy_buffer_to_image(staging, image, dst, regions)?;
+        self.image_barriers(&[ImageBarrier::new(image, copy, sample, dst, read)]);
         Ok(())
     }
 

@@ -195,39 +195,8 @@ pub fn upload_texture(
         offset += l.len() as u64;
     }
     ctx.one_shot("upload probe texture", |cmd| {
-        let to_dst = ImageBarrier::new(
-            &image,
-            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE),
-            (
-                vk::PipelineStageFlags2::COPY,
-                vk::AccessFlags2::TRANSFER_WRITE,
-            ),
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-        );
-        let to_read = ImageBarrier::new(
-            &image,
-            (
-                vk::PipelineStageFlags2::COPY,
-                vk::AccessFlags2::TRANSFER_WRITE,
-            ),
-            (
-                vk::PipelineStageFlags2::FRAGMENT_SHADER,
-                vk::AccessFlags2::SHADER_SAMPLED_READ,
-            ),
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        );
-        // Image and staging buffer are alive until the wait; layouts as barriered.
-        cmd.image_barriers(&[to_dst]);
-        cmd.copy_buffer_to_image(
-            &staging,
-            &image,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            &regions,
-        )?;
-        cmd.image_barriers(&[to_read]);
-        Ok(())
+        // Image and staging buffer are alive until the wait.
+        cmd.upload_for_sampling(&staging, &image, &regions)
     })?;
     Ok(image)
 }

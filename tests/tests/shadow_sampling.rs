@@ -10,7 +10,6 @@
 #![forbid(unsafe_code)]
 
 use engine::descriptors::{Binding, Sampler};
-use engine::one_shot::ImageBarrier;
 use engine::resources::{Buffer, Image, ImageDesc};
 use engine::{vk, Context};
 use integration::probe::{floats, render, F32X4, H, W};
@@ -124,38 +123,7 @@ fn upload_depth(ctx: &Context, format: vk::Format, w: u32, h: u32, bytes: &[u8])
             depth: 1,
         });
     ctx.one_shot("upload shadow probe depth", |cmd| {
-        let to_dst = ImageBarrier::new(
-            &image,
-            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE),
-            (
-                vk::PipelineStageFlags2::COPY,
-                vk::AccessFlags2::TRANSFER_WRITE,
-            ),
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-        );
-        let to_read = ImageBarrier::new(
-            &image,
-            (
-                vk::PipelineStageFlags2::COPY,
-                vk::AccessFlags2::TRANSFER_WRITE,
-            ),
-            (
-                vk::PipelineStageFlags2::FRAGMENT_SHADER,
-                vk::AccessFlags2::SHADER_SAMPLED_READ,
-            ),
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        );
-        cmd.image_barriers(&[to_dst]);
-        cmd.copy_buffer_to_image(
-            &staging,
-            &image,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            &[region],
-        )?;
-        cmd.image_barriers(&[to_read]);
-        Ok(())
+        cmd.upload_for_sampling(&staging, &image, &[region])
     })
     .unwrap();
     image

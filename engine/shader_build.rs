@@ -1,0 +1,72 @@
+//! The compile loop both build scripts share (the engine's `shaders/` and the techniques'
+//! `techniques/shaders/`), included by path as `src/shader_options.rs` is, so both
+//! crates compile GLSL alike: every file of a folder, sorted, with its source; each stage
+//! compiled with the engine's options into `OUT_DIR/<name>.spv`; every compile error
+//! printed with its file and line, and then the build fails.
+
+use crate::shader_options;
+use std::path::{Path, PathBuf};
+
+/// One file of a shader folder.
+pub struct ShaderFile {
+    /// File name (its extension is the stage; includes have none of a stage).
+    pub name: String,
+    /// The GLSL.
+    #[allow(dead_code)] // the engine embeds only the SPIR-V; the techniques embed both
+    pub source: String,
+    /// The compiled SPIR-V's path, for stages (`None` for includes).
+    pub spirv: Option<PathBuf>,
+}
+
+/// Compiles every stage in `dir` into `out_dir` and returns every file, or exits the
+/// build with status 1 once all errors are printed.
+pub fn compile_dir(dir: &Path, out_dir: &Path) -> Vec<ShaderFile> {
+    println!("cargo:rerun-if-changed={}", dir.display());
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    entries.sort();
+    let compiler = shaderc::Compiler::new().expect("shaderc compiler unavailable");
+    let mut files = Vec::new();
+    let mut failed = false;
+    for path in entries {
+        println!("cargo:rerun-if-changed={}", path.display());
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let source =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut spirv = None;
+        if let Some(kind) = shader_options::shader_kind(&path) {
+            let options =
+                shader_options::compile_options(dir.to_path_buf()).expect("shaderc options");
+            let file = path.display().to_string();
+            match compiler.compile_into_spirv(&source, kind, &file, "main", Some(&options)) {
+                Ok(artifact) => {
+                    let spv = out_dir.join(format!("{name}.spv"));
+                    std::fs::write(&spv, artifact.as_binary_u8()).unwrap();
+                    spirv = Some(spv);
+                }
+                Err(e) => {
+                    failed = true;
+                    // The message already carries file:line: prefixes from glslang.
+                    let text = e.to_string();
+                    let first = text
+                        .lines()
+                        .find(|l| l.contains("error:"))
+                        .unwrap_or("compile error");
+                    let line = shader_options::first_error_line(&text);
+                    eprintln!("error: shader {file} failed to compile (line {line}):\n{text}");
+                    println!("cargo:warning={first}");
+                }
+            }
+        }
+        files.push(ShaderFile {
+            name,
+            source,
+            spirv,
+        });
+    }
+    if failed {
+        std::process::exit(1);
+    }
+    files
+}
