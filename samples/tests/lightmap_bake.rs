@@ -10,9 +10,9 @@
 #![forbid(unsafe_code)]
 
 use engine::glam::{DVec2, Mat4, Vec3};
+use engine::scene::procedural::{cuboid, material, quad, SceneBuilder};
 use engine::scene::{LightKind, Scene};
 use lightmap::{self, mask, BakeSettings, CacheOutcome, LightMap, Unwrapped};
-use samples::procedural::{cuboid, material, quad, SceneBuilder};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use techniques::phong::SceneLight;

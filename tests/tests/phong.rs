@@ -12,9 +12,9 @@ use engine::executor::{self, Graph};
 use engine::glam::{Mat4, Vec3};
 use engine::graph::{CompileOptions, ResourceState};
 use engine::resources::{Image, ImageDesc};
+use engine::scene::procedural::{self as proc, SceneBuilder};
 use engine::scene::{ImageData, Light, LightKind, Material, SamplerDesc, Scene, Vertex};
 use engine::{readback, vk, Context};
-use samples::procedural::{self as proc, SceneBuilder};
 use techniques::phong::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
 
 /// Renders `scene` on lavapipe through the sample library's Phong pass.

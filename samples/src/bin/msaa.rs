@@ -18,9 +18,9 @@ use engine::executor::Graph;
 use engine::glam::{Mat4, Quat, Vec3};
 use engine::graph::{AccessType, ClearValue, ImageDesc, ImageHandle, ShaderStage};
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
+use engine::scene::procedural::{self as proc, SceneBuilder};
 use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
 use engine::{shaders, vk, Context};
-use samples::procedural::{self as proc, SceneBuilder};
 use std::process::ExitCode;
 use techniques::phong::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
 

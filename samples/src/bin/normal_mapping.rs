@@ -15,9 +15,9 @@ use clap::Parser;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
 use engine::graph::ImageHandle;
+use engine::scene::procedural::{self as proc, SceneBuilder};
 use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
 use engine::{vk, Context};
-use samples::procedural::{self as proc, SceneBuilder};
 use std::process::ExitCode;
 use techniques::phong::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
 
