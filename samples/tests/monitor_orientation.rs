@@ -16,40 +16,9 @@
 
 mod common;
 
+use common::Camera;
+
 use engine::glam::Vec3;
-
-/// A pinhole camera as a ray generator: right-handed, +Y up, `fov_y` vertical.
-struct Camera {
-    eye: Vec3,
-    fwd: Vec3,
-    right: Vec3,
-    up: Vec3,
-    tan_half: f32,
-    aspect: f32,
-}
-
-impl Camera {
-    fn look_at(eye: Vec3, target: Vec3, fov_y_deg: f32, aspect: f32) -> Camera {
-        let fwd = (target - eye).normalize();
-        let right = fwd.cross(Vec3::Y).normalize();
-        Camera {
-            eye,
-            fwd,
-            right,
-            up: right.cross(fwd),
-            tan_half: (fov_y_deg.to_radians() * 0.5).tan(),
-            aspect,
-        }
-    }
-
-    /// The ray through the point (`px`, `py`) of a `w` x `h` picture (pixels, y down:
-    /// the picture's first row is the top of the view).
-    fn ray(&self, px: f32, py: f32, w: f32, h: f32) -> Vec3 {
-        let x = (px / w * 2.0 - 1.0) * self.tan_half * self.aspect;
-        let y = (1.0 - py / h * 2.0) * self.tan_half;
-        (self.fwd + self.right * x + self.up * y).normalize()
-    }
-}
 
 /// A rectangle in space: centre, unit right and up axes, full width and height.
 struct Rect {
@@ -311,7 +280,7 @@ fn the_monitor_shows_the_test_card_where_and_the_way_round_the_geometry_says() {
     let (ws, hs) = (w.to_string(), h.to_string());
     for backend in ["vulkan", "soft"] {
         let out = dir.join(format!("card_{backend}.png"));
-        let mut args = vec![
+        let args = [
             "--test-card",
             "--width",
             &ws,
@@ -320,20 +289,7 @@ fn the_monitor_shows_the_test_card_where_and_the_way_round_the_geometry_says() {
             "--msaa",
             "1",
         ];
-        args.extend_from_slice(&["--out", out.to_str().unwrap(), "--backend", backend]);
-        if backend == "vulkan" {
-            args.extend_from_slice(&["--device", "llvmpipe", "--validation"]);
-        }
-        let (code, stdout, stderr) = common::run(bin, &args);
-        assert_eq!(code, 0, "{stdout}{stderr}");
-        if backend == "vulkan" {
-            assert_eq!(
-                stdout.trim_end().lines().last(),
-                Some("validation: 0 errors, 0 warnings"),
-                "{stdout}"
-            );
-        }
-        let img = image::open(&out).unwrap().to_rgba8();
+        let img = common::render_on(bin, &args, backend, &out);
         let Checked {
             per,
             room,

@@ -42,6 +42,8 @@
 
 mod common;
 
+use common::Camera;
+
 use engine::glam::Vec3;
 use techniques::sky::{sky_color, sun_direction};
 
@@ -56,38 +58,6 @@ const SPOT: Vec3 = Vec3::new(-1.8, 4.2, 2.6);
 const SPOT_AT: Vec3 = Vec3::new(0.0, 0.0, -0.6);
 const SPOT_INNER: f32 = 0.45;
 const FEED: (u32, u32) = (320, 180);
-
-/// A pinhole camera: right-handed, +Y up.
-struct Camera {
-    eye: Vec3,
-    fwd: Vec3,
-    right: Vec3,
-    up: Vec3,
-    tan_half: f32,
-    aspect: f32,
-}
-
-impl Camera {
-    fn look_at(eye: Vec3, target: Vec3, fov_y_deg: f32, aspect: f32) -> Camera {
-        let fwd = (target - eye).normalize();
-        let right = fwd.cross(Vec3::Y).normalize();
-        Camera {
-            eye,
-            fwd,
-            right,
-            up: right.cross(fwd),
-            tan_half: (fov_y_deg.to_radians() * 0.5).tan(),
-            aspect,
-        }
-    }
-
-    /// The ray through the point (`px`, `py`) of a `w` x `h` picture (y down).
-    fn ray(&self, px: f32, py: f32, w: f32, h: f32) -> Vec3 {
-        let x = (px / w * 2.0 - 1.0) * self.tan_half * self.aspect;
-        let y = (1.0 - py / h * 2.0) * self.tan_half;
-        (self.fwd + self.right * x + self.up * y).normalize()
-    }
-}
 
 /// What a ray meets first.
 #[derive(Clone, Copy, PartialEq, Debug)]

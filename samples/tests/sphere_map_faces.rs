@@ -297,21 +297,8 @@ fn both_mirror_balls_and_the_sky_show_the_faces_the_geometry_predicts() {
                 "--msaa",
                 "1",
             ];
-            args.extend_from_slice(&["--out", out.to_str().unwrap(), "--backend", backend]);
             args.extend_from_slice(&["--write-map", map_out.to_str().unwrap()]);
-            if backend == "vulkan" {
-                args.extend_from_slice(&["--device", "llvmpipe", "--validation"]);
-            }
-            let (code, stdout, stderr) = common::run(bin, &args);
-            assert_eq!(code, 0, "{stdout}{stderr}");
-            if backend == "vulkan" {
-                assert_eq!(
-                    stdout.trim_end().lines().last(),
-                    Some("validation: 0 errors, 0 warnings"),
-                    "{stdout}"
-                );
-            }
-            let img = image::open(&out).unwrap().to_rgba8();
+            let img = common::render_on(bin, &args, backend, &out);
             let c = check(&img, yaw.to_radians(), map_yaw.to_radians());
             println!(
                 "{tag}: as predicted: sky {}, cube ball {}, sphere ball {} (per face over both balls {:?}, {}); {} wrong; skipped: {} silhouette, {} face edge, {} map texel; on-purpose failures: mirrored sphere map {} wrong, cube map with +X/-X swapped {} wrong, sphere map following the camera {} wrong",

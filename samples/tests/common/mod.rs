@@ -76,3 +76,70 @@ pub fn objects_line(stdout: &str) -> (KindList, KindList) {
         list(parts[1], "after frame 3: "),
     )
 }
+
+/// A pinhole camera as a ray generator (right-handed, +Y up, vertical field of view): the
+/// geometric predictions' camera, written apart from the samples' view code.
+pub struct Camera {
+    /// Eye position.
+    pub eye: engine::glam::Vec3,
+    fwd: engine::glam::Vec3,
+    right: engine::glam::Vec3,
+    up: engine::glam::Vec3,
+    tan_half: f32,
+    aspect: f32,
+}
+
+impl Camera {
+    /// Looks from `eye` at `target`, `fov_y_deg` vertical field of view.
+    pub fn look_at(
+        eye: engine::glam::Vec3,
+        target: engine::glam::Vec3,
+        fov_y_deg: f32,
+        aspect: f32,
+    ) -> Camera {
+        let fwd = (target - eye).normalize();
+        let right = fwd.cross(engine::glam::Vec3::Y).normalize();
+        Camera {
+            eye,
+            fwd,
+            right,
+            up: right.cross(fwd),
+            tan_half: (fov_y_deg.to_radians() * 0.5).tan(),
+            aspect,
+        }
+    }
+
+    /// The ray through the point (`px`, `py`) of a `w` x `h` picture (pixels, y down:
+    /// the picture's first row is the top of the view).
+    pub fn ray(&self, px: f32, py: f32, w: f32, h: f32) -> engine::glam::Vec3 {
+        let x = (px / w * 2.0 - 1.0) * self.tan_half * self.aspect;
+        let y = (1.0 - py / h * 2.0) * self.tan_half;
+        (self.fwd + self.right * x + self.up * y).normalize()
+    }
+}
+
+/// Runs sample `bin` with `args` on `backend` (`vulkan`: on llvmpipe with validation)
+/// writing `out`; asserts exit 0 and, on Vulkan, `validation: 0 errors, 0 warnings`
+/// last; returns the picture.
+pub fn render_on(
+    bin: &str,
+    args: &[&str],
+    backend: &str,
+    out: &std::path::Path,
+) -> image::RgbaImage {
+    let mut args = args.to_vec();
+    args.extend_from_slice(&["--out", out.to_str().unwrap(), "--backend", backend]);
+    if backend == "vulkan" {
+        args.extend_from_slice(&["--device", "llvmpipe", "--validation"]);
+    }
+    let (code, stdout, stderr) = run(bin, &args);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    if backend == "vulkan" {
+        assert_eq!(
+            stdout.trim_end().lines().last(),
+            Some("validation: 0 errors, 0 warnings"),
+            "{stdout}"
+        );
+    }
+    image::open(out).unwrap().to_rgba8()
+}
