@@ -304,26 +304,9 @@ pub fn report_graph(
 // ---------------------------------------------------------------------------------------
 // Reading a graph image back (the learner samples and the scene frame loops).
 
-/// Adds a pass `name` to `graph` that copies the single-sample `image` (tightly packed)
-/// into the imported host-visible `buffer` and makes the copy visible to the host. The
-/// learner samples compare the driver's pixels with the textbook's, so each render target
-/// they draw gets one of these after its draw pass; the graph derives the layout
-/// transition and the draw-to-copy barrier.
-pub fn add_readback_pass(
-    graph: &mut engine::executor::Graph<'_>,
-    name: &str,
-    image: engine::graph::ImageHandle,
-    buffer: engine::graph::BufferHandle,
-) -> anyhow::Result<()> {
-    use engine::graph::AccessType;
-    let mut pass = graph.add_pass(name);
-    pass.read(image, AccessType::TransferSrc)?;
-    pass.write_buffer(buffer, AccessType::TransferDst)?;
-    // The buffer is read by the host after the graph, which the graph cannot see.
-    pass.side_effect();
-    pass.record(move |cmd| cmd.copy_image_to_buffer(image, buffer.into(), 0));
-    Ok(())
-}
+/// Adds a pass that copies a single-sample image into a host-visible buffer (the
+/// learner samples read each render target back this way).
+pub use techniques::offscreen::add_readback_pass;
 
 /// Copies `image`, last written as a colour attachment by a frame loop, into the
 /// host-visible `buffer` in a graph of its own, and waits. The frame loops read their

@@ -296,12 +296,12 @@ fn bad_expectations_name_the_file_and_line() {
     assert!(stderr.contains("/nonexistent/report.json"), "{stderr}");
 }
 
-/// The technique probes run the sample binaries found beside the report's executable.
-/// Without them each is skipped, and every skip is counted where the test command counts
-/// skipped checks (`ENGINE_SKIP_LOG`), not only shown in the report: 5 technique
-/// samples on 2 devices (lavapipe and the reference).
+/// The technique probes call the `techniques` library, not sample binaries: the report's
+/// executable copied alone into an empty folder runs all five on both devices (lavapipe
+/// and the reference), none skipped, every one identical to the reference on lavapipe
+/// 22.3.6, and no skip is logged for them (`ENGINE_SKIP_LOG`).
 #[test]
-fn missing_sample_binaries_are_counted_skips() {
+fn technique_probes_need_no_sample_binaries() {
     let dir = scratch("no-samples");
     let alone = dir.join("driver_report");
     std::fs::copy(bin(), &alone).unwrap();
@@ -319,24 +319,29 @@ fn missing_sample_binaries_are_counted_skips() {
         "{stdout}{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let skips = std::fs::read_to_string(&log).expect("skips recorded");
-    let lines: Vec<&str> = skips.lines().collect();
-    assert_eq!(lines.len(), 10, "{skips}");
-    assert!(
-        lines
-            .iter()
-            .all(|l| l.starts_with("SKIPPED: driver_report techniques/")
-                && l.contains("binary next to")),
-        "{skips}"
-    );
-    // The report shows them as skipped too.
+    let skips = std::fs::read_to_string(&log).unwrap_or_default();
+    assert!(!skips.contains("techniques/"), "{skips}");
     let report = load(&dir.join("report/report.json"));
-    let skipped = report
+    let results: Vec<(&str, &Verdict)> = report
         .probes
         .iter()
         .filter(|p| p.id.starts_with("techniques/"))
-        .flat_map(|p| &p.results)
-        .filter(|r| matches!(&r.verdict, Verdict::Skipped(why) if why.contains("binary next to")))
-        .count();
-    assert_eq!(skipped, 10);
+        .flat_map(|p| p.results.iter().map(move |r| (p.id.as_str(), &r.verdict)))
+        .collect();
+    assert_eq!(results.len(), 10, "{results:?}");
+    for id in [
+        "spot_shadow",
+        "directional_shadow",
+        "point_shadow",
+        "sky_and_shadow",
+        "msaa_4x",
+    ] {
+        let id = format!("techniques/{id}");
+        let of: Vec<_> = results.iter().filter(|r| r.0 == id).collect();
+        assert_eq!(of.len(), 2, "{id}: {results:?}");
+        assert!(
+            of.iter().all(|r| *r.1 == Verdict::Identical),
+            "{id}: {of:?}"
+        );
+    }
 }

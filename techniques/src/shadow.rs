@@ -25,11 +25,185 @@ use engine::scene::{Aabb, DrawItem, LightKind, Scene};
 use engine::{vk, Context};
 use reference::shadow::DepthTexture;
 
-/// Format of every shadow map: 16-bit depth is plenty for the ranges the samples use
-/// (the depth bias covers its steps) and halves the memory of 32-bit float depth.
+/// The default format of a shadow map ([`ShadowFormat::D16`]).
 pub const SHADOW_FORMAT: vk::Format = vk::Format::D16_UNORM;
 /// The reference rasteriser's name for [`SHADOW_FORMAT`].
 pub const SOFT_SHADOW_FORMAT: reference::DepthFormat = reference::DepthFormat::D16Unorm;
+
+/// The depth format of a shadow map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ShadowFormat {
+    /// `D16_UNORM`, the default: 16-bit depth is plenty for the ranges the samples use
+    /// (the depth bias covers its steps) and halves the memory of 32-bit float depth.
+    #[default]
+    D16 = 0,
+    /// `D32_SFLOAT`: for long depth ranges; its bias unit is relative to each
+    /// polygon's largest exponent.
+    D32 = 1,
+}
+
+impl ShadowFormat {
+    /// The Vulkan format.
+    pub fn vk(self) -> vk::Format {
+        match self {
+            ShadowFormat::D16 => vk::Format::D16_UNORM,
+            ShadowFormat::D32 => vk::Format::D32_SFLOAT,
+        }
+    }
+
+    /// The reference rasteriser's format.
+    pub fn soft(self) -> reference::DepthFormat {
+        match self {
+            ShadowFormat::D16 => reference::DepthFormat::D16Unorm,
+            ShadowFormat::D32 => reference::DepthFormat::D32Float,
+        }
+    }
+}
+
+/// How the comparison sampler reads a 2D shadow map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ShadowFilter {
+    /// One comparison per tap.
+    Nearest,
+    /// 2x2 comparisons per tap, bilinearly weighted (hardware PCF); the default.
+    #[default]
+    Linear,
+}
+
+/// A 2D shadow map (spot or directional light): what to render and how the lit pass reads
+/// it. The defaults are what the samples and their gallery images use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowParams {
+    /// The light casting it (index into the scene's lights). Default 0.
+    pub light: usize,
+    /// Texels along its side. Default 2048.
+    pub size: u32,
+    /// Depth format. Default [`ShadowFormat::D16`].
+    pub format: ShadowFormat,
+    /// Depth bias of the pass. Default [`Bias::DEFAULT`].
+    pub bias: Bias,
+    /// PCF radius r: (2r+1)² taps one texel apart. Default 1 (3x3).
+    pub pcf_radius: u32,
+    /// The comparison sampler's filter. Default [`ShadowFilter::Linear`].
+    pub filter: ShadowFilter,
+}
+
+impl Default for ShadowParams {
+    fn default() -> Self {
+        ShadowParams {
+            light: 0,
+            size: 2048,
+            format: ShadowFormat::D16,
+            bias: Bias::DEFAULT,
+            pcf_radius: 1,
+            filter: ShadowFilter::Linear,
+        }
+    }
+}
+
+/// A point light's cube shadow map. Sampled NEAREST (the twin models that lookup).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CubeShadowParams {
+    /// The point light casting it (index into the scene's lights). Default 0.
+    pub light: usize,
+    /// Texels along each face's side. Default 1024.
+    pub size: u32,
+    /// Depth format. Default [`ShadowFormat::D16`].
+    pub format: ShadowFormat,
+    /// Depth bias of the six passes. Default [`Bias::DEFAULT`].
+    pub bias: Bias,
+    /// The faces' near plane. Default 0.05.
+    pub near: f32,
+    /// The faces' far plane; `None` (the default) reaches the scene's farthest corner.
+    pub far: Option<f32>,
+}
+
+impl Default for CubeShadowParams {
+    fn default() -> Self {
+        CubeShadowParams {
+            light: 0,
+            size: 1024,
+            format: ShadowFormat::D16,
+            bias: Bias::DEFAULT,
+            near: 0.05,
+            far: None,
+        }
+    }
+}
+
+/// A 2D shadow map rendered this frame: `map` is the graph image on Vulkan
+/// ([`add_spot_shadow`]) or the depth texture on the reference ([`spot_shadow_soft`]),
+/// with what the lit pass needs to read it.
+#[derive(Debug, Clone)]
+pub struct ShadowMap<M = ImageHandle> {
+    /// The map.
+    pub map: M,
+    /// The light it belongs to (index into the scene's lights).
+    pub light: usize,
+    /// Clip from world of the light's pass.
+    pub clip_from_world: Mat4,
+    /// Texels along its side.
+    pub size: u32,
+    /// PCF radius the lit pass uses.
+    pub pcf_radius: u32,
+    /// The comparison sampler's filter.
+    pub filter: ShadowFilter,
+}
+
+impl<M> ShadowMap<M> {
+    fn with_map<N>(self, map: N) -> ShadowMap<N> {
+        let ShadowMap {
+            light,
+            clip_from_world,
+            size,
+            pcf_radius,
+            filter,
+            ..
+        } = self;
+        ShadowMap {
+            map,
+            light,
+            clip_from_world,
+            size,
+            pcf_radius,
+            filter,
+        }
+    }
+}
+
+/// A cube shadow map rendered this frame ([`add_point_shadow`], [`point_shadow_soft`]).
+#[derive(Debug, Clone)]
+pub struct CubeShadowMap<M = ImageHandle> {
+    /// The map (six faces, layer order +x, -x, +y, -y, +z, -z).
+    pub map: M,
+    /// The light it belongs to (index into the scene's lights).
+    pub light: usize,
+    /// Texels along each face's side.
+    pub size: u32,
+    /// The faces' near plane.
+    pub near: f32,
+    /// The faces' far plane.
+    pub far: f32,
+}
+
+impl<M> CubeShadowMap<M> {
+    fn with_map<N>(self, map: N) -> CubeShadowMap<N> {
+        let CubeShadowMap {
+            light,
+            size,
+            near,
+            far,
+            ..
+        } = self;
+        CubeShadowMap {
+            map,
+            light,
+            size,
+            near,
+            far,
+        }
+    }
+}
 
 /// Depth bias of a shadow pass (`vkCmdSetDepthBias`): `constant` in units of the
 /// format's smallest step, `slope` times the polygon's largest depth slope.
@@ -120,6 +294,48 @@ pub struct ShadowTestScene {
     pub box_centre: Vec3,
     /// The box's size along x, y and z.
     pub box_size: Vec3,
+}
+
+impl ShadowTestScene {
+    /// The scene: a 4 x 4 white plane at y = 0 (matte: shininess 1) and the white box.
+    pub fn scene(&self) -> Scene {
+        use engine::scene::procedural::{self as proc, SceneBuilder};
+        let mut b = SceneBuilder::new("shadow test (box above a plane)");
+        let white = b.material(proc::material("white", None, None, 1.0));
+        b.object(
+            "plane",
+            proc::quad(4.0, 4.0, [1.0, 1.0], white),
+            Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+        );
+        b.object(
+            "box",
+            proc::cuboid(self.box_size, [1.0, 1.0], white),
+            Mat4::from_translation(self.box_centre),
+        );
+        b.scene
+    }
+
+    /// Its light: the spot with its cones (intensity 9: 1 on the floor 3 below), or with
+    /// `sun` a directional light of 1 shining the same way.
+    pub fn light(&self, sun: bool) -> SceneLight {
+        if sun {
+            SceneLight::aimed(
+                "sun",
+                LightKind::Directional,
+                [1.0; 3],
+                1.0,
+                self.light,
+                self.aim,
+            )
+        } else {
+            let (inner_cone, outer_cone) = self.cones;
+            let spot = LightKind::Spot {
+                inner_cone,
+                outer_cone,
+            };
+            SceneLight::aimed("spot", spot, [1.0; 3], 9.0, self.light, self.aim)
+        }
+    }
 }
 
 /// `--test-box`: a 0.6 box centred 1 above the plane's centre, the spot straight above
@@ -262,17 +478,24 @@ impl ShadowBlock {
 /// lit side), depth bias set per pass.
 pub struct ShadowPipeline {
     pipeline: Pipeline,
+    format: ShadowFormat,
 }
 
 impl ShadowPipeline {
     /// Builds the pipeline for [`SHADOW_FORMAT`] maps.
     pub fn new(ctx: &Context) -> Result<ShadowPipeline> {
+        Self::for_format(ctx, ShadowFormat::D16)
+    }
+
+    /// Builds the pipeline for `format` maps.
+    pub fn for_format(ctx: &Context, format: ShadowFormat) -> Result<ShadowPipeline> {
         let vs = crate::shaders::SHADOW_VERT.words();
-        let mut d = GraphicsPipelineDesc::new("shadow", &vs, None, vk::Format::UNDEFINED);
+        let name = format!("shadow {format:?}");
+        let mut d = GraphicsPipelineDesc::new(&name, &vs, None, vk::Format::UNDEFINED);
         engine::scene::gpu::set_vertex_layout(&mut d);
         // Only the position is read; the other attributes stay unbound in the shader.
         d.vertex_attributes.retain(|a| a.location == 0);
-        d.depth_format = Some(SHADOW_FORMAT);
+        d.depth_format = Some(format.vk());
         d.depth = Some(DepthState::default());
         d.dynamic_depth_bias = true;
         d.color_write_mask = vk::ColorComponentFlags::empty();
@@ -281,7 +504,13 @@ impl ShadowPipeline {
             .size(std::mem::size_of::<ShadowPush>() as u32)];
         Ok(ShadowPipeline {
             pipeline: Pipeline::graphics(ctx, &d)?,
+            format,
         })
+    }
+
+    /// The depth format it renders.
+    pub fn format(&self) -> ShadowFormat {
+        self.format
     }
 }
 
@@ -378,7 +607,8 @@ pub fn add_cube_shadow_passes<'a>(
     far: f32,
     draws: ShadowDraws<'a>,
 ) -> Result<ImageHandle> {
-    let mut cube = graph.create_image(name, engine::graph::ImageDesc::cube(SHADOW_FORMAT, size));
+    let format = draws.pipeline.format.vk();
+    let mut cube = graph.create_image(name, engine::graph::ImageDesc::cube(format, size));
     for (face, face_name) in FACE_NAMES.iter().enumerate() {
         let m = cube_face_matrix(face, light_pos, near, far);
         cube = add_shadow_pass(
@@ -406,9 +636,20 @@ pub fn render_shadow_soft(
     size: u32,
     bias: Bias,
 ) -> Result<DepthTexture> {
+    render_shadow_soft_as(scene, items, clip_from_world, size, bias, ShadowFormat::D16)
+}
+
+/// [`render_shadow_soft`] into a `format` map.
+pub fn render_shadow_soft_as(
+    scene: &Scene,
+    items: &[DrawItem],
+    clip_from_world: Mat4,
+    size: u32,
+    bias: Bias,
+    format: ShadowFormat,
+) -> Result<DepthTexture> {
     use reference::{ClipVertex, CompareOp, CullMode, DepthState, Pipeline, Samples, Viewport};
-    let mut target =
-        reference::Target::with_depth_format(size, size, Samples::X1, SOFT_SHADOW_FORMAT)?;
+    let mut target = reference::Target::with_depth_format(size, size, Samples::X1, format.soft())?;
     target.clear_depth(1.0);
     let mut p = Pipeline::new(Viewport::full(size, size));
     p.cull = CullMode::None;
@@ -444,13 +685,18 @@ pub fn render_shadow_soft(
             )
         })?;
     }
+    let depth = |i: u32| target.sample_depth(i % size, i / size, 0).unwrap_or(1.0);
+    if format == ShadowFormat::D32 {
+        return Ok(DepthTexture::new(
+            size,
+            size,
+            (0..size * size).map(depth).collect(),
+        )?);
+    }
     // The target hands back code / 65535; the sampler converts codes its own way
     // (`d16_to_float_lavapipe`), so recover the codes (exact: the division rounds back).
     let codes: Vec<u16> = (0..size * size)
-        .map(|i| {
-            let z = target.sample_depth(i % size, i / size, 0).unwrap_or(1.0);
-            (z * 65535.0).round() as u16
-        })
+        .map(|i| (depth(i) * 65535.0).round() as u16)
         .collect();
     Ok(DepthTexture::from_d16(size, size, &codes)?)
 }
@@ -466,14 +712,243 @@ pub fn render_cube_shadow_soft(
     far: f32,
     bias: Bias,
 ) -> Result<crate::phong::fx::DepthCube> {
+    let draws = (scene, items, bias, ShadowFormat::D16);
+    render_cube_shadow_soft_as(draws, size, light_pos, near, far)
+}
+
+fn render_cube_shadow_soft_as(
+    (scene, items, bias, format): (&Scene, &[DrawItem], Bias, ShadowFormat),
+    size: u32,
+    light_pos: Vec3,
+    near: f32,
+    far: f32,
+) -> Result<crate::phong::fx::DepthCube> {
     let mut faces: [Vec<f32>; 6] = Default::default();
     for (face, out) in faces.iter_mut().enumerate() {
         let m = cube_face_matrix(face, light_pos, near, far);
-        *out = render_shadow_soft(scene, items, m, size, bias)?
+        *out = render_shadow_soft_as(scene, items, m, size, bias, format)?
             .texels()
             .to_vec();
     }
     Ok(crate::phong::fx::DepthCube { size, faces })
+}
+
+// ---------------------------------------------------------------------------------------
+// One call per shadow, on both backends
+
+/// The light `params.light` of `lit`, checked to be of the kind `want` names.
+fn shadow_light<'l>(
+    lit: &'l crate::lit::LitScene,
+    index: usize,
+    want: Option<&str>,
+) -> Result<&'l SceneLight> {
+    let light = lit.light(index)?;
+    let kind = match light.light.kind {
+        LightKind::Spot { .. } => "spot",
+        LightKind::Directional => "directional",
+        LightKind::Point => "point",
+    };
+    match want {
+        Some(w) if w != kind => Err(anyhow!(
+            "light {index} (`{}`) is a {kind} light, not a {w} light",
+            light.light.name
+        )),
+        _ => Ok(light),
+    }
+}
+
+fn check_size(size: u32) -> Result<()> {
+    if (1..=16384).contains(&size) {
+        Ok(())
+    } else {
+        Err(anyhow!(
+            "shadow map size {size}: it takes 1 to 16384 texels a side"
+        ))
+    }
+}
+
+/// What a 2D shadow map of `params` is, before it is rendered.
+fn plan_2d(
+    lit: &crate::lit::LitScene,
+    params: &ShadowParams,
+    want: Option<&str>,
+) -> Result<ShadowMap<()>> {
+    check_size(params.size)?;
+    let light = shadow_light(lit, params.light, want)?;
+    Ok(ShadowMap {
+        map: (),
+        light: params.light,
+        clip_from_world: light_matrix(light, &lit.scene.bounds())?,
+        size: params.size,
+        pcf_radius: params.pcf_radius,
+        filter: params.filter,
+    })
+}
+
+fn plan_cube(lit: &crate::lit::LitScene, params: &CubeShadowParams) -> Result<CubeShadowMap<Vec3>> {
+    check_size(params.size)?;
+    let light = shadow_light(lit, params.light, Some("point"))?;
+    let pos = light.world.w_axis.truncate();
+    let far = params.far.unwrap_or_else(|| {
+        let b = lit.scene.bounds();
+        if b.is_empty() {
+            10.0
+        } else {
+            // The farthest corner of the bounds, from the light.
+            (b.max - pos).abs().max((b.min - pos).abs()).length() * 1.01
+        }
+    });
+    if !(params.near > 0.0 && far > params.near) {
+        return Err(anyhow!(
+            "cube shadow of light {}: near {} and far {far} must be 0 < near < far",
+            params.light,
+            params.near
+        ));
+    }
+    Ok(CubeShadowMap {
+        map: pos,
+        light: params.light,
+        size: params.size,
+        near: params.near,
+        far,
+    })
+}
+
+fn add_shadow_2d<'a>(
+    graph: &mut Graph<'a>,
+    scene: &'a crate::lit::VkLitScene,
+    params: &ShadowParams,
+    want: Option<&str>,
+) -> Result<ShadowMap> {
+    let plan = plan_2d(&scene.lit, params, want)?;
+    let name = format!("shadow of light {}", params.light);
+    let desc = engine::graph::ImageDesc::new(params.format.vk(), params.size, params.size);
+    let map = graph.create_image(&name, desc);
+    let draws = ShadowDraws {
+        pipeline: scene.caster(params.format),
+        gpu: &scene.gpu,
+        scene: &scene.lit.scene,
+        items: &scene.lit.casters,
+        bias: params.bias,
+    };
+    let map = add_shadow_pass(graph, &name, map, None, plan.clip_from_world, draws)?;
+    Ok(plan.with_map(map))
+}
+
+/// Declares the shadow pass of the spot light `params.light` (an error names the light
+/// when it is not a spot) and returns its map, for [`crate::lit::add_lit_pass`].
+pub fn add_spot_shadow<'a>(
+    graph: &mut Graph<'a>,
+    scene: &'a crate::lit::VkLitScene,
+    params: &ShadowParams,
+) -> Result<ShadowMap> {
+    add_shadow_2d(graph, scene, params, Some("spot"))
+}
+
+/// [`add_spot_shadow`] for a directional light (an orthographic map fitted to the
+/// scene's bounds).
+pub fn add_directional_shadow<'a>(
+    graph: &mut Graph<'a>,
+    scene: &'a crate::lit::VkLitScene,
+    params: &ShadowParams,
+) -> Result<ShadowMap> {
+    add_shadow_2d(graph, scene, params, Some("directional"))
+}
+
+/// [`add_spot_shadow`] or [`add_directional_shadow`], whichever light `params.light` is.
+pub fn add_light_shadow<'a>(
+    graph: &mut Graph<'a>,
+    scene: &'a crate::lit::VkLitScene,
+    params: &ShadowParams,
+) -> Result<ShadowMap> {
+    add_shadow_2d(graph, scene, params, None)
+}
+
+/// Declares the six face passes of the point light `params.light`'s cube shadow map and
+/// returns it, for [`crate::lit::add_lit_pass`].
+pub fn add_point_shadow<'a>(
+    graph: &mut Graph<'a>,
+    scene: &'a crate::lit::VkLitScene,
+    params: &CubeShadowParams,
+) -> Result<CubeShadowMap> {
+    let plan = plan_cube(&scene.lit, params)?;
+    let draws = ShadowDraws {
+        pipeline: scene.caster(params.format),
+        gpu: &scene.gpu,
+        scene: &scene.lit.scene,
+        items: &scene.lit.casters,
+        bias: params.bias,
+    };
+    let name = format!("cube shadow of light {}", params.light);
+    let map = add_cube_shadow_passes(
+        graph, &name, plan.size, plan.map, plan.near, plan.far, draws,
+    )?;
+    Ok(plan.with_map(map))
+}
+
+fn shadow_2d_soft(
+    scene: &crate::lit::SoftLitScene,
+    params: &ShadowParams,
+    want: Option<&str>,
+) -> Result<ShadowMap<DepthTexture>> {
+    let plan = plan_2d(&scene.lit, params, want)?;
+    let lit = &scene.lit;
+    let map = render_shadow_soft_as(
+        &lit.scene,
+        &lit.casters,
+        plan.clip_from_world,
+        params.size,
+        params.bias,
+        params.format,
+    )?;
+    Ok(plan.with_map(map))
+}
+
+/// The twin of [`add_spot_shadow`]: the same map on the reference rasteriser.
+pub fn spot_shadow_soft(
+    scene: &crate::lit::SoftLitScene,
+    params: &ShadowParams,
+) -> Result<ShadowMap<DepthTexture>> {
+    shadow_2d_soft(scene, params, Some("spot"))
+}
+
+/// The twin of [`add_directional_shadow`].
+pub fn directional_shadow_soft(
+    scene: &crate::lit::SoftLitScene,
+    params: &ShadowParams,
+) -> Result<ShadowMap<DepthTexture>> {
+    shadow_2d_soft(scene, params, Some("directional"))
+}
+
+/// The twin of [`add_light_shadow`].
+pub fn light_shadow_soft(
+    scene: &crate::lit::SoftLitScene,
+    params: &ShadowParams,
+) -> Result<ShadowMap<DepthTexture>> {
+    shadow_2d_soft(scene, params, None)
+}
+
+/// The twin of [`add_point_shadow`].
+pub fn point_shadow_soft(
+    scene: &crate::lit::SoftLitScene,
+    params: &CubeShadowParams,
+) -> Result<CubeShadowMap<crate::phong::fx::DepthCube>> {
+    let plan = plan_cube(&scene.lit, params)?;
+    let lit = &scene.lit;
+    let draws = (&lit.scene, &lit.casters[..], params.bias, params.format);
+    let map = render_cube_shadow_soft_as(draws, plan.size, plan.map, plan.near, plan.far)?;
+    Ok(plan.with_map(map))
+}
+
+/// The reference's comparison sampler with `filter`: the twin of [`shadow_sampler`].
+pub fn soft_compare_sampler(filter: ShadowFilter) -> reference::shadow::ShadowSampler {
+    reference::shadow::ShadowSampler {
+        filter: match filter {
+            ShadowFilter::Nearest => reference::Filter::Nearest,
+            ShadowFilter::Linear => reference::Filter::Linear,
+        },
+        ..Default::default()
+    }
 }
 
 #[cfg(test)]

@@ -13,6 +13,7 @@ pub mod depth;
 pub mod measure;
 pub mod pictures;
 pub mod seams;
+pub mod technique;
 
 /// Where a probe runs.
 #[derive(Clone, Copy)]

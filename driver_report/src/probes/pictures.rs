@@ -11,7 +11,7 @@
 //! Every probe is small (at most 256x256) and fast; any error (the `probekit` helpers
 //! return them rather than panic) becomes a skipped finding with the reason.
 
-use super::{Finding, ProbeInfo, Target};
+use super::{technique, Finding, ProbeInfo, Target};
 use crate::images::{self, Picture};
 use crate::model::{ImageRef, ProbeResult, Verdict};
 use algorithms::Pixel;
@@ -31,7 +31,6 @@ use probekit::probe::{self as shader_probe, F32X4, H as PROBE_H, W as PROBE_W};
 use probekit::refdraw::RefDrawer;
 use probekit::scene::{ColorMode, DrawConfig, Frame, Msaa, Triangle, COUNT_STEP};
 use std::path::Path;
-use std::process::Command;
 
 const TRIANGLES: &str = "Triangles and MSAA";
 const LINES: &str = "Lines and points";
@@ -75,13 +74,6 @@ const SEGMENTS: [(Pixel, Pixel); 8] = [
 
 const POINT_SIZES: [f32; 5] = [1.0, 2.0, 3.0, 5.0, 8.0];
 
-const TECHNIQUE_SAMPLES: [&str; 5] = [
-    "shadow_mapping",
-    "shadow_omni",
-    "cubemap_reflection",
-    "skybox",
-    "showcase",
-];
 const TECHNIQUE_SIZE: (u32, u32) = (160, 90);
 
 const SRGB_EXPLANATION: &str = "lavapipe encodes linear values to sRGB with an \
@@ -200,18 +192,19 @@ pub fn run(target: Target<'_>, dir: &Path) -> Vec<Finding> {
         ),
         |i| p.derivatives(i),
     ));
-    for sample in TECHNIQUE_SAMPLES {
+    for t in technique::ALL {
         let info = info(
-            &format!("techniques/{sample}"),
+            &format!("techniques/{}", t.id()),
             TECHNIQUES,
             &format!(
-                "the `{sample}` sample at {}x{}, 1x, on the device and with \
-                 `--backend soft` (the reference); within one step where sRGB stores round \
-                 differently",
-                TECHNIQUE_SIZE.0, TECHNIQUE_SIZE.1
+                "{} at {}x{}, through the `techniques` library on the device and on the \
+                 reference; within one step where sRGB stores round differently",
+                t.describe(),
+                TECHNIQUE_SIZE.0,
+                TECHNIQUE_SIZE.1
             ),
         );
-        out.push(p.finding(info, |i| p.technique(i, sample)));
+        out.push(p.finding(info, |i| p.technique(i, t)));
     }
     out
 }
@@ -917,74 +910,19 @@ impl Probes<'_> {
 
     // ---- Techniques ---------------------------------------------------------------
 
-    fn technique(&self, info: &ProbeInfo, sample: &str) -> Result<ProbeResult> {
-        let exe = std::env::current_exe()?;
-        let bin_dir = exe
-            .parent()
-            .ok_or_else(|| anyhow!("no directory for {}", exe.display()))?;
-        // Test binaries live in target/<profile>/deps, the samples one level up.
-        let candidates = [bin_dir.join(sample), bin_dir.join("..").join(sample)];
-        let Some(bin) = candidates.into_iter().find(|p| p.is_file()) else {
-            let why = format!(
-                "no `{sample}` binary next to {}: build the samples: cargo build --release -p \
-                 samples",
-                exe.display()
-            );
-            // A check that cannot run is counted where the test command counts skips
-            // (ENGINE_SKIP_LOG), not only shown in the report; one that cannot be counted
-            // is this probe's error instead.
-            probekit::skip::skip(&format!("driver_report {} on {}", info.id, self.id()), &why)?;
-            return Err(Skip(why).into());
-        };
-        let tmp =
-            std::env::temp_dir().join(format!("driver-report-{}-{sample}", std::process::id()));
-        std::fs::create_dir_all(&tmp)?;
-        let render = |backend: Option<&str>, device: Option<&str>, tag: &str| -> Result<Picture> {
-            let out = tmp.join(format!("{tag}.png"));
-            let mut cmd = Command::new(&bin);
-            cmd.args([
-                "--width",
-                &TECHNIQUE_SIZE.0.to_string(),
-                "--height",
-                &TECHNIQUE_SIZE.1.to_string(),
-                "--msaa",
-                "1",
-                "--out",
-            ])
-            .arg(&out);
-            if let Some(b) = backend {
-                cmd.args(["--backend", b]);
-            }
-            if let Some(d) = device {
-                cmd.args(["--device", d]);
-            }
-            let o = cmd
-                .output()
-                .with_context(|| format!("running {}", bin.display()))?;
-            if !o.status.success() {
-                return Err(anyhow!(
-                    "{sample} {tag} failed ({}): {}",
-                    o.status,
-                    String::from_utf8_lossy(&o.stderr).trim()
-                ));
-            }
-            let img = image::open(&out)
-                .with_context(|| format!("reading {}", out.display()))?
-                .to_rgba8();
-            Picture::new(img.width(), img.height(), img.into_raw())
-        };
-        let soft = render(Some("soft"), None, "soft")?;
+    fn technique(&self, info: &ProbeInfo, t: technique::Technique) -> Result<ProbeResult> {
+        let (w, h) = TECHNIQUE_SIZE;
+        let soft = Picture::new(w, h, technique::render_reference(t, w, h)?)?;
         let device = match self.ctx() {
-            Some(ctx) => Some(render(Some("vulkan"), Some(&ctx.info().name), "device")?),
+            Some(ctx) => Some(Picture::new(w, h, technique::render_device(ctx, t, w, h)?)?),
             None => None,
         };
-        let _ = std::fs::remove_dir_all(&tmp);
         let mut r = self.against_reference(
             info,
             device,
             &soft,
             1,
-            "the sample's soft backend (the reference rasteriser)",
+            "the technique's software half (the reference rasteriser)",
         )?;
         if matches!(r.verdict, Verdict::WithinTolerance(_)) {
             r.explanation = Some(SRGB_EXPLANATION.into());

@@ -12,18 +12,18 @@ use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
 use app::window::WindowArgs;
 use app::{CommonArgs, InputError};
 use clap::{Parser, ValueEnum};
-use engine::descriptors::Sampler;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
-use engine::graph::{ImageDesc, ImageHandle};
+use engine::graph::ImageHandle;
 use engine::scene::procedural::{self as proc, SceneBuilder};
-use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
+use engine::scene::{LightKind, SamplerDesc, Scene};
 use engine::{vk, Context};
-use reference::shadow::ShadowSampler;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use techniques::phong::{self as sp, Effects, PhongPass, SceneLight, SoftScene, View, VkScene};
-use techniques::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline};
+use techniques::lit::{self, LitParams, SoftLitParams};
+use techniques::phong::{self as sp, Effects, PhongPass, SceneLight, View};
+use techniques::shadow::{self, Bias, ShadowFilter, ShadowParams};
+use techniques::{msaa, LitScene, SoftLitScene, VkLitScene};
 
 /// Shadow mapping with a spot or directional light.
 #[derive(Parser, Debug)]
@@ -96,16 +96,8 @@ const CLEAR: [f32; 4] = [0.015, 0.017, 0.022, 0.0];
 
 /// What both backends share.
 struct Frame {
-    scene: Scene,
-    items: Vec<DrawItem>,
-    lights: Vec<SceneLight>,
-    ambient: [f32; 3],
-    /// Clip from world of the light with the shadow map (light 0).
-    light_matrix: Mat4,
-    size: u32,
-    pcf_radius: u32,
-    bias: Bias,
-    linear: bool,
+    lit: LitScene,
+    shadow: ShadowParams,
     /// One of the shadow tests' scenes (`--test-box`, `--test-tilted`): orthographic
     /// top-down camera.
     test: Option<shadow::ShadowTestScene>,
@@ -160,23 +152,6 @@ fn build_scene(model: Option<Scene>) -> Scene {
     b.scene
 }
 
-/// A shadow test scene: a 4 x 4 white plane at y = 0 and `t`'s white box.
-fn build_test_scene(t: &shadow::ShadowTestScene) -> Scene {
-    let mut b = SceneBuilder::new("shadow test (box above a plane)");
-    let white = b.material(proc::material("white", None, None, 1.0));
-    b.object(
-        "plane",
-        proc::quad(4.0, 4.0, [1.0, 1.0], white),
-        Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2),
-    );
-    b.object(
-        "box",
-        proc::cuboid(t.box_size, [1.0, 1.0], white),
-        Mat4::from_translation(t.box_centre),
-    );
-    b.scene
-}
-
 impl Frame {
     fn new(cli: &Cli) -> Result<Frame> {
         let model = match &cli.model {
@@ -194,7 +169,7 @@ impl Frame {
             None
         };
         let scene = match &test {
-            Some(t) => build_test_scene(t),
+            Some(t) => t.scene(),
             None => build_scene(model),
         };
         let spot = LightKind::Spot {
@@ -204,18 +179,7 @@ impl Frame {
         let (lights, ambient) = if let Some(t) = &test {
             // White light of 1 on the plane below a spot at height 3 (9 / 3²), or a sun
             // of 1: lit floor is bright, shadowed floor has the ambient 0.1 only.
-            let l = match cli.light {
-                LightChoice::Spot => {
-                    let spot = LightKind::Spot {
-                        inner_cone: t.cones.0,
-                        outer_cone: t.cones.1,
-                    };
-                    SceneLight::aimed("spot", spot, [1.0; 3], 9.0, t.light, t.aim)
-                }
-                LightChoice::Directional => {
-                    SceneLight::aimed("sun", LightKind::Directional, [1.0; 3], 1.0, t.light, t.aim)
-                }
-            };
+            let l = t.light(cli.light == LightChoice::Directional);
             (vec![l], [0.1; 3])
         } else {
             let from = Vec3::new(2.6, 4.2, 1.8);
@@ -234,17 +198,18 @@ impl Frame {
             };
             (vec![key], [0.07, 0.075, 0.09])
         };
-        let light_matrix = shadow::light_matrix(&lights[0], &scene.bounds())?;
         Ok(Frame {
-            items: scene.draw_items(),
-            scene,
-            lights,
-            ambient,
-            light_matrix,
-            size: cli.shadow_size,
-            pcf_radius: (cli.pcf - 1) / 2,
-            bias: if cli.no_bias { Bias::NONE } else { cli.bias },
-            linear: cli.filter == FilterChoice::Linear,
+            lit: LitScene::new(scene, lights, ambient),
+            shadow: ShadowParams {
+                size: cli.shadow_size,
+                pcf_radius: (cli.pcf - 1) / 2,
+                bias: if cli.no_bias { Bias::NONE } else { cli.bias },
+                filter: match cli.filter {
+                    FilterChoice::Linear => ShadowFilter::Linear,
+                    FilterChoice::Nearest => ShadowFilter::Nearest,
+                },
+                ..ShadowParams::default()
+            },
             test,
         })
     }
@@ -278,32 +243,12 @@ impl Frame {
             40.0,
         )
     }
-
-    fn block(&self) -> ShadowBlock {
-        ShadowBlock {
-            map_2d: Some((0, self.light_matrix, self.size, self.pcf_radius)),
-            cube: None,
-        }
-    }
-
-    fn soft_sampler(&self) -> ShadowSampler {
-        ShadowSampler {
-            filter: if self.linear {
-                reference::Filter::Linear
-            } else {
-                reference::Filter::Nearest
-            },
-            ..ShadowSampler::default()
-        }
-    }
 }
 
 struct Vulkan<'f> {
     frame: &'f Frame,
-    shadow: ShadowPipeline,
-    sampler: Sampler,
-    pass: PhongPass,
-    gpu: VkScene,
+    scene: VkLitScene,
+    phong: PhongPass,
     format: vk::Format,
     msaa: u32,
 }
@@ -312,71 +257,36 @@ impl VkFrame for Vulkan<'_> {
     fn declare<'a>(
         &'a self,
         graph: &mut Graph<'a>,
-        target: ImageHandle,
+        image: ImageHandle,
         extent: vk::Extent2D,
         time: FrameTime,
     ) -> Result<ImageHandle> {
         let f = self.frame;
-        let view = f.view(extent, time);
-        let block = sp::add_frame_block_pass(
-            graph,
-            "frame block",
-            sp::frame_data(&view, f.ambient, &f.lights)?,
-        )?;
-        let fx_block = sp::add_block_pass(graph, "effects block", f.block().fx_data())?;
-        let map = graph.create_image(
-            "shadow map",
-            ImageDesc::new(shadow::SHADOW_FORMAT, f.size, f.size),
-        );
-        let draws = ShadowDraws {
-            pipeline: &self.shadow,
-            gpu: &self.gpu,
-            scene: &f.scene,
-            items: &f.items,
-            bias: f.bias,
-        };
-        let map = shadow::add_shadow_pass(graph, "shadow map", map, None, f.light_matrix, draws)?;
-        let at = sp::ScenePassTarget {
-            image: target,
+        let map = shadow::add_light_shadow(graph, &self.scene, &f.shadow)?;
+        let (format, samples) = (self.format, self.msaa);
+        let target = msaa::Target {
+            image,
             layer: None,
-            format: self.format,
+            format,
             extent,
-            samples: self.msaa,
+            samples,
         };
-        sp::add_scene_pass_at(
-            graph,
-            "phong + shadows",
-            at,
-            CLEAR,
-            &[block, fx_block],
-            &[map],
-            move |cmd| {
-                let fx = sp::VkFx {
-                    block: fx_block,
-                    shadow_map: Some((map, &self.sampler)),
-                    shadow_cube: None,
-                    env: None,
-                    light_map: None,
-                };
-                sp::record_scene_fx(
-                    cmd,
-                    &self.pass,
-                    &self.gpu,
-                    &f.scene,
-                    block,
-                    &f.items,
-                    self.msaa,
-                    None,
-                    Some(&fx),
-                )
-            },
-        )
+        let params = LitParams {
+            clear: CLEAR,
+            name: "phong + shadows",
+            ..LitParams::new(target, f.view(extent, time))
+        };
+        let shadows = lit::Shadows {
+            map_2d: Some(&map),
+            cube: None,
+        };
+        lit::add_lit_pass(graph, &self.scene, &self.phong, &params, shadows)
     }
 }
 
 struct Soft<'f> {
     frame: &'f Frame,
-    soft: SoftScene,
+    scene: SoftLitScene,
     msaa: u32,
 }
 
@@ -390,31 +300,21 @@ impl SoftFrame for Soft<'_> {
     ) -> Result<Vec<u8>> {
         let f = self.frame;
         let view = f.view(vk::Extent2D { width, height }, time);
-        let data = sp::frame_data(&view, f.ambient, &f.lights)?;
         let map = passes.time("shadow map", || {
-            shadow::render_shadow_soft(&f.scene, &f.items, f.light_matrix, f.size, f.bias)
+            shadow::light_shadow_soft(&self.scene, &f.shadow)
         })?;
-        let fx = techniques::phong::fx::Fx {
-            data: f.block().fx_data(),
-            shadow_map: Some((&map, f.soft_sampler())),
-            ..techniques::phong::fx::Fx::NONE
-        };
         let target = passes.time("phong + shadows", || {
-            let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
-            sp::draw_scene_soft_fx(
-                &mut target,
-                &f.scene,
-                &self.soft,
-                &data,
-                &f.items,
-                true,
-                None,
-                &fx,
-                reference::FrontFace::CounterClockwise,
-            )?;
-            Ok(target)
+            let params = SoftLitParams {
+                clear: CLEAR,
+                ..SoftLitParams::new(width, height, self.msaa, view)
+            };
+            let shadows = lit::SoftShadows {
+                map_2d: Some(&map),
+                cube: None,
+            };
+            lit::draw_lit_soft(&self.scene, &params, shadows)
         })?;
-        passes.time("resolve", || Ok(sp::resolve_srgb(&target)))
+        passes.time("resolve", || Ok(msaa::resolve_srgb(&target)))
     }
 }
 
@@ -437,18 +337,11 @@ fn main() -> ExitCode {
                 shadow_2d: true,
                 ..Effects::NONE
             };
+            let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
             Ok(Vulkan {
                 frame: &frame,
-                shadow: ShadowPipeline::new(ctx)?,
-                sampler: shadow::shadow_sampler(ctx, "shadow sampler", frame.linear)?,
-                pass: PhongPass::with_effects(
-                    ctx,
-                    format,
-                    &[msaa],
-                    effects,
-                    vk::FrontFace::COUNTER_CLOCKWISE,
-                )?,
-                gpu: VkScene::upload(ctx, &frame.scene, true)?,
+                scene: VkLitScene::new(ctx, frame.lit.clone())?,
+                phong: PhongPass::with_effects(ctx, format, &[msaa], effects, ccw)?,
                 format,
                 msaa,
             })
@@ -456,7 +349,7 @@ fn main() -> ExitCode {
         || {
             Ok(Soft {
                 frame: &frame,
-                soft: SoftScene::new(&frame.scene)?,
+                scene: SoftLitScene::new(frame.lit.clone())?,
                 msaa,
             })
         },

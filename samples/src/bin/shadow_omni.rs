@@ -12,20 +12,20 @@ use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
 use app::window::WindowArgs;
 use app::{CommonArgs, InputError};
 use clap::Parser;
-use engine::descriptors::Sampler;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
 use engine::graph::ImageHandle;
 use engine::scene::procedural::{self as proc, SceneBuilder};
-use engine::scene::{DrawItem, LightKind, Material, SamplerDesc, Scene};
+use engine::scene::{LightKind, Material, SamplerDesc, Scene};
 use engine::{vk, Context};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use techniques::phong::{self as sp, Effects, PhongPass, SceneLight, SoftScene, View, VkScene};
+use techniques::lit::{self, LitParams, SoftLitParams};
+use techniques::phong::{Effects, PhongPass, SceneLight, View};
 use techniques::shadow::{
-    self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline, OMNI_LIGHT as LIGHT,
-    OMNI_OCCLUDERS as OCCLUDERS,
+    self, Bias, CubeShadowParams, OMNI_LIGHT as LIGHT, OMNI_OCCLUDERS as OCCLUDERS,
 };
+use techniques::{msaa, LitScene, SoftLitScene, VkLitScene};
 
 /// Omnidirectional shadows from a point light.
 #[derive(Parser, Debug)]
@@ -68,16 +68,9 @@ const AMBIENT: [f32; 3] = [0.05, 0.05, 0.06];
 const ROOM: Vec3 = Vec3::new(6.0, 3.0, 6.0);
 /// What both backends share.
 struct Frame {
-    scene: Scene,
-    /// Everything (casters).
-    items: Vec<DrawItem>,
-    /// What the camera sees.
-    drawn: Vec<DrawItem>,
-    lights: Vec<SceneLight>,
-    size: u32,
-    bias: Bias,
-    near: f32,
-    far: f32,
+    /// The room; every draw casts, `drawn` leaves the occluders out for `--look-from-light`.
+    lit: LitScene,
+    cube: CubeShadowParams,
     look: Option<usize>,
 }
 
@@ -150,14 +143,18 @@ impl Frame {
             Mat4::from_translation(LIGHT),
         );
         Ok(Frame {
-            scene,
-            items,
-            drawn,
-            lights: vec![light],
-            size: cli.shadow_size,
-            bias: cli.bias,
-            near: 0.05,
-            far: ROOM.length(),
+            lit: LitScene {
+                drawn,
+                casters: items,
+                ..LitScene::new(scene, vec![light], AMBIENT)
+            },
+            cube: CubeShadowParams {
+                size: cli.shadow_size,
+                bias: cli.bias,
+                near: 0.05,
+                far: Some(ROOM.length()),
+                ..CubeShadowParams::default()
+            },
             look: cli.look_from_light,
         })
     }
@@ -193,13 +190,6 @@ impl Frame {
         )
     }
 
-    fn block(&self) -> ShadowBlock {
-        ShadowBlock {
-            map_2d: None,
-            cube: Some((0, self.near, self.far)),
-        }
-    }
-
     /// The camera pass's winding: the test's face view is mirrored like the faces.
     fn front(&self) -> (vk::FrontFace, reference::FrontFace) {
         if self.look.is_some() {
@@ -215,10 +205,8 @@ impl Frame {
 
 struct Vulkan<'f> {
     frame: &'f Frame,
-    shadow: ShadowPipeline,
-    sampler: Sampler,
-    pass: PhongPass,
-    gpu: VkScene,
+    scene: VkLitScene,
+    phong: PhongPass,
     format: vk::Format,
     msaa: u32,
 }
@@ -227,75 +215,36 @@ impl VkFrame for Vulkan<'_> {
     fn declare<'a>(
         &'a self,
         graph: &mut Graph<'a>,
-        target: ImageHandle,
+        image: ImageHandle,
         extent: vk::Extent2D,
         time: FrameTime,
     ) -> Result<ImageHandle> {
         let f = self.frame;
-        let view = f.view(extent, time);
-        let block = sp::add_frame_block_pass(
-            graph,
-            "frame block",
-            sp::frame_data(&view, AMBIENT, &f.lights)?,
-        )?;
-        let fx_block = sp::add_block_pass(graph, "effects block", f.block().fx_data())?;
-        let draws = ShadowDraws {
-            pipeline: &self.shadow,
-            gpu: &self.gpu,
-            scene: &f.scene,
-            items: &f.items,
-            bias: f.bias,
-        };
-        let cube = shadow::add_cube_shadow_passes(
-            graph,
-            "cube shadow",
-            f.size,
-            LIGHT,
-            f.near,
-            f.far,
-            draws,
-        )?;
-        let at = sp::ScenePassTarget {
-            image: target,
+        let cube = shadow::add_point_shadow(graph, &self.scene, &f.cube)?;
+        let (format, samples) = (self.format, self.msaa);
+        let target = msaa::Target {
+            image,
             layer: None,
-            format: self.format,
+            format,
             extent,
-            samples: self.msaa,
+            samples,
         };
-        sp::add_scene_pass_at(
-            graph,
-            "phong + cube shadow",
-            at,
-            CLEAR,
-            &[block, fx_block],
-            &[cube],
-            move |cmd| {
-                let fx = sp::VkFx {
-                    block: fx_block,
-                    shadow_map: None,
-                    shadow_cube: Some((cube, &self.sampler)),
-                    env: None,
-                    light_map: None,
-                };
-                sp::record_scene_fx(
-                    cmd,
-                    &self.pass,
-                    &self.gpu,
-                    &f.scene,
-                    block,
-                    &f.drawn,
-                    self.msaa,
-                    None,
-                    Some(&fx),
-                )
-            },
-        )
+        let params = LitParams {
+            clear: CLEAR,
+            name: "phong + cube shadow",
+            ..LitParams::new(target, f.view(extent, time))
+        };
+        let shadows = lit::Shadows {
+            map_2d: None,
+            cube: Some(&cube),
+        };
+        lit::add_lit_pass(graph, &self.scene, &self.phong, &params, shadows)
     }
 }
 
 struct Soft<'f> {
     frame: &'f Frame,
-    soft: SoftScene,
+    scene: SoftLitScene,
     msaa: u32,
 }
 
@@ -309,33 +258,22 @@ impl SoftFrame for Soft<'_> {
     ) -> Result<Vec<u8>> {
         let f = self.frame;
         let view = f.view(vk::Extent2D { width, height }, time);
-        let data = sp::frame_data(&view, AMBIENT, &f.lights)?;
         let cube = passes.time("cube shadow", || {
-            shadow::render_cube_shadow_soft(
-                &f.scene, &f.items, f.size, LIGHT, f.near, f.far, f.bias,
-            )
+            shadow::point_shadow_soft(&self.scene, &f.cube)
         })?;
-        let fx = techniques::phong::fx::Fx {
-            data: f.block().fx_data(),
-            shadow_cube: Some(&cube),
-            ..techniques::phong::fx::Fx::NONE
-        };
         let target = passes.time("phong + cube shadow", || {
-            let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
-            sp::draw_scene_soft_fx(
-                &mut target,
-                &f.scene,
-                &self.soft,
-                &data,
-                &f.drawn,
-                true,
-                None,
-                &fx,
-                f.front().1,
-            )?;
-            Ok(target)
+            let params = SoftLitParams {
+                clear: CLEAR,
+                front: f.front().1,
+                ..SoftLitParams::new(width, height, self.msaa, view)
+            };
+            let shadows = lit::SoftShadows {
+                map_2d: None,
+                cube: Some(&cube),
+            };
+            lit::draw_lit_soft(&self.scene, &params, shadows)
         })?;
-        passes.time("resolve", || Ok(sp::resolve_srgb(&target)))
+        passes.time("resolve", || Ok(msaa::resolve_srgb(&target)))
     }
 }
 
@@ -360,10 +298,8 @@ fn main() -> ExitCode {
             };
             Ok(Vulkan {
                 frame: &frame,
-                shadow: ShadowPipeline::new(ctx)?,
-                sampler: shadow::shadow_sampler(ctx, "cube shadow sampler", false)?,
-                pass: PhongPass::with_effects(ctx, format, &[msaa], effects, frame.front().0)?,
-                gpu: VkScene::upload(ctx, &frame.scene, true)?,
+                scene: VkLitScene::new(ctx, frame.lit.clone())?,
+                phong: PhongPass::with_effects(ctx, format, &[msaa], effects, frame.front().0)?,
                 format,
                 msaa,
             })
@@ -371,7 +307,7 @@ fn main() -> ExitCode {
         || {
             Ok(Soft {
                 frame: &frame,
-                soft: SoftScene::new(&frame.scene)?,
+                scene: SoftLitScene::new(frame.lit.clone())?,
                 msaa,
             })
         },

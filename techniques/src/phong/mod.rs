@@ -33,8 +33,8 @@ pub use uniforms::{DrawPush, FrameData, LightData, MaterialData, MAX_LIGHTS};
 
 /// Colour format of every scene target: linear shading, sRGB encoding on store.
 pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
-/// Depth format (the reference's `D32Float`).
-pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+/// Depth format of the Phong pipelines (the reference's `D32Float`).
+pub const DEPTH_FORMAT: vk::Format = crate::msaa::DEFAULT_DEPTH_FORMAT;
 
 /// The frame block: camera, ambient light and up to [`MAX_LIGHTS`] lights (more is an
 /// error, so nothing is dropped silently).
@@ -261,6 +261,11 @@ impl VkFx<'_> {
 }
 
 impl PhongPass {
+    /// The effects its fragment variant has.
+    pub fn effects(&self) -> Effects {
+        self.effects
+    }
+
     /// Builds the pipelines for `color_format` targets with each of `sample_counts`
     /// samples, with and without back-face culling.
     pub fn new(
@@ -707,37 +712,7 @@ impl SoftScene {
     }
 }
 
-/// A reference target with the scene pass's formats, cleared to `clear` (linear) and
-/// depth 1.
-pub fn soft_target(
-    width: u32,
-    height: u32,
-    samples: u32,
-    clear: [f32; 4],
-) -> Result<reference::Target> {
-    let s = if samples == 4 {
-        reference::Samples::X4
-    } else {
-        reference::Samples::X1
-    };
-    let mut t = reference::Target::new(width, height, s)?;
-    t.clear_color(clear_bytes(clear));
-    t.clear_depth(1.0);
-    Ok(t)
-}
-
-/// The bytes an `R8G8B8A8_SRGB` clear to linear `c` stores.
-pub fn clear_bytes(c: [f32; 4]) -> [u8; 4] {
-    // lavapipe packs clear colours on the CPU (util_format), correctly rounded, not with
-    // the shader's store approximation.
-    let e = |x: f32| (crate::srgb::encode(x) * 255.0).round() as u8;
-    [
-        e(c[0]),
-        e(c[1]),
-        e(c[2]),
-        (c[3].clamp(0.0, 1.0) * 255.0).round() as u8,
-    ]
-}
+pub use crate::msaa::{clear_bytes, resolve_srgb, soft_target};
 
 /// Draws `items` of `scene` into `target` with the twin shaders: the same vertices,
 /// transforms, materials and frame block as [`record_scene`]; `live` replaces one
@@ -870,21 +845,8 @@ pub fn add_scene_pass<'a>(
     add_scene_pass_at(graph, name, at, clear, &[block], sampled, draw)
 }
 
-/// Where a scene pass draws: `image` (mip 0, and only array layer `layer` when given:
-/// one cube face), `format`, `extent`, with `samples` per pixel.
-#[derive(Debug, Clone, Copy)]
-pub struct ScenePassTarget {
-    /// The single-sample image drawn (or resolved) into.
-    pub image: engine::graph::ImageHandle,
-    /// One array layer (a cube face), or every layer.
-    pub layer: Option<u32>,
-    /// Its format.
-    pub format: vk::Format,
-    /// Its size.
-    pub extent: vk::Extent2D,
-    /// Samples per pixel (1: no resolve).
-    pub samples: u32,
-}
+/// Where a scene pass draws (the MSAA module's target).
+pub use crate::msaa::Target as ScenePassTarget;
 
 /// [`add_scene_pass`] into one layer of an image (`at`), reading several uniform
 /// `blocks` (the frame block, the effects block) in both stages. Returns the image's new
@@ -898,37 +860,7 @@ pub fn add_scene_pass_at<'a>(
     sampled: &[engine::graph::ImageHandle],
     draw: impl FnOnce(&mut RenderCommands<'_>) -> engine::Result<()> + 'a,
 ) -> Result<engine::graph::ImageHandle> {
-    use engine::graph::{ClearValue, ImageDesc, SubresourceRange};
-    let ScenePassTarget {
-        image: target,
-        layer,
-        format,
-        extent,
-        samples,
-    } = at;
-    let range = layer.map_or(SubresourceRange::mip(0), |l| SubresourceRange::single(0, l));
-    let count = vk::SampleCountFlags::from_raw(samples);
-    let desc = |f| ImageDesc {
-        samples: count,
-        ..ImageDesc::new(f, extent.width, extent.height)
-    };
-    let depth = graph.create_image(&format!("{name} depth {samples}x"), desc(DEPTH_FORMAT));
-    let msaa = (samples > 1)
-        .then(|| graph.create_image(&format!("{name} colour {samples}x"), desc(format)));
-    let mut pass = graph.add_pass(name);
-    let out = match msaa {
-        None => pass.color_attachment_range(target, range, Some(ClearValue::Color(clear)))?,
-        Some(color) if layer.is_none() => {
-            let c = pass.color_attachment(color, Some(ClearValue::Color(clear)))?;
-            pass.resolve(c, target)?
-        }
-        Some(_) => {
-            return Err(anyhow!(
-                "pass `{name}`: multisampled passes draw into layer 0"
-            ))
-        }
-    };
-    pass.depth_attachment(depth, Some(ClearValue::depth(1.0)))?;
+    let (mut pass, out) = crate::msaa::add_pass(graph, name, &at, DEPTH_FORMAT, clear)?;
     for &block in blocks {
         read_frame_block(&mut pass, block)?;
     }
@@ -937,27 +869,4 @@ pub fn add_scene_pass_at<'a>(
     }
     pass.render(draw);
     Ok(out)
-}
-
-/// The resolved image of a reference target holding `R8G8B8A8_SRGB` samples, as
-/// lavapipe resolves that format: each sample's colour decoded to linear, the four
-/// averaged as floats (sum times 0.25), encoded back to sRGB; alpha (linear) as for
-/// UNORM. Single-sample targets are returned as stored.
-pub fn resolve_srgb(target: &reference::Target) -> Vec<u8> {
-    if target.samples() == reference::Samples::X1 {
-        return target.resolve().into_iter().flatten().collect();
-    }
-    let decode: Vec<f32> = (0..=255u8).map(crate::srgb::fetch).collect();
-    let resolved = target.resolve_with(|s| {
-        // Summed in sample order, as lavapipe's resolve adds them.
-        let sum = |c: usize| {
-            ((decode[s[0][c] as usize] + decode[s[1][c] as usize]) + decode[s[2][c] as usize])
-                + decode[s[3][c] as usize]
-        };
-        let mut out = crate::srgb::store4([sum(0) * 0.25, sum(1) * 0.25, sum(2) * 0.25, 0.0]);
-        let a = |k: usize| s[k][3] as f32 / 255.0;
-        out[3] = reference::color::float_to_unorm8((((a(0) + a(1)) + a(2)) + a(3)) * 0.25);
-        out
-    });
-    resolved.into_iter().flatten().collect()
 }
