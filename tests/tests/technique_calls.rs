@@ -1,0 +1,200 @@
+//! The one-call technique API (`techniques::shadow::add_*_shadow`, `techniques::lit`) on
+//! both backends: each call's Vulkan half on lavapipe and its software half on the
+//! reference, with the same parameters, give the same bytes, for both shadow-map
+//! formats; and a call given the wrong light, or a Phong pass without the maps' effects,
+//! fails with an error naming what is wrong.
+
+#![forbid(unsafe_code)]
+
+use engine::glam::Vec3;
+use engine::vk;
+use integration::with_validated_context;
+use techniques::lit::{self, LitParams, Shadows, SoftLitParams, SoftShadows};
+use techniques::phong::{Effects, PhongPass, COLOR_FORMAT};
+use techniques::shadow::{self, CubeShadowParams, ShadowFormat, ShadowParams, TEST_TILTED};
+use techniques::{msaa, offscreen::Offscreen, LitScene, SoftLitScene, View, VkLitScene};
+
+const W: u32 = 96;
+const H: u32 = 64;
+/// The test scene's lit floor is 1 + ambient; its shadow the ambient 0.1 alone, which an
+/// `_SRGB` target stores as 89.
+const SHADOW_BYTE: u8 = 89;
+
+fn view() -> View {
+    let eye = Vec3::new(2.4, 3.2, 3.4);
+    let at = Vec3::new(0.2, 0.2, -0.2);
+    View::look_at(eye, at, 45f32.to_radians(), W as f32 / H as f32, 0.05, 30.0)
+}
+
+fn scene(sun: bool) -> LitScene {
+    let t = TEST_TILTED;
+    LitScene::new(t.scene(), vec![t.light(sun)], [0.1; 3])
+}
+
+/// The 2D shadow of `scene`'s light with `params` through both halves: (device, reference).
+fn both_2d(ctx: &engine::Context, lit: LitScene, params: &ShadowParams) -> (Vec<u8>, Vec<u8>) {
+    let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
+    let effects = Effects {
+        shadow_2d: true,
+        ..Effects::NONE
+    };
+    let phong = PhongPass::with_effects(ctx, COLOR_FORMAT, &[1], effects, ccw).unwrap();
+    let vk_scene = VkLitScene::new(ctx, lit.clone()).unwrap();
+    let out = Offscreen::new(ctx, "technique call", W, H, COLOR_FORMAT).unwrap();
+    let mut graph = engine::executor::Graph::new();
+    let target = out.target(&mut graph, 1);
+    let map = shadow::add_light_shadow(&mut graph, &vk_scene, params).unwrap();
+    let shadows = Shadows {
+        map_2d: Some(&map),
+        cube: None,
+    };
+    let params_vk = LitParams::new(target, view());
+    let image = lit::add_lit_pass(&mut graph, &vk_scene, &phong, &params_vk, shadows).unwrap();
+    let device = out.finish(ctx, graph, image).unwrap();
+
+    let soft = SoftLitScene::new(lit).unwrap();
+    let map = shadow::light_shadow_soft(&soft, params).unwrap();
+    let shadows = SoftShadows {
+        map_2d: Some(&map),
+        cube: None,
+    };
+    let target = lit::draw_lit_soft(&soft, &SoftLitParams::new(W, H, 1, view()), shadows).unwrap();
+    (device, msaa::resolve_srgb(&target))
+}
+
+fn differing(a: &[u8], b: &[u8]) -> usize {
+    a.chunks_exact(4)
+        .zip(b.chunks_exact(4))
+        .filter(|(p, q)| p != q)
+        .count()
+}
+
+fn shadowed(rgba: &[u8]) -> usize {
+    rgba.chunks_exact(4)
+        .filter(|p| p[..3] == [SHADOW_BYTE; 3])
+        .count()
+}
+
+#[test]
+fn spot_and_sun_shadows_agree_on_both_backends_in_both_formats() {
+    with_validated_context("technique calls: 2D shadows", |ctx| {
+        for sun in [false, true] {
+            for format in [ShadowFormat::D16, ShadowFormat::D32] {
+                let params = ShadowParams {
+                    size: 512,
+                    format,
+                    ..ShadowParams::default()
+                };
+                let (device, soft) = both_2d(ctx, scene(sun), &params);
+                let what = format!("sun {sun}, {format:?}");
+                assert_eq!(differing(&device, &soft), 0, "{what}");
+                // The box's shadow is on the floor: tens of pixels at the ambient alone
+                // (the sun's is the box's own size, the near spot's magnified).
+                let n = shadowed(&device);
+                assert!((20..2000).contains(&n), "{what}: {n} shadowed pixels");
+            }
+        }
+    });
+}
+
+#[test]
+fn the_point_shadow_agrees_on_both_backends_in_d32() {
+    with_validated_context("technique calls: point shadow", |ctx| {
+        // The tilted test box lit by a point light in place of the spot.
+        let t = TEST_TILTED;
+        let at = engine::glam::Mat4::from_translation(t.light);
+        let bulb =
+            techniques::SceneLight::new("bulb", engine::scene::LightKind::Point, [1.0; 3], 9.0, at);
+        let lit = LitScene::new(t.scene(), vec![bulb], [0.1; 3]);
+        let params = CubeShadowParams {
+            size: 256,
+            format: ShadowFormat::D32,
+            ..CubeShadowParams::default()
+        };
+        let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
+        let effects = Effects {
+            shadow_cube: true,
+            ..Effects::NONE
+        };
+        let phong = PhongPass::with_effects(ctx, COLOR_FORMAT, &[1], effects, ccw).unwrap();
+        let vk_scene = VkLitScene::new(ctx, lit.clone()).unwrap();
+        let out = Offscreen::new(ctx, "point shadow", W, H, COLOR_FORMAT).unwrap();
+        let mut graph = engine::executor::Graph::new();
+        let target = out.target(&mut graph, 1);
+        let cube = shadow::add_point_shadow(&mut graph, &vk_scene, &params).unwrap();
+        let shadows = Shadows {
+            map_2d: None,
+            cube: Some(&cube),
+        };
+        let lit_params = LitParams::new(target, view());
+        let image = lit::add_lit_pass(&mut graph, &vk_scene, &phong, &lit_params, shadows).unwrap();
+        let device = out.finish(ctx, graph, image).unwrap();
+
+        let soft = SoftLitScene::new(lit).unwrap();
+        let cube = shadow::point_shadow_soft(&soft, &params).unwrap();
+        let shadows = SoftShadows {
+            map_2d: None,
+            cube: Some(&cube),
+        };
+        let target =
+            lit::draw_lit_soft(&soft, &SoftLitParams::new(W, H, 1, view()), shadows).unwrap();
+        let reference = msaa::resolve_srgb(&target);
+        assert_eq!(differing(&device, &reference), 0);
+        let n = shadowed(&device);
+        assert!((100..2000).contains(&n), "{n} shadowed pixels");
+    });
+}
+
+#[test]
+fn a_shadow_of_the_wrong_light_is_an_error_naming_the_light() {
+    let soft = SoftLitScene::new(scene(true)).unwrap();
+    let e = shadow::spot_shadow_soft(&soft, &ShadowParams::default()).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "light 0 (`sun`) is a directional light, not a spot light"
+    );
+    let params = ShadowParams {
+        light: 3,
+        ..ShadowParams::default()
+    };
+    let e = shadow::light_shadow_soft(&soft, &params).unwrap_err();
+    assert_eq!(e.to_string(), "light 3: the scene has 1 lights");
+    let e = shadow::point_shadow_soft(&soft, &CubeShadowParams::default()).unwrap_err();
+    assert!(e.to_string().contains("not a point light"), "{e}");
+    let params = ShadowParams {
+        size: 0,
+        ..ShadowParams::default()
+    };
+    let e = shadow::light_shadow_soft(&soft, &params).unwrap_err();
+    assert!(e.to_string().contains("shadow map size 0"), "{e}");
+}
+
+#[test]
+fn a_phong_pass_without_the_maps_effects_is_an_error_naming_the_pass() {
+    with_validated_context("technique calls: effects mismatch", |ctx| {
+        let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
+        let plain = PhongPass::with_effects(ctx, COLOR_FORMAT, &[1], Effects::NONE, ccw).unwrap();
+        let vk_scene = VkLitScene::new(ctx, scene(false)).unwrap();
+        let out = Offscreen::new(ctx, "mismatch", W, H, COLOR_FORMAT).unwrap();
+        let mut graph = engine::executor::Graph::new();
+        let target = out.target(&mut graph, 1);
+        let map = shadow::add_spot_shadow(&mut graph, &vk_scene, &ShadowParams::default()).unwrap();
+        let shadows = Shadows {
+            map_2d: Some(&map),
+            cube: None,
+        };
+        let params = LitParams {
+            name: "lit floor",
+            ..LitParams::new(target, view())
+        };
+        let e = lit::add_lit_pass(&mut graph, &vk_scene, &plain, &params, shadows)
+            .err()
+            .expect("a plain Phong pass cannot read a shadow map");
+        let e = e.to_string();
+        assert!(
+            e.starts_with("lit pass `lit floor`: the Phong pass has effects")
+                && e.contains("shadow_2d: true"),
+            "{e}"
+        );
+    });
+}
