@@ -188,8 +188,7 @@ fn a_phong_pass_without_the_maps_effects_is_an_error_naming_the_pass() {
             ..LitParams::new(target, view())
         };
         let e = lit::add_lit_pass(&mut graph, &vk_scene, &plain, &params, shadows)
-            .err()
-            .expect("a plain Phong pass cannot read a shadow map");
+            .expect_err("a plain Phong pass cannot read a shadow map");
         let e = e.to_string();
         assert!(
             e.starts_with("lit pass `lit floor`: the Phong pass has effects")
