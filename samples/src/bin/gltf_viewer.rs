@@ -13,11 +13,12 @@ use app::{CommonArgs, InputError};
 use clap::Parser;
 use engine::executor::Graph;
 use engine::graph::ImageHandle;
-use engine::scene::{DrawItem, Scene};
 use engine::{vk, Context};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use techniques::phong::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
+use techniques::lit::{self, LitParams, SoftLitParams};
+use techniques::phong::{self as sp, PhongPass, View};
+use techniques::{msaa, LitScene, SoftLitScene, VkLitScene};
 
 /// Views a glTF model.
 #[derive(Parser, Debug)]
@@ -49,11 +50,9 @@ const CLEAR: [f32; 4] = [0.05, 0.06, 0.08, 0.0];
 /// Ambient light, linear.
 const AMBIENT: [f32; 3] = [0.08, 0.08, 0.1];
 
-/// What both backends share: the model, its draws, lights and the view for an aspect.
+/// What both backends share: the model, its draws and lights, and the view's yaw.
 struct Model {
-    scene: Scene,
-    items: Vec<DrawItem>,
-    lights: Vec<SceneLight>,
+    lit: LitScene,
     yaw: f32,
 }
 
@@ -64,8 +63,7 @@ impl Model {
         for note in &scene.notes {
             eprintln!("note: {}: {note}", cli.model.display());
         }
-        let items = scene.draw_items();
-        if items.is_empty() {
+        if scene.draw_items().is_empty() {
             return Err(InputError(format!(
                 "{}: the default scene draws no meshes",
                 cli.model.display()
@@ -86,38 +84,26 @@ impl Model {
             lights.truncate(techniques::phong::MAX_LIGHTS);
         }
         Ok(Model {
-            items,
-            lights,
-            scene,
+            lit: LitScene::new(scene, lights, AMBIENT),
             yaw: cli.yaw.to_radians(),
         })
     }
 
-    fn frame_data(
-        &self,
-        extent: vk::Extent2D,
-        time: FrameTime,
-    ) -> Result<techniques::phong::FrameData> {
+    fn view(&self, extent: vk::Extent2D, time: FrameTime) -> View {
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
-        let view = match time.orbit {
-            Some(o) => View::framing(
-                &self.scene,
-                aspect,
-                self.yaw + o.yaw,
-                -o.pitch,
-                o.distance / 2.5,
-            ),
-            None => View::from_scene_camera(&self.scene, aspect)
-                .unwrap_or_else(|| View::framing(&self.scene, aspect, self.yaw, 0.25, 1.0)),
-        };
-        sp::frame_data(&view, AMBIENT, &self.lights)
+        let scene = &self.lit.scene;
+        match time.orbit {
+            Some(o) => View::framing(scene, aspect, self.yaw + o.yaw, -o.pitch, o.distance / 2.5),
+            None => View::from_scene_camera(scene, aspect)
+                .unwrap_or_else(|| View::framing(scene, aspect, self.yaw, 0.25, 1.0)),
+        }
     }
 }
 
 struct Vulkan<'m> {
     model: &'m Model,
-    pass: PhongPass,
-    gpu: VkScene,
+    scene: VkLitScene,
+    phong: PhongPass,
     format: vk::Format,
     msaa: u32,
 }
@@ -126,35 +112,31 @@ impl VkFrame for Vulkan<'_> {
     fn declare<'a>(
         &'a self,
         graph: &mut Graph<'a>,
-        target: ImageHandle,
+        image: ImageHandle,
         extent: vk::Extent2D,
         time: FrameTime,
     ) -> Result<ImageHandle> {
-        let block =
-            sp::add_frame_block_pass(graph, "frame block", self.model.frame_data(extent, time)?)?;
-        let m = self.model;
-        sp::add_scene_pass(
-            graph,
-            "model",
-            target,
-            self.format,
+        let (format, samples) = (self.format, self.msaa);
+        let target = msaa::Target {
+            image,
+            layer: None,
+            format,
             extent,
-            self.msaa,
-            CLEAR,
-            block,
-            &[],
-            move |cmd| {
-                sp::record_scene(
-                    cmd, &self.pass, &self.gpu, &m.scene, block, &m.items, self.msaa, None,
-                )
-            },
-        )
+            samples,
+        };
+        let params = LitParams {
+            clear: CLEAR,
+            name: "model",
+            ..LitParams::new(target, self.model.view(extent, time))
+        };
+        let none = lit::Shadows::default();
+        lit::add_lit_pass(graph, &self.scene, &self.phong, &params, none)
     }
 }
 
 struct Soft<'m> {
     model: &'m Model,
-    soft: SoftScene,
+    scene: SoftLitScene,
     msaa: u32,
 }
 
@@ -166,22 +148,14 @@ impl SoftFrame for Soft<'_> {
         time: FrameTime,
         passes: &mut PassTimes,
     ) -> Result<Vec<u8>> {
-        let frame = self
-            .model
-            .frame_data(vk::Extent2D { width, height }, time)?;
-        let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
-        passes.time("model", || {
-            sp::draw_scene_soft(
-                &mut target,
-                &self.model.scene,
-                &self.soft,
-                &frame,
-                &self.model.items,
-                true,
-                None,
-            )
-        })?;
-        passes.time("resolve", || Ok(sp::resolve_srgb(&target)))
+        let view = self.model.view(vk::Extent2D { width, height }, time);
+        let params = SoftLitParams {
+            clear: CLEAR,
+            ..SoftLitParams::new(width, height, self.msaa, view)
+        };
+        let none = lit::SoftShadows::default();
+        let target = passes.time("model", || lit::draw_lit_soft(&self.scene, &params, none))?;
+        passes.time("resolve", || Ok(msaa::resolve_srgb(&target)))
     }
 }
 
@@ -202,8 +176,8 @@ fn main() -> ExitCode {
         |ctx: &Context, format| {
             Ok(Vulkan {
                 model: &model,
-                pass: PhongPass::new(ctx, format, &[msaa])?,
-                gpu: VkScene::upload(ctx, &model.scene, true)?,
+                scene: VkLitScene::new(ctx, model.lit.clone())?,
+                phong: PhongPass::new(ctx, format, &[msaa])?,
                 format,
                 msaa,
             })
@@ -211,7 +185,7 @@ fn main() -> ExitCode {
         || {
             Ok(Soft {
                 model: &model,
-                soft: SoftScene::new(&model.scene).context("preparing textures")?,
+                scene: SoftLitScene::new(model.lit.clone()).context("preparing textures")?,
                 msaa,
             })
         },
