@@ -2,7 +2,8 @@
 //! `techniques/shaders/`), included by path as `src/shader_options.rs` is, so both
 //! crates compile GLSL alike: every file of a folder, sorted, with its source; each stage
 //! compiled with the engine's options into `OUT_DIR/<name>.spv`; every compile error
-//! printed with its file and line, and then the build fails.
+//! printed with its file and line, and then the build fails. [`compile_stage`] compiles
+//! one stage with a list of defines, for the variants of a stage built from one source.
 
 use crate::shader_options;
 use std::path::{Path, PathBuf};
@@ -16,6 +17,48 @@ pub struct ShaderFile {
     pub source: String,
     /// The compiled SPIR-V's path, for stages (`None` for includes).
     pub spirv: Option<PathBuf>,
+}
+
+/// Compiles the stage `source` (the file `path`, includes resolved against `dir`) with
+/// `defines` (`NAME` or `NAME=VALUE`, in order) into `spv`. A compile error is printed
+/// with its file, line and defines, and gives `false`, so a build reports every error
+/// before it fails.
+pub fn compile_stage(
+    compiler: &shaderc::Compiler,
+    dir: &Path,
+    path: &Path,
+    source: &str,
+    defines: &[&str],
+    spv: &Path,
+) -> bool {
+    let file = path.display().to_string();
+    let kind = shader_options::shader_kind(path)
+        .unwrap_or_else(|| panic!("{file}: not a shader stage (.vert, .frag, .comp, .geom)"));
+    let options =
+        shader_options::compile_options_with(dir.to_path_buf(), defines).expect("shaderc options");
+    match compiler.compile_into_spirv(source, kind, &file, "main", Some(&options)) {
+        Ok(artifact) => {
+            std::fs::write(spv, artifact.as_binary_u8()).unwrap();
+            true
+        }
+        Err(e) => {
+            // The message already carries file:line: prefixes from glslang.
+            let text = e.to_string();
+            let first = text
+                .lines()
+                .find(|l| l.contains("error:"))
+                .unwrap_or("compile error");
+            let line = shader_options::first_error_line(&text);
+            let with = if defines.is_empty() {
+                String::new()
+            } else {
+                format!(" with {}", defines.join(" "))
+            };
+            eprintln!("error: shader {file}{with} failed to compile (line {line}):\n{text}");
+            println!("cargo:warning={first}{with}");
+            false
+        }
+    }
 }
 
 /// Compiles every stage in `dir` into `out_dir` and returns every file, or exits the
@@ -35,28 +78,12 @@ pub fn compile_dir(dir: &Path, out_dir: &Path) -> Vec<ShaderFile> {
         let source =
             std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let mut spirv = None;
-        if let Some(kind) = shader_options::shader_kind(&path) {
-            let options =
-                shader_options::compile_options(dir.to_path_buf()).expect("shaderc options");
-            let file = path.display().to_string();
-            match compiler.compile_into_spirv(&source, kind, &file, "main", Some(&options)) {
-                Ok(artifact) => {
-                    let spv = out_dir.join(format!("{name}.spv"));
-                    std::fs::write(&spv, artifact.as_binary_u8()).unwrap();
-                    spirv = Some(spv);
-                }
-                Err(e) => {
-                    failed = true;
-                    // The message already carries file:line: prefixes from glslang.
-                    let text = e.to_string();
-                    let first = text
-                        .lines()
-                        .find(|l| l.contains("error:"))
-                        .unwrap_or("compile error");
-                    let line = shader_options::first_error_line(&text);
-                    eprintln!("error: shader {file} failed to compile (line {line}):\n{text}");
-                    println!("cargo:warning={first}");
-                }
+        if shader_options::shader_kind(&path).is_some() {
+            let spv = out_dir.join(format!("{name}.spv"));
+            if compile_stage(&compiler, dir, &path, &source, &[], &spv) {
+                spirv = Some(spv);
+            } else {
+                failed = true;
             }
         }
         files.push(ShaderFile {

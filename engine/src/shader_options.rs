@@ -42,6 +42,22 @@ pub fn compile_options(
     Some(options)
 }
 
+/// [`compile_options`] with `defines` (`NAME` or `NAME=VALUE`), in order, as if each were
+/// a `#define` after the `#version` line: one source builds every variant of a stage.
+pub fn compile_options_with(
+    include_dir: std::path::PathBuf,
+    defines: &[&str],
+) -> Option<shaderc::CompileOptions<'static>> {
+    let mut options = compile_options(include_dir)?;
+    for d in defines {
+        match d.split_once('=') {
+            Some((name, value)) => options.add_macro_definition(name, Some(value)),
+            None => options.add_macro_definition(d, None),
+        }
+    }
+    Some(options)
+}
+
 /// Shader stage from a file extension.
 pub fn shader_kind(path: &std::path::Path) -> Option<shaderc::ShaderKind> {
     match path.extension()?.to_str()? {

@@ -60,28 +60,42 @@ impl ShaderCompiler {
 
     /// Compiles the file at `path`; its stage comes from the extension (.vert, .frag, .comp).
     pub fn compile_file(&self, path: &Path) -> Result<Vec<u32>> {
+        self.compile_file_with(path, &[])
+    }
+
+    /// [`ShaderCompiler::compile_file`] with `defines` (`NAME` or `NAME=VALUE`, in order,
+    /// as the build script passes them): one variant of a stage built from one source.
+    pub fn compile_file_with(&self, path: &Path, defines: &[&str]) -> Result<Vec<u32>> {
         let source = std::fs::read_to_string(path).map_err(|source| EngineError::Io {
             path: path.to_owned(),
             source,
         })?;
-        self.compile_source(&source, path)
+        self.compile_source_with(&source, path, defines)
     }
 
     /// Compiles `source` as if it were the file `path`.
     pub fn compile_source(&self, source: &str, path: &Path) -> Result<Vec<u32>> {
+        self.compile_source_with(source, path, &[])
+    }
+
+    /// [`ShaderCompiler::compile_source`] with `defines`, as [`ShaderCompiler::compile_file_with`].
+    pub fn compile_source_with(
+        &self,
+        source: &str,
+        path: &Path,
+        defines: &[&str],
+    ) -> Result<Vec<u32>> {
         let file = path.display().to_string();
         let kind = shader_options::shader_kind(path).ok_or_else(|| EngineError::ShaderCompile {
             file: file.clone(),
             line: 0,
             message: "unknown shader stage (use .vert, .frag, .comp or .geom)".into(),
         })?;
-        let options =
-            shader_options::compile_options(self.include_dir.clone()).ok_or_else(|| {
-                EngineError::ShaderCompile {
-                    file: file.clone(),
-                    line: 0,
-                    message: "shaderc options could not be created".into(),
-                }
+        let options = shader_options::compile_options_with(self.include_dir.clone(), defines)
+            .ok_or_else(|| EngineError::ShaderCompile {
+                file: file.clone(),
+                line: 0,
+                message: "shaderc options could not be created".into(),
             })?;
         self.compiler
             .compile_into_spirv(source, kind, &file, "main", Some(&options))
@@ -127,6 +141,16 @@ mod tests {
             }
             other => panic!("expected a compile error, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn runtime_compile_passes_defines_in_order() {
+        let c = ShaderCompiler::new(source_dir()).unwrap();
+        let src = "#version 450\n#if !defined(A) || B != 2\n#error needs A and B=2\n#endif\nvoid main() {}\n";
+        let path = Path::new("defines.frag");
+        assert!(c.compile_source_with(src, path, &["A", "B=2"]).is_ok());
+        let err = c.compile_source(src, path).unwrap_err().to_string();
+        assert!(err.contains("needs A and B=2"), "{err}");
     }
 
     #[test]

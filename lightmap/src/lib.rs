@@ -19,7 +19,7 @@
 //!
 //! The map holds *light*, not colour: a texel is the irradiance-like factor that the
 //! Phong pass multiplies by the surface's base colour in place of its loop over lights
-//! (`phong_lightmap.frag`: `color += base.rgb * texture(light_map, uv1).rgb * scale`).
+//! (`phong.frag` with `FX_LIGHTMAP`: `color += base.rgb * texture(light_map, uv1).rgb * scale`).
 //! Specular highlights are view dependent and are not baked.
 //!
 //! # Charts: why a hand-written packer

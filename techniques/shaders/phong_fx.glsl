@@ -1,5 +1,5 @@
-// Effects of the Phong pass (set 2), compiled in by the phong_*.frag variants that
-// define them. Each variant's set 2 holds only the bindings it uses (lavapipe 22.3.6
+// Effects of the Phong pass (set 2), compiled in by the variants of phong.frag that
+// define them (the build passes the defines). Each variant's set 2 holds only the bindings it uses (lavapipe 22.3.6
 // crashes on bound sets with unwritten sampler bindings). Rust side: shading/src/fx.rs.
 #ifndef PHONG_FX_GLSL
 #define PHONG_FX_GLSL

@@ -1,7 +1,7 @@
 // Phong pass, fragment stage: per-pixel Blinn-Phong for up to 8 lights, tangent-space
 // normal mapping, sRGB base colour; with the effects phong_fx.glsl adds when a variant
-// defines them (FX_SHADOW_2D, FX_SHADOW_CUBE, FX_ENV, FX_LIGHTMAP). Included by phong.frag
-// (no effects) and the phong_*.frag variants. Twin: shading/src/phong.rs `fragment`
+// defines them (FX_SHADOW_2D, FX_SHADOW_CUBE, FX_ENV, FX_LIGHTMAP). Included by phong.frag,
+// which the build compiles once per variant's defines. Twin: shading/src/phong.rs `fragment`
 // (line for line).
 #include "phong.glsl"
 #include "phong_fx.glsl"

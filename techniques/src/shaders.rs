@@ -1,9 +1,12 @@
 //! The techniques' shaders, compiled from `techniques/shaders/` at build time and
 //! embedded: one typed constant per stage ([`PHONG_VERT`], [`SHADOW_VERT`], ...), so a
 //! pipeline names its shader by a constant rather than a string, and nothing is read
-//! from the checkout at run time. [`SOURCES`] holds the GLSL of every file (includes
-//! too); [`Shader::compile_from`] recompiles a stage from a directory the caller names
-//! (hot reload), with the engine's compile options.
+//! from the checkout at run time. The Phong fragment stage is built once per variant of
+//! [`crate::phong::variants::VARIANTS`] with that variant's defines
+//! ([`PHONG_FRAG_VARIANTS`], looked up by [`crate::phong::Effects::shader`]).
+//! [`SOURCES`] holds the GLSL of every file (includes too); [`Shader::compile_from`]
+//! recompiles a stage from a directory the caller names (hot reload), with the engine's
+//! compile options and the stage's defines.
 
 use engine::shaders::ShaderCompiler;
 use std::path::Path;
@@ -13,6 +16,8 @@ use std::path::Path;
 pub struct Shader {
     /// File name in `techniques/shaders/` (its extension is the stage).
     pub name: &'static str,
+    /// The defines it was compiled with, in order (a variant of a stage; empty for most).
+    pub defines: &'static [&'static str],
     /// SPIR-V as compiled by the build script (little-endian words).
     pub spirv: &'static [u8],
 }
@@ -30,7 +35,16 @@ impl Shader {
         words
     }
 
-    /// The GLSL source the embedded SPIR-V was compiled from.
+    /// The file name and defines, for pipeline names and messages
+    /// (`phong.frag FX_SHADOW_2D FX_ENV`).
+    pub fn label(&self) -> String {
+        std::iter::once(self.name)
+            .chain(self.defines.iter().copied())
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+
+    /// The GLSL source the embedded SPIR-V was compiled from (before its defines).
     pub fn source(&self) -> &'static str {
         SOURCES
             .iter()
@@ -39,10 +53,10 @@ impl Shader {
     }
 
     /// Compiles this stage again from `root/<name>` (includes resolved against `root`),
-    /// with the options of the build: for hot reload from a source tree the application
-    /// chooses, never from a path baked in at build time.
+    /// with the options and defines of the build: for hot reload from a source tree the
+    /// application chooses, never from a path baked in at build time.
     pub fn compile_from(&self, root: &Path) -> engine::Result<Vec<u32>> {
-        ShaderCompiler::new(root)?.compile_file(&root.join(self.name))
+        ShaderCompiler::new(root)?.compile_file_with(&root.join(self.name), self.defines)
     }
 }
 
@@ -57,7 +71,7 @@ mod tests {
         for s in [
             PHONG_VERT,
             PHONG_FRAG,
-            PHONG_SHOWCASE_FRAG,
+            PHONG_FRAG_VARIANTS[6],
             SHADOW_VERT,
             SKYBOX_VERT,
             SKYBOX_FRAG,
@@ -71,6 +85,26 @@ mod tests {
         let source = |name: &str| SOURCES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s);
         assert!(source("phong_main.glsl").is_some_and(|s| s.contains("void main")));
         assert!(source("phong_fx.glsl").is_some());
+    }
+
+    #[test]
+    fn every_phong_variant_is_built_with_its_defines_and_recompiles_alike() {
+        use crate::phong::variants::{STAGE, VARIANTS};
+        assert_eq!(PHONG_FRAG_VARIANTS.len(), VARIANTS.len());
+        assert_eq!(PHONG_FRAG_VARIANTS[0], PHONG_FRAG);
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+        for (i, (s, defines)) in PHONG_FRAG_VARIANTS.iter().zip(VARIANTS).enumerate() {
+            assert_eq!((s.name, s.defines), (STAGE, *defines));
+            // Hot reload passes the same defines: the same source gives the same words.
+            assert_eq!(s.compile_from(&root).unwrap(), s.words(), "{}", s.label());
+            for other in &PHONG_FRAG_VARIANTS[..i] {
+                assert_ne!(s.spirv, other.spirv, "{} = {}", s.label(), other.label());
+            }
+        }
+        assert_eq!(
+            PHONG_FRAG_VARIANTS[6].label(),
+            "phong.frag FX_SHADOW_2D FX_SHADOW_CUBE FX_ENV"
+        );
     }
 
     #[test]

@@ -1,8 +1,8 @@
 //! `lightmap`: baked against dynamic lighting, side by side. A small courtyard (a floor,
 //! two walls, three boxes) lit by one spot light is drawn twice with the same camera:
 //! the left half with its direct light (shadows included) baked into a light-map atlas
-//! by the `lightmap` crate (one texture read per pixel, `phong_lightmap.frag`), the right
-//! half lit per pixel with a 2D shadow map (`phong_shadow.frag`). The bake is cached on
+//! by the `lightmap` crate (one texture read per pixel, the `FX_LIGHTMAP` variant of
+//! `phong.frag`), the right half lit per pixel with a 2D shadow map (`FX_SHADOW_2D`). The bake is cached on
 //! disk. See samples/lightmap/README.md.
 
 #![forbid(unsafe_code)]

@@ -1,7 +1,7 @@
 //! The Phong pass's effects (`techniques/shaders/phong_fx.glsl`, set 2): shadow maps, environment
 //! reflections and light maps, as the Rust side fills their block and as the twin of
-//! [`crate::phong::twin::fragment`] evaluates them. Which effects a `phong_*.frag` variant has
-//! is which fields of [`Fx`] are `Some`.
+//! [`crate::phong::twin::fragment`] evaluates them. Which effects a variant of `phong.frag` has
+//! (its [`crate::phong::Effects`] key) is which fields of [`Fx`] are `Some`.
 
 use crate::phong::twin::BoundTexture;
 use crate::sky::twin::SkyCube;

@@ -4,8 +4,9 @@
 //!   ([`FrameData`]) that both backends read, computed once on the CPU;
 //! - [`PhongPass`] + [`VkScene`] record the pass on Vulkan (`techniques/shaders/phong*`):
 //!   one pipeline per (sample count, culling), materials as static descriptor sets, the
-//!   frame block per frame slot; [`Effects`] picks the fragment variant (shadow maps,
-//!   environment reflections, light maps) and [`VkFx`] binds its resources;
+//!   frame block per frame slot; [`Effects`] is the pipeline key that picks the variant
+//!   of `phong.frag` (shadow maps, environment reflections, light maps) among those
+//!   [`variants`] lists, and [`VkFx`] binds its resources;
 //! - [`SoftScene`] draws the same draws on the reference rasteriser with the Rust twins
 //!   ([`twin`], [`fx`]); [`uniforms`] holds the blocks both read.
 
@@ -27,6 +28,7 @@ use uniforms::light_kind;
 pub mod fx;
 pub mod twin;
 pub mod uniforms;
+pub mod variants;
 
 pub use crate::view::{default_lights, scene_lights, vulkan_projection, SceneLight, View};
 pub use uniforms::{DrawPush, FrameData, LightData, MaterialData, MAX_LIGHTS};
@@ -148,8 +150,9 @@ const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
     vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
 );
 
-/// Which effects of `techniques/shaders/phong_fx.glsl` a Phong pipeline has: each is a `#define` of
-/// one `phong_*.frag` variant, and a binding of its set 2.
+/// The key of a Phong pipeline: which effects of `techniques/shaders/phong_fx.glsl` it
+/// has. Each is a define `phong.frag` is compiled with, and a binding of its set 2; only
+/// the combinations in [`variants::VARIANTS`] are built.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Effects {
     /// `FX_SHADOW_2D`: one spot or directional light's 2D shadow map, with PCF.
@@ -163,7 +166,7 @@ pub struct Effects {
 }
 
 impl Effects {
-    /// None: `phong.frag`.
+    /// None: plain `phong.frag`.
     pub const NONE: Effects = Effects {
         shadow_2d: false,
         shadow_cube: false,
@@ -171,24 +174,34 @@ impl Effects {
         light_map: false,
     };
 
-    /// The fragment shader variant with exactly these effects.
+    /// The defines of these effects, in the order the variant table writes them.
+    pub fn defines(self) -> Vec<&'static str> {
+        [
+            (self.shadow_2d, "FX_SHADOW_2D"),
+            (self.shadow_cube, "FX_SHADOW_CUBE"),
+            (self.env, "FX_ENV"),
+            (self.light_map, "FX_LIGHTMAP"),
+        ]
+        .into_iter()
+        .filter_map(|(on, define)| on.then_some(define))
+        .collect()
+    }
+
+    /// The fragment shader variant with exactly these effects, or an error naming them
+    /// when [`variants::VARIANTS`] does not build that combination.
     pub fn shader(self) -> Result<Shader> {
-        let Effects {
-            shadow_2d: s,
-            shadow_cube: c,
-            env: e,
-            light_map: l,
-        } = self;
-        Ok(match (s, c, e, l) {
-            (false, false, false, false) => shaders::PHONG_FRAG,
-            (true, false, false, false) => shaders::PHONG_SHADOW_FRAG,
-            (false, true, false, false) => shaders::PHONG_OMNI_FRAG,
-            (false, false, true, false) => shaders::PHONG_ENV_FRAG,
-            (false, false, false, true) => shaders::PHONG_LIGHTMAP_FRAG,
-            (true, true, false, false) => shaders::PHONG_SHADOWS_FRAG,
-            (true, true, true, false) => shaders::PHONG_SHOWCASE_FRAG,
-            _ => return Err(anyhow!("no Phong variant has the effects {self:?}")),
-        })
+        let defines = self.defines();
+        shaders::PHONG_FRAG_VARIANTS
+            .iter()
+            .find(|s| s.defines == defines.as_slice())
+            .copied()
+            .ok_or_else(|| {
+                anyhow!(
+                    "no Phong variant has the effects {self:?} (defines [{}]); \
+                     techniques/src/phong/variants.rs lists those that are built",
+                    defines.join(" ")
+                )
+            })
     }
 
     /// Set 2's bindings for these effects (none when there are none).
@@ -234,7 +247,7 @@ impl VkFx<'_> {
         let missing = |what: &str| {
             engine::EngineError::InvalidArgument(format!(
                 "the Phong variant {} needs {what}, which the frame did not bind",
-                effects.shader().map_or("?", |s| s.name)
+                effects.shader().map_or("?".into(), |s| s.label())
             ))
         };
         let mut b = vec![Bind::UniformBuffer(0, self.block)];
@@ -306,7 +319,8 @@ impl PhongPass {
             })
             .transpose()?;
         let vs = shaders::PHONG_VERT.words();
-        let fs = effects.shader()?.words();
+        let fs_shader = effects.shader()?;
+        let fs = fs_shader.words();
         let mut pipelines = HashMap::new();
         for &samples in sample_counts {
             for cull in [false, true] {
@@ -330,7 +344,7 @@ impl PhongPass {
                     .size(std::mem::size_of::<DrawPush>() as u32)];
                 let name = format!(
                     "{} {samples}x{}",
-                    effects.shader()?.name.trim_end_matches(".frag"),
+                    fs_shader.label(),
                     if cull { " cull" } else { "" }
                 );
                 d.name = &name;
@@ -495,7 +509,7 @@ pub fn record_scene_fx(
             return Err(engine::EngineError::InvalidArgument(format!(
                 "pass `{}`: the Phong variant {} needs its effects bound",
                 cmd.pass_name(),
-                pass.effects.shader().map_or("?", |s| s.name)
+                pass.effects.shader().map_or("?".into(), |s| s.label())
             )))
         }
     };
@@ -960,4 +974,85 @@ pub fn resolve_srgb(target: &reference::Target) -> Vec<u8> {
         out
     });
     resolved.into_iter().flatten().collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use engine::reflect::ShaderReflection;
+
+    fn key(shadow_2d: bool, shadow_cube: bool, env: bool, light_map: bool) -> Effects {
+        Effects {
+            shadow_2d,
+            shadow_cube,
+            env,
+            light_map,
+        }
+    }
+
+    /// Set 2's bindings of a variant, as its SPIR-V declares them.
+    fn fx_bindings(shader: Shader) -> Vec<u32> {
+        let r = ShaderReflection::new(&shader.label(), &shader.words()).unwrap();
+        r.bindings
+            .iter()
+            .filter(|b| b.set == 2)
+            .map(|b| b.binding)
+            .collect()
+    }
+
+    #[test]
+    fn every_built_key_has_its_variant_and_others_are_errors_naming_the_key() {
+        let mut built = 0;
+        for bits in 0..16u32 {
+            let e = key(bits & 1 != 0, bits & 2 != 0, bits & 4 != 0, bits & 8 != 0);
+            let listed = variants::VARIANTS.contains(&e.defines().as_slice());
+            match e.shader() {
+                Ok(s) => {
+                    assert!(listed, "{e:?}");
+                    assert_eq!(s.defines, e.defines().as_slice());
+                    built += 1;
+                }
+                Err(err) => {
+                    assert!(!listed, "{e:?}: {err}");
+                    let msg = err.to_string();
+                    assert!(msg.contains(&format!("{e:?}")), "{msg}");
+                    assert!(msg.contains(&e.defines().join(" ")), "{msg}");
+                }
+            }
+        }
+        // Every table entry is some key's (no entry with a misspelt or reordered define).
+        assert_eq!(built, variants::VARIANTS.len());
+        let err = key(false, false, true, true)
+            .shader()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("env: true") && err.contains("FX_ENV FX_LIGHTMAP"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn each_variant_declares_the_set_2_bindings_of_its_effects() {
+        let expected: [(Effects, &[u32]); 7] = [
+            (Effects::NONE, &[]),
+            (key(true, false, false, false), &[0, 1]),
+            (key(false, true, false, false), &[0, 2]),
+            // Reflections read no field of the block, so the optimiser drops it.
+            (key(false, false, true, false), &[3]),
+            (key(false, false, false, true), &[0, 4]),
+            (key(true, true, false, false), &[0, 1, 2]),
+            (key(true, true, true, false), &[0, 1, 2, 3]),
+        ];
+        for (e, bindings) in expected {
+            let s = e.shader().unwrap();
+            assert_eq!(fx_bindings(s), bindings, "{}", s.label());
+            // The set layout the pass builds for the key has every binding the shader uses.
+            let layout: Vec<u32> = e.bindings().iter().map(|b| b.0).collect();
+            assert!(
+                bindings.iter().all(|b| layout.contains(b)),
+                "{e:?}: {layout:?}"
+            );
+        }
+    }
 }

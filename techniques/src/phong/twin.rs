@@ -128,7 +128,7 @@ pub struct MaterialBinding<'a> {
 }
 
 /// Twin of `phong_main.glsl` `main` (`phong.frag` with `fx` = [`Fx::NONE`], a
-/// `phong_*.frag` variant with its effects bound): the linear colour written to
+/// variant of it with its effects bound): the linear colour written to
 /// `out_color`, or `None` for `discard`.
 // Inlined into the rasteriser's tile loop, which the AVX2/FMA build compiles with
 // hardware FMA for `mul_add` (same results, fewer library calls).
