@@ -146,11 +146,11 @@ mod tests {
     #[test]
     fn runtime_compile_passes_defines_in_order() {
         let c = ShaderCompiler::new(source_dir()).unwrap();
-        let src = "#version 450\n#if !defined(A) || B != 2\n#error needs A and B=2\n#endif\nvoid main() {}\n";
+        let src = "#version 450\n#if !defined(A) || B != 2\n#error needs A and B equal to 2\n#endif\nvoid main() {}\n";
         let path = Path::new("defines.frag");
         assert!(c.compile_source_with(src, path, &["A", "B=2"]).is_ok());
         let err = c.compile_source(src, path).unwrap_err().to_string();
-        assert!(err.contains("needs A and B=2"), "{err}");
+        assert!(err.contains("needs A and B equal to 2"), "{err}");
     }
 
     #[test]
