@@ -1797,8 +1797,6 @@ impl<'a> Loader<'a> {
                 alpha_mode,
                 // KHR_materials_unlit is not read: glTF materials are lit.
                 unlit: false,
-                reflectivity: 0.0,
-                light_mapped: false,
             });
         }
         Ok(out)

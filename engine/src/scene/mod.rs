@@ -228,11 +228,6 @@ pub struct Material {
     /// `KHR_materials_unlit`: the base colour is the output, no lighting (screens,
     /// baked content).
     pub unlit: bool,
-    /// Mirror reflection of the environment map blended over the lit colour, in [0, 1]
-    /// (not a glTF property: the samples set it on their own materials).
-    pub reflectivity: f32,
-    /// Lit by a baked light map (uv set 1) instead of the lights, where the pass has one.
-    pub light_mapped: bool,
 }
 
 impl Default for Material {
@@ -250,8 +245,6 @@ impl Default for Material {
             double_sided: false,
             alpha_mode: AlphaMode::Opaque,
             unlit: false,
-            reflectivity: 0.0,
-            light_mapped: false,
         }
     }
 }

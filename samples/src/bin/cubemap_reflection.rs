@@ -24,7 +24,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use techniques::cube_capture::{self, CubeCapture};
 use techniques::phong::{
-    self as sp, Effects, PhongPass, SceneLight, ScenePassTarget, SoftScene, View, VkScene,
+    self as sp, Effects, PhongPass, SceneLight, ScenePassTarget, SoftScene, Surface, View, VkScene,
     COLOR_FORMAT,
 };
 use techniques::shadow::{CUBE_FACES, FACE_NAMES};
@@ -83,6 +83,8 @@ pub const WALLS: [[f32; 3]; 6] = [
 /// What both backends share.
 struct Frame {
     scene: Scene,
+    /// The mirror's reflectivity, by material.
+    surfaces: Vec<Surface>,
     /// Everything but the sphere: what the cube map captures.
     around: Vec<DrawItem>,
     items: Vec<DrawItem>,
@@ -91,13 +93,14 @@ struct Frame {
     six_walls: bool,
 }
 
-fn build_scene(cli: &Cli, model: Option<Scene>) -> (Scene, usize) {
+fn build_scene(cli: &Cli, model: Option<Scene>) -> (Scene, usize, Vec<Surface>) {
     let mut b = SceneBuilder::new("cubemap_reflection (procedural)");
     let mirror = b.material(Material {
         base_color_factor: [0.9, 0.9, 0.95, 1.0],
-        reflectivity: if cli.six_walls { 1.0 } else { cli.reflectivity },
         ..proc::material("mirror", None, None, 0.15)
     });
+    let mut surfaces = vec![Surface::default(); mirror + 1];
+    surfaces[mirror].reflectivity = if cli.six_walls { 1.0 } else { cli.reflectivity };
     if cli.six_walls {
         // Six quads facing inwards, 3 from the centre, unlit flat colours.
         for (f, c) in WALLS.iter().enumerate() {
@@ -121,7 +124,7 @@ fn build_scene(cli: &Cli, model: Option<Scene>) -> (Scene, usize) {
             proc::sphere(0.5, 64, [1.0, 1.0], mirror),
             Mat4::IDENTITY,
         );
-        return (b.scene, sphere);
+        return (b.scene, sphere, surfaces);
     }
     let sampler = SamplerDesc::default();
     let tiles = b.texture(
@@ -183,7 +186,7 @@ fn build_scene(cli: &Cli, model: Option<Scene>) -> (Scene, usize) {
         proc::sphere(0.6, 64, [1.0, 1.0], mirror),
         Mat4::from_translation(CENTRE),
     );
-    (b.scene, sphere)
+    (b.scene, sphere, surfaces)
 }
 
 impl Frame {
@@ -192,7 +195,7 @@ impl Frame {
             Some(path) => Some(engine::scene::load(path).map_err(|e| InputError(e.to_string()))?),
             None => None,
         };
-        let (scene, sphere) = build_scene(cli, model);
+        let (scene, sphere, surfaces) = build_scene(cli, model);
         let items = scene.draw_items();
         let around = items.iter().filter(|d| d.mesh != sphere).cloned().collect();
         let lights = vec![
@@ -214,6 +217,7 @@ impl Frame {
         ];
         Ok(Frame {
             scene,
+            surfaces,
             around,
             items,
             lights,
@@ -447,7 +451,7 @@ fn main() -> ExitCode {
                     vk::FrontFace::COUNTER_CLOCKWISE,
                 )?,
                 sampler: cube_capture::env_sampler(ctx)?,
-                gpu: VkScene::upload(ctx, &frame.scene, true)?,
+                gpu: VkScene::upload_with(ctx, &frame.scene, true, &frame.surfaces)?,
                 format,
                 msaa,
             })
@@ -455,7 +459,7 @@ fn main() -> ExitCode {
         || {
             Ok(Soft {
                 frame: &frame,
-                soft: SoftScene::new(&frame.scene)?,
+                soft: SoftScene::with_surfaces(&frame.scene, &frame.surfaces)?,
                 msaa,
             })
         },

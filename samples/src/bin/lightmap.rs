@@ -29,7 +29,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 use techniques::phong::fx::FxData;
 use techniques::phong::{
-    self as sp, Effects, PhongPass, SceneLight, SoftScene, SoftTexture, View, VkScene,
+    self as sp, Effects, PhongPass, SceneLight, SoftScene, SoftTexture, Surface, View, VkScene,
 };
 use techniques::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline};
 
@@ -102,8 +102,10 @@ struct Frame {
     /// The unwrapped scene (`uv1` = atlas coordinates) with its own materials: the
     /// dynamic half.
     dynamic: Scene,
-    /// The same geometry with every material light-mapped: the baked half.
+    /// The same geometry with a material on every primitive: the baked half.
     baked: Scene,
+    /// Every material of `baked` light-mapped.
+    baked_surfaces: Vec<Surface>,
     items: Vec<DrawItem>,
     lights: Vec<SceneLight>,
     ambient: [f32; 3],
@@ -182,13 +184,11 @@ fn build_scene(model: Option<Scene>) -> Scene {
     b.scene
 }
 
-/// `scene` with every material light-mapped; primitives without a material get a
-/// light-mapped copy of the default one.
-fn light_mapped(scene: &Scene) -> Scene {
+/// `scene` with every material light-mapped (the surfaces, by material); primitives
+/// without a material get a copy of the default one, as the default material's surface
+/// is not light-mapped.
+fn light_mapped(scene: &Scene) -> (Scene, Vec<Surface>) {
     let mut s = scene.clone();
-    for m in &mut s.materials {
-        m.light_mapped = true;
-    }
     let default = s.materials.len();
     let mut used_default = false;
     for mesh in &mut s.meshes {
@@ -200,12 +200,14 @@ fn light_mapped(scene: &Scene) -> Scene {
         }
     }
     if used_default {
-        s.materials.push(Material {
-            light_mapped: true,
-            ..Material::default()
-        });
+        s.materials.push(Material::default());
     }
-    s
+    let surface = Surface {
+        light_mapped: true,
+        ..Surface::default()
+    };
+    let surfaces = vec![surface; s.materials.len()];
+    (s, surfaces)
 }
 
 impl Frame {
@@ -277,9 +279,11 @@ impl Frame {
         let map_scale = map.max_value();
         let light_matrix = shadow::light_matrix(&lights[0], &unwrapped.scene.bounds())?;
         let dynamic = unwrapped.scene;
+        let (baked, baked_surfaces) = light_mapped(&dynamic);
         Ok(Frame {
             items: dynamic.draw_items(),
-            baked: light_mapped(&dynamic),
+            baked,
+            baked_surfaces,
             dynamic,
             lights,
             ambient,
@@ -606,7 +610,7 @@ fn main() -> ExitCode {
                 shadow_sampler: shadow::shadow_sampler(ctx, "shadow sampler", true)?,
                 baked_pass: PhongPass::with_effects(ctx, format, &[msaa], baked_fx, ccw)?,
                 dynamic_pass: PhongPass::with_effects(ctx, format, &[msaa], dynamic_fx, ccw)?,
-                baked_gpu: VkScene::upload(ctx, &frame.baked, true)?,
+                baked_gpu: VkScene::upload_with(ctx, &frame.baked, true, &frame.baked_surfaces)?,
                 dynamic_gpu: VkScene::upload(ctx, &frame.dynamic, true)?,
                 light_map: map,
                 light_map_sampler: engine::scene::gpu::create_sampler(ctx, &light_map_sampler())?,
@@ -617,7 +621,7 @@ fn main() -> ExitCode {
         || {
             Ok(Soft {
                 frame: &frame,
-                baked: SoftScene::new(&frame.baked)?,
+                baked: SoftScene::with_surfaces(&frame.baked, &frame.baked_surfaces)?,
                 dynamic: SoftScene::new(&frame.dynamic)?,
                 light_map: SoftTexture::new(
                     frame.map_size,

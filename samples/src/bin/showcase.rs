@@ -31,8 +31,8 @@ use std::process::ExitCode;
 use techniques::cube_capture::{self, CubeCapture};
 use techniques::phong::fx::{DepthCube, Fx, FxData};
 use techniques::phong::{
-    self as sp, Effects, LiveTexture, PhongPass, SceneLight, ScenePassTarget, SoftScene, View,
-    VkFx, VkScene, COLOR_FORMAT,
+    self as sp, Effects, LiveTexture, PhongPass, SceneLight, ScenePassTarget, SoftScene, Surface,
+    View, VkFx, VkScene, COLOR_FORMAT,
 };
 use techniques::render_to_texture;
 use techniques::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline};
@@ -100,6 +100,8 @@ struct Draws {
 /// What both backends share.
 struct Frame {
     scene: Scene,
+    /// The mirror's reflectivity, by material.
+    surfaces: Vec<Surface>,
     draws: Draws,
     lights: Vec<SceneLight>,
     spot_matrix: Mat4,
@@ -112,7 +114,7 @@ struct Frame {
 
 /// The courtyard: a tiled floor, three normal-mapped brick walls, a crate, a pillar, a
 /// ball, the mirror sphere and the monitor (or a glTF model in place of the crate).
-fn build_scene(model: Option<Scene>) -> (Scene, [usize; 3], usize) {
+fn build_scene(model: Option<Scene>) -> (Scene, [usize; 3], usize, Vec<Surface>) {
     let mut b = SceneBuilder::new("showcase (procedural)");
     let sampler = SamplerDesc::default();
     let tiles = b.texture(
@@ -186,7 +188,6 @@ fn build_scene(model: Option<Scene>) -> (Scene, [usize; 3], usize) {
     );
     let mirror_material = b.material(Material {
         base_color_factor: [0.9, 0.9, 0.95, 1.0],
-        reflectivity: 0.85,
         ..proc::material("mirror", None, None, 0.15)
     });
     let mirror = b.object(
@@ -215,7 +216,9 @@ fn build_scene(model: Option<Scene>) -> (Scene, [usize; 3], usize) {
         proc::quad(1.6, 0.9, [1.0, 1.0], screen),
         at * Mat4::from_translation(Vec3::new(0.0, 0.0, 0.01)),
     );
-    (b.scene, [mirror, monitor, bezel_mesh], screen)
+    let mut surfaces = vec![Surface::default(); mirror_material + 1];
+    surfaces[mirror_material].reflectivity = 0.85;
+    (b.scene, [mirror, monitor, bezel_mesh], screen, surfaces)
 }
 
 impl Frame {
@@ -224,7 +227,7 @@ impl Frame {
             Some(path) => Some(engine::scene::load(path).map_err(|e| InputError(e.to_string()))?),
             None => None,
         };
-        let (scene, [mirror, monitor, bezel], screen_material) = build_scene(model);
+        let (scene, [mirror, monitor, bezel], screen_material, surfaces) = build_scene(model);
         let all = scene.draw_items();
         let draws = Draws {
             around_mirror: all.iter().filter(|d| d.mesh != mirror).cloned().collect(),
@@ -264,6 +267,7 @@ impl Frame {
         let spot_matrix = shadow::light_matrix(&spot, &scene.bounds())?;
         Ok(Frame {
             scene,
+            surfaces,
             draws,
             lights: vec![spot, lamp, sky_fill],
             spot_matrix,
@@ -664,7 +668,7 @@ fn main() -> ExitCode {
                 capture: cube_capture::phong_pass(ctx, format, shadows)?,
                 camera: PhongPass::with_effects(ctx, format, &[1], shadows, ccw)?,
                 main: PhongPass::with_effects(ctx, format, &[msaa], everything, ccw)?,
-                gpu: VkScene::upload(ctx, &frame.scene, true)?,
+                gpu: VkScene::upload_with(ctx, &frame.scene, true, &frame.surfaces)?,
                 format,
                 msaa,
             })
@@ -672,7 +676,7 @@ fn main() -> ExitCode {
         || {
             Ok(Soft {
                 frame: &frame,
-                soft: SoftScene::new(&frame.scene)?,
+                soft: SoftScene::with_surfaces(&frame.scene, &frame.surfaces)?,
                 msaa,
             })
         },

@@ -88,9 +88,38 @@ pub fn draw_push(world: Mat4) -> DrawPush {
     }
 }
 
+/// What the Phong pass reads of a material beyond glTF's properties: set by the
+/// application per material index ([`VkScene::upload_with`], [`SoftScene::with_surfaces`]),
+/// so the engine's [`Material`] stays the glTF one.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Surface {
+    /// Mirror reflection of the environment map blended over the lit colour, in [0, 1]
+    /// (where the pass has one: [`Effects::env`]).
+    pub reflectivity: f32,
+    /// Lit by a baked light map (uv set 1) instead of the lights, where the pass has one
+    /// ([`Effects::light_map`]).
+    pub light_mapped: bool,
+}
+
+impl Surface {
+    /// The surface of material `material` in `surfaces` (indexed by material; the
+    /// default for materials past its end and for the default material, `None`).
+    pub fn of(surfaces: &[Surface], material: Option<usize>) -> Surface {
+        material
+            .and_then(|m| surfaces.get(m))
+            .copied()
+            .unwrap_or_default()
+    }
+}
+
 /// The material block for `material` (the glTF default when `None`) via
-/// [`Material::phong`]; `normal_maps` off ignores normal textures (`--no-normal-map`).
-pub fn material_data(material: Option<&Material>, normal_maps: bool) -> MaterialData {
+/// [`Material::phong`], with `surface`'s Phong-only properties; `normal_maps` off ignores
+/// normal textures (`--no-normal-map`).
+pub fn material_data(
+    material: Option<&Material>,
+    surface: Surface,
+    normal_maps: bool,
+) -> MaterialData {
     let default = Material::default();
     let m = material.unwrap_or(&default);
     let p = m.phong();
@@ -106,7 +135,7 @@ pub fn material_data(material: Option<&Material>, normal_maps: bool) -> Material
             p.emissive[0],
             p.emissive[1],
             p.emissive[2],
-            m.reflectivity.clamp(0.0, 1.0),
+            surface.reflectivity.clamp(0.0, 1.0),
         ],
         flags: [
             m.base_color_texture.is_some() as u32,
@@ -114,7 +143,7 @@ pub fn material_data(material: Option<&Material>, normal_maps: bool) -> Material
             m.base_color_texture.map_or(0, |t| t.tex_coord.min(1)),
             normal.map_or(0, |t| t.tex_coord.min(1)),
         ],
-        options: [m.unlit as u32, m.light_mapped as u32, 0, 0],
+        options: [m.unlit as u32, surface.light_mapped as u32, 0, 0],
     }
 }
 
@@ -376,8 +405,20 @@ pub struct VkScene {
 }
 
 impl VkScene {
-    /// Uploads `scene`; `normal_maps` off binds no normal map (`--no-normal-map`).
+    /// Uploads `scene`; `normal_maps` off binds no normal map (`--no-normal-map`). Every
+    /// material has the default [`Surface`] (no reflection, not light-mapped).
     pub fn upload(ctx: &Context, scene: &Scene, normal_maps: bool) -> Result<VkScene> {
+        Self::upload_with(ctx, scene, normal_maps, &[])
+    }
+
+    /// [`VkScene::upload`] with `surfaces[i]` as material `i`'s [`Surface`] (see
+    /// [`Surface::of`]).
+    pub fn upload_with(
+        ctx: &Context,
+        scene: &Scene,
+        normal_maps: bool,
+        surfaces: &[Surface],
+    ) -> Result<VkScene> {
         let gpu =
             GpuScene::upload(ctx, scene).with_context(|| format!("uploading {}", scene.source))?;
         let mut materials = Vec::new();
@@ -388,7 +429,8 @@ impl VkScene {
             .chain(std::iter::once(None))
             .collect();
         for (i, m) in all.into_iter().enumerate() {
-            let data = material_data(m, normal_maps);
+            let surface = Surface::of(surfaces, m.map(|_| i));
+            let data = material_data(m, surface, normal_maps);
             let ubo = Buffer::with_data(
                 ctx,
                 &format!("material {i}"),
@@ -579,6 +621,7 @@ pub fn record_scene_fx(
 /// them.
 pub struct SoftScene {
     textures: HashMap<(usize, TextureUse), SoftTexture>,
+    surfaces: Vec<Surface>,
     white: SoftTexture,
     flat: SoftTexture,
 }
@@ -669,8 +712,15 @@ impl SoftTexture {
 }
 
 impl SoftScene {
-    /// Prepares `scene`'s textures for the reference rasteriser.
+    /// Prepares `scene`'s textures for the reference rasteriser; every material has the
+    /// default [`Surface`].
     pub fn new(scene: &Scene) -> Result<SoftScene> {
+        Self::with_surfaces(scene, &[])
+    }
+
+    /// [`SoftScene::new`] with `surfaces[i]` as material `i`'s [`Surface`], as
+    /// [`VkScene::upload_with`].
+    pub fn with_surfaces(scene: &Scene, surfaces: &[Surface]) -> Result<SoftScene> {
         let mut textures = HashMap::new();
         for m in &scene.materials {
             for (t, usage) in [
@@ -703,6 +753,7 @@ impl SoftScene {
         };
         Ok(SoftScene {
             textures,
+            surfaces: surfaces.to_vec(),
             white: SoftTexture::new(1, 1, &[255; 4], TextureUse::Color, &nearest)?,
             flat: SoftTexture::new(1, 1, &[128, 128, 255, 255], TextureUse::Data, &nearest)?,
         })
@@ -824,7 +875,11 @@ pub fn draw_scene_soft_fx(
         let shader = crate::phong::twin::PhongShader {
             frame,
             material: crate::phong::twin::MaterialBinding {
-                data: material_data(material, normal_maps),
+                data: material_data(
+                    material,
+                    Surface::of(&soft.surfaces, prim.material.filter(|_| material.is_some())),
+                    normal_maps,
+                ),
                 base: live_base.unwrap_or_else(|| {
                     soft.bound(
                         material
@@ -1030,6 +1085,25 @@ mod tests {
             err.contains("env: true") && err.contains("FX_ENV FX_LIGHTMAP"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_surface_reaches_the_material_block_and_defaults_off() {
+        let mirror = Surface {
+            reflectivity: 1.5,
+            light_mapped: true,
+        };
+        let m = Material::default();
+        let d = material_data(Some(&m), mirror, true);
+        // Clamped to [0, 1], as the shader blends by it.
+        assert_eq!((d.emissive[3], d.options[1]), (1.0, 1));
+        let d = material_data(Some(&m), Surface::default(), true);
+        assert_eq!((d.emissive[3], d.options[1]), (0.0, 0));
+        // By material index; past the end and the default material (`None`) are default.
+        let surfaces = [Surface::default(), mirror];
+        assert_eq!(Surface::of(&surfaces, Some(1)), mirror);
+        assert_eq!(Surface::of(&surfaces, Some(2)), Surface::default());
+        assert_eq!(Surface::of(&surfaces, None), Surface::default());
     }
 
     #[test]
