@@ -146,3 +146,50 @@ impl CubeCapture {
         })
     }
 }
+
+/// Captures `capture` on Vulkan in one call: six face passes drawing `drawn` of `scene`
+/// (lit, no effects) with `phong` (from [`phong_pass`] with no effects). Returns the cube
+/// image for [`crate::lit::LitParams::env`].
+pub fn add_environment<'a>(
+    graph: &mut Graph<'a>,
+    scene: &'a crate::VkLitScene,
+    phong: &'a PhongPass,
+    capture: &CubeCapture,
+    drawn: &'a [engine::scene::DrawItem],
+) -> Result<ImageHandle> {
+    let lit = &scene.lit;
+    capture.add_passes(
+        graph,
+        |view| phong::frame_data(view, lit.ambient, &lit.lights),
+        &[],
+        &[],
+        |_, block| {
+            move |cmd: &mut RenderCommands<'_>| {
+                phong::record_scene(cmd, phong, &scene.gpu, &lit.scene, block, drawn, 1, None)
+            }
+        },
+    )
+}
+
+/// The twin of [`add_environment`] on the reference rasteriser; `pass` is told each face's
+/// name and runs its draw (for per-pass timings; `|_, f| f()` runs it as is).
+pub fn environment_soft(
+    scene: &crate::SoftLitScene,
+    capture: &CubeCapture,
+    drawn: &[engine::scene::DrawItem],
+    mut pass: impl FnMut(&str, &mut dyn FnMut() -> Result<Vec<u8>>) -> Result<Vec<u8>>,
+) -> Result<SkyCube> {
+    capture.render_soft(|_, name, view| {
+        let params = crate::lit::SoftLitParams {
+            clear: capture.clear,
+            front: reference::FrontFace::Clockwise,
+            drawn: Some(drawn),
+            ..crate::lit::SoftLitParams::new(capture.size, capture.size, 1, *view)
+        };
+        let none = crate::lit::SoftShadows::default();
+        pass(&format!("env {name}"), &mut || {
+            let t = crate::lit::draw_lit_soft(scene, &params, none)?;
+            Ok(t.resolve().into_iter().flatten().collect())
+        })
+    })
+}

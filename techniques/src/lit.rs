@@ -32,7 +32,7 @@
 
 use crate::msaa;
 use crate::phong::fx::{DepthCube, Fx};
-use crate::phong::{self, Effects, PhongPass, SoftScene, VkFx, VkScene};
+use crate::phong::{self, Effects, PhongPass, SoftScene, Surface, VkFx, VkScene};
 use crate::shadow::{self, CubeShadowMap, ShadowBlock, ShadowFilter, ShadowFormat, ShadowMap};
 use crate::sky::{twin::SkyCube, SkyPass};
 use crate::view::{SceneLight, View};
@@ -58,6 +58,9 @@ pub struct LitScene {
     pub lights: Vec<SceneLight>,
     /// The ambient light, linear RGB.
     pub ambient: [f32; 3],
+    /// The Phong pass's per-material surfaces (reflectivity, light-mapped), by material
+    /// index; materials past its end get the default (none by default).
+    pub surfaces: Vec<Surface>,
 }
 
 impl LitScene {
@@ -70,6 +73,7 @@ impl LitScene {
             scene,
             lights,
             ambient,
+            surfaces: Vec::new(),
         }
     }
 
@@ -92,13 +96,15 @@ pub struct VkLitScene {
     casters: [shadow::ShadowPipeline; 2],
     compare_nearest: Sampler,
     compare_linear: Sampler,
+    env_sampler: Sampler,
 }
 
 impl VkLitScene {
     /// Uploads `lit` (normal maps on) and builds the shadow pipelines and samplers.
     pub fn new(ctx: &Context, lit: LitScene) -> Result<VkLitScene> {
         Ok(VkLitScene {
-            gpu: VkScene::upload(ctx, &lit.scene, true)?,
+            gpu: VkScene::upload_with(ctx, &lit.scene, true, &lit.surfaces)?,
+            env_sampler: crate::cube_capture::env_sampler(ctx)?,
             casters: [
                 shadow::ShadowPipeline::for_format(ctx, ShadowFormat::D16)?,
                 shadow::ShadowPipeline::for_format(ctx, ShadowFormat::D32)?,
@@ -136,7 +142,7 @@ impl SoftLitScene {
     /// Decodes `lit`'s textures.
     pub fn new(lit: LitScene) -> Result<SoftLitScene> {
         Ok(SoftLitScene {
-            textures: SoftScene::new(&lit.scene)?,
+            textures: SoftScene::with_surfaces(&lit.scene, &lit.surfaces)?,
             lit,
         })
     }
@@ -168,11 +174,12 @@ fn block_of<A, B>(map_2d: Option<&ShadowMap<A>>, cube: Option<&CubeShadowMap<B>>
     }
 }
 
-fn effects_of(shadow_2d: bool, shadow_cube: bool) -> Effects {
+fn effects_of(shadow_2d: bool, shadow_cube: bool, env: bool) -> Effects {
     Effects {
         shadow_2d,
         shadow_cube,
-        ..Effects::NONE
+        env,
+        light_map: false,
     }
 }
 
@@ -189,6 +196,11 @@ pub struct LitParams<'s> {
     pub name: &'static str,
     /// Draw the sky box behind the scene first, in the same pass.
     pub sky: Option<&'s SkyPass>,
+    /// Reflect this environment cube map (from [`crate::cube_capture::add_environment`]
+    /// this frame) on reflective surfaces.
+    pub env: Option<ImageHandle>,
+    /// Draw these instead of the scene's `drawn`.
+    pub drawn: Option<&'s [DrawItem]>,
 }
 
 impl LitParams<'_> {
@@ -200,6 +212,8 @@ impl LitParams<'_> {
             clear: [0.0; 4],
             name: "lit",
             sky: None,
+            env: None,
+            drawn: None,
         }
     }
 }
@@ -221,6 +235,10 @@ pub struct SoftLitParams<'s> {
     pub front: reference::FrontFace,
     /// Draw the sky behind the scene first.
     pub sky: Option<&'s SkyCube>,
+    /// Reflect this environment cube map on reflective surfaces.
+    pub env: Option<&'s SkyCube>,
+    /// Draw these instead of the scene's `drawn`.
+    pub drawn: Option<&'s [DrawItem]>,
 }
 
 impl SoftLitParams<'_> {
@@ -235,6 +253,8 @@ impl SoftLitParams<'_> {
             clear: [0.0; 4],
             front: reference::FrontFace::CounterClockwise,
             sky: None,
+            env: None,
+            drawn: None,
         }
     }
 }
@@ -253,7 +273,11 @@ pub fn add_lit_pass<'a>(
 ) -> Result<ImageHandle> {
     let name = params.name;
     let lit = &scene.lit;
-    let want = effects_of(shadows.map_2d.is_some(), shadows.cube.is_some());
+    let want = effects_of(
+        shadows.map_2d.is_some(),
+        shadows.cube.is_some(),
+        params.env.is_some(),
+    );
     if phong.effects() != want {
         return Err(anyhow!(
             "lit pass `{name}`: the Phong pass has effects {:?}, the frame gives {want:?}",
@@ -278,7 +302,14 @@ pub fn add_lit_pass<'a>(
     let cube = shadows
         .cube
         .map(|c| (c.map, scene.compare_sampler(ShadowFilter::Nearest)));
-    let sampled: Vec<ImageHandle> = map_2d.iter().chain(&cube).map(|m| m.0).collect();
+    let env = params.env.map(|e| (e, &scene.env_sampler));
+    let sampled: Vec<ImageHandle> = map_2d
+        .iter()
+        .chain(&cube)
+        .chain(&env)
+        .map(|m| m.0)
+        .collect();
+    let drawn = params.drawn.unwrap_or(&lit.drawn);
     let blocks: Vec<_> = std::iter::once(frame).chain(fx_block).collect();
     let at = params.target;
     let sky = params.sky.map(|s| {
@@ -302,7 +333,7 @@ pub fn add_lit_pass<'a>(
                 block,
                 shadow_map: map_2d,
                 shadow_cube: cube,
-                env: None,
+                env,
                 light_map: None,
             });
             phong::record_scene_fx(
@@ -311,7 +342,7 @@ pub fn add_lit_pass<'a>(
                 &scene.gpu,
                 &lit.scene,
                 frame,
-                &lit.drawn,
+                drawn,
                 at.samples,
                 None,
                 fx.as_ref(),
@@ -336,6 +367,7 @@ pub fn draw_lit_soft(
             .map_2d
             .map(|m| (&m.map, shadow::soft_compare_sampler(m.filter))),
         shadow_cube: shadows.cube.map(|c| &c.map),
+        env: params.env,
         ..Fx::NONE
     };
     let mut target = msaa::soft_target(params.width, params.height, params.samples, params.clear)?;
@@ -348,7 +380,7 @@ pub fn draw_lit_soft(
         &lit.scene,
         &scene.textures,
         &frame,
-        &lit.drawn,
+        params.drawn.unwrap_or(&lit.drawn),
         true,
         None,
         &fx,

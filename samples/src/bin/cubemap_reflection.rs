@@ -12,8 +12,6 @@ use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
 use app::window::WindowArgs;
 use app::{CommonArgs, InputError};
 use clap::Parser;
-use engine::commands::RenderCommands;
-use engine::descriptors::Sampler;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
 use engine::graph::ImageHandle;
@@ -23,11 +21,10 @@ use engine::{vk, Context};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use techniques::cube_capture::{self, CubeCapture};
-use techniques::phong::{
-    self as sp, Effects, PhongPass, SceneLight, ScenePassTarget, SoftScene, Surface, View, VkScene,
-    COLOR_FORMAT,
-};
+use techniques::lit::{self, LitParams, SoftLitParams};
+use techniques::phong::{Effects, PhongPass, SceneLight, Surface, View, COLOR_FORMAT};
 use techniques::shadow::{CUBE_FACES, FACE_NAMES};
+use techniques::{msaa, LitScene, SoftLitScene, VkLitScene};
 
 /// A mirror sphere reflecting its room through a cube map captured every frame.
 #[derive(Parser, Debug)]
@@ -82,13 +79,10 @@ pub const WALLS: [[f32; 3]; 6] = [
 
 /// What both backends share.
 struct Frame {
-    scene: Scene,
-    /// The mirror's reflectivity, by material.
-    surfaces: Vec<Surface>,
-    /// Everything but the sphere: what the cube map captures.
+    /// The room and the sphere, with the mirror's surface.
+    lit: LitScene,
+    /// Everything but the sphere: what its environment map sees.
     around: Vec<DrawItem>,
-    items: Vec<DrawItem>,
-    lights: Vec<SceneLight>,
     size: u32,
     six_walls: bool,
 }
@@ -216,11 +210,11 @@ impl Frame {
             ),
         ];
         Ok(Frame {
-            scene,
-            surfaces,
+            lit: LitScene {
+                surfaces,
+                ..LitScene::new(scene, lights, AMBIENT)
+            },
             around,
-            items,
-            lights,
             size: cli.env_size,
             six_walls: cli.six_walls,
         })
@@ -277,10 +271,9 @@ impl Frame {
 
 struct Vulkan<'f> {
     frame: &'f Frame,
+    scene: VkLitScene,
     capture: PhongPass,
-    pass: PhongPass,
-    sampler: Sampler,
-    gpu: VkScene,
+    phong: PhongPass,
     format: vk::Format,
     msaa: u32,
 }
@@ -289,83 +282,40 @@ impl VkFrame for Vulkan<'_> {
     fn declare<'a>(
         &'a self,
         graph: &mut Graph<'a>,
-        target: ImageHandle,
+        image: ImageHandle,
         extent: vk::Extent2D,
         time: FrameTime,
     ) -> Result<ImageHandle> {
-        let f = self.frame;
-        let cube = f.capture(self.format).add_passes(
-            graph,
-            |view| sp::frame_data(view, AMBIENT, &f.lights),
-            &[],
-            &[],
-            |_, block| {
-                move |cmd: &mut RenderCommands<'_>| {
-                    sp::record_scene(
-                        cmd,
-                        &self.capture,
-                        &self.gpu,
-                        &f.scene,
-                        block,
-                        &f.around,
-                        1,
-                        None,
-                    )
-                }
-            },
-        )?;
-        let view = f.view(extent, time);
-        let block = sp::add_frame_block_pass(
-            graph,
-            "frame block",
-            sp::frame_data(&view, AMBIENT, &f.lights)?,
-        )?;
-        let fx_block = sp::add_block_pass(
-            graph,
-            "effects block",
-            techniques::phong::fx::FxData::default(),
-        )?;
-        let at = ScenePassTarget {
-            image: target,
+        let (f, format, samples) = (self.frame, self.format, self.msaa);
+        let capture = f.capture(format);
+        let env =
+            cube_capture::add_environment(graph, &self.scene, &self.capture, &capture, &f.around)?;
+        let target = msaa::Target {
+            image,
             layer: None,
-            format: self.format,
+            format,
             extent,
-            samples: self.msaa,
+            samples,
         };
-        sp::add_scene_pass_at(
+        let params = LitParams {
+            clear: CLEAR,
+            name: "phong + reflections",
+            env: Some(env),
+            ..LitParams::new(target, f.view(extent, time))
+        };
+        lit::add_lit_pass(
             graph,
-            "phong + reflections",
-            at,
-            CLEAR,
-            &[block, fx_block],
-            &[cube],
-            move |cmd| {
-                let fx = sp::VkFx {
-                    block: fx_block,
-                    shadow_map: None,
-                    shadow_cube: None,
-                    env: Some((cube, &self.sampler)),
-                    light_map: None,
-                };
-                sp::record_scene_fx(
-                    cmd,
-                    &self.pass,
-                    &self.gpu,
-                    &f.scene,
-                    block,
-                    &f.items,
-                    self.msaa,
-                    None,
-                    Some(&fx),
-                )
-            },
+            &self.scene,
+            &self.phong,
+            &params,
+            lit::Shadows::default(),
         )
     }
 }
 
 struct Soft<'f> {
     frame: &'f Frame,
-    soft: SoftScene,
+    scene: SoftLitScene,
     msaa: u32,
 }
 
@@ -378,46 +328,26 @@ impl SoftFrame for Soft<'_> {
         passes: &mut PassTimes,
     ) -> Result<Vec<u8>> {
         let f = self.frame;
-        let cube = f.capture(COLOR_FORMAT).render_soft(|_, name, view| {
-            let data = sp::frame_data(view, AMBIENT, &f.lights)?;
-            passes.time(&format!("env {name}"), || {
-                let mut t = sp::soft_target(f.size, f.size, 1, CLEAR)?;
-                sp::draw_scene_soft_fx(
-                    &mut t,
-                    &f.scene,
-                    &self.soft,
-                    &data,
-                    &f.around,
-                    true,
-                    None,
-                    &techniques::phong::fx::Fx::NONE,
-                    reference::FrontFace::Clockwise,
-                )?;
-                Ok(t.resolve().into_iter().flatten().collect())
-            })
-        })?;
-        let view = f.view(vk::Extent2D { width, height }, time);
-        let data = sp::frame_data(&view, AMBIENT, &f.lights)?;
-        let fx = techniques::phong::fx::Fx {
-            env: Some(&cube),
-            ..techniques::phong::fx::Fx::NONE
+        let capture = f.capture(COLOR_FORMAT);
+        let env =
+            cube_capture::environment_soft(&self.scene, &capture, &f.around, |name, draw| {
+                passes.time(name, draw)
+            })?;
+        let params = SoftLitParams {
+            clear: CLEAR,
+            env: Some(&env),
+            ..SoftLitParams::new(
+                width,
+                height,
+                self.msaa,
+                f.view(vk::Extent2D { width, height }, time),
+            )
         };
+        let none = lit::SoftShadows::default();
         let target = passes.time("phong + reflections", || {
-            let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
-            sp::draw_scene_soft_fx(
-                &mut target,
-                &f.scene,
-                &self.soft,
-                &data,
-                &f.items,
-                true,
-                None,
-                &fx,
-                reference::FrontFace::CounterClockwise,
-            )?;
-            Ok(target)
+            lit::draw_lit_soft(&self.scene, &params, none)
         })?;
-        passes.time("resolve", || Ok(sp::resolve_srgb(&target)))
+        passes.time("resolve", || Ok(msaa::resolve_srgb(&target)))
     }
 }
 
@@ -440,18 +370,12 @@ fn main() -> ExitCode {
                 env: true,
                 ..Effects::NONE
             };
+            let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
             Ok(Vulkan {
                 frame: &frame,
+                scene: VkLitScene::new(ctx, frame.lit.clone())?,
                 capture: cube_capture::phong_pass(ctx, format, Effects::NONE)?,
-                pass: PhongPass::with_effects(
-                    ctx,
-                    format,
-                    &[msaa],
-                    env,
-                    vk::FrontFace::COUNTER_CLOCKWISE,
-                )?,
-                sampler: cube_capture::env_sampler(ctx)?,
-                gpu: VkScene::upload_with(ctx, &frame.scene, true, &frame.surfaces)?,
+                phong: PhongPass::with_effects(ctx, format, &[msaa], env, ccw)?,
                 format,
                 msaa,
             })
@@ -459,7 +383,7 @@ fn main() -> ExitCode {
         || {
             Ok(Soft {
                 frame: &frame,
-                soft: SoftScene::with_surfaces(&frame.scene, &frame.surfaces)?,
+                scene: SoftLitScene::new(frame.lit.clone())?,
                 msaa,
             })
         },
