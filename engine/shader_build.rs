@@ -1,8 +1,10 @@
-//! The compile loop both build scripts share (the engine's `shaders/` and the techniques'
-//! `techniques/shaders/`), included by path as `src/shader_options.rs` is, so both
-//! crates compile GLSL alike: every file of a folder, sorted, with its source; each stage
-//! compiled with the engine's options into `OUT_DIR/<name>.spv`; every compile error
-//! printed with its file and line, and then the build fails.
+//! The compile loop every crate's build script shares (each crate compiles its own
+//! `shaders/` folder: techniques, probekit, integration, driver_report, samples), included
+//! by path as `src/shader_options.rs` is, so every crate compiles GLSL alike without a
+//! build dependency on the engine: every file of a folder, sorted, with its source; each
+//! stage compiled with the engine's options into `OUT_DIR/<name>.spv`; every compile error
+//! printed with its file and line, and then the build fails. [`embed_crate_shaders`] then
+//! writes the typed `engine::shaders::Shader` constants a crate's `shaders` module includes.
 
 use crate::shader_options;
 use std::path::{Path, PathBuf};
@@ -12,7 +14,6 @@ pub struct ShaderFile {
     /// File name (its extension is the stage; includes have none of a stage).
     pub name: String,
     /// The GLSL.
-    #[allow(dead_code)] // the engine embeds only the SPIR-V; the techniques embed both
     pub source: String,
     /// The compiled SPIR-V's path, for stages (`None` for includes).
     pub spirv: Option<PathBuf>,
@@ -69,4 +70,38 @@ pub fn compile_dir(dir: &Path, out_dir: &Path) -> Vec<ShaderFile> {
         std::process::exit(1);
     }
     files
+}
+
+/// The whole build script of a crate that embeds its `shaders/` folder: compiles it and
+/// writes `OUT_DIR/shaders.rs`, for the crate's `shaders` module to `include!`, with one
+/// `engine::shaders::Shader` static per stage (`probe_math.frag` gives `PROBE_MATH_FRAG`),
+/// `ALL` (every stage) and `SOURCES` (every file's GLSL, includes too).
+/// `crate_dir` names the crate's folder in the constants' docs.
+#[allow(dead_code)] // the techniques' build script writes its own table
+pub fn embed_crate_shaders(crate_dir: &str) {
+    use std::fmt::Write as _;
+    let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
+    let out_dir = PathBuf::from(std::env::var("OUT_DIR").unwrap());
+    println!("cargo:rerun-if-changed=../engine/src/shader_options.rs");
+    println!("cargo:rerun-if-changed=../engine/shader_build.rs");
+    let (mut consts, mut all, mut sources) = (String::new(), String::new(), String::new());
+    for f in compile_dir(&manifest.join("shaders"), &out_dir) {
+        let name = &f.name;
+        writeln!(sources, "    ({name:?}, {:?}),", f.source).unwrap();
+        if let Some(spv) = f.spirv {
+            let ident = name.replace('.', "_").to_uppercase();
+            let spv = spv.display().to_string();
+            writeln!(
+                consts,
+                "/// `{crate_dir}/shaders/{name}`, compiled.\npub static {ident}: engine::shaders::Shader = engine::shaders::Shader {{ name: {name:?}, spirv: include_bytes!({spv:?}), glsl: {:?} }};",
+                f.source
+            )
+            .unwrap();
+            writeln!(all, "    &{ident},").unwrap();
+        }
+    }
+    let out = format!(
+        "{consts}\n/// Every stage in `{crate_dir}/shaders/`.\npub static ALL: &[&engine::shaders::Shader] = &[\n{all}];\n\n/// (file name, GLSL source) of every file in `{crate_dir}/shaders/`.\npub static SOURCES: &[(&str, &str)] = &[\n{sources}];\n"
+    );
+    std::fs::write(out_dir.join("shaders.rs"), out).unwrap();
 }

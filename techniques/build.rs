@@ -32,8 +32,9 @@ fn main() {
             let ident = name.replace('.', "_").to_uppercase();
             writeln!(
                 consts,
-                "/// `shaders/{name}`, compiled.\npub static {ident}: Shader = Shader {{ name: {name:?}, spirv: include_bytes!({:?}) }};",
-                spv.display().to_string()
+                "/// `shaders/{name}`, compiled.\npub static {ident}: Shader = Shader {{ name: {name:?}, spirv: include_bytes!({:?}), glsl: {:?} }};",
+                spv.display().to_string(),
+                f.source
             )
             .unwrap();
         }

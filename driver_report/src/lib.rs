@@ -15,3 +15,4 @@ pub mod html;
 pub mod images;
 pub mod model;
 pub mod probes;
+pub mod shaders;

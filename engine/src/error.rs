@@ -68,9 +68,9 @@ pub enum EngineError {
         /// The compiler's message.
         message: String,
     },
-    /// No embedded shader has that name.
-    #[error("no embedded shader named '{0}' (shaders are compiled from shaders/ at build time)")]
-    UnknownShader(String),
+    /// A shader source root was needed for a runtime compile but none was configured.
+    #[error("no shader source root: set {0} to the folder holding the GLSL sources")]
+    ShaderRootUnset(&'static str),
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {

@@ -430,7 +430,7 @@ mod tests {
     use std::path::Path;
 
     fn compile(name: &str, src: &str) -> Vec<u32> {
-        let c = ShaderCompiler::new(crate::shaders::source_dir()).unwrap();
+        let c = ShaderCompiler::new(".").unwrap();
         c.compile_source(src, Path::new(name)).unwrap()
     }
 
@@ -555,17 +555,5 @@ void main() { o = texture(t, vec2(0.5)); }
                 shader: "empty.spv".into()
             }
         );
-    }
-
-    #[test]
-    fn every_embedded_shader_reflects() {
-        for (name, _) in crate::shaders::EMBEDDED {
-            if name.ends_with(".glsl") {
-                continue;
-            }
-            let words = crate::shaders::spirv(name).unwrap();
-            let r = ShaderReflection::new(name, &words).unwrap();
-            assert!(!r.stage.is_empty(), "{name}");
-        }
     }
 }

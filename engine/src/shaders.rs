@@ -1,5 +1,12 @@
-//! Shaders: SPIR-V embedded at build time from `shaders/`, and a runtime compiler with the
-//! same options (for hot reload and for tests of compile errors).
+//! Shaders: the [`Shader`] type every crate's build script instantiates for the stages it
+//! embeds (each crate compiles its own `shaders/` folder through `engine/shader_build.rs`
+//! and exposes typed constants such as `probekit::shaders::AGREE_VERT`), and a runtime
+//! compiler with the same options (for hot reload and for tests of compile errors).
+//!
+//! The engine embeds no shader of its own and bakes no source path in: a runtime compile
+//! resolves `#include` against the root its caller passes to [`ShaderCompiler::new`]
+//! (an application takes it from its command line or from `ENGINE_SHADER_ROOT`, see
+//! [`SHADER_ROOT_VAR`]).
 
 #[path = "shader_options.rs"]
 mod shader_options;
@@ -7,35 +14,55 @@ mod shader_options;
 use crate::error::{EngineError, Result};
 use std::path::{Path, PathBuf};
 
-include!(concat!(env!("OUT_DIR"), "/embedded_shaders.rs"));
+/// The environment variable applications read a shader source root from for hot reload
+/// (see [`root_from_env`]).
+pub const SHADER_ROOT_VAR: &str = "ENGINE_SHADER_ROOT";
 
-/// SPIR-V words of the embedded shader `name` (e.g. `"triangle.vert"`).
-pub fn spirv(name: &str) -> Result<Vec<u32>> {
-    let bytes = EMBEDDED
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, b)| *b)
-        .ok_or_else(|| EngineError::UnknownShader(name.to_owned()))?;
-    words(bytes).ok_or_else(|| EngineError::UnknownShader(format!("{name} (not valid SPIR-V)")))
-}
-
-/// Converts SPIR-V bytes to words, checking length and magic number.
-fn words(bytes: &[u8]) -> Option<Vec<u32>> {
-    if bytes.len() % 4 != 0 {
-        return None;
+/// The shader source root named by `ENGINE_SHADER_ROOT`, for applications that recompile
+/// shaders at run time; an error naming the variable when it is unset or empty.
+pub fn root_from_env() -> Result<PathBuf> {
+    match std::env::var_os(SHADER_ROOT_VAR) {
+        Some(v) if !v.is_empty() => Ok(PathBuf::from(v)),
+        _ => Err(EngineError::ShaderRootUnset(SHADER_ROOT_VAR)),
     }
-    let words: Vec<u32> = bytes
-        .chunks_exact(4)
-        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
-    (words.first() == Some(&0x0723_0203)).then_some(words)
 }
 
-/// The directory holding the GLSL sources in this checkout.
-pub fn source_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("shaders")
+/// One compiled shader stage, embedded by a crate's build script: the generated
+/// `shaders` module of each crate holds one `static` of this type per stage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shader {
+    /// File name in the crate's `shaders/` folder (its extension is the stage).
+    pub name: &'static str,
+    /// SPIR-V as compiled by the build script (little-endian words).
+    pub spirv: &'static [u8],
+    /// The GLSL the SPIR-V was compiled from (includes not expanded).
+    pub glsl: &'static str,
+}
+
+impl Shader {
+    /// The SPIR-V words (the embedded bytes are not 4-aligned, so they are copied).
+    pub fn words(&self) -> Vec<u32> {
+        let words: Vec<u32> = self
+            .spirv
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        // The build script wrote shaderc's output as is: the magic number is always there.
+        debug_assert_eq!(words.first(), Some(&0x0723_0203), "{}", self.name);
+        words
+    }
+
+    /// The GLSL source the embedded SPIR-V was compiled from.
+    pub fn source(&self) -> &'static str {
+        self.glsl
+    }
+
+    /// Compiles this stage again from `root/<name>` (includes resolved against `root`),
+    /// with the options of the build: for hot reload from a source tree the application
+    /// chooses, never from a path baked in at build time.
+    pub fn compile_from(&self, root: &Path) -> Result<Vec<u32>> {
+        ShaderCompiler::new(root)?.compile_file(&root.join(self.name))
+    }
 }
 
 /// Compiles GLSL at run time with the build's options.
@@ -45,7 +72,8 @@ pub struct ShaderCompiler {
 }
 
 impl ShaderCompiler {
-    /// A compiler resolving `#include` against `include_dir` (usually [`source_dir`]).
+    /// A compiler resolving `#include` against `include_dir`: a shader source root the
+    /// caller chooses (e.g. from [`root_from_env`]); `"."` where sources include nothing.
     pub fn new(include_dir: impl Into<PathBuf>) -> Result<Self> {
         let compiler = shaderc::Compiler::new().map_err(|e| EngineError::ShaderCompile {
             file: String::new(),
@@ -101,19 +129,40 @@ impl ShaderCompiler {
 mod tests {
     use super::*;
 
+    /// A fresh directory for one test's sources.
+    fn scratch(test: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("engine-{test}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
     #[test]
-    fn embedded_shaders_are_spirv() {
-        let v = spirv("triangle.vert").unwrap();
-        assert_eq!(v[0], 0x0723_0203);
-        assert!(matches!(
-            spirv("nope.frag"),
-            Err(EngineError::UnknownShader(_))
-        ));
+    fn a_shader_constant_gives_words_and_source() {
+        let c = ShaderCompiler::new(".").unwrap();
+        let glsl = "#version 450\nvoid main() { gl_Position = vec4(0.0); }\n";
+        let words = c.compile_source(glsl, Path::new("t.vert")).unwrap();
+        let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        let shader = Shader {
+            name: "t.vert",
+            spirv: Box::leak(bytes.into_boxed_slice()),
+            glsl,
+        };
+        assert_eq!(shader.words(), words);
+        assert_eq!(shader.words()[0], 0x0723_0203);
+        assert_eq!(shader.source(), glsl);
+        // Recompiled from a root the caller names, not from the embedded code.
+        let dir = scratch("constant");
+        std::fs::write(dir.join("t.vert"), glsl).unwrap();
+        assert_eq!(shader.compile_from(&dir).unwrap()[0], 0x0723_0203);
+        std::fs::write(dir.join("t.vert"), "#version 450\nvoid main() { x }\n").unwrap();
+        let err = shader.compile_from(&dir).unwrap_err().to_string();
+        assert!(err.contains("t.vert"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn runtime_compile_reports_file_and_line() {
-        let c = ShaderCompiler::new(source_dir()).unwrap();
+        let c = ShaderCompiler::new(".").unwrap();
         let src = "#version 450\nvoid main() {\n  gl_Position = vec4(1.0)\n}\n";
         match c.compile_source(src, Path::new("broken.vert")) {
             Err(EngineError::ShaderCompile {
@@ -130,9 +179,25 @@ mod tests {
     }
 
     #[test]
-    fn runtime_compile_resolves_common_include() {
-        let c = ShaderCompiler::new(source_dir()).unwrap();
-        let words = c.compile_file(&source_dir().join("triangle.frag")).unwrap();
+    fn runtime_compile_resolves_an_include_against_the_root() {
+        let dir = scratch("include");
+        std::fs::write(dir.join("common.glsl"), "const float HALF = 0.5;\n").unwrap();
+        let frag = "#version 450\n#include \"common.glsl\"\nlayout(location = 0) out vec4 c;\nvoid main() { c = vec4(HALF); }\n";
+        std::fs::write(dir.join("t.frag"), frag).unwrap();
+        let c = ShaderCompiler::new(&dir).unwrap();
+        let words = c.compile_file(&dir.join("t.frag")).unwrap();
         assert_eq!(words[0], 0x0723_0203);
+        // Compiled from source elsewhere, the include still resolves against the root.
+        assert!(c.compile_source(frag, Path::new("elsewhere.frag")).is_ok());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_root_variable_is_named_when_unset() {
+        // Only the unset case: setting the variable would race other tests' threads.
+        if std::env::var_os(SHADER_ROOT_VAR).is_none() {
+            let err = root_from_env().unwrap_err().to_string();
+            assert!(err.contains("ENGINE_SHADER_ROOT"), "{err}");
+        }
     }
 }

@@ -12,12 +12,13 @@
 //! Everything is recorded into one submission per draw.
 
 use crate::scene::{BlendMode, ColorMode, DrawConfig, Frame, Msaa, Triangle};
+use crate::shaders;
 use engine::descriptors::{Binding, DescriptorSet, Sampler};
 use engine::one_shot::{Attachment, ImageBarrier, OneShot, Rendering, Scope};
 use engine::pipeline::{Blend, DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::readback;
 use engine::resources::{Buffer, Image, ImageDesc};
-use engine::{shaders, vk, Context, EngineError, Result};
+use engine::{vk, Context, EngineError, Result};
 use gpu_allocator::MemoryLocation;
 use std::time::{Duration, Instant};
 
@@ -128,13 +129,12 @@ impl<'a> Drawer<'a> {
             ));
         }
 
-        let (vs_name, fs_name) = match config.color {
-            ColorMode::DepthOnly => ("agree_depth.vert", None),
-            ColorMode::Flat => ("agree_flat.vert", Some("agree_flat.frag")),
-            ColorMode::Smooth => ("agree.vert", Some("agree.frag")),
+        let (vs, fs) = match config.color {
+            ColorMode::DepthOnly => (shaders::AGREE_DEPTH_VERT, None),
+            ColorMode::Flat => (shaders::AGREE_FLAT_VERT, Some(shaders::AGREE_FLAT_FRAG)),
+            ColorMode::Smooth => (shaders::AGREE_VERT, Some(shaders::AGREE_FRAG)),
         };
-        let vs = shaders::spirv(vs_name)?;
-        let fs = fs_name.map(shaders::spirv).transpose()?;
+        let (vs, fs) = (vs.words(), fs.map(|f| f.words()));
         let color_format = if has_color {
             COLOR_FORMAT
         } else {
@@ -269,7 +269,7 @@ impl<'a> Drawer<'a> {
         color: Option<&Image>,
         depth: Option<&Image>,
     ) -> Result<Unpack> {
-        let code = shaders::spirv("msaa_unpack.comp")?;
+        let code = shaders::MSAA_UNPACK_COMP.words();
         let set = DescriptorSet::with_kinds(
             ctx,
             "msaa unpack",

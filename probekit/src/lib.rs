@@ -21,4 +21,5 @@ pub mod lavapipe;
 pub mod probe;
 pub mod refdraw;
 pub mod scene;
+pub mod shaders;
 pub mod skip;

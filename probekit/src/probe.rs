@@ -11,7 +11,8 @@ use engine::one_shot::{Attachment, ImageBarrier, Rendering, Scope};
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::readback;
 use engine::resources::{Buffer, Image, ImageDesc};
-use engine::{shaders, vk, Context, EngineError, Result};
+use engine::shaders::Shader;
+use engine::{vk, Context, EngineError, Result};
 
 /// Probe target width: one item per pixel.
 pub const W: u32 = 128;
@@ -29,8 +30,8 @@ pub const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
 #[allow(clippy::too_many_arguments)]
 pub fn render(
     ctx: &Context,
-    vs: &str,
-    fs: &str,
+    vs: Shader,
+    fs: Shader,
     topology: vk::PrimitiveTopology,
     vertices: u32,
     formats: &[vk::Format],
@@ -41,8 +42,7 @@ pub fn render(
         .first()
         .ok_or_else(|| EngineError::InvalidArgument("a probe needs an attachment".into()))?;
     let set = DescriptorSet::new(ctx, "probe set", STAGES, bindings)?;
-    let vs_code = shaders::spirv(vs)?;
-    let fs_code = shaders::spirv(fs)?;
+    let (vs_code, fs_code) = (vs.words(), fs.words());
     let mut d = GraphicsPipelineDesc::new("probe", &vs_code, Some(&fs_code), first);
     d.color_formats = formats.to_vec();
     d.topology = topology;
@@ -221,8 +221,8 @@ pub struct OpsItem {
 #[allow(clippy::too_many_arguments)]
 pub fn render_ops(
     ctx: &Context,
-    vs: &str,
-    fs: &str,
+    vs: Shader,
+    fs: Shader,
     topology: vk::PrimitiveTopology,
     vertices: u32,
     op: u32,
@@ -272,8 +272,8 @@ pub fn srgb_store(ctx: &Context, values: &[f32]) -> Result<Vec<[u8; 4]>> {
             .collect();
         let images = render_ops(
             ctx,
-            "probe_fullscreen.vert",
-            "probe_math.frag",
+            crate::shaders::PROBE_FULLSCREEN_VERT,
+            crate::shaders::PROBE_MATH_FRAG,
             vk::PrimitiveTopology::TRIANGLE_LIST,
             3,
             5,

@@ -5,6 +5,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod shaders;
 pub mod x11;
 
 /// Push constants of `learn_color.frag` (one RGBA colour), shared by the learner samples.

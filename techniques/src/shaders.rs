@@ -5,46 +5,8 @@
 //! too); [`Shader::compile_from`] recompiles a stage from a directory the caller names
 //! (hot reload), with the engine's compile options.
 
-use engine::shaders::ShaderCompiler;
-use std::path::Path;
-
-/// One compiled shader stage.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Shader {
-    /// File name in `techniques/shaders/` (its extension is the stage).
-    pub name: &'static str,
-    /// SPIR-V as compiled by the build script (little-endian words).
-    pub spirv: &'static [u8],
-}
-
-impl Shader {
-    /// The SPIR-V words (the embedded bytes are not 4-aligned, so they are copied).
-    pub fn words(&self) -> Vec<u32> {
-        let words: Vec<u32> = self
-            .spirv
-            .chunks_exact(4)
-            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect();
-        // The build script wrote shaderc's output as is: the magic number is always there.
-        debug_assert_eq!(words.first(), Some(&0x0723_0203), "{}", self.name);
-        words
-    }
-
-    /// The GLSL source the embedded SPIR-V was compiled from.
-    pub fn source(&self) -> &'static str {
-        SOURCES
-            .iter()
-            .find(|(n, _)| *n == self.name)
-            .map_or("", |(_, s)| s)
-    }
-
-    /// Compiles this stage again from `root/<name>` (includes resolved against `root`),
-    /// with the options of the build: for hot reload from a source tree the application
-    /// chooses, never from a path baked in at build time.
-    pub fn compile_from(&self, root: &Path) -> engine::Result<Vec<u32>> {
-        ShaderCompiler::new(root)?.compile_file(&root.join(self.name))
-    }
-}
+// The one shader type every crate's generated constants instantiate.
+pub use engine::shaders::Shader;
 
 include!(concat!(env!("OUT_DIR"), "/technique_shaders.rs"));
 

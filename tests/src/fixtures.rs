@@ -3,7 +3,7 @@
 
 use engine::descriptors::{DescriptorSetLayout, Sampler};
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
-use engine::{shaders, vk, Context};
+use engine::{vk, Context};
 
 /// Push constants of `checker.frag`: two colours and the cell size in pixels.
 #[repr(C)]
@@ -83,8 +83,8 @@ pub fn invert_pipeline(
         &[(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)],
     )
     .expect("set layout");
-    let vs = shaders::spirv("fullscreen.vert").expect("fullscreen.vert");
-    let fs = shaders::spirv("invert.frag").expect("invert.frag");
+    let vs = probekit::shaders::FULLSCREEN_VERT.words();
+    let fs = crate::shaders::INVERT_FRAG.words();
     let mut d = GraphicsPipelineDesc::new(name, &vs, Some(&fs), format);
     d.set_layouts = vec![layout.raw];
     (

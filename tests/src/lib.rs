@@ -13,6 +13,7 @@ pub mod compare;
 pub mod cpu;
 pub mod fixtures;
 pub mod gltf_scene;
+pub mod shaders;
 
 pub use probekit::{cases, lavapipe, probe, refdraw, scene, skip};
 

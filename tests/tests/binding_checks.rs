@@ -15,9 +15,9 @@ use engine::graph::{
     AccessType, ClearValue, CompileOptions, ImageDesc as GDesc, ResourceState, ShaderStage,
 };
 use engine::pipeline::{ComputePipelineDesc, GraphicsPipelineDesc, Pipeline};
-use engine::reflect::ReflectedLayout;
+use engine::reflect::{ReflectedLayout, ShaderReflection};
 use engine::resources::{Buffer, Image};
-use engine::shaders::{source_dir, ShaderCompiler};
+use engine::shaders::ShaderCompiler;
 use engine::{readback, vk, Context, EngineError, Result};
 use gpu_allocator::MemoryLocation;
 use integration::fixtures::nearest_sampler;
@@ -51,7 +51,8 @@ const TINT: [f32; 4] = [1.0, 0.5, 0.5, 1.0];
 const EXPECTED: [u8; 4] = [51, 51, 102, 255];
 
 fn compile(name: &str, src: &str) -> Vec<u32> {
-    ShaderCompiler::new(source_dir())
+    // The sources include nothing, so any root does.
+    ShaderCompiler::new(".")
         .unwrap()
         .compile_source(src, Path::new(name))
         .unwrap()
@@ -414,4 +415,24 @@ fn a_hand_written_layout_binds_with_bind_resources_and_refuses_bind_set() {
             }
         }
     });
+}
+
+/// Every stage the test crates embed (each crate's `shaders/`, compiled by its build
+/// script) is SPIR-V whose entry point reflects, and its GLSL came with it.
+#[test]
+fn every_embedded_shader_reflects() {
+    let all = [
+        probekit::shaders::ALL,
+        integration::shaders::ALL,
+        samples::shaders::ALL,
+    ];
+    for shader in all.into_iter().flatten() {
+        let r = ShaderReflection::new(shader.name, &shader.words()).unwrap();
+        assert!(!r.stage.is_empty(), "{}", shader.name);
+        assert!(
+            shader.source().starts_with("#version 450"),
+            "{}",
+            shader.name
+        );
+    }
 }

@@ -155,8 +155,8 @@ fn lavapipe_texels(ctx: &Context, size: u32, dirs: &[[f32; 3]]) -> Vec<(usize, u
     let push: [u32; 4] = [W, 0, 0, 0];
     let out = render(
         ctx,
-        "probe_fullscreen.vert",
-        "probe_cube.frag",
+        probekit::shaders::PROBE_FULLSCREEN_VERT,
+        probekit::shaders::PROBE_CUBE_FRAG,
         vk::PrimitiveTopology::TRIANGLE_LIST,
         3,
         &[F32X4],

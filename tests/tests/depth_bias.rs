@@ -12,7 +12,7 @@ use engine::one_shot::{Attachment, ImageBarrier, Rendering};
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::readback;
 use engine::resources::{Buffer, Image, ImageDesc};
-use engine::{shaders, vk, Context};
+use engine::{vk, Context};
 use integration::with_lavapipe_context;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -123,7 +123,7 @@ fn triangle(rng: &mut ChaCha8Rng, c: usize) -> BiasedTri {
 /// attachment of `format` and returns the depth as the reference stores it: the float,
 /// or the unorm code as an f32.
 fn lavapipe_depth(ctx: &Context, format: vk::Format, tris: &[BiasedTri]) -> Vec<f32> {
-    let vs = shaders::spirv("agree_depth.vert").unwrap();
+    let vs = probekit::shaders::AGREE_DEPTH_VERT.words();
     let mut d = GraphicsPipelineDesc::new("depth bias", &vs, None, vk::Format::UNDEFINED);
     d.vertex_bindings = vec![vk::VertexInputBindingDescription {
         binding: 0,

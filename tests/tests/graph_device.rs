@@ -12,7 +12,7 @@ use engine::graph::{
 };
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::{Buffer, Image};
-use engine::{readback, shaders, vk, Context};
+use engine::{readback, vk, Context};
 use integration::fixtures::{invert_pipeline, nearest_sampler, CheckerPush, FlatPush, FLAT_STAGES};
 use integration::with_validated_context;
 
@@ -91,8 +91,8 @@ struct Pipelines {
 }
 
 fn pipelines(ctx: &Context, sampler: &Sampler) -> Pipelines {
-    let fullscreen = shaders::spirv("fullscreen.vert").unwrap();
-    let checker_fs = shaders::spirv("checker.frag").unwrap();
+    let fullscreen = probekit::shaders::FULLSCREEN_VERT.words();
+    let checker_fs = integration::shaders::CHECKER_FRAG.words();
     let mut d = GraphicsPipelineDesc::new("checker", &fullscreen, Some(&checker_fs), UNORM);
     d.push_constants = push_range::<CheckerPush>(vk::ShaderStageFlags::FRAGMENT);
     let checker = Pipeline::graphics(ctx, &d).unwrap();
@@ -112,8 +112,8 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
     with_validated_context("graph-every-access", |ctx| {
         let sampler = nearest_sampler(ctx);
         let p = pipelines(ctx, &sampler);
-        let flat_vs = shaders::spirv("flat.vert").unwrap();
-        let flat_fs = shaders::spirv("flat.frag").unwrap();
+        let flat_vs = integration::shaders::FLAT_VERT.words();
+        let flat_fs = integration::shaders::FLAT_FRAG.words();
         let flat_stages = FLAT_STAGES;
         let mut d = GraphicsPipelineDesc::new("flat msaa", &flat_vs, Some(&flat_fs), UNORM);
         d.samples = vk::SampleCountFlags::TYPE_4;
@@ -142,7 +142,7 @@ fn sampled_msaa_compute_transfer_and_depth_passes_produce_expected_pixels() {
             ],
         )
         .unwrap();
-        let copy_cs = shaders::spirv("sample_to_buffer.comp").unwrap();
+        let copy_cs = integration::shaders::SAMPLE_TO_BUFFER_COMP.words();
         let compute =
             Pipeline::compute(ctx, "sample to buffer", &copy_cs, &[compute_set.raw], &[]).unwrap();
 
@@ -542,8 +542,8 @@ fn device_capabilities_are_checked_at_compile_time() {
 #[test]
 fn combined_depth_stencil_attachment_validates_clean() {
     with_validated_context("graph-depth-stencil", |ctx| {
-        let flat_vs = shaders::spirv("flat.vert").unwrap();
-        let flat_fs = shaders::spirv("flat.frag").unwrap();
+        let flat_vs = integration::shaders::FLAT_VERT.words();
+        let flat_fs = integration::shaders::FLAT_FRAG.words();
         let mut d = GraphicsPipelineDesc::new("flat ds", &flat_vs, Some(&flat_fs), UNORM);
         d.depth_format = Some(vk::Format::D32_SFLOAT_S8_UINT);
         d.depth = Some(DepthState::default());

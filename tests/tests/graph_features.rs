@@ -13,7 +13,7 @@ use engine::graph::{
 };
 use engine::pipeline::{Blend, DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Image;
-use engine::{readback, shaders, vk, Context};
+use engine::{readback, vk, Context};
 use integration::fixtures::{invert_pipeline, nearest_sampler, FlatPush, FLAT_STAGES};
 use integration::with_validated_context;
 
@@ -40,7 +40,7 @@ fn flat_pipeline(
     colors: Vec<vk::Format>,
     samples: vk::SampleCountFlags,
 ) -> GraphicsPipelineDesc<'static> {
-    let vs: &'static [u32] = Box::leak(shaders::spirv("flat.vert").unwrap().into_boxed_slice());
+    let vs: &'static [u32] = Box::leak(integration::shaders::FLAT_VERT.words().into_boxed_slice());
     let fs: Option<&'static [u32]> = fs.map(|f| &*Box::leak(f.to_vec().into_boxed_slice()));
     let name: &'static str = Box::leak(name.to_owned().into_boxed_str());
     let mut d = GraphicsPipelineDesc::new(name, vs, fs, vk::Format::UNDEFINED);
@@ -131,7 +131,7 @@ fn depth_renders_into_one_cube_layer_and_resolves_from_4x() {
 #[test]
 fn each_colour_attachment_blends_its_own_way() {
     with_validated_context("graph-blend-per-attachment", |ctx| {
-        let fs = shaders::spirv("flat2.frag").unwrap();
+        let fs = integration::shaders::FLAT2_FRAG.words();
         let mut d = flat_pipeline(
             ctx,
             "two outputs",
@@ -244,8 +244,8 @@ fn a_sampled_cube_gets_a_cube_view() {
             &[(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)],
         )
         .unwrap();
-        let vs = shaders::spirv("fullscreen.vert").unwrap();
-        let fs = shaders::spirv("cube_probe.frag").unwrap();
+        let vs = probekit::shaders::FULLSCREEN_VERT.words();
+        let fs = integration::shaders::CUBE_PROBE_FRAG.words();
         let mut d = GraphicsPipelineDesc::new("cube probe", &vs, Some(&fs), UNORM);
         d.set_layouts = vec![layout.raw];
         let probe = Pipeline::graphics(ctx, &d).unwrap();

@@ -34,8 +34,8 @@ struct Fixture {
 fn fixture(ctx: &Context) -> Fixture {
     let sampler = nearest_sampler(ctx);
     let (layout, invert) = invert_pipeline(ctx, "invert", UNORM);
-    let vs = shaders::spirv("fullscreen.vert").unwrap();
-    let checker = shaders::spirv("checker.frag").unwrap();
+    let vs = probekit::shaders::FULLSCREEN_VERT.words();
+    let checker = integration::shaders::CHECKER_FRAG.words();
     let mut d = GraphicsPipelineDesc::new("checker", &vs, Some(&checker), UNORM);
     d.push_constants = checker_push_ranges();
     let fill = Pipeline::graphics(ctx, &d).unwrap();
@@ -200,9 +200,9 @@ fn faulty_loop(ctx: &Context, fault: Fault) -> (Vec<(ObjectKind, u64)>, u64) {
         frames_in_flight: 2,
         no_timestamps: false,
     };
-    let vs = shaders::spirv("fullscreen.vert").unwrap();
-    let checker = shaders::spirv("checker.frag").unwrap();
-    let compiler = shaders::ShaderCompiler::new(shaders::source_dir()).unwrap();
+    let vs = probekit::shaders::FULLSCREEN_VERT.words();
+    let checker = integration::shaders::CHECKER_FRAG.words();
+    let compiler = shaders::ShaderCompiler::new(".").unwrap();
     let empty_cs = compiler
         .compile_source(
             "#version 450\nlayout(local_size_x = 1) in;\nvoid main() {}\n",

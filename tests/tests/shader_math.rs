@@ -32,14 +32,14 @@ enum Stage {
 fn run_ops(ctx: &Context, stage: Stage, op: u32, items: &[Item]) -> Vec<([f32; 4], [f32; 4])> {
     let (vs, fs, topology, vertices) = match stage {
         Stage::Fragment => (
-            "probe_fullscreen.vert",
-            "probe_math.frag",
+            probekit::shaders::PROBE_FULLSCREEN_VERT,
+            probekit::shaders::PROBE_MATH_FRAG,
             vk::PrimitiveTopology::TRIANGLE_LIST,
             3,
         ),
         Stage::Vertex => (
-            "probe_math.vert",
-            "probe_flat.frag",
+            probekit::shaders::PROBE_MATH_VERT,
+            integration::shaders::PROBE_FLAT_FRAG,
             vk::PrimitiveTopology::POINT_LIST,
             N as u32,
         ),
@@ -136,8 +136,8 @@ fn run_tex(
     let bindings = [Binding::Storage(&buf), Binding::sampled(image, sampler)];
     let mut out = render(
         ctx,
-        "probe_fullscreen.vert",
-        "probe_tex.frag",
+        probekit::shaders::PROBE_FULLSCREEN_VERT,
+        probekit::shaders::PROBE_TEX_FRAG,
         vk::PrimitiveTopology::TRIANGLE_LIST,
         3,
         &[out_format],

@@ -150,8 +150,8 @@ fn lavapipe_sample(
     bindings.extend(vk_samplers.iter().map(|s| Binding::sampled(image, s)));
     let out = render(
         ctx,
-        "probe_fullscreen.vert",
-        "probe_shadow.frag",
+        probekit::shaders::PROBE_FULLSCREEN_VERT,
+        integration::shaders::PROBE_SHADOW_FRAG,
         vk::PrimitiveTopology::TRIANGLE_LIST,
         3,
         &[F32X4],

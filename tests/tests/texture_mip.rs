@@ -242,8 +242,8 @@ fn run_mip(
     let bindings = [Binding::sampled(image, sampler)];
     let out = render(
         ctx,
-        "probe_fullscreen.vert",
-        "probe_mip.frag",
+        probekit::shaders::PROBE_FULLSCREEN_VERT,
+        integration::shaders::PROBE_MIP_FRAG,
         vk::PrimitiveTopology::TRIANGLE_LIST,
         3,
         &[out_format, F32X4],

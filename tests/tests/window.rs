@@ -23,7 +23,7 @@ use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::renderer::{FrameSync, Renderer, RendererDesc, ACQUIRE_WAIT_STAGE};
 use engine::swapchain::{self, Acquire, PresentMode, PresentOutcome, Surface, Swapchain};
 use engine::sync::Semaphore;
-use engine::{shaders, vk, Context, ContextDesc, EngineError, ObjectKind};
+use engine::{vk, Context, ContextDesc, EngineError, ObjectKind};
 use integration::skip::skip;
 use std::panic::{self, AssertUnwindSafe};
 use std::process::Command;
@@ -418,8 +418,8 @@ impl Frames {
         let acquire = (0..IN_FLIGHT)
             .map(|i| Semaphore::new(ctx, &format!("frame {i} image available")).expect("semaphore"))
             .collect();
-        let vs = shaders::spirv("triangle.vert").expect("triangle.vert");
-        let fs = shaders::spirv("triangle.frag").expect("triangle.frag");
+        let vs = samples::shaders::TRIANGLE_VERT.words();
+        let fs = samples::shaders::TRIANGLE_FRAG.words();
         let mut desc = GraphicsPipelineDesc::new("window triangle", &vs, Some(&fs), format);
         desc.push_constants = vec![vk::PushConstantRange::default()
             .stage_flags(vk::ShaderStageFlags::VERTEX)

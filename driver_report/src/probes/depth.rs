@@ -22,7 +22,7 @@ use engine::graph::{
 };
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
-use engine::{readback, shaders, vk, Context};
+use engine::{readback, vk, Context};
 use std::path::Path;
 use std::sync::Mutex;
 
@@ -385,7 +385,7 @@ fn clamp_device(ctx: &Context) -> Result<Vec<f32>> {
         bail!(Skip("the depthClamp feature is not supported".into()));
     }
     let format = vk::Format::D32_SFLOAT;
-    let vs = shaders::spirv("agree_depth.vert")?;
+    let vs = probekit::shaders::AGREE_DEPTH_VERT.words();
     let mut d = GraphicsPipelineDesc::new("report depth clamp", &vs, None, vk::Format::UNDEFINED);
     d.vertex_bindings = vec![vk::VertexInputBindingDescription {
         binding: 0,
@@ -509,8 +509,8 @@ fn persp_reference() -> Result<Vec<f32>> {
 }
 
 fn persp_device(ctx: &Context) -> Result<Vec<f32>> {
-    let vs = shaders::spirv("agree.vert")?;
-    let fs = shaders::spirv("agree.frag")?;
+    let vs = probekit::shaders::AGREE_VERT.words();
+    let fs = probekit::shaders::AGREE_FRAG.words();
     let mut d = GraphicsPipelineDesc::new("report perspective", &vs, Some(&fs), F32X4);
     d.vertex_bindings = vec![vk::VertexInputBindingDescription {
         binding: 0,

@@ -24,7 +24,7 @@ use engine::one_shot::{Attachment, ImageBarrier, Rendering};
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::readback;
 use engine::resources::{Buffer, Image, ImageDesc};
-use engine::{shaders, vk, Context};
+use engine::{vk, Context};
 use probekit::lavapipe::Drawer;
 use probekit::refdraw::RefDrawer;
 use probekit::scene::{DrawConfig, Frame, Msaa, Triangle};
@@ -514,7 +514,7 @@ fn depth_measure(depth_at: impl Fn(u32) -> f64) -> DepthMeasure {
 /// `DB_H / 2` of stored depths (unorm codes divided by `2^n - 1`).
 fn vulkan_depth(ctx: &Context, case: DepthCase) -> Result<Vec<f64>> {
     let format = case.format;
-    let vs = shaders::spirv("agree_depth.vert")?;
+    let vs = probekit::shaders::AGREE_DEPTH_VERT.words();
     let mut d = GraphicsPipelineDesc::new("measure depth bias", &vs, None, vk::Format::UNDEFINED);
     d.vertex_bindings = vec![vk::VertexInputBindingDescription {
         binding: 0,
@@ -923,13 +923,13 @@ fn upload_texture(
 /// returns every pixel, row-major.
 fn render_probe(
     ctx: &Context,
-    fs: &str,
+    fs: engine::shaders::Shader,
     bindings: &[Binding<'_>],
     push: &[u8],
 ) -> Result<Vec<[f32; 4]>> {
     let set = DescriptorSet::new(ctx, "measure probe set", STAGES, bindings)?;
-    let vs_code = shaders::spirv("probe_fullscreen.vert")?;
-    let fs_code = shaders::spirv(fs)?;
+    let vs_code = probekit::shaders::PROBE_FULLSCREEN_VERT.words();
+    let fs_code = fs.words();
     let mut d = GraphicsPipelineDesc::new("measure probe", &vs_code, Some(&fs_code), F32X4);
     d.set_layouts = vec![set.layout];
     d.push_constants = vec![vk::PushConstantRange {
@@ -1120,7 +1120,7 @@ fn subtexel_sweep(target: Target<'_>, float: bool) -> Result<Vec<f32>> {
                 .collect();
             let out = render_probe(
                 ctx,
-                "probe_tex.frag",
+                probekit::shaders::PROBE_TEX_FRAG,
                 &[Binding::Storage(&ubuf), Binding::sampled(&tex, &sampler)],
                 &push,
             )?;
@@ -1287,7 +1287,7 @@ fn mip_sweep(target: Target<'_>) -> Result<Vec<f32>> {
                 .collect();
             let out = render_probe(
                 ctx,
-                "report_measure_lod.frag",
+                crate::shaders::REPORT_MEASURE_LOD_FRAG,
                 &[Binding::Storage(&lbuf), Binding::sampled(&tex, &sampler)],
                 &push,
             )?;

@@ -24,7 +24,7 @@ use engine::graph::{
 };
 use engine::pipeline::{Blend, DepthState, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
-use engine::{readback, shaders, vk, Context};
+use engine::{readback, vk, Context};
 use probekit::cases;
 use probekit::lavapipe::Drawer;
 use probekit::probe::{self as shader_probe, F32X4, H as PROBE_H, W as PROBE_W};
@@ -620,8 +620,8 @@ impl Probes<'_> {
         let push = u32_bytes(&[0, w, 0, 0, 0, 0, 0, 0]);
         let out = shader_probe::render(
             ctx,
-            "probe_fullscreen.vert",
-            "probe_tex.frag",
+            probekit::shaders::PROBE_FULLSCREEN_VERT,
+            probekit::shaders::PROBE_TEX_FRAG,
             vk::PrimitiveTopology::TRIANGLE_LIST,
             3,
             &[vk::Format::R8G8B8A8_SRGB],
@@ -741,8 +741,8 @@ impl Probes<'_> {
                 let buf = storage(ctx, bytemuck::cast_slice(&dirs))?;
                 let out = shader_probe::render(
                     ctx,
-                    "probe_fullscreen.vert",
-                    "probe_cube.frag",
+                    probekit::shaders::PROBE_FULLSCREEN_VERT,
+                    probekit::shaders::PROBE_CUBE_FRAG,
                     vk::PrimitiveTopology::TRIANGLE_LIST,
                     3,
                     &[UNORM],
@@ -859,8 +859,8 @@ impl Probes<'_> {
         };
         let out = shader_probe::render(
             ctx,
-            "probe_fullscreen.vert",
-            "report_deriv.frag",
+            probekit::shaders::PROBE_FULLSCREEN_VERT,
+            crate::shaders::REPORT_DERIV_FRAG,
             vk::PrimitiveTopology::TRIANGLE_LIST,
             3,
             &[F32X4],
@@ -1249,8 +1249,8 @@ fn color_pipeline(
     line_width: f32,
     blend: Blend,
 ) -> Result<Pipeline> {
-    let vs = shaders::spirv("report_color.vert")?;
-    let fs = shaders::spirv("report_color.frag")?;
+    let vs = crate::shaders::REPORT_COLOR_VERT.words();
+    let fs = crate::shaders::REPORT_COLOR_FRAG.words();
     let mut desc = GraphicsPipelineDesc::new("report colour", &vs, Some(&fs), UNORM);
     desc.topology = topology;
     desc.line_mode = line_mode;
@@ -1375,7 +1375,7 @@ fn pcf_triangles() -> Vec<Triangle> {
 /// `n` x `n` pass sampling it with a LINEAR LESS_OR_EQUAL comparison sampler.
 fn pcf_device(ctx: &Context, tris: &[Triangle], dw: u32, n: u32) -> Result<Vec<u8>> {
     let depth_format = vk::Format::D32_SFLOAT;
-    let vs = shaders::spirv("agree_depth.vert")?;
+    let vs = probekit::shaders::AGREE_DEPTH_VERT.words();
     let mut desc = GraphicsPipelineDesc::new("report pcf depth", &vs, None, vk::Format::UNDEFINED);
     desc.vertex_bindings = vec![vk::VertexInputBindingDescription {
         binding: 0,
@@ -1415,8 +1415,8 @@ fn pcf_device(ctx: &Context, tris: &[Triangle], dw: u32, n: u32) -> Result<Vec<u
         stages,
         &[(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)],
     )?;
-    let fvs = shaders::spirv("probe_fullscreen.vert")?;
-    let ffs = shaders::spirv("report_pcf.frag")?;
+    let fvs = probekit::shaders::PROBE_FULLSCREEN_VERT.words();
+    let ffs = crate::shaders::REPORT_PCF_FRAG.words();
     let mut sdesc = GraphicsPipelineDesc::new("report pcf", &fvs, Some(&ffs), UNORM);
     sdesc.set_layouts = vec![layout.raw];
     sdesc.push_constants = vec![vk::PushConstantRange {

@@ -334,8 +334,8 @@ fn device_samples(ctx: &Context, dirs: &[[f32; 4]]) -> Result<Vec<[f32; 4]>> {
     let push: Vec<u8> = [W, 0, 0, 0].iter().flat_map(|v| v.to_le_bytes()).collect();
     let out = shader_probe::render(
         ctx,
-        "probe_fullscreen.vert",
-        "probe_cube.frag",
+        probekit::shaders::PROBE_FULLSCREEN_VERT,
+        probekit::shaders::PROBE_CUBE_FRAG,
         vk::PrimitiveTopology::TRIANGLE_LIST,
         3,
         &[F32X4],

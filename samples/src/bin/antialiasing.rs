@@ -19,7 +19,7 @@ use engine::executor::{self, FrameReport, Graph};
 use engine::graph::{ClearValue, CompileOptions, ImageDesc as GraphImageDesc, ResourceState};
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
-use engine::{readback, shaders, vk, Context};
+use engine::{readback, vk, Context};
 use samples::ColorPush;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -162,8 +162,8 @@ fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavap
         1.0
     };
 
-    let vs = shaders::spirv("learn_pos.vert")?;
-    let fs = shaders::spirv("learn_color.frag")?;
+    let vs = samples::shaders::LEARN_POS_VERT.words();
+    let fs = samples::shaders::LEARN_COLOR_FRAG.words();
     let mut desc = GraphicsPipelineDesc::new("pattern 1x", &vs, Some(&fs), UNORM);
     vertex_layout(&mut desc);
     let tri1 = Pipeline::graphics(ctx, &desc)?;

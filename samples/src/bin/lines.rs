@@ -18,7 +18,7 @@ use engine::executor::{self, Graph};
 use engine::graph::{ClearValue, CompileOptions, ImageDesc as GraphImageDesc, ResourceState};
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
-use engine::{readback, shaders, vk, Context};
+use engine::{readback, vk, Context};
 use samples::ColorPush;
 use std::process::ExitCode;
 
@@ -139,8 +139,8 @@ fn driver_lines(
         vk::BufferUsageFlags::VERTEX_BUFFER,
     )?;
 
-    let vs = shaders::spirv("learn_pos.vert")?;
-    let fs = shaders::spirv("learn_color.frag")?;
+    let vs = samples::shaders::LEARN_POS_VERT.words();
+    let fs = samples::shaders::LEARN_COLOR_FRAG.words();
     let mut pipelines = Vec::new();
     for (name, mode) in MODES {
         let mut desc = GraphicsPipelineDesc::new(name, &vs, Some(&fs), UNORM);

@@ -20,7 +20,7 @@ use engine::graph::{AccessType, ClearValue, ImageDesc, ImageHandle, ShaderStage}
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::scene::procedural::{self as proc, SceneBuilder};
 use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
-use engine::{shaders, vk, Context};
+use engine::{vk, Context};
 use std::process::ExitCode;
 use techniques::phong::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
 
@@ -245,8 +245,8 @@ impl<'f> Vulkan<'f> {
                 (1, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
             ],
         )?;
-        let vs = shaders::spirv("fullscreen.vert")?;
-        let fs = shaders::spirv("compose_insets.frag")?;
+        let vs = probekit::shaders::FULLSCREEN_VERT.words();
+        let fs = samples::shaders::COMPOSE_INSETS_FRAG.words();
         let mut d = GraphicsPipelineDesc::new("compose", &vs, Some(&fs), format);
         d.set_layouts = vec![layout.raw];
         d.push_constants = vec![vk::PushConstantRange::default()

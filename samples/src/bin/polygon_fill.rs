@@ -17,7 +17,7 @@ use engine::executor::{self, Graph};
 use engine::graph::{ClearValue, CompileOptions, ImageDesc as GraphImageDesc, ResourceState};
 use engine::pipeline::{Blend, GraphicsPipelineDesc, Pipeline};
 use engine::resources::Buffer;
-use engine::{readback, shaders, vk, Context};
+use engine::{readback, vk, Context};
 use samples::ColorPush;
 use std::process::ExitCode;
 
@@ -122,8 +122,8 @@ fn driver_fill(ctx: &Context, poly: &[Pixel]) -> Result<(DriverFill, executor::F
         vk::BufferUsageFlags::VERTEX_BUFFER,
     )?;
 
-    let vs = shaders::spirv("learn_pos.vert")?;
-    let fs = shaders::spirv("learn_color.frag")?;
+    let vs = samples::shaders::LEARN_POS_VERT.words();
+    let fs = samples::shaders::LEARN_COLOR_FRAG.words();
     let mut desc = GraphicsPipelineDesc::new("fan count", &vs, Some(&fs), UNORM);
     desc.vertex_bindings = vec![vk::VertexInputBindingDescription::default()
         .binding(0)

@@ -14,7 +14,7 @@ use engine::graph::{AccessType, ClearValue, ImageHandle, ResourceState};
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::renderer::Renderer;
 use engine::resources::{Image, ImageDesc};
-use engine::{readback, shaders, vk, Context};
+use engine::{readback, vk, Context};
 use std::process::ExitCode;
 
 /// Renders one colour-interpolated triangle.
@@ -71,8 +71,8 @@ impl WindowScene for Windowed {
 
 /// The triangle's pipeline for colour `format` at `msaa` samples per pixel.
 fn pipeline(ctx: &Context, format: vk::Format, msaa: u32) -> Result<Pipeline> {
-    let vs = shaders::spirv("triangle.vert")?;
-    let fs = shaders::spirv("triangle.frag")?;
+    let vs = samples::shaders::TRIANGLE_VERT.words();
+    let fs = samples::shaders::TRIANGLE_FRAG.words();
     let mut desc = GraphicsPipelineDesc::new("triangle", &vs, Some(&fs), format);
     desc.samples = vk::SampleCountFlags::from_raw(msaa);
     desc.push_constants = vec![vk::PushConstantRange::default()
