@@ -2,6 +2,7 @@
 //!
 //! - [`model`]: the report as data (`report.json`);
 //! - [`probes`]: the rendered experiments, each with a known answer;
+//! - [`shaders`]: the report's own GLSL (`driver_report/shaders/`), as typed constants;
 //! - [`images`]: pictures, difference images, FLIP maps and statistics;
 //! - [`html`]: `index.html`, a static page with no scripts beyond one that counts loaded
 //!   images for the browser test;

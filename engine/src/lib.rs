@@ -6,8 +6,9 @@
 //! - [`validation`] routes the Khronos validation layer (with synchronization validation)
 //!   through the `log` facade and counts errors and warnings.
 //! - [`resources`] holds owning buffer and image wrappers with debug names.
-//! - [`shaders`] gives the SPIR-V compiled from `shaders/` at build time, and a runtime
-//!   compiler with the same options.
+//! - [`shaders`] gives [`shaders::Shader`], the type of the stages every crate embeds from
+//!   its own `shaders/` folder at build time, and a runtime compiler with the same options
+//!   (resolving `#include` against a root the caller names).
 //! - [`pipeline`] builds graphics pipelines for dynamic rendering, and compute pipelines.
 //! - [`binding`] checks what a pass binds against what its shaders declare, with tokens
 //!   only a declared access gives.
@@ -44,7 +45,7 @@
 //! let target = Image::new(&ctx, "target", ImageDesc::new(format, 64, 64), usage)?;
 //!
 //! // GLSL compiled at run time with the engine's options (a crate embeds its own shaders
-//! // at build time the same way: see the `techniques` crate).
+//! // at build time the same way, as `engine::shaders::Shader` constants: see `techniques`).
 //! let compiler = ShaderCompiler::new(".")?;
 //! let vs = compiler.compile_source("#version 450
 //!     void main() { vec2 p[3] = vec2[](vec2(-1, 1), vec2(1, 1), vec2(0, -1));

@@ -8,6 +8,8 @@
 //!   agreement harness, both returning the same [`scene::Frame`];
 //! - [`scene`]: the backend-neutral triangles, draw configurations and frames;
 //! - [`cases`]: the named, seeded triangle cases;
+//! - [`shaders`]: the stages the harnesses and their users share, compiled from
+//!   `probekit/shaders/` into typed constants;
 //! - [`skip`]: counting skipped checks through `ENGINE_SKIP_LOG`.
 //!
 //! Nothing here panics on a failure: every fallible helper returns a `Result`, so a test

@@ -1,4 +1,4 @@
-// Shared definitions for every shader. Included with `#include "common.glsl"`.
+// Shared definitions of the learner samples' shaders. Included with `#include "common.glsl"`.
 #ifndef COMMON_GLSL
 #define COMMON_GLSL
 

@@ -1,6 +1,6 @@
 //! What the samples share beyond [`app`], [`techniques`] and
 //! [`engine::scene::procedural`]: X11 window capture for the window tests ([`x11`]) and
-//! the learner samples' push constants.
+//! the learner samples' push constants and shaders ([`shaders`], from `samples/shaders/`).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]

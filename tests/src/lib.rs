@@ -2,7 +2,8 @@
 //!
 //! The helpers the driver report shares (probes, drawers, scenes, cases, skips) live in
 //! `probekit` and are re-exported here under their old paths, so the tests keep
-//! `integration::probe::...` and friends.
+//! `integration::probe::...` and friends. [`shaders`] holds the tests' own GLSL
+//! (`tests/shaders/`) as typed constants.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
