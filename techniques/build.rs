@@ -39,7 +39,7 @@ fn main() {
             writeln!(
                 consts,
                 "/// `shaders/{name}`, compiled.\npub static {ident}: Shader = {};",
-                shader_literal(name, &[], &spv.display().to_string())
+                shader_literal(name, &[], &spv.display().to_string(), &f.source)
             )
             .unwrap();
         }
@@ -72,7 +72,12 @@ fn main() {
         writeln!(
             list,
             "    {},",
-            shader_literal(variants::STAGE, defines, &spv.display().to_string())
+            shader_literal(
+                variants::STAGE,
+                defines,
+                &spv.display().to_string(),
+                &stage.source
+            )
         )
         .unwrap();
     }
@@ -90,6 +95,8 @@ fn main() {
 }
 
 /// A `Shader { .. }` expression for the generated file.
-fn shader_literal(name: &str, defines: &[&str], spv: &str) -> String {
-    format!("Shader {{ name: {name:?}, defines: &{defines:?}, spirv: include_bytes!({spv:?}) }}")
+fn shader_literal(name: &str, defines: &[&str], spv: &str, glsl: &str) -> String {
+    format!(
+        "Shader {{ name: {name:?}, spirv: include_bytes!({spv:?}), glsl: {glsl:?}, defines: &{defines:?} }}"
+    )
 }
