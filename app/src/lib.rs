@@ -11,6 +11,7 @@
 #![warn(missing_docs)]
 
 pub mod frames;
+pub mod lit_sample;
 pub mod scene_app;
 pub mod window;
 

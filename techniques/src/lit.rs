@@ -389,10 +389,11 @@ pub fn draw_lit_soft(
     Ok(target)
 }
 
-/// The front-face winding of a camera pass on Vulkan for the reference's `front`.
-pub fn vk_front_face(front: reference::FrontFace) -> vk::FrontFace {
-    match front {
-        reference::FrontFace::CounterClockwise => vk::FrontFace::COUNTER_CLOCKWISE,
-        reference::FrontFace::Clockwise => vk::FrontFace::CLOCKWISE,
+/// The reference's front-face winding for a Vulkan pipeline's `front`.
+pub fn soft_front_face(front: vk::FrontFace) -> reference::FrontFace {
+    if front == vk::FrontFace::CLOCKWISE {
+        reference::FrontFace::Clockwise
+    } else {
+        reference::FrontFace::CounterClockwise
     }
 }

@@ -5,20 +5,18 @@
 
 #![forbid(unsafe_code)]
 
-use anyhow::{Context as _, Result};
+use anyhow::Result;
 use app::frames::FrameArgs;
-use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::lit_sample::{self, LitSample};
+use app::scene_app::{FrameTime, SceneArgs};
 use app::window::WindowArgs;
 use app::{CommonArgs, InputError};
 use clap::Parser;
-use engine::executor::Graph;
-use engine::graph::ImageHandle;
-use engine::{vk, Context};
+use engine::vk;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use techniques::lit::{self, LitParams, SoftLitParams};
-use techniques::phong::{self as sp, PhongPass, View};
-use techniques::{msaa, LitScene, SoftLitScene, VkLitScene};
+use techniques::phong::{self as sp, View};
+use techniques::LitScene;
 
 /// Views a glTF model.
 #[derive(Parser, Debug)]
@@ -100,65 +98,6 @@ impl Model {
     }
 }
 
-struct Vulkan<'m> {
-    model: &'m Model,
-    scene: VkLitScene,
-    phong: PhongPass,
-    format: vk::Format,
-    msaa: u32,
-}
-
-impl VkFrame for Vulkan<'_> {
-    fn declare<'a>(
-        &'a self,
-        graph: &mut Graph<'a>,
-        image: ImageHandle,
-        extent: vk::Extent2D,
-        time: FrameTime,
-    ) -> Result<ImageHandle> {
-        let (format, samples) = (self.format, self.msaa);
-        let target = msaa::Target {
-            image,
-            layer: None,
-            format,
-            extent,
-            samples,
-        };
-        let params = LitParams {
-            clear: CLEAR,
-            name: "model",
-            ..LitParams::new(target, self.model.view(extent, time))
-        };
-        let none = lit::Shadows::default();
-        lit::add_lit_pass(graph, &self.scene, &self.phong, &params, none)
-    }
-}
-
-struct Soft<'m> {
-    model: &'m Model,
-    scene: SoftLitScene,
-    msaa: u32,
-}
-
-impl SoftFrame for Soft<'_> {
-    fn render(
-        &self,
-        width: u32,
-        height: u32,
-        time: FrameTime,
-        passes: &mut PassTimes,
-    ) -> Result<Vec<u8>> {
-        let view = self.model.view(vk::Extent2D { width, height }, time);
-        let params = SoftLitParams {
-            clear: CLEAR,
-            ..SoftLitParams::new(width, height, self.msaa, view)
-        };
-        let none = lit::SoftShadows::default();
-        let target = passes.time("model", || lit::draw_lit_soft(&self.scene, &params, none))?;
-        passes.time("resolve", || Ok(msaa::resolve_srgb(&target)))
-    }
-}
-
 fn main() -> ExitCode {
     app::init_logging();
     let cli: Cli = app::parse();
@@ -166,28 +105,16 @@ fn main() -> ExitCode {
         Ok(m) => m,
         Err(e) => return app::finish(Err(e), None),
     };
-    let msaa = cli.scene.msaa;
-    scene_app::run(
-        "gltf_viewer",
-        &cli.common,
-        &cli.frames,
-        &cli.window,
-        &cli.scene,
-        |ctx: &Context, format| {
-            Ok(Vulkan {
-                model: &model,
-                scene: VkLitScene::new(ctx, model.lit.clone())?,
-                phong: PhongPass::new(ctx, format, &[msaa])?,
-                format,
-                msaa,
-            })
-        },
-        || {
-            Ok(Soft {
-                model: &model,
-                scene: SoftLitScene::new(model.lit.clone()).context("preparing textures")?,
-                msaa,
-            })
-        },
-    )
+    let view = |extent, time| model.view(extent, time);
+    let sample = LitSample {
+        scene: model.lit.clone(),
+        shadow_2d: None,
+        shadow_cube: None,
+        pass: "model",
+        clear: CLEAR,
+        front: vk::FrontFace::COUNTER_CLOCKWISE,
+        view: &view,
+    };
+    let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
+    lit_sample::run("gltf_viewer", common, frames, window, &cli.scene, &sample)
 }

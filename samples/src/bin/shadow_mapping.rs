@@ -8,22 +8,20 @@
 
 use anyhow::Result;
 use app::frames::FrameArgs;
-use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::lit_sample::{self, LitSample};
+use app::scene_app::{FrameTime, SceneArgs};
 use app::window::WindowArgs;
 use app::{CommonArgs, InputError};
 use clap::{Parser, ValueEnum};
-use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
-use engine::graph::ImageHandle;
 use engine::scene::procedural::{self as proc, SceneBuilder};
 use engine::scene::{LightKind, SamplerDesc, Scene};
-use engine::{vk, Context};
+use engine::vk;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use techniques::lit::{self, LitParams, SoftLitParams};
-use techniques::phong::{self as sp, Effects, PhongPass, SceneLight, View};
+use techniques::phong::{self as sp, SceneLight, View};
 use techniques::shadow::{self, Bias, ShadowFilter, ShadowParams};
-use techniques::{msaa, LitScene, SoftLitScene, VkLitScene};
+use techniques::LitScene;
 
 /// Shadow mapping with a spot or directional light.
 #[derive(Parser, Debug)]
@@ -245,79 +243,6 @@ impl Frame {
     }
 }
 
-struct Vulkan<'f> {
-    frame: &'f Frame,
-    scene: VkLitScene,
-    phong: PhongPass,
-    format: vk::Format,
-    msaa: u32,
-}
-
-impl VkFrame for Vulkan<'_> {
-    fn declare<'a>(
-        &'a self,
-        graph: &mut Graph<'a>,
-        image: ImageHandle,
-        extent: vk::Extent2D,
-        time: FrameTime,
-    ) -> Result<ImageHandle> {
-        let f = self.frame;
-        let map = shadow::add_light_shadow(graph, &self.scene, &f.shadow)?;
-        let (format, samples) = (self.format, self.msaa);
-        let target = msaa::Target {
-            image,
-            layer: None,
-            format,
-            extent,
-            samples,
-        };
-        let params = LitParams {
-            clear: CLEAR,
-            name: "phong + shadows",
-            ..LitParams::new(target, f.view(extent, time))
-        };
-        let shadows = lit::Shadows {
-            map_2d: Some(&map),
-            cube: None,
-        };
-        lit::add_lit_pass(graph, &self.scene, &self.phong, &params, shadows)
-    }
-}
-
-struct Soft<'f> {
-    frame: &'f Frame,
-    scene: SoftLitScene,
-    msaa: u32,
-}
-
-impl SoftFrame for Soft<'_> {
-    fn render(
-        &self,
-        width: u32,
-        height: u32,
-        time: FrameTime,
-        passes: &mut PassTimes,
-    ) -> Result<Vec<u8>> {
-        let f = self.frame;
-        let view = f.view(vk::Extent2D { width, height }, time);
-        let map = passes.time("shadow map", || {
-            shadow::light_shadow_soft(&self.scene, &f.shadow)
-        })?;
-        let target = passes.time("phong + shadows", || {
-            let params = SoftLitParams {
-                clear: CLEAR,
-                ..SoftLitParams::new(width, height, self.msaa, view)
-            };
-            let shadows = lit::SoftShadows {
-                map_2d: Some(&map),
-                cube: None,
-            };
-            lit::draw_lit_soft(&self.scene, &params, shadows)
-        })?;
-        passes.time("resolve", || Ok(msaa::resolve_srgb(&target)))
-    }
-}
-
 fn main() -> ExitCode {
     app::init_logging();
     let cli: Cli = app::parse();
@@ -325,33 +250,23 @@ fn main() -> ExitCode {
         Ok(f) => f,
         Err(e) => return app::finish(Err(e), None),
     };
-    let msaa = cli.scene.msaa;
-    scene_app::run(
+    let view = |extent, time| frame.view(extent, time);
+    let sample = LitSample {
+        scene: frame.lit.clone(),
+        shadow_2d: Some(frame.shadow),
+        shadow_cube: None,
+        pass: "phong + shadows",
+        clear: CLEAR,
+        front: vk::FrontFace::COUNTER_CLOCKWISE,
+        view: &view,
+    };
+    let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
+    lit_sample::run(
         "shadow_mapping",
-        &cli.common,
-        &cli.frames,
-        &cli.window,
+        common,
+        frames,
+        window,
         &cli.scene,
-        |ctx: &Context, format| {
-            let effects = Effects {
-                shadow_2d: true,
-                ..Effects::NONE
-            };
-            let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
-            Ok(Vulkan {
-                frame: &frame,
-                scene: VkLitScene::new(ctx, frame.lit.clone())?,
-                phong: PhongPass::with_effects(ctx, format, &[msaa], effects, ccw)?,
-                format,
-                msaa,
-            })
-        },
-        || {
-            Ok(Soft {
-                frame: &frame,
-                scene: SoftLitScene::new(frame.lit.clone())?,
-                msaa,
-            })
-        },
+        &sample,
     )
 }

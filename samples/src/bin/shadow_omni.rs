@@ -8,24 +8,22 @@
 
 use anyhow::Result;
 use app::frames::FrameArgs;
-use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::lit_sample::{self, LitSample};
+use app::scene_app::{FrameTime, SceneArgs};
 use app::window::WindowArgs;
 use app::{CommonArgs, InputError};
 use clap::Parser;
-use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
-use engine::graph::ImageHandle;
 use engine::scene::procedural::{self as proc, SceneBuilder};
 use engine::scene::{LightKind, Material, SamplerDesc, Scene};
-use engine::{vk, Context};
+use engine::vk;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use techniques::lit::{self, LitParams, SoftLitParams};
-use techniques::phong::{Effects, PhongPass, SceneLight, View};
+use techniques::phong::{SceneLight, View};
 use techniques::shadow::{
     self, Bias, CubeShadowParams, OMNI_LIGHT as LIGHT, OMNI_OCCLUDERS as OCCLUDERS,
 };
-use techniques::{msaa, LitScene, SoftLitScene, VkLitScene};
+use techniques::LitScene;
 
 /// Omnidirectional shadows from a point light.
 #[derive(Parser, Debug)]
@@ -191,89 +189,12 @@ impl Frame {
     }
 
     /// The camera pass's winding: the test's face view is mirrored like the faces.
-    fn front(&self) -> (vk::FrontFace, reference::FrontFace) {
+    fn front(&self) -> vk::FrontFace {
         if self.look.is_some() {
-            (vk::FrontFace::CLOCKWISE, reference::FrontFace::Clockwise)
+            vk::FrontFace::CLOCKWISE
         } else {
-            (
-                vk::FrontFace::COUNTER_CLOCKWISE,
-                reference::FrontFace::CounterClockwise,
-            )
+            vk::FrontFace::COUNTER_CLOCKWISE
         }
-    }
-}
-
-struct Vulkan<'f> {
-    frame: &'f Frame,
-    scene: VkLitScene,
-    phong: PhongPass,
-    format: vk::Format,
-    msaa: u32,
-}
-
-impl VkFrame for Vulkan<'_> {
-    fn declare<'a>(
-        &'a self,
-        graph: &mut Graph<'a>,
-        image: ImageHandle,
-        extent: vk::Extent2D,
-        time: FrameTime,
-    ) -> Result<ImageHandle> {
-        let f = self.frame;
-        let cube = shadow::add_point_shadow(graph, &self.scene, &f.cube)?;
-        let (format, samples) = (self.format, self.msaa);
-        let target = msaa::Target {
-            image,
-            layer: None,
-            format,
-            extent,
-            samples,
-        };
-        let params = LitParams {
-            clear: CLEAR,
-            name: "phong + cube shadow",
-            ..LitParams::new(target, f.view(extent, time))
-        };
-        let shadows = lit::Shadows {
-            map_2d: None,
-            cube: Some(&cube),
-        };
-        lit::add_lit_pass(graph, &self.scene, &self.phong, &params, shadows)
-    }
-}
-
-struct Soft<'f> {
-    frame: &'f Frame,
-    scene: SoftLitScene,
-    msaa: u32,
-}
-
-impl SoftFrame for Soft<'_> {
-    fn render(
-        &self,
-        width: u32,
-        height: u32,
-        time: FrameTime,
-        passes: &mut PassTimes,
-    ) -> Result<Vec<u8>> {
-        let f = self.frame;
-        let view = f.view(vk::Extent2D { width, height }, time);
-        let cube = passes.time("cube shadow", || {
-            shadow::point_shadow_soft(&self.scene, &f.cube)
-        })?;
-        let target = passes.time("phong + cube shadow", || {
-            let params = SoftLitParams {
-                clear: CLEAR,
-                front: f.front().1,
-                ..SoftLitParams::new(width, height, self.msaa, view)
-            };
-            let shadows = lit::SoftShadows {
-                map_2d: None,
-                cube: Some(&cube),
-            };
-            lit::draw_lit_soft(&self.scene, &params, shadows)
-        })?;
-        passes.time("resolve", || Ok(msaa::resolve_srgb(&target)))
     }
 }
 
@@ -284,32 +205,16 @@ fn main() -> ExitCode {
         Ok(f) => f,
         Err(e) => return app::finish(Err(e), None),
     };
-    let msaa = cli.scene.msaa;
-    scene_app::run(
-        "shadow_omni",
-        &cli.common,
-        &cli.frames,
-        &cli.window,
-        &cli.scene,
-        |ctx: &Context, format| {
-            let effects = Effects {
-                shadow_cube: true,
-                ..Effects::NONE
-            };
-            Ok(Vulkan {
-                frame: &frame,
-                scene: VkLitScene::new(ctx, frame.lit.clone())?,
-                phong: PhongPass::with_effects(ctx, format, &[msaa], effects, frame.front().0)?,
-                format,
-                msaa,
-            })
-        },
-        || {
-            Ok(Soft {
-                frame: &frame,
-                scene: SoftLitScene::new(frame.lit.clone())?,
-                msaa,
-            })
-        },
-    )
+    let view = |extent, time| frame.view(extent, time);
+    let sample = LitSample {
+        scene: frame.lit.clone(),
+        shadow_2d: None,
+        shadow_cube: Some(frame.cube),
+        pass: "phong + cube shadow",
+        clear: CLEAR,
+        front: frame.front(),
+        view: &view,
+    };
+    let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
+    lit_sample::run("shadow_omni", common, frames, window, &cli.scene, &sample)
 }
