@@ -16,6 +16,7 @@ use std::process::ExitCode;
 use techniques::lit::{self, LitParams, Shadows, SoftLitParams, SoftShadows};
 use techniques::phong::{Effects, PhongPass};
 use techniques::shadow::{self, CubeShadowParams, ShadowParams};
+use techniques::sky::{twin::SkyCube, SkyPass};
 use techniques::{msaa, LitScene, SoftLitScene, View, VkLitScene};
 
 /// What a lit sample draws each frame.
@@ -35,6 +36,9 @@ pub struct LitSample<'s> {
     pub front: vk::FrontFace,
     /// The camera for a target of this size at this frame.
     pub view: &'s dyn Fn(vk::Extent2D, FrameTime) -> View,
+    /// A sky box drawn first in the lit pass: its faces' size and its six sRGB faces
+    /// (`techniques::sky::sky_faces`, ...).
+    pub sky: Option<(u32, &'s [Vec<u8>; 6])>,
 }
 
 impl LitSample<'_> {
@@ -65,8 +69,13 @@ pub fn run(
         args,
         |ctx: &Context, format| {
             let effects = sample.effects();
+            let sky = match sample.sky {
+                Some((size, faces)) => Some(SkyPass::new(ctx, format, &[msaa], size, faces)?),
+                None => None,
+            };
             Ok(Vulkan {
                 sample,
+                sky,
                 scene: VkLitScene::new(ctx, sample.scene.clone())?,
                 phong: PhongPass::with_effects(ctx, format, &[msaa], effects, sample.front)?,
                 format,
@@ -76,6 +85,10 @@ pub fn run(
         || {
             Ok(Soft {
                 sample,
+                sky: sample.sky.map(|(size, faces)| SkyCube {
+                    size,
+                    faces: faces.clone(),
+                }),
                 scene: SoftLitScene::new(sample.scene.clone())?,
                 msaa,
             })
@@ -85,6 +98,7 @@ pub fn run(
 
 struct Vulkan<'s> {
     sample: &'s LitSample<'s>,
+    sky: Option<SkyPass>,
     scene: VkLitScene,
     phong: PhongPass,
     format: vk::Format,
@@ -119,6 +133,7 @@ impl VkFrame for Vulkan<'_> {
         let params = LitParams {
             clear: s.clear,
             name: s.pass,
+            sky: self.sky.as_ref(),
             ..LitParams::new(target, (s.view)(extent, time))
         };
         let shadows = Shadows {
@@ -131,6 +146,7 @@ impl VkFrame for Vulkan<'_> {
 
 struct Soft<'s> {
     sample: &'s LitSample<'s>,
+    sky: Option<SkyCube>,
     scene: SoftLitScene,
     msaa: u32,
 }
@@ -160,6 +176,7 @@ impl SoftFrame for Soft<'_> {
         let params = SoftLitParams {
             clear: s.clear,
             front: lit::soft_front_face(s.front),
+            sky: self.sky.as_ref(),
             ..SoftLitParams::new(width, height, self.msaa, view)
         };
         let shadows = SoftShadows {

@@ -114,6 +114,7 @@ fn main() -> ExitCode {
         clear: CLEAR,
         front: vk::FrontFace::COUNTER_CLOCKWISE,
         view: &view,
+        sky: None,
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run("gltf_viewer", common, frames, window, &cli.scene, &sample)

@@ -259,6 +259,7 @@ fn main() -> ExitCode {
         clear: CLEAR,
         front: vk::FrontFace::COUNTER_CLOCKWISE,
         view: &view,
+        sky: None,
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run(

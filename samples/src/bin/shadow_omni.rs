@@ -214,6 +214,7 @@ fn main() -> ExitCode {
         clear: CLEAR,
         front: frame.front(),
         view: &view,
+        sky: None,
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run("shadow_omni", common, frames, window, &cli.scene, &sample)

@@ -6,22 +6,20 @@
 
 #![forbid(unsafe_code)]
 
-use anyhow::Result;
 use app::frames::FrameArgs;
-use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::lit_sample::{self, LitSample};
+use app::scene_app::{FrameTime, SceneArgs};
 use app::window::WindowArgs;
 use app::CommonArgs;
 use clap::Parser;
-use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
-use engine::graph::ImageHandle;
 use engine::scene::procedural::{self as proc, SceneBuilder};
-use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
-use engine::{vk, Context};
+use engine::scene::{LightKind, SamplerDesc, Scene};
+use engine::vk;
 use std::process::ExitCode;
-use techniques::phong::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
-use techniques::sky::twin::SkyCube;
-use techniques::sky::{self, SkyPass};
+use techniques::phong::{self as sp, SceneLight, View};
+use techniques::sky;
+use techniques::LitScene;
 
 /// A sky box behind lit objects.
 #[derive(Parser, Debug)]
@@ -132,12 +130,8 @@ fn lights() -> Vec<SceneLight> {
     ]
 }
 
-/// Shared by both backends.
+/// The camera's options.
 struct Frame {
-    scene: Scene,
-    items: Vec<DrawItem>,
-    face_size: u32,
-    faces: [Vec<u8>; 6],
     look: Option<Vec3>,
     fov: f32,
 }
@@ -173,92 +167,6 @@ impl Frame {
         let eye = CENTER + dir * 3.6 * zoom;
         View::look_at(eye, CENTER, fov, aspect, 0.1, 50.0)
     }
-
-    fn data(&self, view: &View) -> Result<techniques::phong::FrameData> {
-        sp::frame_data(view, AMBIENT, &lights())
-    }
-}
-
-struct Vulkan<'f> {
-    frame: &'f Frame,
-    sky: SkyPass,
-    pass: PhongPass,
-    gpu: VkScene,
-    format: vk::Format,
-    msaa: u32,
-}
-
-impl VkFrame for Vulkan<'_> {
-    fn declare<'a>(
-        &'a self,
-        graph: &mut Graph<'a>,
-        target: ImageHandle,
-        extent: vk::Extent2D,
-        time: FrameTime,
-    ) -> Result<ImageHandle> {
-        let f = self.frame;
-        let view = f.view(extent, time);
-        let block = sp::add_frame_block_pass(graph, "frame block", f.data(&view)?)?;
-        let push = sky::sky_push(&view, extent.width, extent.height);
-        // One render pass: the sky first (every pixel, depth untouched), then the
-        // objects over it with the depth test.
-        sp::add_scene_pass(
-            graph,
-            "sky + phong",
-            target,
-            self.format,
-            extent,
-            self.msaa,
-            CLEAR,
-            block,
-            &[],
-            move |cmd| {
-                self.sky.record(cmd, self.msaa, &push)?;
-                sp::record_scene(
-                    cmd, &self.pass, &self.gpu, &f.scene, block, &f.items, self.msaa, None,
-                )
-            },
-        )
-    }
-}
-
-struct Soft<'f> {
-    frame: &'f Frame,
-    cube: SkyCube,
-    soft: SoftScene,
-    msaa: u32,
-}
-
-impl SoftFrame for Soft<'_> {
-    fn render(
-        &self,
-        width: u32,
-        height: u32,
-        time: FrameTime,
-        passes: &mut PassTimes,
-    ) -> Result<Vec<u8>> {
-        let extent = vk::Extent2D { width, height };
-        let f = self.frame;
-        let view = f.view(extent, time);
-        let data = f.data(&view)?;
-        let push = sky::sky_push(&view, width, height);
-        // The clear is part of the pass, as the Vulkan pass's load operation is.
-        let target = passes.time("sky + phong", || {
-            let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
-            sky::draw_sky_soft(&mut target, push, &self.cube)?;
-            sp::draw_scene_soft(
-                &mut target,
-                &f.scene,
-                &self.soft,
-                &data,
-                &f.items,
-                true,
-                None,
-            )?;
-            Ok(target)
-        })?;
-        passes.time("resolve", || Ok(sp::resolve_srgb(&target)))
-    }
 }
 
 fn main() -> ExitCode {
@@ -278,40 +186,22 @@ fn main() -> ExitCode {
         sky::sky_faces(cli.face_size)
     };
     let frame = Frame {
-        items: scene.draw_items(),
-        scene,
-        face_size: cli.face_size,
-        faces,
         look: cli.look,
         fov: cli.fov,
     };
-    let msaa = cli.scene.msaa;
-    scene_app::run(
-        "skybox",
-        &cli.common,
-        &cli.frames,
-        &cli.window,
-        &cli.scene,
-        |ctx: &Context, format| {
-            Ok(Vulkan {
-                frame: &frame,
-                sky: SkyPass::new(ctx, format, &[msaa], frame.face_size, &frame.faces)?,
-                pass: PhongPass::new(ctx, format, &[msaa])?,
-                gpu: VkScene::upload(ctx, &frame.scene, true)?,
-                format,
-                msaa,
-            })
-        },
-        || {
-            Ok(Soft {
-                frame: &frame,
-                cube: SkyCube {
-                    size: frame.face_size,
-                    faces: frame.faces.clone(),
-                },
-                soft: SoftScene::new(&frame.scene)?,
-                msaa,
-            })
-        },
-    )
+    let view = |extent, time| frame.view(extent, time);
+    // One render pass: the sky first (every pixel, depth untouched), then the objects
+    // over it with the depth test.
+    let sample = LitSample {
+        scene: LitScene::new(scene, lights(), AMBIENT),
+        shadow_2d: None,
+        shadow_cube: None,
+        pass: "sky + phong",
+        clear: CLEAR,
+        front: vk::FrontFace::COUNTER_CLOCKWISE,
+        view: &view,
+        sky: Some((cli.face_size, &faces)),
+    };
+    let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
+    lit_sample::run("skybox", common, frames, window, &cli.scene, &sample)
 }
