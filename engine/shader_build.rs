@@ -104,25 +104,25 @@ pub fn compile_dir(dir: &Path, out_dir: &Path) -> Vec<ShaderFile> {
 /// writes `OUT_DIR/shaders.rs`, for the crate's `shaders` module to `include!`, with one
 /// `engine::shaders::Shader` static per stage (`probe_math.frag` gives `PROBE_MATH_FRAG`),
 /// `ALL` (every stage) and `SOURCES` (every file's GLSL, includes too).
-/// `crate_dir` names the crate's folder in the constants' docs.
-#[allow(dead_code)] // the techniques' build script writes its own table
-pub fn embed_crate_shaders(crate_dir: &str) {
+/// `crate_dir` names the crate's folder in the constants' docs. Returns the folder's
+/// files, for build scripts that compile more from them (the techniques' variants).
+pub fn embed_crate_shaders(crate_dir: &str) -> Vec<ShaderFile> {
     use std::fmt::Write as _;
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").unwrap());
     println!("cargo:rerun-if-changed=../engine/src/shader_options.rs");
     println!("cargo:rerun-if-changed=../engine/shader_build.rs");
     let (mut consts, mut all, mut sources) = (String::new(), String::new(), String::new());
-    for f in compile_dir(&manifest.join("shaders"), &out_dir) {
+    let files = compile_dir(&manifest.join("shaders"), &out_dir);
+    for f in &files {
         let name = &f.name;
         writeln!(sources, "    ({name:?}, {:?}),", f.source).unwrap();
-        if let Some(spv) = f.spirv {
+        if let Some(spv) = &f.spirv {
             let ident = name.replace('.', "_").to_uppercase();
-            let spv = spv.display().to_string();
+            let shader = shader_literal(name, &[], spv, &f.source);
             writeln!(
                 consts,
-                "/// `{crate_dir}/shaders/{name}`, compiled.\npub static {ident}: engine::shaders::Shader = engine::shaders::Shader {{ name: {name:?}, spirv: include_bytes!({spv:?}), glsl: {:?}, defines: &[] }};",
-                f.source
+                "/// `{crate_dir}/shaders/{name}`, compiled.\npub static {ident}: engine::shaders::Shader = {shader};"
             )
             .unwrap();
             writeln!(all, "    &{ident},").unwrap();
@@ -132,4 +132,14 @@ pub fn embed_crate_shaders(crate_dir: &str) {
         "{consts}\n/// Every stage in `{crate_dir}/shaders/`.\npub static ALL: &[&engine::shaders::Shader] = &[\n{all}];\n\n/// (file name, GLSL source) of every file in `{crate_dir}/shaders/`.\npub static SOURCES: &[(&str, &str)] = &[\n{sources}];\n"
     );
     std::fs::write(out_dir.join("shaders.rs"), out).unwrap();
+    files
+}
+
+/// An `engine::shaders::Shader { .. }` expression for a generated file: the stage `name`
+/// compiled with `defines` into `spv`, from `glsl`.
+pub fn shader_literal(name: &str, defines: &[&str], spv: &Path, glsl: &str) -> String {
+    format!(
+        "engine::shaders::Shader {{ name: {name:?}, spirv: include_bytes!({:?}), glsl: {glsl:?}, defines: &{defines:?} }}",
+        spv.display().to_string()
+    )
 }

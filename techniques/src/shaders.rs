@@ -11,7 +11,8 @@
 // The one shader type every crate's generated constants instantiate.
 pub use engine::shaders::Shader;
 
-include!(concat!(env!("OUT_DIR"), "/technique_shaders.rs"));
+include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
+include!(concat!(env!("OUT_DIR"), "/phong_variants.rs"));
 
 #[cfg(test)]
 mod tests {
