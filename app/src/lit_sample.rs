@@ -123,13 +123,7 @@ impl VkFrame for Vulkan<'_> {
             None => None,
         };
         let (format, samples) = (self.format, self.msaa);
-        let target = msaa::Target {
-            image,
-            layer: None,
-            format,
-            extent,
-            samples,
-        };
+        let target = msaa::Target::new(image, format, extent, samples);
         let params = LitParams {
             clear: s.clear,
             name: s.pass,

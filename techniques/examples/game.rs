@@ -89,13 +89,7 @@ impl WindowScene for Game {
 
         let map = shadow::add_spot_shadow(graph, &self.scene, &shadow::ShadowParams::default())?;
         let (format, samples) = (self.format, MSAA);
-        let target = msaa::Target {
-            image,
-            layer: None,
-            format,
-            extent,
-            samples,
-        };
+        let target = msaa::Target::new(image, format, extent, samples);
         let params = lit::LitParams {
             sky: Some(&self.sky),
             ..lit::LitParams::new(target, view)

@@ -40,6 +40,19 @@ pub struct Target {
     pub samples: u32,
 }
 
+impl Target {
+    /// All of `image` (`format`, `extent`) with `samples` per pixel.
+    pub fn new(image: ImageHandle, format: vk::Format, extent: vk::Extent2D, samples: u32) -> Self {
+        Target {
+            image,
+            layer: None,
+            format,
+            extent,
+            samples,
+        }
+    }
+}
+
 /// The Vulkan sample count for `samples` per pixel (1, 2, 4 or 8).
 pub fn sample_count(samples: u32) -> Result<vk::SampleCountFlags> {
     match samples {

@@ -290,13 +290,7 @@ impl VkFrame for Vulkan<'_> {
         let capture = f.capture(format);
         let env =
             cube_capture::add_environment(graph, &self.scene, &self.capture, &capture, &f.around)?;
-        let target = msaa::Target {
-            image,
-            layer: None,
-            format,
-            extent,
-            samples,
-        };
+        let target = msaa::Target::new(image, format, extent, samples);
         let params = LitParams {
             clear: CLEAR,
             name: "phong + reflections",
