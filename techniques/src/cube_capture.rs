@@ -112,6 +112,7 @@ impl CubeCapture {
                     height: self.size,
                 },
                 samples: 1,
+                depth_format: phong::DEPTH_FORMAT,
             };
             let reads: Vec<BufferHandle> = std::iter::once(block)
                 .chain(blocks.iter().copied())

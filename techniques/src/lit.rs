@@ -227,6 +227,9 @@ pub struct SoftLitParams<'s> {
     pub height: u32,
     /// Samples per pixel (1 or 4).
     pub samples: u32,
+    /// The depth buffer's format (as [`msaa::Target::depth_format`]; default
+    /// [`msaa::DEFAULT_DEPTH_FORMAT`]).
+    pub depth_format: vk::Format,
     /// The camera.
     pub view: View,
     /// The clear colour, linear RGBA.
@@ -249,6 +252,7 @@ impl SoftLitParams<'_> {
             width,
             height,
             samples,
+            depth_format: msaa::DEFAULT_DEPTH_FORMAT,
             view,
             clear: [0.0; 4],
             front: reference::FrontFace::CounterClockwise,
@@ -282,6 +286,18 @@ pub fn add_lit_pass<'a>(
         return Err(anyhow!(
             "lit pass `{name}`: the Phong pass has effects {:?}, the frame gives {want:?}",
             phong.effects()
+        ));
+    }
+    let depth = params.target.depth_format;
+    if phong.depth_format() != depth || params.sky.is_some_and(|s| s.depth_format() != depth) {
+        return Err(anyhow!(
+            "lit pass `{name}`: its depth buffer is {depth:?}, the Phong pass is built for \
+             {:?}{}",
+            phong.depth_format(),
+            params.sky.map_or(String::new(), |s| format!(
+                " and the sky for {:?}",
+                s.depth_format()
+            ))
         ));
     }
     let frame = phong::frame_data(&params.view, lit.ambient, &lit.lights)?;
@@ -370,7 +386,8 @@ pub fn draw_lit_soft(
         env: params.env,
         ..Fx::NONE
     };
-    let mut target = msaa::soft_target(params.width, params.height, params.samples, params.clear)?;
+    let (w, h, depth) = (params.width, params.height, params.depth_format);
+    let mut target = msaa::soft_target_with(w, h, params.samples, depth, params.clear)?;
     if let Some(cube) = params.sky {
         let push = crate::sky::sky_push(&params.view, params.width, params.height);
         crate::sky::draw_sky_soft(&mut target, push, cube)?;

@@ -38,10 +38,14 @@ pub struct Target {
     pub extent: vk::Extent2D,
     /// Samples per pixel (1: no resolve).
     pub samples: u32,
+    /// The pass's (transient) depth buffer's format; [`DEFAULT_DEPTH_FORMAT`] unless told
+    /// otherwise. The pipelines drawing in the pass must be built for it.
+    pub depth_format: vk::Format,
 }
 
 impl Target {
-    /// All of `image` (`format`, `extent`) with `samples` per pixel.
+    /// All of `image` (`format`, `extent`) with `samples` per pixel and a
+    /// [`DEFAULT_DEPTH_FORMAT`] depth buffer.
     pub fn new(image: ImageHandle, format: vk::Format, extent: vk::Extent2D, samples: u32) -> Self {
         Target {
             image,
@@ -49,6 +53,7 @@ impl Target {
             format,
             extent,
             samples,
+            depth_format: DEFAULT_DEPTH_FORMAT,
         }
     }
 }
@@ -75,17 +80,17 @@ pub fn soft_samples(samples: u32) -> Result<reference::Samples> {
     }
 }
 
-/// Declares the pass `name` drawing into `at` with a `depth_format` depth buffer, both
-/// cleared (colour to `clear`, depth to 1): at 1x straight into `at.image`; above, into
-/// transient multisampled attachments resolved into `at.image` when the pass ends.
+/// Declares the pass `name` drawing into `at` with an `at.depth_format` depth buffer,
+/// both cleared (colour to `clear`, depth to 1): at 1x straight into `at.image`; above,
+/// into transient multisampled attachments resolved into `at.image` when the pass ends.
 /// Returns the pass (declare its reads, then `render`) and `at.image`'s new version.
 pub fn add_pass<'g, 'a>(
     graph: &'g mut Graph<'a>,
     name: &str,
     at: &Target,
-    depth_format: vk::Format,
     clear: [f32; 4],
 ) -> Result<(Pass<'g, 'a>, ImageHandle)> {
+    let depth_format = at.depth_format;
     let samples = at.samples;
     let count = sample_count(samples).map_err(|e| anyhow!("pass `{name}`: {e}"))?;
     if samples > 1 && at.layer.is_some() {
@@ -118,15 +123,40 @@ pub fn add_pass<'g, 'a>(
     Ok((pass, out))
 }
 
-/// A reference target with the scene pass's formats (`R8G8B8A8_SRGB` colour, `D32`
-/// depth), `samples` per pixel, cleared to `clear` (linear) and depth 1.
+/// The reference's depth format for a scene pass's `format` (D16, D24 or D32 float).
+pub fn soft_depth_format(format: vk::Format) -> Result<reference::DepthFormat> {
+    match format {
+        vk::Format::D32_SFLOAT => Ok(reference::DepthFormat::D32Float),
+        vk::Format::X8_D24_UNORM_PACK32 => Ok(reference::DepthFormat::D24Unorm),
+        vk::Format::D16_UNORM => Ok(reference::DepthFormat::D16Unorm),
+        _ => Err(anyhow!(
+            "depth format {format:?}: the reference rasteriser models D16_UNORM, \
+             X8_D24_UNORM_PACK32 and D32_SFLOAT"
+        )),
+    }
+}
+
+/// A reference target with the scene pass's default formats (`R8G8B8A8_SRGB` colour,
+/// `D32` depth), `samples` per pixel, cleared to `clear` (linear) and depth 1.
 pub fn soft_target(
     width: u32,
     height: u32,
     samples: u32,
     clear: [f32; 4],
 ) -> Result<reference::Target> {
-    let mut t = reference::Target::new(width, height, soft_samples(samples)?)?;
+    soft_target_with(width, height, samples, DEFAULT_DEPTH_FORMAT, clear)
+}
+
+/// [`soft_target`] with a `depth_format` depth buffer (see [`soft_depth_format`]).
+pub fn soft_target_with(
+    width: u32,
+    height: u32,
+    samples: u32,
+    depth_format: vk::Format,
+    clear: [f32; 4],
+) -> Result<reference::Target> {
+    let (s, d) = (soft_samples(samples)?, soft_depth_format(depth_format)?);
+    let mut t = reference::Target::with_depth_format(width, height, s, d)?;
     t.clear_color(clear_bytes(clear));
     t.clear_depth(1.0);
     Ok(t)

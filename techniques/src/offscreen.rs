@@ -76,6 +76,7 @@ impl Offscreen {
                 height: e.height,
             },
             samples,
+            depth_format: msaa::DEFAULT_DEPTH_FORMAT,
         }
     }
 

@@ -31,18 +31,28 @@ fn scene(sun: bool) -> LitScene {
     LitScene::new(t.scene(), vec![t.light(sun)], [0.1; 3])
 }
 
-/// The 2D shadow of `scene`'s light with `params` through both halves: (device, reference).
-fn both_2d(ctx: &engine::Context, lit: LitScene, params: &ShadowParams) -> (Vec<u8>, Vec<u8>) {
+/// The 2D shadow of `scene`'s light with `params` through both halves, the lit pass with
+/// a `depth` depth buffer: (device, reference).
+fn both_2d(
+    ctx: &engine::Context,
+    lit: LitScene,
+    params: &ShadowParams,
+    depth: vk::Format,
+) -> (Vec<u8>, Vec<u8>) {
     let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
     let effects = Effects {
         shadow_2d: true,
         ..Effects::NONE
     };
-    let phong = PhongPass::with_effects(ctx, COLOR_FORMAT, &[1], effects, ccw).unwrap();
+    let formats = (COLOR_FORMAT, depth);
+    let phong = PhongPass::with_formats(ctx, formats, &[1], effects, ccw).unwrap();
     let vk_scene = VkLitScene::new(ctx, lit.clone()).unwrap();
     let out = Offscreen::new(ctx, "technique call", W, H, COLOR_FORMAT).unwrap();
     let mut graph = engine::executor::Graph::new();
-    let target = out.target(&mut graph, 1);
+    let target = msaa::Target {
+        depth_format: depth,
+        ..out.target(&mut graph, 1)
+    };
     let map = shadow::add_light_shadow(&mut graph, &vk_scene, params).unwrap();
     let shadows = Shadows {
         map_2d: Some(&map),
@@ -58,7 +68,11 @@ fn both_2d(ctx: &engine::Context, lit: LitScene, params: &ShadowParams) -> (Vec<
         map_2d: Some(&map),
         cube: None,
     };
-    let target = lit::draw_lit_soft(&soft, &SoftLitParams::new(W, H, 1, view()), shadows).unwrap();
+    let soft_params = SoftLitParams {
+        depth_format: depth,
+        ..SoftLitParams::new(W, H, 1, view())
+    };
+    let target = lit::draw_lit_soft(&soft, &soft_params, shadows).unwrap();
     (device, msaa::resolve_srgb(&target))
 }
 
@@ -85,7 +99,7 @@ fn spot_and_sun_shadows_agree_on_both_backends_in_both_formats() {
                     format,
                     ..ShadowParams::default()
                 };
-                let (device, soft) = both_2d(ctx, scene(sun), &params);
+                let (device, soft) = both_2d(ctx, scene(sun), &params, msaa::DEFAULT_DEPTH_FORMAT);
                 let what = format!("sun {sun}, {format:?}");
                 assert_eq!(differing(&device, &soft), 0, "{what}");
                 // The box's shadow is on the floor: tens of pixels at the ambient alone
@@ -94,6 +108,22 @@ fn spot_and_sun_shadows_agree_on_both_backends_in_both_formats() {
                 assert!((20..2000).contains(&n), "{what}: {n} shadowed pixels");
             }
         }
+    });
+}
+
+/// The scene pass's depth format is a parameter too: with a D16 depth buffer (pipelines
+/// and target) both halves still give the same bytes.
+#[test]
+fn a_d16_scene_depth_buffer_agrees_on_both_backends() {
+    with_validated_context("technique calls: D16 scene depth", |ctx| {
+        let params = ShadowParams {
+            size: 512,
+            ..ShadowParams::default()
+        };
+        let (device, soft) = both_2d(ctx, scene(false), &params, vk::Format::D16_UNORM);
+        assert_eq!(differing(&device, &soft), 0);
+        let n = shadowed(&device);
+        assert!((20..2000).contains(&n), "{n} shadowed pixels");
     });
 }
 
@@ -170,7 +200,7 @@ fn a_shadow_of_the_wrong_light_is_an_error_naming_the_light() {
 }
 
 #[test]
-fn a_phong_pass_without_the_maps_effects_is_an_error_naming_the_pass() {
+fn a_phong_pass_built_for_another_pass_is_an_error_naming_the_pass() {
     with_validated_context("technique calls: effects mismatch", |ctx| {
         let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
         let plain = PhongPass::with_effects(ctx, COLOR_FORMAT, &[1], Effects::NONE, ccw).unwrap();
@@ -187,6 +217,21 @@ fn a_phong_pass_without_the_maps_effects_is_an_error_naming_the_pass() {
             name: "lit floor",
             ..LitParams::new(target, view())
         };
+        // Built for D32 depth, drawn into a pass with D16 depth.
+        let d16 = LitParams {
+            target: msaa::Target {
+                depth_format: vk::Format::D16_UNORM,
+                ..target
+            },
+            ..params
+        };
+        let e = lit::add_lit_pass(&mut graph, &vk_scene, &plain, &d16, Shadows::default())
+            .expect_err("a D32 Phong pass cannot draw into a D16 pass");
+        assert_eq!(
+            e.to_string(),
+            "lit pass `lit floor`: its depth buffer is D16_UNORM, the Phong pass is built for \
+             D32_SFLOAT"
+        );
         let e = lit::add_lit_pass(&mut graph, &vk_scene, &plain, &params, shadows)
             .expect_err("a plain Phong pass cannot read a shadow map");
         let e = e.to_string();

@@ -421,6 +421,7 @@ impl VkFrame for Vulkan<'_> {
             format: self.format,
             extent,
             samples: self.msaa,
+            depth_format: sp::DEPTH_FORMAT,
         };
         let sampled: Vec<ImageHandle> = map.into_iter().collect();
         sp::add_scene_pass_at(

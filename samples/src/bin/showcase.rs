@@ -420,6 +420,7 @@ impl VkFrame for Vulkan<'_> {
                 height: fh,
             },
             samples: 1,
+            depth_format: techniques::phong::DEPTH_FORMAT,
         };
         let feed = sp::add_scene_pass_at(
             graph,
@@ -487,6 +488,7 @@ impl VkFrame for Vulkan<'_> {
             format: self.format,
             extent,
             samples: self.msaa,
+            depth_format: techniques::phong::DEPTH_FORMAT,
         };
         let all = VkFx {
             env: Some((env, &self.env_sampler)),

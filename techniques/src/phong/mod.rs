@@ -164,6 +164,7 @@ pub struct PhongPass {
     material_layout: DescriptorSetLayout,
     fx_layout: Option<DescriptorSetLayout>,
     effects: Effects,
+    depth_format: vk::Format,
     pipelines: HashMap<(u32, bool), Pipeline>,
 }
 
@@ -308,6 +309,11 @@ impl PhongPass {
         self.effects
     }
 
+    /// The depth format its pipelines test against.
+    pub fn depth_format(&self) -> vk::Format {
+        self.depth_format
+    }
+
     /// Builds the pipelines for `color_format` targets with each of `sample_counts`
     /// samples, with and without back-face culling.
     pub fn new(
@@ -330,6 +336,19 @@ impl PhongPass {
     pub fn with_effects(
         ctx: &Context,
         color_format: vk::Format,
+        sample_counts: &[u32],
+        effects: Effects,
+        front_face: vk::FrontFace,
+    ) -> Result<PhongPass> {
+        let formats = (color_format, DEPTH_FORMAT);
+        Self::with_formats(ctx, formats, sample_counts, effects, front_face)
+    }
+
+    /// As [`PhongPass::with_effects`] for `(colour, depth)` formats: the depth format is
+    /// the scene pass's ([`crate::msaa::Target::depth_format`]).
+    pub fn with_formats(
+        ctx: &Context,
+        (color_format, depth_format): (vk::Format, vk::Format),
         sample_counts: &[u32],
         effects: Effects,
         front_face: vk::FrontFace,
@@ -366,7 +385,7 @@ impl PhongPass {
                     vk::CullModeFlags::NONE
                 };
                 d.front_face = front_face;
-                d.depth_format = Some(DEPTH_FORMAT);
+                d.depth_format = Some(depth_format);
                 d.depth = Some(DepthState::default());
                 d.samples = vk::SampleCountFlags::from_raw(samples);
                 d.set_layouts = vec![frame_layout.raw, material_layout.raw];
@@ -390,6 +409,7 @@ impl PhongPass {
             material_layout,
             fx_layout,
             effects,
+            depth_format,
             pipelines,
         })
     }
@@ -904,13 +924,7 @@ pub fn add_scene_pass<'a>(
     sampled: &[engine::graph::ImageHandle],
     draw: impl FnOnce(&mut RenderCommands<'_>) -> engine::Result<()> + 'a,
 ) -> Result<engine::graph::ImageHandle> {
-    let at = ScenePassTarget {
-        image: target,
-        layer: None,
-        format,
-        extent,
-        samples,
-    };
+    let at = ScenePassTarget::new(target, format, extent, samples);
     add_scene_pass_at(graph, name, at, clear, &[block], sampled, draw)
 }
 
@@ -929,7 +943,7 @@ pub fn add_scene_pass_at<'a>(
     sampled: &[engine::graph::ImageHandle],
     draw: impl FnOnce(&mut RenderCommands<'_>) -> engine::Result<()> + 'a,
 ) -> Result<engine::graph::ImageHandle> {
-    let (mut pass, out) = crate::msaa::add_pass(graph, name, &at, DEPTH_FORMAT, clear)?;
+    let (mut pass, out) = crate::msaa::add_pass(graph, name, &at, clear)?;
     for &block in blocks {
         read_frame_block(&mut pass, block)?;
     }

@@ -109,6 +109,7 @@ pub fn six_colour_faces(size: u32) -> [Vec<u8>; 6] {
 /// that looks the cube map up along each pixel's view direction (`techniques/shaders/skybox.*`),
 /// inside a scene pass before the objects (its depth attachment, no test, no writes).
 pub struct SkyPass {
+    depth_format: engine::vk::Format,
     pipelines: std::collections::HashMap<u32, engine::pipeline::Pipeline>,
     set: engine::descriptors::DescriptorSet,
     cube: engine::resources::Image,
@@ -121,6 +122,18 @@ impl SkyPass {
     pub fn new(
         ctx: &engine::Context,
         format: engine::vk::Format,
+        samples: &[u32],
+        size: u32,
+        faces: &[Vec<u8>; 6],
+    ) -> anyhow::Result<SkyPass> {
+        let formats = (format, crate::phong::DEPTH_FORMAT);
+        Self::with_formats(ctx, formats, samples, size, faces)
+    }
+
+    /// [`SkyPass::new`] for passes with `(colour, depth)` formats.
+    pub fn with_formats(
+        ctx: &engine::Context,
+        (format, depth_format): (engine::vk::Format, engine::vk::Format),
         samples: &[u32],
         size: u32,
         faces: &[Vec<u8>; 6],
@@ -159,7 +172,7 @@ impl SkyPass {
         for &s in samples {
             let name = format!("skybox {s}x");
             let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
-            d.depth_format = Some(crate::phong::DEPTH_FORMAT);
+            d.depth_format = Some(depth_format);
             d.depth = None;
             d.samples = vk::SampleCountFlags::from_raw(s);
             d.set_layouts = vec![set.layout];
@@ -169,11 +182,17 @@ impl SkyPass {
             pipelines.insert(s, Pipeline::graphics(ctx, &d)?);
         }
         Ok(SkyPass {
+            depth_format,
             pipelines,
             set,
             cube,
             sampler,
         })
+    }
+
+    /// The depth format of the passes it draws in.
+    pub fn depth_format(&self) -> engine::vk::Format {
+        self.depth_format
     }
 
     /// The sky's cube map and its NEAREST sampler, for passes that reflect the same sky
