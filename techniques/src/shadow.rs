@@ -491,7 +491,8 @@ impl ShadowPipeline {
     pub fn for_format(ctx: &Context, format: ShadowFormat) -> Result<ShadowPipeline> {
         let vs = crate::shaders::SHADOW_VERT.words();
         let name = format!("shadow {format:?}");
-        let mut d = GraphicsPipelineDesc::new(&name, &vs, None, vk::Format::UNDEFINED);
+        // The layout (the push block alone) comes from the shader.
+        let mut d = GraphicsPipelineDesc::reflected(&name, &vs, None, vk::Format::UNDEFINED);
         engine::scene::gpu::set_vertex_layout(&mut d);
         // Only the position is read; the other attributes stay unbound in the shader.
         d.vertex_attributes.retain(|a| a.location == 0);
@@ -499,9 +500,6 @@ impl ShadowPipeline {
         d.depth = Some(DepthState::default());
         d.dynamic_depth_bias = true;
         d.color_write_mask = vk::ColorComponentFlags::empty();
-        d.push_constants = vec![vk::PushConstantRange::default()
-            .stage_flags(vk::ShaderStageFlags::VERTEX)
-            .size(std::mem::size_of::<ShadowPush>() as u32)];
         Ok(ShadowPipeline {
             pipeline: Pipeline::graphics(ctx, &d)?,
             format,

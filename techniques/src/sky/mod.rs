@@ -111,7 +111,6 @@ pub fn six_colour_faces(size: u32) -> [Vec<u8>; 6] {
 pub struct SkyPass {
     depth_format: engine::vk::Format,
     pipelines: std::collections::HashMap<u32, engine::pipeline::Pipeline>,
-    set: engine::descriptors::DescriptorSet,
     cube: engine::resources::Image,
     sampler: engine::descriptors::Sampler,
 }
@@ -138,7 +137,7 @@ impl SkyPass {
         size: u32,
         faces: &[Vec<u8>; 6],
     ) -> anyhow::Result<SkyPass> {
-        use engine::descriptors::{Binding, DescriptorSet, Sampler};
+        use engine::descriptors::Sampler;
         use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
         use engine::vk;
         let faces = [0, 1, 2, 3, 4, 5].map(|i| faces[i].as_slice());
@@ -160,31 +159,21 @@ impl SkyPass {
             .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .max_lod(0.0);
         let sampler = Sampler::with_info(ctx, "sky sampler", &info)?;
-        let set = DescriptorSet::new(
-            ctx,
-            "sky",
-            vk::ShaderStageFlags::FRAGMENT,
-            &[Binding::sampled(&cube, &sampler)],
-        )?;
         let vs = crate::shaders::SKYBOX_VERT.words();
         let fs = crate::shaders::SKYBOX_FRAG.words();
         let mut pipelines = std::collections::HashMap::new();
         for &s in samples {
             let name = format!("skybox {s}x");
-            let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
+            // The layout (set 0: the cube; the push block) comes from the shaders.
+            let mut d = GraphicsPipelineDesc::reflected(&name, &vs, Some(&fs), format);
             d.depth_format = Some(depth_format);
             d.depth = None;
             d.samples = vk::SampleCountFlags::from_raw(s);
-            d.set_layouts = vec![set.layout];
-            d.push_constants = vec![vk::PushConstantRange::default()
-                .stage_flags(vk::ShaderStageFlags::FRAGMENT)
-                .size(std::mem::size_of::<crate::sky::twin::SkyPush>() as u32)];
             pipelines.insert(s, Pipeline::graphics(ctx, &d)?);
         }
         Ok(SkyPass {
             depth_format,
             pipelines,
-            set,
             cube,
             sampler,
         })
@@ -212,7 +201,9 @@ impl SkyPass {
             engine::EngineError::InvalidArgument(format!("no sky pipeline for {samples} samples"))
         })?;
         cmd.bind_graphics_pipeline(p);
-        cmd.bind_descriptor_set(p, 0, &self.set);
+        // Checked against what the shaders declare (engine::binding).
+        let cube = engine::binding::ShaderBind::Texture(0, &self.cube, &self.sampler);
+        cmd.bind_set(p, 0, &[cube])?;
         cmd.push_constants(p, engine::vk::ShaderStageFlags::FRAGMENT, 0, push)?;
         cmd.draw(3, 1, 0, 0);
         Ok(())
