@@ -52,6 +52,10 @@ struct Cli {
     /// Internal: the worker's device id.
     #[arg(long, hide = true)]
     id: Option<String>,
+    /// Internal: render the technique picture ID on `--device` into the PNG `--out`, in
+    /// a process of its own (a driver crash then fails that probe alone).
+    #[arg(long, hide = true, value_name = "ID")]
+    technique: Option<String>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -83,6 +87,7 @@ fn main() -> ExitCode {
             expectations,
             out,
         }) => merge_command(reports, baseline.as_deref(), expectations.as_deref(), out),
+        None if cli.technique.is_some() => technique_worker(&cli),
         None if cli.worker => worker(&cli),
         None => report_command(&cli),
     };
@@ -375,6 +380,34 @@ fn worker(cli: &Cli) -> Result<ExitCode> {
     drop(ctx);
     println!("validation: {} errors, {} warnings", c.errors, c.warnings);
     Ok(ExitCode::SUCCESS)
+}
+
+/// The technique worker: one technique picture on one device, written as a PNG; the
+/// validation line last, as the device worker prints it.
+fn technique_worker(cli: &Cli) -> Result<ExitCode> {
+    let id = cli.technique.as_deref().unwrap_or_default();
+    let t = probes::technique::ALL
+        .into_iter()
+        .find(|t| t.id() == id)
+        .ok_or_else(|| anyhow!("no technique picture `{id}`"))?;
+    let name = cli
+        .device
+        .as_deref()
+        .ok_or_else(|| anyhow!("--technique needs --device"))?;
+    let ctx = Context::new(&validation_desc("driver_report technique", Some(name)))
+        .with_context(|| format!("creating a context on {name}"))?;
+    let (w, h) = probes::technique::SIZE;
+    let rgba = probes::technique::render_device(&ctx, t, w, h)?;
+    image::save_buffer(&cli.out, &rgba, w, h, image::ColorType::Rgba8)
+        .with_context(|| format!("writing {}", cli.out.display()))?;
+    let c = ctx.validation().counts();
+    drop(ctx);
+    println!("validation: {} errors, {} warnings", c.errors, c.warnings);
+    Ok(if c.errors + c.warnings > 0 {
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 fn run_probes(target: Target<'_>, dir: &Path) -> Vec<Finding> {

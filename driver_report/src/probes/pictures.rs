@@ -31,6 +31,7 @@ use probekit::probe::{self as shader_probe, F32X4, H as PROBE_H, W as PROBE_W};
 use probekit::refdraw::RefDrawer;
 use probekit::scene::{ColorMode, DrawConfig, Frame, Msaa, Triangle, COUNT_STEP};
 use std::path::Path;
+use std::process::Command;
 
 const TRIANGLES: &str = "Triangles and MSAA";
 const LINES: &str = "Lines and points";
@@ -74,7 +75,7 @@ const SEGMENTS: [(Pixel, Pixel); 8] = [
 
 const POINT_SIZES: [f32; 5] = [1.0, 2.0, 3.0, 5.0, 8.0];
 
-const TECHNIQUE_SIZE: (u32, u32) = (160, 90);
+const TECHNIQUE_SIZE: (u32, u32) = technique::SIZE;
 
 const SRGB_EXPLANATION: &str = "lavapipe encodes linear values to sRGB with an \
     approximation (llvmpipe's `lp_build_linear_to_srgb`, `a * x^0.375 + b * x^0.5 + c` \
@@ -914,7 +915,7 @@ impl Probes<'_> {
         let (w, h) = TECHNIQUE_SIZE;
         let soft = Picture::new(w, h, technique::render_reference(t, w, h)?)?;
         let device = match self.ctx() {
-            Some(ctx) => Some(Picture::new(w, h, technique::render_device(ctx, t, w, h)?)?),
+            Some(ctx) => Some(technique_on_device(&ctx.info().name, t)?),
             None => None,
         };
         let mut r = self.against_reference(
@@ -929,6 +930,47 @@ impl Probes<'_> {
         }
         Ok(r)
     }
+}
+
+/// Renders technique `t` on the device `name` in a child process of this executable
+/// (`--technique`), which inherits this worker's settings (`LP_*`): lavapipe 22.3.6 at
+/// `LP_NATIVE_VECTOR_WIDTH=128` corrupts its heap in the 2D-shadow Phong shader's JIT
+/// code, and that crash must fail the probe, not the device's whole run.
+fn technique_on_device(name: &str, t: technique::Technique) -> Result<Picture> {
+    let exe = std::env::current_exe()?;
+    let png = std::env::temp_dir().join(format!(
+        "driver-report-{}-{}.png",
+        std::process::id(),
+        t.id()
+    ));
+    let o = Command::new(&exe)
+        .args(["--technique", t.id(), "--device", name, "--out"])
+        .arg(&png)
+        .output()
+        .with_context(|| format!("running {}", exe.display()))?;
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let result = if o.status.success() {
+        image::open(&png)
+            .with_context(|| format!("reading {}", png.display()))
+            .and_then(|img| {
+                let img = img.to_rgba8();
+                Picture::new(img.width(), img.height(), img.into_raw())
+            })
+    } else if o.status.code() == Some(3) {
+        Err(anyhow!(
+            "the validation layer reported on it: {}",
+            stdout.lines().last().unwrap_or("")
+        ))
+    } else {
+        Err(anyhow!(
+            "the device's process rendering it failed ({}): {}",
+            o.status,
+            stderr.trim().lines().last().unwrap_or("")
+        ))
+    };
+    let _ = std::fs::remove_file(&png);
+    result
 }
 
 // ---- Pictures ---------------------------------------------------------------------

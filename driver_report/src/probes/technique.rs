@@ -1,6 +1,8 @@
 //! The techniques' pictures: each technique called through the `techniques` library, once
 //! on the device under test (its Vulkan half) and once on the reference rasteriser (its
-//! software half), with the same scene and the same parameters. No sample binary is run.
+//! software half), with the same scene and the same parameters. No sample binary is run:
+//! the device half runs in a process of the report's own (`--technique ID`), so that a
+//! driver that crashes on one technique fails that probe alone.
 
 use anyhow::Result;
 use engine::glam::{Mat4, Vec3};
@@ -37,6 +39,9 @@ pub const ALL: [Technique; 5] = [
     Technique::SkyAndShadow,
     Technique::Msaa4,
 ];
+
+/// The pictures' size.
+pub const SIZE: (u32, u32) = (160, 90);
 
 /// Sky cube faces' size.
 const SKY_SIZE: u32 = 64;
