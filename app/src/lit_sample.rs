@@ -39,6 +39,8 @@ pub struct LitSample<'s> {
     /// A sky box drawn first in the lit pass: its faces' size and its six sRGB faces
     /// (`techniques::sky::sky_faces`, ...).
     pub sky: Option<(u32, &'s [Vec<u8>; 6])>,
+    /// The lights of each frame, for lights that move (`None`: the scene's).
+    pub lights: Option<&'s dyn Fn(FrameTime) -> Vec<techniques::SceneLight>>,
 }
 
 impl LitSample<'_> {
@@ -128,6 +130,7 @@ impl VkFrame for Vulkan<'_> {
             clear: s.clear,
             name: s.pass,
             sky: self.sky.as_ref(),
+            lights: s.lights.map(|l| l(time)),
             ..LitParams::new(target, (s.view)(extent, time))
         };
         let shadows = Shadows {
@@ -171,6 +174,7 @@ impl SoftFrame for Soft<'_> {
             clear: s.clear,
             front: lit::soft_front_face(s.front),
             sky: self.sky.as_ref(),
+            lights: s.lights.map(|l| l(time)),
             ..SoftLitParams::new(width, height, self.msaa, view)
         };
         let shadows = SoftShadows {

@@ -225,6 +225,8 @@ agreement_test!(normal_mapping_agrees_1x, "normal_mapping", [], "1",
     max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 28000);
 agreement_test!(normal_mapping_agrees_4x, "normal_mapping", [], "4",
     max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 28000);
+agreement_test!(normal_mapping_without_maps_agrees_1x, "normal_mapping", ["--no-normal-map"], "1",
+    max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 28000);
 agreement_test!(msaa_agrees_1x, "msaa", [], "1",
     max_diff 0, min_exact 1.0, max_flip 0.0, min_covered 30000);
 agreement_test!(msaa_agrees_4x, "msaa", [], "4",

@@ -61,6 +61,8 @@ pub struct LitScene {
     /// The Phong pass's per-material surfaces (reflectivity, light-mapped), by material
     /// index; materials past its end get the default (none by default).
     pub surfaces: Vec<Surface>,
+    /// Sample the materials' normal maps (default); off, every surface is flat-shaded.
+    pub normal_maps: bool,
 }
 
 impl LitScene {
@@ -74,6 +76,7 @@ impl LitScene {
             lights,
             ambient,
             surfaces: Vec::new(),
+            normal_maps: true,
         }
     }
 
@@ -100,10 +103,10 @@ pub struct VkLitScene {
 }
 
 impl VkLitScene {
-    /// Uploads `lit` (normal maps on) and builds the shadow pipelines and samplers.
+    /// Uploads `lit` and builds the shadow pipelines and samplers.
     pub fn new(ctx: &Context, lit: LitScene) -> Result<VkLitScene> {
         Ok(VkLitScene {
-            gpu: VkScene::upload_with(ctx, &lit.scene, true, &lit.surfaces)?,
+            gpu: VkScene::upload_with(ctx, &lit.scene, lit.normal_maps, &lit.surfaces)?,
             env_sampler: crate::cube_capture::env_sampler(ctx)?,
             casters: [
                 shadow::ShadowPipeline::for_format(ctx, ShadowFormat::D16)?,
@@ -184,7 +187,7 @@ fn effects_of(shadow_2d: bool, shadow_cube: bool, env: bool) -> Effects {
 }
 
 /// How a lit pass draws on Vulkan.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 pub struct LitParams<'s> {
     /// Where it draws, with how many samples (resolved at the end of the pass).
     pub target: msaa::Target,
@@ -201,6 +204,9 @@ pub struct LitParams<'s> {
     pub env: Option<ImageHandle>,
     /// Draw these instead of the scene's `drawn`.
     pub drawn: Option<&'s [DrawItem]>,
+    /// This frame's lights instead of the scene's (lights that move); shadow maps still
+    /// name their light in the scene's list.
+    pub lights: Option<Vec<SceneLight>>,
 }
 
 impl LitParams<'_> {
@@ -214,12 +220,13 @@ impl LitParams<'_> {
             sky: None,
             env: None,
             drawn: None,
+            lights: None,
         }
     }
 }
 
 /// How a lit pass draws on the reference.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct SoftLitParams<'s> {
     /// Target width.
     pub width: u32,
@@ -242,6 +249,8 @@ pub struct SoftLitParams<'s> {
     pub env: Option<&'s SkyCube>,
     /// Draw these instead of the scene's `drawn`.
     pub drawn: Option<&'s [DrawItem]>,
+    /// This frame's lights instead of the scene's, as [`LitParams::lights`].
+    pub lights: Option<Vec<SceneLight>>,
 }
 
 impl SoftLitParams<'_> {
@@ -259,6 +268,7 @@ impl SoftLitParams<'_> {
             sky: None,
             env: None,
             drawn: None,
+            lights: None,
         }
     }
 }
@@ -300,7 +310,8 @@ pub fn add_lit_pass<'a>(
             ))
         ));
     }
-    let frame = phong::frame_data(&params.view, lit.ambient, &lit.lights)?;
+    let lights = params.lights.as_deref().unwrap_or(&lit.lights);
+    let frame = phong::frame_data(&params.view, lit.ambient, lights)?;
     let frame = phong::add_frame_block_pass(graph, &format!("{name} frame block"), frame)?;
     let fx_block = if want == Effects::NONE {
         None
@@ -376,7 +387,8 @@ pub fn draw_lit_soft(
     shadows: SoftShadows<'_>,
 ) -> Result<reference::Target> {
     let lit = &scene.lit;
-    let frame = phong::frame_data(&params.view, lit.ambient, &lit.lights)?;
+    let lights = params.lights.as_deref().unwrap_or(&lit.lights);
+    let frame = phong::frame_data(&params.view, lit.ambient, lights)?;
     let fx = Fx {
         data: block_of(shadows.map_2d, shadows.cube).fx_data(),
         shadow_map: shadows
@@ -398,7 +410,7 @@ pub fn draw_lit_soft(
         &scene.textures,
         &frame,
         params.drawn.unwrap_or(&lit.drawn),
-        true,
+        lit.normal_maps,
         None,
         &fx,
         params.front,

@@ -223,7 +223,7 @@ fn a_phong_pass_built_for_another_pass_is_an_error_naming_the_pass() {
                 depth_format: vk::Format::D16_UNORM,
                 ..target
             },
-            ..params
+            ..params.clone()
         };
         let e = lit::add_lit_pass(&mut graph, &vk_scene, &plain, &d16, Shadows::default())
             .expect_err("a D32 Phong pass cannot draw into a D16 pass");

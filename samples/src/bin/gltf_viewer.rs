@@ -115,6 +115,7 @@ fn main() -> ExitCode {
         front: vk::FrontFace::COUNTER_CLOCKWISE,
         view: &view,
         sky: None,
+        lights: None,
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run("gltf_viewer", common, frames, window, &cli.scene, &sample)

@@ -6,20 +6,19 @@
 
 #![forbid(unsafe_code)]
 
-use anyhow::Result;
 use app::frames::FrameArgs;
-use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::lit_sample::{self, LitSample};
+use app::scene_app::{FrameTime, SceneArgs};
 use app::window::WindowArgs;
 use app::CommonArgs;
 use clap::Parser;
-use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
-use engine::graph::ImageHandle;
 use engine::scene::procedural::{self as proc, SceneBuilder};
-use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
-use engine::{vk, Context};
+use engine::scene::{LightKind, SamplerDesc, Scene};
+use engine::vk;
 use std::process::ExitCode;
-use techniques::phong::{self as sp, PhongPass, SceneLight, SoftScene, View, VkScene};
+use techniques::phong::{SceneLight, View};
+use techniques::LitScene;
 
 /// Normal mapping with moving lights.
 #[derive(Parser, Debug)]
@@ -126,139 +125,53 @@ fn lights(frame: u64) -> Vec<SceneLight> {
     ]
 }
 
-/// Shared by both backends.
-struct Frame {
-    scene: Scene,
-    items: Vec<DrawItem>,
-    normal_maps: bool,
-}
-
-impl Frame {
-    fn data(&self, extent: vk::Extent2D, time: FrameTime) -> Result<techniques::phong::FrameData> {
-        let aspect = extent.width as f32 / extent.height.max(1) as f32;
-        let (yaw, pitch, zoom) = time
-            .orbit
-            .map_or((0.0, 0.0, 1.0), |o| (o.yaw, -o.pitch, o.distance / 2.5));
-        let dir = Vec3::new(
-            pitch.cos() * yaw.sin(),
-            pitch.sin(),
-            pitch.cos() * yaw.cos(),
-        );
-        let eye = Vec3::new(0.0, 0.0, 0.3) + dir * 3.6 * zoom;
-        let view = View::look_at(
-            eye,
-            Vec3::new(0.0, 0.0, 0.3),
-            45f32.to_radians(),
-            aspect,
-            0.1,
-            20.0,
-        );
-        sp::frame_data(&view, AMBIENT, &lights(time.index))
-    }
-}
-
-struct Vulkan<'f> {
-    frame: &'f Frame,
-    pass: PhongPass,
-    gpu: VkScene,
-    format: vk::Format,
-    msaa: u32,
-}
-
-impl VkFrame for Vulkan<'_> {
-    fn declare<'a>(
-        &'a self,
-        graph: &mut Graph<'a>,
-        target: ImageHandle,
-        extent: vk::Extent2D,
-        time: FrameTime,
-    ) -> Result<ImageHandle> {
-        let block = sp::add_frame_block_pass(graph, "frame block", self.frame.data(extent, time)?)?;
-        let f = self.frame;
-        sp::add_scene_pass(
-            graph,
-            "phong",
-            target,
-            self.format,
-            extent,
-            self.msaa,
-            CLEAR,
-            block,
-            &[],
-            move |cmd| {
-                sp::record_scene(
-                    cmd, &self.pass, &self.gpu, &f.scene, block, &f.items, self.msaa, None,
-                )
-            },
-        )
-    }
-}
-
-struct Soft<'f> {
-    frame: &'f Frame,
-    soft: SoftScene,
-    msaa: u32,
-}
-
-impl SoftFrame for Soft<'_> {
-    fn render(
-        &self,
-        width: u32,
-        height: u32,
-        time: FrameTime,
-        passes: &mut PassTimes,
-    ) -> Result<Vec<u8>> {
-        let data = self.frame.data(vk::Extent2D { width, height }, time)?;
-        let f = self.frame;
-        // The clear is part of the pass, as the Vulkan pass's load operation is.
-        let target = passes.time("phong", || {
-            let mut target = sp::soft_target(width, height, self.msaa, CLEAR)?;
-            sp::draw_scene_soft(
-                &mut target,
-                &f.scene,
-                &self.soft,
-                &data,
-                &f.items,
-                f.normal_maps,
-                None,
-            )?;
-            Ok(target)
-        })?;
-        passes.time("resolve", || Ok(sp::resolve_srgb(&target)))
-    }
+/// The camera: in front of the wall, or the window's orbit.
+fn view(extent: vk::Extent2D, time: FrameTime) -> View {
+    let aspect = extent.width as f32 / extent.height.max(1) as f32;
+    let (yaw, pitch, zoom) = time
+        .orbit
+        .map_or((0.0, 0.0, 1.0), |o| (o.yaw, -o.pitch, o.distance / 2.5));
+    let dir = Vec3::new(
+        pitch.cos() * yaw.sin(),
+        pitch.sin(),
+        pitch.cos() * yaw.cos(),
+    );
+    let eye = Vec3::new(0.0, 0.0, 0.3) + dir * 3.6 * zoom;
+    View::look_at(
+        eye,
+        Vec3::new(0.0, 0.0, 0.3),
+        45f32.to_radians(),
+        aspect,
+        0.1,
+        20.0,
+    )
 }
 
 fn main() -> ExitCode {
     app::init_logging();
     let cli: Cli = app::parse();
-    let scene = build_scene();
-    let frame = Frame {
-        items: scene.draw_items(),
-        scene,
-        normal_maps: !cli.no_normal_map,
+    let lights_at = |time: FrameTime| lights(time.index);
+    let sample = LitSample {
+        scene: LitScene {
+            normal_maps: !cli.no_normal_map,
+            ..LitScene::new(build_scene(), lights(0), AMBIENT)
+        },
+        shadow_2d: None,
+        shadow_cube: None,
+        pass: "phong",
+        clear: CLEAR,
+        front: vk::FrontFace::COUNTER_CLOCKWISE,
+        view: &view,
+        sky: None,
+        lights: Some(&lights_at),
     };
-    let msaa = cli.scene.msaa;
-    scene_app::run(
+    let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
+    lit_sample::run(
         "normal_mapping",
-        &cli.common,
-        &cli.frames,
-        &cli.window,
+        common,
+        frames,
+        window,
         &cli.scene,
-        |ctx: &Context, format| {
-            Ok(Vulkan {
-                frame: &frame,
-                pass: PhongPass::new(ctx, format, &[msaa])?,
-                gpu: VkScene::upload(ctx, &frame.scene, frame.normal_maps)?,
-                format,
-                msaa,
-            })
-        },
-        || {
-            Ok(Soft {
-                frame: &frame,
-                soft: SoftScene::new(&frame.scene)?,
-                msaa,
-            })
-        },
+        &sample,
     )
 }

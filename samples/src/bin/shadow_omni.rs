@@ -215,6 +215,7 @@ fn main() -> ExitCode {
         front: frame.front(),
         view: &view,
         sky: None,
+        lights: None,
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run("shadow_omni", common, frames, window, &cli.scene, &sample)

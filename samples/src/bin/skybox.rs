@@ -201,6 +201,7 @@ fn main() -> ExitCode {
         front: vk::FrontFace::COUNTER_CLOCKWISE,
         view: &view,
         sky: Some((cli.face_size, &faces)),
+        lights: None,
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run("skybox", common, frames, window, &cli.scene, &sample)
