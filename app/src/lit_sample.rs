@@ -11,8 +11,10 @@ use crate::CommonArgs;
 use anyhow::Result;
 use engine::executor::Graph;
 use engine::graph::ImageHandle;
+use engine::scene::DrawItem;
 use engine::{vk, Context};
 use std::process::ExitCode;
+use techniques::cube_capture::{self, CubeCapture};
 use techniques::lit::{self, LitParams, Shadows, SoftLitParams, SoftShadows};
 use techniques::phong::{Effects, PhongPass};
 use techniques::shadow::{self, CubeShadowParams, ShadowParams};
@@ -41,6 +43,10 @@ pub struct LitSample<'s> {
     pub sky: Option<(u32, &'s [Vec<u8>; 6])>,
     /// The lights of each frame, for lights that move (`None`: the scene's).
     pub lights: Option<&'s dyn Fn(FrameTime) -> Vec<techniques::SceneLight>>,
+    /// An environment cube map captured first, drawing these draws (no effects), and
+    /// reflected by the lit pass's reflective surfaces. On Vulkan it is captured in the
+    /// target's format.
+    pub environment: Option<(CubeCapture, &'s [DrawItem])>,
 }
 
 impl LitSample<'_> {
@@ -48,7 +54,8 @@ impl LitSample<'_> {
         Effects {
             shadow_2d: self.shadow_2d.is_some(),
             shadow_cube: self.shadow_cube.is_some(),
-            ..Effects::NONE
+            env: self.environment.is_some(),
+            light_map: false,
         }
     }
 }
@@ -75,9 +82,14 @@ pub fn run(
                 Some((size, faces)) => Some(SkyPass::new(ctx, format, &[msaa], size, faces)?),
                 None => None,
             };
+            let capture = match sample.environment {
+                Some(_) => Some(cube_capture::phong_pass(ctx, format, Effects::NONE)?),
+                None => None,
+            };
             Ok(Vulkan {
                 sample,
                 sky,
+                capture,
                 scene: VkLitScene::new(ctx, sample.scene.clone())?,
                 phong: PhongPass::with_effects(ctx, format, &[msaa], effects, sample.front)?,
                 format,
@@ -101,6 +113,8 @@ pub fn run(
 struct Vulkan<'s> {
     sample: &'s LitSample<'s>,
     sky: Option<SkyPass>,
+    /// The environment capture's Phong pipelines.
+    capture: Option<PhongPass>,
     scene: VkLitScene,
     phong: PhongPass,
     format: vk::Format,
@@ -125,8 +139,22 @@ impl VkFrame for Vulkan<'_> {
             None => None,
         };
         let (format, samples) = (self.format, self.msaa);
+        let env = match (&s.environment, &self.capture) {
+            (Some((c, drawn)), Some(phong)) => {
+                let c = CubeCapture { format, ..*c };
+                Some(cube_capture::add_environment(
+                    graph,
+                    &self.scene,
+                    phong,
+                    &c,
+                    drawn,
+                )?)
+            }
+            _ => None,
+        };
         let target = msaa::Target::new(image, format, extent, samples);
         let params = LitParams {
+            env,
             clear: s.clear,
             name: s.pass,
             sky: self.sky.as_ref(),
@@ -169,8 +197,18 @@ impl SoftFrame for Soft<'_> {
             }
             None => None,
         };
+        let env = match &s.environment {
+            Some((c, drawn)) => Some(cube_capture::environment_soft(
+                &self.scene,
+                c,
+                drawn,
+                |name, draw| passes.time(name, draw),
+            )?),
+            None => None,
+        };
         let view = (s.view)(vk::Extent2D { width, height }, time);
         let params = SoftLitParams {
+            env: env.as_ref(),
             clear: s.clear,
             front: lit::soft_front_face(s.front),
             sky: self.sky.as_ref(),

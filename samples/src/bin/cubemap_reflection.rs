@@ -8,23 +8,21 @@
 
 use anyhow::Result;
 use app::frames::FrameArgs;
-use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
+use app::lit_sample::{self, LitSample};
+use app::scene_app::{FrameTime, SceneArgs};
 use app::window::WindowArgs;
 use app::{CommonArgs, InputError};
 use clap::Parser;
-use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
-use engine::graph::ImageHandle;
 use engine::scene::procedural::{self as proc, SceneBuilder};
 use engine::scene::{DrawItem, LightKind, Material, SamplerDesc, Scene};
-use engine::{vk, Context};
+use engine::vk;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use techniques::cube_capture::{self, CubeCapture};
-use techniques::lit::{self, LitParams, SoftLitParams};
-use techniques::phong::{Effects, PhongPass, SceneLight, Surface, View, COLOR_FORMAT};
+use techniques::cube_capture::CubeCapture;
+use techniques::phong::{SceneLight, Surface, View, COLOR_FORMAT};
 use techniques::shadow::{CUBE_FACES, FACE_NAMES};
-use techniques::{msaa, LitScene, SoftLitScene, VkLitScene};
+use techniques::LitScene;
 
 /// A mirror sphere reflecting its room through a cube map captured every frame.
 #[derive(Parser, Debug)]
@@ -269,82 +267,6 @@ impl Frame {
     }
 }
 
-struct Vulkan<'f> {
-    frame: &'f Frame,
-    scene: VkLitScene,
-    capture: PhongPass,
-    phong: PhongPass,
-    format: vk::Format,
-    msaa: u32,
-}
-
-impl VkFrame for Vulkan<'_> {
-    fn declare<'a>(
-        &'a self,
-        graph: &mut Graph<'a>,
-        image: ImageHandle,
-        extent: vk::Extent2D,
-        time: FrameTime,
-    ) -> Result<ImageHandle> {
-        let (f, format, samples) = (self.frame, self.format, self.msaa);
-        let capture = f.capture(format);
-        let env =
-            cube_capture::add_environment(graph, &self.scene, &self.capture, &capture, &f.around)?;
-        let target = msaa::Target::new(image, format, extent, samples);
-        let params = LitParams {
-            clear: CLEAR,
-            name: "phong + reflections",
-            env: Some(env),
-            ..LitParams::new(target, f.view(extent, time))
-        };
-        lit::add_lit_pass(
-            graph,
-            &self.scene,
-            &self.phong,
-            &params,
-            lit::Shadows::default(),
-        )
-    }
-}
-
-struct Soft<'f> {
-    frame: &'f Frame,
-    scene: SoftLitScene,
-    msaa: u32,
-}
-
-impl SoftFrame for Soft<'_> {
-    fn render(
-        &self,
-        width: u32,
-        height: u32,
-        time: FrameTime,
-        passes: &mut PassTimes,
-    ) -> Result<Vec<u8>> {
-        let f = self.frame;
-        let capture = f.capture(COLOR_FORMAT);
-        let env =
-            cube_capture::environment_soft(&self.scene, &capture, &f.around, |name, draw| {
-                passes.time(name, draw)
-            })?;
-        let params = SoftLitParams {
-            clear: CLEAR,
-            env: Some(&env),
-            ..SoftLitParams::new(
-                width,
-                height,
-                self.msaa,
-                f.view(vk::Extent2D { width, height }, time),
-            )
-        };
-        let none = lit::SoftShadows::default();
-        let target = passes.time("phong + reflections", || {
-            lit::draw_lit_soft(&self.scene, &params, none)
-        })?;
-        passes.time("resolve", || Ok(msaa::resolve_srgb(&target)))
-    }
-}
-
 fn main() -> ExitCode {
     app::init_logging();
     let cli: Cli = app::parse();
@@ -352,34 +274,26 @@ fn main() -> ExitCode {
         Ok(f) => f,
         Err(e) => return app::finish(Err(e), None),
     };
-    let msaa = cli.scene.msaa;
-    scene_app::run(
+    let view = |extent, time| frame.view(extent, time);
+    let sample = LitSample {
+        scene: frame.lit.clone(),
+        shadow_2d: None,
+        shadow_cube: None,
+        pass: "phong + reflections",
+        clear: CLEAR,
+        front: vk::FrontFace::COUNTER_CLOCKWISE,
+        view: &view,
+        sky: None,
+        lights: None,
+        environment: Some((frame.capture(COLOR_FORMAT), &frame.around)),
+    };
+    let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
+    lit_sample::run(
         "cubemap_reflection",
-        &cli.common,
-        &cli.frames,
-        &cli.window,
+        common,
+        frames,
+        window,
         &cli.scene,
-        |ctx: &Context, format| {
-            let env = Effects {
-                env: true,
-                ..Effects::NONE
-            };
-            let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
-            Ok(Vulkan {
-                frame: &frame,
-                scene: VkLitScene::new(ctx, frame.lit.clone())?,
-                capture: cube_capture::phong_pass(ctx, format, Effects::NONE)?,
-                phong: PhongPass::with_effects(ctx, format, &[msaa], env, ccw)?,
-                format,
-                msaa,
-            })
-        },
-        || {
-            Ok(Soft {
-                frame: &frame,
-                scene: SoftLitScene::new(frame.lit.clone())?,
-                msaa,
-            })
-        },
+        &sample,
     )
 }

@@ -164,6 +164,7 @@ fn main() -> ExitCode {
         view: &view,
         sky: None,
         lights: Some(&lights_at),
+        environment: None,
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run(

@@ -216,6 +216,7 @@ fn main() -> ExitCode {
         view: &view,
         sky: None,
         lights: None,
+        environment: None,
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run("shadow_omni", common, frames, window, &cli.scene, &sample)

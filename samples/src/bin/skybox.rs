@@ -202,6 +202,7 @@ fn main() -> ExitCode {
         view: &view,
         sky: Some((cli.face_size, &faces)),
         lights: None,
+        environment: None,
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run("skybox", common, frames, window, &cli.scene, &sample)
