@@ -1,9 +1,9 @@
 //! Bindings written once: a pass's declared read is the only thing it can bind, and what
 //! it binds is checked against what the shaders declare.
 //!
-//! The way forward (the older [`Commands::bind_resources`](crate::commands::Commands::bind_resources)
-//! with [`Bind`](crate::commands::Bind) and separate `PassBuilder::read` calls keeps
-//! working until its callers move over):
+//! (The older [`Commands::bind_resources`](crate::commands::Commands::bind_resources)
+//! with [`Bind`](crate::commands::Bind), a hand-written layout and separate
+//! `PassBuilder::read` calls still works; only its tests use it.)
 //!
 //! 1. Build the pipeline with its layout reflected from the SPIR-V
 //!    ([`GraphicsPipelineDesc::reflected`](crate::pipeline::GraphicsPipelineDesc::reflected)).
@@ -17,9 +17,18 @@
 //!    binding the shaders declare but the pass does not give, one the pass gives but the
 //!    shaders do not declare, or one given with the wrong descriptor type is a
 //!    [`BindError`] naming the pass, the pipeline, the set and the binding.
-//! 4. When the pass's recording ends, every token it declared must have been bound, or
+//! 4. A token bound where the shaders use the binding in a stage the pass did not
+//!    declare the resource for is [`BindError::StageNotDeclared`]: the graph's barrier
+//!    would not reach that stage. [`Pass::uniform_in`](crate::renderer::Pass::uniform_in)
+//!    declares a block for every stage of a reflected binding, with one token.
+//! 5. When the pass's recording ends, every token it declared must have been bound, or
 //!    the frame fails with [`BindError::DeclaredNotBound`] naming the pass and the
 //!    resource.
+//! 6. A set written once outside the graph (a material's block and textures) is a
+//!    [`StaticSet`](crate::descriptors::StaticSet): made for a reflected set and checked
+//!    like `bind_set` when it is made, then bound with
+//!    [`Commands::bind_static_set`](crate::commands::Commands::bind_static_set), which
+//!    checks that the pipeline declares the same set.
 //!
 //! ```no_run
 //! # use engine::{vk, Context};
@@ -278,6 +287,62 @@ pub enum BindError {
         /// Who declared it.
         declared_by: String,
     },
+    /// A shader stage uses the binding, but the pass declared the token's resource for
+    /// other stages only, so no barrier makes the resource visible to that stage.
+    #[error(
+        "pass `{pass}`: pipeline `{pipeline}` set {set} binding {binding} (`{name}`) is used by the {} stage(s), but `{resource}` is declared for {}",
+        stage_words(*.used),
+        stage_words(*.declared)
+    )]
+    StageNotDeclared {
+        /// The recording pass.
+        pass: String,
+        /// The pipeline's name.
+        pipeline: String,
+        /// Descriptor set.
+        set: u32,
+        /// Binding number.
+        binding: u32,
+        /// The GLSL name.
+        name: String,
+        /// The resource the token names.
+        resource: String,
+        /// The stages that use the binding, from reflection.
+        used: vk::ShaderStageFlags,
+        /// The stages the pass declared the resource for.
+        declared: vk::ShaderStageFlags,
+    },
+    /// A static set ([`StaticSet`](crate::descriptors::StaticSet)) does not match the set
+    /// the shaders declare.
+    #[error("static set `{set_name}` for `{shaders}` set {set}: {problem}")]
+    StaticSet {
+        /// The static set's name.
+        set_name: String,
+        /// The shaders it was made for (`phong.vert+phong.frag`).
+        shaders: String,
+        /// Descriptor set index.
+        set: u32,
+        /// What is wrong, naming the binding.
+        problem: String,
+    },
+    /// A static set bound to a pipeline whose set of that index is declared differently.
+    #[error(
+        "pass `{pass}`: pipeline `{pipeline}` set {set} is declared as [{declared}] but static set `{set_name}` was made for [{made_for}]"
+    )]
+    IncompatibleSet {
+        /// The recording pass.
+        pass: String,
+        /// The pipeline's name.
+        pipeline: String,
+        /// Descriptor set index.
+        set: u32,
+        /// The static set's name.
+        set_name: String,
+        /// The pipeline's bindings of that set, in words (boxed: errors stay small).
+        declared: Box<str>,
+        /// The static set's bindings, in words.
+        made_for: Box<str>,
+    },
     /// The pass declared a shader access (got a token) but its recording bound it to no
     /// set.
     #[error("pass `{pass}` declared {access} of `{resource}` but bound it to no set")]
@@ -366,6 +431,90 @@ pub fn check_set(
         });
     }
     Ok(())
+}
+
+/// `vertex+fragment` for messages.
+pub(crate) fn stage_words(stages: vk::ShaderStageFlags) -> String {
+    let names = [
+        (vk::ShaderStageFlags::VERTEX, "vertex"),
+        (vk::ShaderStageFlags::FRAGMENT, "fragment"),
+        (vk::ShaderStageFlags::GEOMETRY, "geometry"),
+        (vk::ShaderStageFlags::COMPUTE, "compute"),
+        (
+            vk::ShaderStageFlags::TESSELLATION_CONTROL,
+            "tessellation control",
+        ),
+        (
+            vk::ShaderStageFlags::TESSELLATION_EVALUATION,
+            "tessellation evaluation",
+        ),
+    ];
+    let words: Vec<&str> = names
+        .iter()
+        .filter(|(f, _)| stages.contains(*f))
+        .map(|(_, n)| *n)
+        .collect();
+    if words.is_empty() {
+        "no stage".into()
+    } else {
+        words.join("+")
+    }
+}
+
+/// A set's bindings in words (`0: uniform buffer (vertex+fragment), 1: ...`), for
+/// messages about sets that differ.
+pub(crate) fn set_words(set: &ReflectedSet) -> String {
+    set.bindings
+        .iter()
+        .map(|b| {
+            format!(
+                "{}: {} ({})",
+                b.binding,
+                b.declaration(),
+                stage_words(b.stages)
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Checks the binds of a static set (made once, outside any pass) against the reflected
+/// `set` of `shaders`: as [`check_set`], and only engine resources, since a graph token
+/// lives for one frame.
+pub(crate) fn check_static_set(
+    set_name: &str,
+    shaders: &str,
+    set: &ReflectedSet,
+    binds: &[ShaderBind<'_>],
+) -> Result<(), BindError> {
+    let problem = |problem: String| BindError::StaticSet {
+        set_name: set_name.into(),
+        shaders: shaders.into(),
+        set: set.index,
+        problem,
+    };
+    if let Some(b) = binds.iter().find(|b| {
+        matches!(
+            b,
+            ShaderBind::Sampled(..)
+                | ShaderBind::StorageImage(..)
+                | ShaderBind::StorageBuffer(..)
+                | ShaderBind::UniformBuffer(..)
+        )
+    }) {
+        return Err(problem(format!(
+            "binding {} is given a graph token, which lives for one frame; a static set takes engine images and buffers",
+            b.binding()
+        )));
+    }
+    check_set("", shaders, set, binds).map_err(|e| {
+        // The same checks as a pass's set; the message drops the empty pass name.
+        let text = e.to_string();
+        let detail = text
+            .split_once(&format!("set {} ", set.index))
+            .map_or(text.as_str(), |(_, rest)| rest);
+        problem(detail.to_string())
+    })
 }
 
 #[cfg(test)]

@@ -12,9 +12,11 @@
 //! with [`Pass::render`](crate::renderer::Pass::render), adds the draw calls: they only
 //! exist inside a rendering scope, so only passes with attachments can call them.
 
-use crate::binding::{access_words, check_set, BindError, DeclaredToken, ShaderBind, TokenOrigin};
+use crate::binding::{
+    access_words, check_set, set_words, BindError, DeclaredToken, ShaderBind, TokenOrigin,
+};
 use crate::context::Shared;
-use crate::descriptors::{DescriptorSet, DescriptorSetLayout, Sampler};
+use crate::descriptors::{DescriptorSet, DescriptorSetLayout, Sampler, StaticSet};
 use crate::error::{EngineError, Result};
 use crate::graph::{
     format_aspect, AccessType, BufferHandle, ImageHandle, PassId, SubresourceRange,
@@ -461,6 +463,9 @@ impl Commands {
             .set(index)
             .expect("a reflected pipeline has a layout per reflected set");
         check_set(&self.pass, pipeline.name(), set, binds)?;
+        for b in binds {
+            self.check_stages(pipeline, set, b)?;
+        }
         let mut resolved = Vec::with_capacity(binds.len());
         let mut bound = Vec::with_capacity(binds.len());
         for b in binds {
@@ -536,6 +541,96 @@ impl Commands {
         for i in bound {
             self.tokens[i].1 = true;
         }
+        Ok(())
+    }
+
+    /// For a token bind: every stage the shaders use the binding in is a stage the pass
+    /// declared the token's resource for, so the graph's barrier reaches each of them.
+    fn check_stages(
+        &self,
+        pipeline: &Pipeline,
+        set: &crate::reflect::ReflectedSet,
+        b: &ShaderBind<'_>,
+    ) -> Result<()> {
+        let origin = match *b {
+            ShaderBind::Sampled(_, t, _) => t.origin,
+            ShaderBind::StorageImage(_, t) => t.origin,
+            ShaderBind::StorageBuffer(_, t) => t.origin,
+            ShaderBind::UniformBuffer(_, t) => t.origin,
+            _ => return Ok(()),
+        };
+        let i = self.token_index(origin)?;
+        let resource = self.tokens[i].0.resource;
+        let declared = self
+            .accesses
+            .iter()
+            .filter(|a| a.resource == resource)
+            .filter_map(|a| shader_stage_of(a.access))
+            .fold(vk::ShaderStageFlags::empty(), |acc, s| acc | s);
+        let Some(reflected) = set.binding(b.binding()) else {
+            return Ok(());
+        };
+        if declared.contains(reflected.stages) {
+            return Ok(());
+        }
+        Err(BindError::StageNotDeclared {
+            pass: self.pass.clone(),
+            pipeline: pipeline.name().into(),
+            set: set.index,
+            binding: reflected.binding,
+            name: reflected.name.clone(),
+            resource: self.frame.borrow().resource_name(resource),
+            used: reflected.stages,
+            declared,
+        }
+        .into())
+    }
+
+    /// Binds `set`, made once outside the graph ([`StaticSet`]: a material), at `index` of
+    /// `pipeline`, whose layout was reflected from its shaders. The pipeline's set
+    /// `index` must be declared exactly as the static set was made (same bindings, types,
+    /// counts and stages); otherwise [`BindError::IncompatibleSet`] names both.
+    pub fn bind_static_set(
+        &mut self,
+        pipeline: &Pipeline,
+        index: u32,
+        set: &StaticSet,
+    ) -> Result<()> {
+        let Some(reflected) = pipeline.reflection() else {
+            return Err(BindError::NotReflected {
+                pass: self.pass.clone(),
+                pipeline: pipeline.name().into(),
+            }
+            .into());
+        };
+        let empty = crate::reflect::ReflectedSet {
+            index,
+            bindings: Vec::new(),
+        };
+        let declared = reflected.set(index).unwrap_or(&empty);
+        if !declared.same_layout(set.reflected()) {
+            return Err(BindError::IncompatibleSet {
+                pass: self.pass.clone(),
+                pipeline: pipeline.name().into(),
+                set: index,
+                set_name: set.name().into(),
+                declared: set_words(declared).into(),
+                made_for: set_words(set.reflected()).into(),
+            }
+            .into());
+        }
+        // SAFETY: the set is alive (borrowed) and its layout is identically defined to the
+        // pipeline's set `index` (checked above), so the bind is valid.
+        unsafe {
+            self.device().cmd_bind_descriptor_sets(
+                self.cmd,
+                pipeline.bind_point(),
+                pipeline.layout,
+                index,
+                &[set.raw()],
+                &[],
+            )
+        };
         Ok(())
     }
 
@@ -803,4 +898,20 @@ impl RenderCommands<'_> {
             )
         };
     }
+}
+
+/// The shader stage of a shader access (none for attachments and transfers).
+fn shader_stage_of(a: AccessType) -> Option<vk::ShaderStageFlags> {
+    let stage = match a {
+        AccessType::Sampled(s)
+        | AccessType::Uniform(s)
+        | AccessType::StorageRead(s)
+        | AccessType::StorageWrite(s) => s,
+        _ => return None,
+    };
+    Some(match stage {
+        crate::graph::ShaderStage::Vertex => vk::ShaderStageFlags::VERTEX,
+        crate::graph::ShaderStage::Fragment => vk::ShaderStageFlags::FRAGMENT,
+        crate::graph::ShaderStage::Compute => vk::ShaderStageFlags::COMPUTE,
+    })
 }

@@ -5,9 +5,10 @@
 //! set is bound: lavapipe 22.3.6 crashes on an unwritten sampler binding, so
 //! [`DescriptorSet::new`] takes the resources up front and writes all of them.
 
+use crate::binding::{check_static_set, ShaderBind};
 use crate::context::{Context, ObjectKind, Shared};
 use crate::error::{EngineError, Result};
-use crate::reflect::ReflectedSet;
+use crate::reflect::{ReflectedLayout, ReflectedSet};
 use crate::resources::{Buffer, Image};
 use ash::vk;
 use std::sync::Arc;
@@ -193,7 +194,6 @@ impl DescriptorSet {
         stages: vk::ShaderStageFlags,
         kinds: &[vk::DescriptorType],
     ) -> Result<Self> {
-        let device = ctx.device();
         let layout_bindings: Vec<_> = kinds
             .iter()
             .enumerate()
@@ -205,10 +205,21 @@ impl DescriptorSet {
                     .stage_flags(stages)
             })
             .collect();
+        Self::with_layout_bindings(ctx, name, &layout_bindings)
+    }
+
+    /// Creates the layout of `layout_bindings`, a pool for one set of it, and the set
+    /// (unwritten).
+    fn with_layout_bindings(
+        ctx: &Context,
+        name: &str,
+        layout_bindings: &[vk::DescriptorSetLayoutBinding<'_>],
+    ) -> Result<Self> {
+        let device = ctx.device();
         // SAFETY: valid create info; destroyed in Drop.
         let layout = unsafe {
             device.create_descriptor_set_layout(
-                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings),
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(layout_bindings),
                 None,
             )
         }
@@ -222,11 +233,11 @@ impl DescriptorSet {
         };
         ctx.set_name(layout, &format!("{name} layout"));
         // A pool needs at least one size, even for a set without bindings.
-        let mut sizes: Vec<_> = kinds
+        let mut sizes: Vec<_> = layout_bindings
             .iter()
-            .map(|k| vk::DescriptorPoolSize {
-                ty: *k,
-                descriptor_count: 1,
+            .map(|b| vk::DescriptorPoolSize {
+                ty: b.descriptor_type,
+                descriptor_count: b.descriptor_count,
             })
             .collect();
         if sizes.is_empty() {
@@ -346,6 +357,80 @@ impl Drop for DescriptorSet {
             self.shared.count_destroyed(ObjectKind::DescriptorPool);
         }
         self.shared.count_destroyed(ObjectKind::DescriptorSetLayout);
+    }
+}
+
+/// A descriptor set written once, outside any pass, from engine images and buffers (a
+/// material: its uniform block and textures), with its layout reflected from the shaders
+/// that read it. Its binds are checked like [`Commands::bind_set`](crate::commands::Commands::bind_set)'s
+/// when it is made, and [`Commands::bind_static_set`](crate::commands::Commands::bind_static_set)
+/// checks that the pipeline declares the same set.
+pub struct StaticSet {
+    set: DescriptorSet,
+    name: String,
+    reflected: ReflectedSet,
+}
+
+impl StaticSet {
+    /// Makes set `index` of `shaders` (a merged reflection: every stage that reads the
+    /// set) and writes `binds` into it: each binding the shaders declare given once, with
+    /// its declared type, and nothing else. Only engine resources
+    /// ([`ShaderBind::Texture`], [`ShaderBind::Uniform`], [`ShaderBind::Storage`]) can
+    /// be given; the error ([`BindError::StaticSet`](crate::binding::BindError::StaticSet)) names the set and the binding.
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        shaders: &ReflectedLayout,
+        index: u32,
+        binds: &[ShaderBind<'_>],
+    ) -> Result<Self> {
+        let reflected = shaders.set(index).cloned().unwrap_or(ReflectedSet {
+            index,
+            bindings: Vec::new(),
+        });
+        check_static_set(name, &shaders.shader_names(), &reflected, binds)?;
+        let layout_bindings: Vec<_> = reflected
+            .bindings
+            .iter()
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b.binding)
+                    .descriptor_type(b.ty)
+                    .descriptor_count(b.count)
+                    .stage_flags(b.stages)
+            })
+            .collect();
+        let set = DescriptorSet::with_layout_bindings(ctx, name, &layout_bindings)?;
+        for b in binds {
+            let binding = match *b {
+                ShaderBind::Texture(_, image, sampler) => Binding::sampled(image, sampler),
+                ShaderBind::Uniform(_, buffer) => Binding::Uniform(buffer),
+                ShaderBind::Storage(_, buffer) => Binding::Storage(buffer),
+                // check_static_set refused tokens.
+                _ => unreachable!("a graph token in a checked static set"),
+            };
+            set.write(b.binding(), binding);
+        }
+        Ok(Self {
+            set,
+            name: name.into(),
+            reflected,
+        })
+    }
+
+    /// Its name (for messages and debuggers).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The reflected set it was made for.
+    pub fn reflected(&self) -> &ReflectedSet {
+        &self.reflected
+    }
+
+    /// The Vulkan set.
+    pub(crate) fn raw(&self) -> vk::DescriptorSet {
+        self.set.set
     }
 }
 

@@ -307,6 +307,16 @@ impl ReflectedSet {
     pub fn binding(&self, binding: u32) -> Option<&ReflectedBinding> {
         self.bindings.iter().find(|b| b.binding == binding)
     }
+
+    /// Whether `other` has the same bindings, types, counts and stages (GLSL names
+    /// aside): Vulkan's "identically defined" set layouts, so a set made for one binds
+    /// where the other is declared.
+    pub fn same_layout(&self, other: &ReflectedSet) -> bool {
+        self.bindings.len() == other.bindings.len()
+            && self.bindings.iter().zip(&other.bindings).all(|(x, y)| {
+                (x.binding, x.ty, x.count, x.stages) == (y.binding, y.ty, y.count, y.stages)
+            })
+    }
 }
 
 /// The merged layout of a pipeline's shaders: every descriptor set (`sets[i].index == i`,

@@ -389,6 +389,43 @@ impl<'cb> Pass<'_, 'cb> {
         })
     }
 
+    /// [`Pass::uniform`] for a block read by every stage in `stages` (a frame block the
+    /// vertex and fragment shaders share; the flags a reflected binding gives): one read
+    /// per stage, so the graph's barrier reaches each, and one token standing for all.
+    /// `stages` must name at least one of the vertex, fragment and compute stages, and
+    /// no other.
+    pub fn uniform_in(
+        &mut self,
+        buffer: BufferHandle,
+        stages: vk::ShaderStageFlags,
+    ) -> Result<UniformBuffer, GraphError> {
+        let known = [
+            (vk::ShaderStageFlags::VERTEX, ShaderStage::Vertex),
+            (vk::ShaderStageFlags::FRAGMENT, ShaderStage::Fragment),
+            (vk::ShaderStageFlags::COMPUTE, ShaderStage::Compute),
+        ];
+        let all = known
+            .iter()
+            .fold(vk::ShaderStageFlags::empty(), |a, k| a | k.0);
+        let listed: Vec<ShaderStage> = known
+            .iter()
+            .filter(|k| stages.contains(k.0))
+            .map(|k| k.1)
+            .collect();
+        let Some((&first, rest)) = listed.split_first().filter(|_| all.contains(stages)) else {
+            return Err(GraphError::UnsupportedStages {
+                pass: self.inner.pass_name(),
+                resource: self.inner.resource_name(buffer.id),
+                stages: crate::binding::stage_words(stages),
+            });
+        };
+        let token = self.uniform(buffer, first)?;
+        for &stage in rest {
+            self.inner.read_buffer(buffer, AccessType::Uniform(stage))?;
+        }
+        Ok(token)
+    }
+
     /// Records a pass without draws (compute, copies). Its error stops the frame.
     pub fn record(&mut self, f: impl FnOnce(&mut Commands) -> Result<()> + 'cb) -> &mut Self {
         self.inner.record(move |c: &mut Commands| {

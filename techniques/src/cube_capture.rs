@@ -5,7 +5,9 @@
 //! ([`CubeCapture::add_passes`]); on the reference they become a
 //! [`SkyCube`] ([`CubeCapture::render_soft`]).
 
-use crate::phong::{self, Effects, FrameData, PhongPass, ScenePassTarget, View};
+use crate::phong::{
+    self, Effects, FrameData, PhongInputs, PhongPass, PhongReads, ScenePassTarget, View,
+};
 use crate::shadow::{cube_face_matrix, FACE_NAMES};
 use crate::sky::twin::SkyCube;
 use anyhow::Result;
@@ -15,6 +17,7 @@ use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
 use engine::graph::ImageDesc;
 use engine::graph::{BufferHandle, ImageHandle};
+use engine::renderer::Pass;
 use engine::scene::{Filter, SamplerDesc, Wrap};
 use engine::{vk, Context};
 
@@ -81,19 +84,19 @@ impl CubeCapture {
 
     /// Adds the capture to `graph`: a cube image `environment map` and, per face, a
     /// frame block pass `env <face> block` holding `frame(face view)` and a scene pass
-    /// `env <face>` into that layer that reads the block, `blocks` and `sampled`, and
-    /// records what `draw(face, block)` returns. Returns the cube image's last version,
-    /// for the passes that sample it.
-    pub fn add_passes<'a, D>(
+    /// `env <face>` into that layer. The face's pass declares what `declare(pass, face
+    /// block)` declares (usually [`PhongPass::declare`]) and records what `draw(face)`
+    /// returns with those tokens. Returns the cube image's last version, for the passes
+    /// that sample it.
+    pub fn add_passes<'a, R: 'a, D>(
         &self,
         graph: &mut Graph<'a>,
         frame: impl Fn(&View) -> Result<FrameData>,
-        blocks: &[BufferHandle],
-        sampled: &[ImageHandle],
-        draw: impl Fn(usize, BufferHandle) -> D,
+        declare: impl Fn(&mut Pass<'_, 'a>, BufferHandle) -> Result<R>,
+        draw: impl Fn(usize) -> D,
     ) -> Result<ImageHandle>
     where
-        D: FnOnce(&mut RenderCommands<'_>) -> engine::Result<()> + 'a,
+        D: FnOnce(&mut RenderCommands<'_>, R) -> engine::Result<()> + 'a,
     {
         let mut cube =
             graph.create_image("environment map", ImageDesc::cube(self.format, self.size));
@@ -114,17 +117,13 @@ impl CubeCapture {
                 samples: 1,
                 depth_format: phong::DEPTH_FORMAT,
             };
-            let reads: Vec<BufferHandle> = std::iter::once(block)
-                .chain(blocks.iter().copied())
-                .collect();
             cube = phong::add_scene_pass_at(
                 graph,
                 &format!("env {name}"),
                 at,
                 self.clear,
-                &reads,
-                sampled,
-                draw(face, block),
+                |pass| declare(pass, block),
+                draw(face),
             )?;
         }
         Ok(cube)
@@ -162,11 +161,10 @@ pub fn add_environment<'a>(
     capture.add_passes(
         graph,
         |view| phong::frame_data(view, lit.ambient, &lit.lights),
-        &[],
-        &[],
-        |_, block| {
-            move |cmd: &mut RenderCommands<'_>| {
-                phong::record_scene(cmd, phong, &scene.gpu, &lit.scene, block, drawn, 1, None)
+        |pass, block| phong.declare(pass, &PhongInputs::new(block)),
+        |_| {
+            move |cmd: &mut RenderCommands<'_>, reads: PhongReads<'a>| {
+                phong::record_scene(cmd, phong, &scene.gpu, &lit.scene, &reads, drawn, 1)
             }
         },
     )

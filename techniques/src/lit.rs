@@ -32,7 +32,7 @@
 
 use crate::msaa;
 use crate::phong::fx::{DepthCube, Fx};
-use crate::phong::{self, Effects, PhongPass, SoftScene, Surface, VkFx, VkScene};
+use crate::phong::{self, Effects, PhongInputs, PhongPass, SoftScene, Surface, VkFx, VkScene};
 use crate::shadow::{self, CubeShadowMap, ShadowBlock, ShadowFilter, ShadowFormat, ShadowMap};
 use crate::sky::{twin::SkyCube, SkyPass};
 use crate::view::{SceneLight, View};
@@ -330,14 +330,7 @@ pub fn add_lit_pass<'a>(
         .cube
         .map(|c| (c.map, scene.compare_sampler(ShadowFilter::Nearest)));
     let env = params.env.map(|e| (e, &scene.env_sampler));
-    let sampled: Vec<ImageHandle> = map_2d
-        .iter()
-        .chain(&cube)
-        .chain(&env)
-        .map(|m| m.0)
-        .collect();
     let drawn = params.drawn.unwrap_or(&lit.drawn);
-    let blocks: Vec<_> = std::iter::once(frame).chain(fx_block).collect();
     let at = params.target;
     let sky = params.sky.map(|s| {
         (
@@ -345,34 +338,28 @@ pub fn add_lit_pass<'a>(
             crate::sky::sky_push(&params.view, at.extent.width, at.extent.height),
         )
     });
+    let inputs = PhongInputs {
+        fx: fx_block.map(|block| VkFx {
+            block,
+            shadow_map: map_2d,
+            shadow_cube: cube,
+            env,
+            light_map: None,
+        }),
+        ..PhongInputs::new(frame)
+    };
     phong::add_scene_pass_at(
         graph,
         name,
         at,
         params.clear,
-        &blocks,
-        &sampled,
-        move |cmd| {
+        |pass| phong.declare(pass, &inputs),
+        move |cmd, reads| {
             if let Some((sky, push)) = &sky {
                 sky.record(cmd, at.samples, push)?;
             }
-            let fx = fx_block.map(|block| VkFx {
-                block,
-                shadow_map: map_2d,
-                shadow_cube: cube,
-                env,
-                light_map: None,
-            });
-            phong::record_scene_fx(
-                cmd,
-                phong,
-                &scene.gpu,
-                &lit.scene,
-                frame,
-                drawn,
-                at.samples,
-                None,
-                fx.as_ref(),
+            phong::record_scene(
+                cmd, phong, &scene.gpu, &lit.scene, &reads, drawn, at.samples,
             )
         },
     )

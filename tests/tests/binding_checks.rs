@@ -9,7 +9,7 @@
 
 use engine::binding::{BindError, ShaderBind};
 use engine::commands::Bind;
-use engine::descriptors::{DescriptorSetLayout, Sampler};
+use engine::descriptors::{DescriptorSetLayout, Sampler, StaticSet};
 use engine::executor::{execute, Graph};
 use engine::graph::{
     AccessType, ClearValue, CompileOptions, ImageDesc as GDesc, ResourceState, ShaderStage,
@@ -404,6 +404,199 @@ fn a_hand_written_layout_binds_with_bind_resources_and_refuses_bind_set() {
                     matches!(&err, EngineError::Bind(BindError::NotReflected { pass, pipeline })
                         if pass == "old api" && pipeline == "hand"),
                     "{err}"
+                );
+                continue;
+            }
+            result.unwrap();
+            let bytes = readback::read_image(ctx, &f.out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0)
+                .unwrap();
+            for (i, px) in bytes.chunks_exact(4).enumerate() {
+                assert_eq!(px, EXPECTED, "pixel {i}");
+            }
+        }
+    });
+}
+
+/// A full-screen triangle whose `w` is the tint block's alpha (1), so the vertex stage
+/// reads the block as well as the fragment stage.
+const VERT_TINT: &str = "#version 450
+layout(set = 0, binding = 0) uniform Tint { vec4 tint; } u;
+void main() {
+    vec2 p = vec2((gl_VertexIndex << 1) & 2, gl_VertexIndex & 2);
+    gl_Position = vec4(p * 2.0 - 1.0, 0.0, u.tint.a);
+}
+";
+
+/// The tint block's colour, from the same binding.
+const FRAG_TINT: &str = "#version 450
+layout(set = 0, binding = 0) uniform Tint { vec4 tint; } u;
+layout(location = 0) out vec4 o;
+void main() { o = u.tint; }
+";
+
+/// The tint block, written into a graph buffer by a transfer pass; the "tinted" pass
+/// draws with the two-stage pipeline and declares the block for `stages` (with
+/// `Pass::uniform_in`) or, with `None`, for the fragment stage only (`Pass::uniform`).
+fn run_tinted(
+    ctx: &Context,
+    f: &Fixture,
+    pipe: &Pipeline,
+    stages: Option<vk::ShaderStageFlags>,
+) -> Result<Vec<u8>> {
+    let mut g = Graph::new();
+    let out = g.import_image_to(
+        "out",
+        &f.out,
+        ResourceState::UNDEFINED,
+        ResourceState::TRANSFER_SRC,
+    );
+    let block = g.create_buffer("tint block", 16);
+    let mut p = g.add_pass("tint upload");
+    let block = p.write_buffer(block, AccessType::TransferDst)?;
+    p.record(move |cmd| cmd.update_buffer(block, bytemuck::cast_slice(&TEXTURE)));
+    let mut p = g.add_pass("tinted");
+    let token = match stages {
+        Some(stages) => p.uniform_in(block, stages)?,
+        None => p.uniform(block, ShaderStage::Fragment)?,
+    };
+    p.color_attachment(out, Some(ClearValue::Color([0.0; 4])))?;
+    p.render(move |cmd| {
+        cmd.bind_graphics_pipeline(pipe);
+        cmd.bind_set(pipe, 0, &[ShaderBind::UniformBuffer(0, token)])?;
+        cmd.draw(3, 1, 0, 0);
+        Ok(())
+    });
+    execute(ctx, g, CompileOptions::default())?;
+    readback::read_image(ctx, &f.out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0)
+}
+
+/// A block both stages read, declared for the fragment stage only, would get no barrier
+/// before the vertex stage reads it: `bind_set` refuses it, naming the stages. Declared
+/// for both with `Pass::uniform_in` (one token), it renders the block's colour; no stage
+/// at all is a graph error naming the pass and the resource.
+#[test]
+fn a_block_a_stage_reads_without_a_declaration_for_that_stage_is_an_error_naming_the_stages() {
+    with_validated_context("bind-stages", |ctx| {
+        let f = fixture(ctx);
+        let (vs, fs) = (
+            compile("tint.vert", VERT_TINT),
+            compile("tint.frag", FRAG_TINT),
+        );
+        let pipe = Pipeline::graphics(
+            ctx,
+            &GraphicsPipelineDesc::reflected("tinted", &vs, Some(&fs), UNORM),
+        )
+        .unwrap();
+        let both = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        assert_eq!(
+            pipe.reflection().unwrap().set(0).unwrap().bindings[0].stages,
+            both
+        );
+        let err = run_tinted(ctx, &f, &pipe, None).expect_err("must fail");
+        let EngineError::Bind(bind) = &err else {
+            panic!("expected a bind error, got {err}");
+        };
+        assert_eq!(
+            *bind,
+            BindError::StageNotDeclared {
+                pass: "tinted".into(),
+                pipeline: "tinted".into(),
+                set: 0,
+                binding: 0,
+                name: "u".into(),
+                resource: "tint block".into(),
+                used: both,
+                declared: vk::ShaderStageFlags::FRAGMENT,
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "binding: pass `tinted`: pipeline `tinted` set 0 binding 0 (`u`) is used by the vertex+fragment stage(s), but `tint block` is declared for fragment"
+        );
+        let bytes = run_tinted(ctx, &f, &pipe, Some(both)).unwrap();
+        for (i, px) in bytes.chunks_exact(4).enumerate() {
+            assert_eq!(px, [51, 102, 204, 255], "pixel {i}");
+        }
+        let err = run_tinted(ctx, &f, &pipe, Some(vk::ShaderStageFlags::empty()))
+            .expect_err("must fail")
+            .to_string();
+        assert_eq!(
+            err,
+            "render graph: pass `tinted`: `tint block` is declared for no stage; give one or more of the vertex, fragment and compute stages"
+        );
+    });
+}
+
+/// A static set (a material: engine texture and buffer, written once) is checked against
+/// the shaders when it is made, naming the set and the binding, and against the
+/// pipeline when it is bound; the right one renders the texture times the tint.
+#[test]
+fn a_static_set_is_checked_when_made_and_when_bound() {
+    with_validated_context("bind-static", |ctx| {
+        let f = fixture(ctx);
+        let (vs, fs) = (compile("bind.vert", VERT), compile("bind.frag", FRAG));
+        let shaders =
+            ReflectedLayout::from_spirv(&[("bind.vert", &vs), ("bind.frag", &fs)]).unwrap();
+        let texel: Vec<u8> = TEXTURE.iter().map(|c| (c * 255.0).round() as u8).collect();
+        let texture =
+            engine::scene::gpu::upload_texture(ctx, "static texture", 1, 1, &texel, UNORM, 1)
+                .unwrap();
+        let made = |binds: &[ShaderBind<'_>]| {
+            StaticSet::new(ctx, "material 0", &shaders, 0, binds).map_err(|e| e.to_string())
+        };
+        let err = made(&[ShaderBind::Texture(0, &texture, &f.sampler)]).err();
+        assert_eq!(
+            err.as_deref(),
+            Some("binding: static set `material 0` for `bind.vert+bind.frag` set 0: binding 1 (`u`, uniform buffer) is declared in the shaders but not given")
+        );
+        let err = made(&[
+            ShaderBind::Texture(0, &texture, &f.sampler),
+            ShaderBind::Storage(1, &f.tint),
+        ])
+        .err();
+        assert_eq!(
+            err.as_deref(),
+            Some("binding: static set `material 0` for `bind.vert+bind.frag` set 0: binding 1 (`u`) is declared as uniform buffer but given as storage buffer")
+        );
+        let set = made(&[
+            ShaderBind::Texture(0, &texture, &f.sampler),
+            ShaderBind::Uniform(1, &f.tint),
+        ])
+        .unwrap();
+        // Bound to a pipeline whose set 0 is declared otherwise (one uniform block, two
+        // stages): refused, naming both layouts.
+        let (tvs, tfs) = (
+            compile("tint.vert", VERT_TINT),
+            compile("tint.frag", FRAG_TINT),
+        );
+        let tinted = Pipeline::graphics(
+            ctx,
+            &GraphicsPipelineDesc::reflected("tinted", &tvs, Some(&tfs), UNORM),
+        )
+        .unwrap();
+        for (pipe, ok) in [(&tinted, false), (&f.pipeline, true)] {
+            let mut g = Graph::new();
+            let out = g.import_image_to(
+                "out",
+                &f.out,
+                ResourceState::UNDEFINED,
+                ResourceState::TRANSFER_SRC,
+            );
+            let mut p = g.add_pass("material");
+            p.color_attachment(out, Some(ClearValue::Color([0.0; 4])))
+                .unwrap();
+            let set = &set;
+            p.render(move |cmd| {
+                cmd.bind_graphics_pipeline(pipe);
+                cmd.bind_static_set(pipe, 0, set)?;
+                cmd.draw(3, 1, 0, 0);
+                Ok(())
+            });
+            let result = execute(ctx, g, CompileOptions::default());
+            if !ok {
+                assert_eq!(
+                    result.expect_err("must fail").to_string(),
+                    "binding: pass `material`: pipeline `tinted` set 0 is declared as [0: uniform buffer x1 (vertex+fragment)] but static set `material 0` was made for [0: combined image sampler x1 (fragment), 1: uniform buffer x1 (fragment)]"
                 );
                 continue;
             }

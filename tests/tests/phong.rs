@@ -49,9 +49,8 @@ fn render_vk(
         extent,
         msaa,
         [0.0; 4],
-        block,
-        &[],
-        |cmd| sp::record_scene(cmd, &pass, &gpu, scene, block, &items, msaa, None),
+        |p| pass.declare(p, &sp::PhongInputs::new(block)),
+        |cmd, reads| sp::record_scene(cmd, &pass, &gpu, scene, &reads, &items, msaa),
     )
     .unwrap();
     let buffer = graph.import_buffer("readback", &host, ResourceState::UNDEFINED);

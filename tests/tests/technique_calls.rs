@@ -1,8 +1,9 @@
 //! The one-call technique API (`techniques::shadow::add_*_shadow`, `techniques::lit`) on
 //! both backends: each call's Vulkan half on lavapipe and its software half on the
 //! reference, with the same parameters, give the same bytes, for both shadow-map
-//! formats; and a call given the wrong light, or a Phong pass without the maps' effects,
-//! fails with an error naming what is wrong.
+//! formats; and a call given the wrong light, a Phong pass without the maps' effects, or
+//! a Phong variant given what its shaders do not read (or not given what they do), fails
+//! with an error naming what is wrong.
 
 #![forbid(unsafe_code)]
 
@@ -240,5 +241,79 @@ fn a_phong_pass_built_for_another_pass_is_an_error_naming_the_pass() {
                 && e.contains("shadow_2d: true"),
             "{e}"
         );
+    });
+}
+
+/// What a Phong variant reads comes from its reflection: a shadow variant given no shadow
+/// map, or given an environment map it does not read, is refused while the pass is
+/// declared, naming the pass, the variant and the binding; the environment-only variant
+/// reads no effects block, so the pass declares none.
+#[test]
+fn a_phong_variant_refuses_resources_its_shaders_do_not_declare_and_needs_those_they_do() {
+    with_validated_context("technique calls: phong declare", |ctx| {
+        use engine::graph::ImageDesc;
+        use techniques::phong::{PhongInputs, VkFx};
+        let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
+        let key = |shadow_2d, env| Effects {
+            shadow_2d,
+            env,
+            ..Effects::NONE
+        };
+        let spot = PhongPass::with_effects(ctx, COLOR_FORMAT, &[1], key(true, false), ccw).unwrap();
+        let env_only =
+            PhongPass::with_effects(ctx, COLOR_FORMAT, &[1], key(false, true), ccw).unwrap();
+        let vk_scene = VkLitScene::new(ctx, scene(false)).unwrap();
+        let sampler = vk_scene.compare_sampler(shadow::ShadowFilter::Linear);
+        let mut graph = engine::executor::Graph::new();
+        // Only declared, never run: any written buffer and images will do.
+        let block = techniques::phong::add_block_pass(&mut graph, "block", [0.0f32; 4]).unwrap();
+        let map = graph.create_image("map", ImageDesc::new(COLOR_FORMAT, 4, 4));
+        let cube = graph.create_image("env", ImageDesc::new(COLOR_FORMAT, 4, 4));
+        let (map, cube) = {
+            let mut fill = graph.add_pass("fill");
+            let clear = Some(engine::graph::ClearValue::Color([0.0; 4]));
+            let map = fill.color_attachment(map, clear).unwrap();
+            (map, fill.color_attachment(cube, clear).unwrap())
+        };
+        let fx = VkFx {
+            block,
+            shadow_map: None,
+            shadow_cube: None,
+            env: None,
+            light_map: None,
+        };
+        let declare = |graph: &mut engine::executor::Graph<'_>, pass: &PhongPass, fx: VkFx<'_>| {
+            let mut p = graph.add_pass("lit");
+            let inputs = PhongInputs {
+                fx: Some(fx),
+                ..PhongInputs::new(block)
+            };
+            let before = p.access_count();
+            pass.declare(&mut p, &inputs)
+                .map(|_| p.access_count() - before)
+                .map_err(|e| e.to_string())
+        };
+        assert_eq!(
+            declare(&mut graph, &spot, fx),
+            Err("pass `lit`: the Phong variant phong.frag FX_SHADOW_2D reads set 2 binding 1 (`shadow_map`), a 2D shadow map, which the frame does not give".into())
+        );
+        let both = VkFx {
+            shadow_map: Some((map, sampler)),
+            env: Some((cube, sampler)),
+            ..fx
+        };
+        assert_eq!(
+            declare(&mut graph, &spot, both),
+            Err("pass `lit`: the frame gives an environment map for set 2 binding 3, which the Phong variant phong.frag FX_SHADOW_2D does not read".into())
+        );
+        // The frame block in two stages, the effects block, the shadow map: 4 accesses.
+        let right = VkFx { env: None, ..both };
+        assert_eq!(declare(&mut graph, &spot, right), Ok(4));
+        // The frame block in two stages and the environment map: no effects block.
+        let env = VkFx {
+            env: Some((cube, sampler)),
+            ..fx
+        };
+        assert_eq!(declare(&mut graph, &env_only, env), Ok(3));
     });
 }

@@ -16,8 +16,8 @@ use crate::images::{self, Picture};
 use crate::model::{ImageRef, ProbeResult, Verdict};
 use algorithms::Pixel;
 use anyhow::{anyhow, Context as _, Result};
-use engine::commands::Bind;
-use engine::descriptors::{Binding, DescriptorSetLayout, Sampler};
+use engine::binding::ShaderBind;
+use engine::descriptors::{Binding, Sampler};
 use engine::executor::{self, Graph};
 use engine::graph::{
     AccessType, ClearValue, CompileOptions, ImageDesc as GraphImageDesc, ResourceState, ShaderStage,
@@ -1389,21 +1389,10 @@ fn pcf_device(ctx: &Context, tris: &[Triangle], dw: u32, n: u32) -> Result<Vec<u
     let count = (tris.len() * 3) as u32;
 
     let stages = vk::ShaderStageFlags::FRAGMENT;
-    let layout = DescriptorSetLayout::new(
-        ctx,
-        "report pcf",
-        stages,
-        &[(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)],
-    )?;
     let fvs = probekit::shaders::PROBE_FULLSCREEN_VERT.words();
     let ffs = crate::shaders::REPORT_PCF_FRAG.words();
-    let mut sdesc = GraphicsPipelineDesc::new("report pcf", &fvs, Some(&ffs), UNORM);
-    sdesc.set_layouts = vec![layout.raw];
-    sdesc.push_constants = vec![vk::PushConstantRange {
-        stage_flags: stages,
-        offset: 0,
-        size: 16,
-    }];
+    // The layout (the depth map, the 16-byte push block) comes from the shaders.
+    let sdesc = GraphicsPipelineDesc::reflected("report pcf", &fvs, Some(&ffs), UNORM);
     let sample_pipe = Pipeline::graphics(ctx, &sdesc)?;
     let info = vk::SamplerCreateInfo::default()
         .mag_filter(vk::Filter::LINEAR)
@@ -1452,12 +1441,12 @@ fn pcf_device(ctx: &Context, tris: &[Triangle], dw: u32, n: u32) -> Result<Vec<u
     let target = graph.create_image("report pcf target", GraphImageDesc::new(UNORM, n, n));
     let target = {
         let mut pass = graph.add_pass("report pcf sample");
-        pass.read(depth, AccessType::Sampled(ShaderStage::Fragment))?;
+        let depth = pass.sampled(depth, ShaderStage::Fragment)?;
         let target = pass.color_attachment(target, Some(ClearValue::Color([0.0; 4])))?;
-        let (pipe, layout, sampler) = (&sample_pipe, &layout, &sampler);
+        let (pipe, sampler) = (&sample_pipe, &sampler);
         pass.render(move |cmd| {
             cmd.bind_graphics_pipeline(pipe);
-            cmd.bind_resources(pipe, 0, layout, &[Bind::Sampled(0, depth, sampler)])?;
+            cmd.bind_set(pipe, 0, &[ShaderBind::Sampled(0, depth, sampler)])?;
             cmd.push_constants(pipe, stages, 0, &push)?;
             cmd.draw(3, 1, 0, 0);
             Ok(())

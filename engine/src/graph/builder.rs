@@ -280,6 +280,11 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         self.pass
     }
 
+    /// The pass's name (for messages).
+    pub fn name(&self) -> String {
+        self.pass_name()
+    }
+
     /// How many accesses the pass has declared so far (the next one gets this index).
     pub fn access_count(&self) -> usize {
         self.graph.decl.passes[self.pass.0 as usize].accesses.len()
@@ -568,11 +573,11 @@ impl<'cb, C> PassBuilder<'_, 'cb, C> {
         &mut self.graph.decl.passes[self.pass.0 as usize]
     }
 
-    fn pass_name(&self) -> String {
+    pub(crate) fn pass_name(&self) -> String {
         self.graph.decl.passes[self.pass.0 as usize].name.clone()
     }
 
-    fn resource_name(&self, id: ResourceId) -> String {
+    pub(crate) fn resource_name(&self, id: ResourceId) -> String {
         self.graph
             .decl
             .resources

@@ -86,6 +86,18 @@ pub enum GraphError {
         /// The sample count.
         samples: vk::SampleCountFlags,
     },
+    /// A multi-stage declaration named no stage, or a stage the graph does not track.
+    #[error(
+        "pass `{pass}`: `{resource}` is declared for {stages}; give one or more of the vertex, fragment and compute stages"
+    )]
+    UnsupportedStages {
+        /// Pass declaring the access.
+        pass: String,
+        /// Resource accessed.
+        resource: String,
+        /// The stages given, in words (`no stage`, `geometry`).
+        stages: String,
+    },
     /// The access does not make sense for this resource (e.g. a buffer as colour attachment,
     /// two depth attachments in one pass).
     #[error("pass `{pass}`: {access:?} on `{resource}` is invalid: {reason}")]

@@ -423,17 +423,52 @@ impl VkFrame for Vulkan<'_> {
             samples: self.msaa,
             depth_format: sp::DEPTH_FORMAT,
         };
-        let sampled: Vec<ImageHandle> = map.into_iter().collect();
+        let fx = sp::VkFx {
+            block: fx_block,
+            shadow_map: None,
+            shadow_cube: None,
+            env: None,
+            light_map: None,
+        };
+        let split = f.mode == Mode::Split;
+        let mid = Frame::split_column(extent.width);
+        let draw_baked = f.draws_baked() && (!split || mid > 0);
+        let dynamic_map = map.filter(|_| !split || mid < extent.width);
         sp::add_scene_pass_at(
             graph,
             "baked | dynamic",
             at,
             CLEAR,
-            &[block, fx_block],
-            &sampled,
-            move |cmd| {
-                let split = f.mode == Mode::Split;
-                let mid = Frame::split_column(extent.width);
+            |pass| {
+                // Each half declares what its variant reads: the light map, or the shadow.
+                let baked = sp::VkFx {
+                    light_map: Some((&self.light_map, &self.light_map_sampler)),
+                    ..fx
+                };
+                let baked = draw_baked
+                    .then(|| {
+                        let inputs = sp::PhongInputs {
+                            fx: Some(baked),
+                            ..sp::PhongInputs::new(block)
+                        };
+                        self.baked_pass.declare(pass, &inputs)
+                    })
+                    .transpose()?;
+                let dynamic = dynamic_map
+                    .map(|m| {
+                        let inputs = sp::PhongInputs {
+                            fx: Some(sp::VkFx {
+                                shadow_map: Some((m, &self.shadow_sampler)),
+                                ..fx
+                            }),
+                            ..sp::PhongInputs::new(block)
+                        };
+                        self.dynamic_pass.declare(pass, &inputs)
+                    })
+                    .transpose()?;
+                Ok((baked, dynamic))
+            },
+            move |cmd, (baked, dynamic)| {
                 let columns = |x0: u32, x1: u32| vk::Rect2D {
                     offset: vk::Offset2D { x: x0 as i32, y: 0 },
                     extent: vk::Extent2D {
@@ -441,52 +476,19 @@ impl VkFrame for Vulkan<'_> {
                         height: extent.height,
                     },
                 };
-                let none = sp::VkFx {
-                    block: fx_block,
-                    shadow_map: None,
-                    shadow_cube: None,
-                    env: None,
-                    light_map: None,
-                };
-                if f.draws_baked() && (!split || mid > 0) {
+                if let Some(reads) = baked {
                     if split {
                         cmd.set_scissor(columns(0, mid));
                     }
-                    let fx = sp::VkFx {
-                        light_map: Some((&self.light_map, &self.light_map_sampler)),
-                        ..none
-                    };
-                    sp::record_scene_fx(
-                        cmd,
-                        &self.baked_pass,
-                        &self.baked_gpu,
-                        &f.baked,
-                        block,
-                        &f.items,
-                        self.msaa,
-                        None,
-                        Some(&fx),
-                    )?;
+                    let (pass, gpu) = (&self.baked_pass, &self.baked_gpu);
+                    sp::record_scene(cmd, pass, gpu, &f.baked, &reads, &f.items, self.msaa)?;
                 }
-                if let Some(map) = map.filter(|_| !split || mid < extent.width) {
+                if let Some(reads) = dynamic {
                     if split {
                         cmd.set_scissor(columns(mid, extent.width));
                     }
-                    let fx = sp::VkFx {
-                        shadow_map: Some((map, &self.shadow_sampler)),
-                        ..none
-                    };
-                    sp::record_scene_fx(
-                        cmd,
-                        &self.dynamic_pass,
-                        &self.dynamic_gpu,
-                        &f.dynamic,
-                        block,
-                        &f.items,
-                        self.msaa,
-                        None,
-                        Some(&fx),
-                    )?;
+                    let (pass, gpu) = (&self.dynamic_pass, &self.dynamic_gpu);
+                    sp::record_scene(cmd, pass, gpu, &f.dynamic, &reads, &f.items, self.msaa)?;
                 }
                 Ok(())
             },

@@ -12,11 +12,11 @@ use app::scene_app::{self, FrameTime, PassTimes, SceneArgs, SoftFrame, VkFrame};
 use app::window::WindowArgs;
 use app::CommonArgs;
 use clap::Parser;
-use engine::commands::Bind;
-use engine::descriptors::{DescriptorSetLayout, Sampler};
+use engine::binding::ShaderBind;
+use engine::descriptors::Sampler;
 use engine::executor::Graph;
 use engine::glam::{Mat4, Quat, Vec3};
-use engine::graph::{AccessType, ClearValue, ImageDesc, ImageHandle, ShaderStage};
+use engine::graph::{ClearValue, ImageDesc, ImageHandle, ShaderStage};
 use engine::pipeline::{GraphicsPipelineDesc, Pipeline};
 use engine::scene::procedural::{self as proc, SceneBuilder};
 use engine::scene::{DrawItem, LightKind, SamplerDesc, Scene};
@@ -154,7 +154,6 @@ struct Vulkan<'f> {
     phong: PhongPass,
     gpu: VkScene,
     compose: Pipeline,
-    layout: DescriptorSetLayout,
     nearest: Sampler,
     format: vk::Format,
 }
@@ -192,38 +191,28 @@ impl VkFrame for Vulkan<'_> {
                 half,
                 samples,
                 CLEAR,
-                block,
-                &[],
-                move |cmd| {
-                    sp::record_scene(
-                        cmd,
-                        &self.phong,
-                        &self.gpu,
-                        &f.scene,
-                        block,
-                        &f.items,
-                        samples,
-                        None,
-                    )
+                |pass| self.phong.declare(pass, &sp::PhongInputs::new(block)),
+                move |cmd, reads| {
+                    let (phong, gpu) = (&self.phong, &self.gpu);
+                    sp::record_scene(cmd, phong, gpu, &f.scene, &reads, &f.items, samples)
                 },
             )?;
             images.push(out);
         }
         let (left, right) = (images[0], images[1]);
         let mut pass = graph.add_pass("compose");
-        pass.read(left, AccessType::Sampled(ShaderStage::Fragment))?;
-        pass.read(right, AccessType::Sampled(ShaderStage::Fragment))?;
+        let left = pass.sampled(left, ShaderStage::Fragment)?;
+        let right = pass.sampled(right, ShaderStage::Fragment)?;
         let out = pass.color_attachment(target, Some(ClearValue::Color([0.0; 4])))?;
         let push: [[i32; 4]; 3] = compose_params(half.width, half.height);
         pass.render(move |cmd| {
             cmd.bind_graphics_pipeline(&self.compose);
-            cmd.bind_resources(
+            cmd.bind_set(
                 &self.compose,
                 0,
-                &self.layout,
                 &[
-                    Bind::Sampled(0, left, &self.nearest),
-                    Bind::Sampled(1, right, &self.nearest),
+                    ShaderBind::Sampled(0, left, &self.nearest),
+                    ShaderBind::Sampled(1, right, &self.nearest),
                 ],
             )?;
             cmd.push_constants(&self.compose, vk::ShaderStageFlags::FRAGMENT, 0, &push)?;
@@ -236,28 +225,15 @@ impl VkFrame for Vulkan<'_> {
 
 impl<'f> Vulkan<'f> {
     fn new(ctx: &Context, frame: &'f Frame, format: vk::Format) -> Result<Self> {
-        let layout = DescriptorSetLayout::new(
-            ctx,
-            "compose",
-            vk::ShaderStageFlags::FRAGMENT,
-            &[
-                (0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
-                (1, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
-            ],
-        )?;
         let vs = probekit::shaders::FULLSCREEN_VERT.words();
         let fs = samples::shaders::COMPOSE_INSETS_FRAG.words();
-        let mut d = GraphicsPipelineDesc::new("compose", &vs, Some(&fs), format);
-        d.set_layouts = vec![layout.raw];
-        d.push_constants = vec![vk::PushConstantRange::default()
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT)
-            .size(48)];
+        // The layout (two samplers, the push block) comes from the shaders.
+        let d = GraphicsPipelineDesc::reflected("compose", &vs, Some(&fs), format);
         Ok(Vulkan {
             frame,
             phong: PhongPass::new(ctx, format, &[1, frame.right_samples])?,
             gpu: VkScene::upload(ctx, &frame.scene, true)?,
             compose: Pipeline::graphics(ctx, &d)?,
-            layout,
             nearest: Sampler::new(
                 ctx,
                 "compose nearest",

@@ -318,19 +318,13 @@ impl VkFrame for Vulkan<'_> {
             camera_extent,
             self.msaa,
             CLEAR,
-            camera_block,
-            &[],
-            move |cmd| {
-                sp::record_scene(
-                    cmd,
-                    &self.phong,
-                    &self.gpu,
-                    &f.scene,
-                    camera_block,
-                    &camera_items,
-                    self.msaa,
-                    None,
-                )
+            |pass| {
+                self.phong
+                    .declare(pass, &sp::PhongInputs::new(camera_block))
+            },
+            move |cmd, reads| {
+                let (phong, gpu, msaa) = (&self.phong, &self.gpu, self.msaa);
+                sp::record_scene(cmd, phong, gpu, &f.scene, &reads, &camera_items, msaa)
             },
         )?;
         // Pass 2: the room from the main camera; the monitor samples the feed.
@@ -352,19 +346,16 @@ impl VkFrame for Vulkan<'_> {
             extent,
             self.msaa,
             CLEAR,
-            main_block,
-            &[feed],
-            move |cmd| {
-                sp::record_scene(
-                    cmd,
-                    &self.phong,
-                    &self.gpu,
-                    &f.scene,
-                    main_block,
-                    &all,
-                    self.msaa,
-                    Some(live),
-                )
+            |pass| {
+                let inputs = sp::PhongInputs {
+                    live: Some(live),
+                    ..sp::PhongInputs::new(main_block)
+                };
+                self.phong.declare(pass, &inputs)
+            },
+            move |cmd, reads| {
+                let (phong, gpu, msaa) = (&self.phong, &self.gpu, self.msaa);
+                sp::record_scene(cmd, phong, gpu, &f.scene, &reads, &all, msaa)
             },
         )
     }

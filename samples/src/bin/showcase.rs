@@ -31,8 +31,8 @@ use std::process::ExitCode;
 use techniques::cube_capture::{self, CubeCapture};
 use techniques::phong::fx::{DepthCube, Fx, FxData};
 use techniques::phong::{
-    self as sp, Effects, LiveTexture, PhongPass, SceneLight, ScenePassTarget, SoftScene, Surface,
-    View, VkFx, VkScene, COLOR_FORMAT,
+    self as sp, Effects, LiveTexture, PhongInputs, PhongPass, PhongReads, SceneLight,
+    ScenePassTarget, SoftScene, Surface, View, VkFx, VkScene, COLOR_FORMAT,
 };
 use techniques::render_to_texture;
 use techniques::shadow::{self, Bias, ShadowBlock, ShadowDraws, ShadowPipeline};
@@ -427,21 +427,17 @@ impl VkFrame for Vulkan<'_> {
             "security camera",
             at,
             CLEAR,
-            &[camera_block, fx_block],
-            &[map, cube],
-            move |cmd| {
+            |pass| {
+                let inputs = PhongInputs {
+                    fx: Some(shadows),
+                    ..PhongInputs::new(camera_block)
+                };
+                self.camera.declare(pass, &inputs)
+            },
+            move |cmd, reads| {
                 self.sky.record(cmd, 1, &camera_push)?;
-                sp::record_scene_fx(
-                    cmd,
-                    &self.camera,
-                    &self.gpu,
-                    &f.scene,
-                    camera_block,
-                    &f.draws.camera,
-                    1,
-                    None,
-                    Some(&shadows),
-                )
+                let items = &f.draws.camera;
+                sp::record_scene(cmd, &self.camera, &self.gpu, &f.scene, &reads, items, 1)
             },
         )?;
         let live = LiveTexture {
@@ -454,23 +450,20 @@ impl VkFrame for Vulkan<'_> {
         let env = f.capture(self.format).add_passes(
             graph,
             |view| sp::frame_data(view, AMBIENT, &f.lights),
-            &[fx_block],
-            &[map, cube, feed],
-            move |face, block| {
+            |pass, block| {
+                let inputs = PhongInputs {
+                    fx: Some(shadows),
+                    live: Some(live),
+                    ..PhongInputs::new(block)
+                };
+                self.capture.declare(pass, &inputs)
+            },
+            move |face| {
                 let push = sky::face_sky_push(face, f.env_size);
-                move |cmd: &mut RenderCommands<'_>| {
+                move |cmd: &mut RenderCommands<'_>, reads: PhongReads<'a>| {
                     self.sky.record(cmd, 1, &push)?;
-                    sp::record_scene_fx(
-                        cmd,
-                        &self.capture,
-                        &self.gpu,
-                        &f.scene,
-                        block,
-                        &f.draws.around_mirror,
-                        1,
-                        Some(live),
-                        Some(&shadows),
-                    )
+                    let items = &f.draws.around_mirror;
+                    sp::record_scene(cmd, &self.capture, &self.gpu, &f.scene, &reads, items, 1)
                 }
             },
         )?;
@@ -499,21 +492,18 @@ impl VkFrame for Vulkan<'_> {
             "sky + phong",
             at,
             CLEAR,
-            &[block, fx_block],
-            &[map, cube, feed, env],
-            move |cmd| {
+            |pass| {
+                let inputs = PhongInputs {
+                    fx: Some(all),
+                    live: Some(live),
+                    ..PhongInputs::new(block)
+                };
+                self.main.declare(pass, &inputs)
+            },
+            move |cmd, reads| {
                 self.sky.record(cmd, self.msaa, &push)?;
-                sp::record_scene_fx(
-                    cmd,
-                    &self.main,
-                    &self.gpu,
-                    &f.scene,
-                    block,
-                    &f.draws.all,
-                    self.msaa,
-                    Some(live),
-                    Some(&all),
-                )
+                let (items, msaa) = (&f.draws.all, self.msaa);
+                sp::record_scene(cmd, &self.main, &self.gpu, &f.scene, &reads, items, msaa)
             },
         )
     }

@@ -270,18 +270,16 @@ impl VkFrame for Vulkan<'_> {
             extent,
             self.msaa,
             CLEAR,
-            block,
-            &[],
-            move |cmd| {
+            |pass| self.mirror.declare(pass, block),
+            move |cmd, reads| {
                 self.sky.record(cmd, self.msaa, &sky_push)?;
                 let bind = MirrorBindings {
-                    frame: block,
                     cube: self.sky.cube(),
                     sphere: (&self.map, &self.map_sampler),
                     gpu: &self.gpu,
                     ball,
                 };
-                self.mirror.record(cmd, &bind, &balls)
+                self.mirror.record(cmd, reads, &bind, &balls)
             },
         )
     }

@@ -3,21 +3,44 @@
 //! - [`frame_data`] turns a [`View`] and placed lights into the frame block
 //!   ([`FrameData`]) that both backends read, computed once on the CPU;
 //! - [`PhongPass`] + [`VkScene`] record the pass on Vulkan (`techniques/shaders/phong*`):
-//!   one pipeline per (sample count, culling), materials as static descriptor sets, the
-//!   frame block per frame slot; [`Effects`] is the pipeline key that picks the variant
-//!   of `phong.frag` (shadow maps, environment reflections, light maps) among those
-//!   [`variants`] lists, and [`VkFx`] binds its resources;
+//!   one pipeline per (sample count, culling), its layout reflected from the SPIR-V, so a
+//!   binding is written once, in the GLSL. [`Effects`] is the pipeline key that picks the
+//!   variant of `phong.frag` (shadow maps, environment reflections, light maps) among
+//!   those [`variants`] lists. Materials are static sets ([`StaticSet`]) made for set 1
+//!   of [`material_shaders`]; the frame block, the effects' resources ([`VkFx`]) and a
+//!   live texture are declared on the graph pass by [`PhongPass::declare`], as the
+//!   variant's reflection says, and its tokens are all [`record_scene`] can bind:
+//!
+//!   ```no_run
+//!   # use techniques::phong::{self, PhongInputs, PhongPass, VkScene, ScenePassTarget};
+//!   # fn f<'a>(graph: &mut engine::executor::Graph<'a>, phong: &'a PhongPass,
+//!   #     gpu: &'a VkScene, scene: &'a engine::scene::Scene, at: ScenePassTarget,
+//!   #     block: engine::graph::BufferHandle, items: &'a [engine::scene::DrawItem])
+//!   #     -> anyhow::Result<()> {
+//!   phong::add_scene_pass_at(
+//!       graph,
+//!       "phong",
+//!       at,
+//!       [0.0; 4],
+//!       |pass| phong.declare(pass, &PhongInputs::new(block)),
+//!       move |cmd, reads| phong::record_scene(cmd, phong, gpu, scene, &reads, items, 1),
+//!   )?;
+//!   # Ok(()) }
+//!   ```
 //! - [`SoftScene`] draws the same draws on the reference rasteriser with the Rust twins
 //!   ([`twin`], [`fx`]); [`uniforms`] holds the blocks both read.
 
 use crate::shaders::{self, Shader};
 use anyhow::{anyhow, Context as _, Result};
-use engine::commands::{Bind, RenderCommands};
-use engine::descriptors::{Binding, DescriptorSet, DescriptorSetLayout, Sampler};
+use engine::binding::{SampledImage, ShaderBind, UniformBuffer};
+use engine::commands::RenderCommands;
+use engine::descriptors::{Sampler, StaticSet};
 use engine::executor::Graph;
 use engine::glam::{Mat4, Vec3};
-use engine::graph::{AccessType, BufferHandle, ShaderStage};
+use engine::graph::{AccessType, BufferHandle, ImageHandle, ShaderStage};
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
+use engine::reflect::ReflectedLayout;
+use engine::renderer::Pass;
 use engine::resources::Buffer;
 use engine::scene::gpu::{GpuScene, TextureUse};
 use engine::scene::{DrawItem, LightKind, Material, Scene};
@@ -158,27 +181,27 @@ fn culls(scene: &Scene, item: &DrawItem) -> bool {
 // ---------------------------------------------------------------------------------------
 // Vulkan
 
-/// Pipelines and layouts of the Phong pass.
+/// Pipelines of the Phong pass for one [`Effects`] key. Their layouts are reflected from
+/// `phong.vert` and the key's variant of `phong.frag`: the GLSL is the one place a binding
+/// is written. [`PhongPass::declare`] declares what the variant reads on a graph pass
+/// and returns the only tokens [`record_scene`] can bind.
 pub struct PhongPass {
-    frame_layout: DescriptorSetLayout,
-    material_layout: DescriptorSetLayout,
-    fx_layout: Option<DescriptorSetLayout>,
+    layout: ReflectedLayout,
     effects: Effects,
     depth_format: vk::Format,
     pipelines: HashMap<(u32, bool), Pipeline>,
 }
 
-fn material_bindings() -> [(u32, vk::DescriptorType); 3] {
-    [
-        (0, vk::DescriptorType::UNIFORM_BUFFER),
-        (1, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
-        (2, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
-    ]
+/// The shaders the static material sets (set 1) are made for: `phong.vert` and the plain
+/// `phong.frag`, reflected. Every variant declares set 1 alike ([`PhongPass::with_formats`]
+/// checks it), so one [`VkScene`] serves every [`PhongPass`].
+pub fn material_shaders() -> Result<ReflectedLayout> {
+    let (vs, fs) = (shaders::PHONG_VERT, shaders::PHONG_FRAG);
+    Ok(ReflectedLayout::from_spirv(&[
+        (vs.name, &vs.words()),
+        (&fs.label(), &fs.words()),
+    ])?)
 }
-
-const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
-    vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
-);
 
 /// The key of a Phong pipeline: which effects of `techniques/shaders/phong_fx.glsl` it
 /// has. Each is a define `phong.frag` is compiled with, and a binding of its set 2; only
@@ -233,73 +256,75 @@ impl Effects {
                 )
             })
     }
-
-    /// Set 2's bindings for these effects (none when there are none).
-    fn bindings(self) -> Vec<(u32, vk::DescriptorType)> {
-        let sampler = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
-        let mut b = Vec::new();
-        if self == Effects::NONE {
-            return b;
-        }
-        b.push((0, vk::DescriptorType::UNIFORM_BUFFER));
-        for (on, binding) in [
-            (self.shadow_2d, 1),
-            (self.shadow_cube, 2),
-            (self.env, 3),
-            (self.light_map, 4),
-        ] {
-            if on {
-                b.push((binding, sampler));
-            }
-        }
-        b
-    }
 }
 
-/// The effects' resources for one frame, bound as set 2 (what a Vulkan pass declared:
-/// the block as `Uniform`, the maps as `Sampled`).
+/// The effects' resources for one frame, as graph handles before the pass declares them:
+/// [`PhongPass::declare`] declares exactly those the variant's shader reads, and refuses
+/// one it needs but is not given, or one it does not read.
 #[derive(Clone, Copy)]
 pub struct VkFx<'a> {
     /// The `Effects` block ([`add_block_pass`] with a [`crate::phong::fx::FxData`]).
     pub block: BufferHandle,
     /// The 2D shadow map and its comparison sampler.
-    pub shadow_map: Option<(engine::graph::ImageHandle, &'a Sampler)>,
+    pub shadow_map: Option<(ImageHandle, &'a Sampler)>,
     /// The cube shadow map and its comparison sampler.
-    pub shadow_cube: Option<(engine::graph::ImageHandle, &'a Sampler)>,
+    pub shadow_cube: Option<(ImageHandle, &'a Sampler)>,
     /// The environment cube map.
-    pub env: Option<(engine::graph::ImageHandle, &'a Sampler)>,
+    pub env: Option<(ImageHandle, &'a Sampler)>,
     /// The light-map atlas (a static texture).
     pub light_map: Option<(&'a engine::resources::Image, &'a Sampler)>,
 }
 
-impl VkFx<'_> {
-    fn binds(&self, effects: Effects) -> engine::Result<Vec<Bind<'_>>> {
-        let missing = |what: &str| {
-            engine::EngineError::InvalidArgument(format!(
-                "the Phong variant {} needs {what}, which the frame did not bind",
-                effects.shader().map_or("?".into(), |s| s.label())
-            ))
-        };
-        let mut b = vec![Bind::UniformBuffer(0, self.block)];
-        if effects.shadow_2d {
-            let (i, s) = self.shadow_map.ok_or_else(|| missing("a 2D shadow map"))?;
-            b.push(Bind::Sampled(1, i, s));
+/// What a Phong draw reads this frame: the frame block, the effects' resources (for a
+/// pass with effects) and a live texture.
+#[derive(Clone, Copy)]
+pub struct PhongInputs<'a> {
+    /// The frame block ([`add_frame_block_pass`]).
+    pub frame: BufferHandle,
+    /// The effects' resources; `None` for a pass without effects.
+    pub fx: Option<VkFx<'a>>,
+    /// A material whose base colour is an image rendered this frame.
+    pub live: Option<LiveTexture<'a>>,
+}
+
+impl<'a> PhongInputs<'a> {
+    /// Only the frame block.
+    pub fn new(frame: BufferHandle) -> Self {
+        Self {
+            frame,
+            fx: None,
+            live: None,
         }
-        if effects.shadow_cube {
-            let (i, s) = self
-                .shadow_cube
-                .ok_or_else(|| missing("a cube shadow map"))?;
-            b.push(Bind::Sampled(2, i, s));
-        }
-        if effects.env {
-            let (i, s) = self.env.ok_or_else(|| missing("an environment map"))?;
-            b.push(Bind::Sampled(3, i, s));
-        }
-        if effects.light_map {
-            let (i, s) = self.light_map.ok_or_else(|| missing("a light map"))?;
-            b.push(Bind::Texture(4, i, s));
-        }
-        Ok(b)
+    }
+}
+
+/// What [`PhongPass::declare`] declared on a pass: the tokens [`record_scene`] binds, so a
+/// read cannot be bound without being declared, nor declared without being bound.
+#[derive(Clone, Copy)]
+pub struct PhongReads<'a> {
+    frame: UniformBuffer,
+    fx: Option<FxReads<'a>>,
+    live: Option<(usize, SampledImage, &'a Sampler)>,
+}
+
+#[derive(Clone, Copy)]
+struct FxReads<'a> {
+    block: Option<UniformBuffer>,
+    shadow_map: Option<(SampledImage, &'a Sampler)>,
+    shadow_cube: Option<(SampledImage, &'a Sampler)>,
+    env: Option<(SampledImage, &'a Sampler)>,
+    light_map: Option<(&'a engine::resources::Image, &'a Sampler)>,
+}
+
+impl FxReads<'_> {
+    fn binds(&self) -> Vec<ShaderBind<'_>> {
+        let mut b = Vec::new();
+        b.extend(self.block.map(|t| ShaderBind::UniformBuffer(0, t)));
+        b.extend(self.shadow_map.map(|(t, s)| ShaderBind::Sampled(1, t, s)));
+        b.extend(self.shadow_cube.map(|(t, s)| ShaderBind::Sampled(2, t, s)));
+        b.extend(self.env.map(|(t, s)| ShaderBind::Sampled(3, t, s)));
+        b.extend(self.light_map.map(|(i, s)| ShaderBind::Texture(4, i, s)));
+        b
     }
 }
 
@@ -312,6 +337,11 @@ impl PhongPass {
     /// The depth format its pipelines test against.
     pub fn depth_format(&self) -> vk::Format {
         self.depth_format
+    }
+
+    /// What its shaders declare (`phong.vert` and the variant), merged.
+    pub fn layout(&self) -> &ReflectedLayout {
+        &self.layout
     }
 
     /// Builds the pipelines for `color_format` targets with each of `sample_counts`
@@ -353,31 +383,30 @@ impl PhongPass {
         effects: Effects,
         front_face: vk::FrontFace,
     ) -> Result<PhongPass> {
-        let frame_layout = DescriptorSetLayout::new(
-            ctx,
-            "phong frame",
-            STAGES,
-            &[(0, vk::DescriptorType::UNIFORM_BUFFER)],
-        )?;
-        let material_layout =
-            DescriptorSetLayout::new(ctx, "phong material", STAGES, &material_bindings())?;
-        let fx_layout = (effects != Effects::NONE)
-            .then(|| {
-                DescriptorSetLayout::new(
-                    ctx,
-                    "phong effects",
-                    vk::ShaderStageFlags::FRAGMENT,
-                    &effects.bindings(),
-                )
-            })
-            .transpose()?;
         let vs = shaders::PHONG_VERT.words();
         let fs_shader = effects.shader()?;
         let fs = fs_shader.words();
+        let layout =
+            ReflectedLayout::from_spirv(&[("phong.vert", &vs), (&fs_shader.label(), &fs)])?;
+        // The scene's static material sets are made for the plain variant's set 1.
+        let materials = material_shaders()?;
+        let (mine, theirs) = (layout.set(1), materials.set(1));
+        if !matches!((mine, theirs), (Some(a), Some(b)) if a.same_layout(b)) {
+            return Err(anyhow!(
+                "{} declares set 1 unlike the material sets VkScene makes (for {})",
+                layout.shader_names(),
+                materials.shader_names()
+            ));
+        }
         let mut pipelines = HashMap::new();
         for &samples in sample_counts {
             for cull in [false, true] {
-                let mut d = GraphicsPipelineDesc::new("phong", &vs, Some(&fs), color_format);
+                let name = format!(
+                    "{} {samples}x{}",
+                    fs_shader.label(),
+                    if cull { " cull" } else { "" }
+                );
+                let mut d = GraphicsPipelineDesc::reflected(&name, &vs, Some(&fs), color_format);
                 engine::scene::gpu::set_vertex_layout(&mut d);
                 d.cull = if cull {
                     vk::CullModeFlags::BACK
@@ -388,26 +417,11 @@ impl PhongPass {
                 d.depth_format = Some(depth_format);
                 d.depth = Some(DepthState::default());
                 d.samples = vk::SampleCountFlags::from_raw(samples);
-                d.set_layouts = vec![frame_layout.raw, material_layout.raw];
-                if let Some(l) = &fx_layout {
-                    d.set_layouts.push(l.raw);
-                }
-                d.push_constants = vec![vk::PushConstantRange::default()
-                    .stage_flags(vk::ShaderStageFlags::VERTEX)
-                    .size(std::mem::size_of::<DrawPush>() as u32)];
-                let name = format!(
-                    "{} {samples}x{}",
-                    fs_shader.label(),
-                    if cull { " cull" } else { "" }
-                );
-                d.name = &name;
                 pipelines.insert((samples, cull), Pipeline::graphics(ctx, &d)?);
             }
         }
         Ok(PhongPass {
-            frame_layout,
-            material_layout,
-            fx_layout,
+            layout,
             effects,
             depth_format,
             pipelines,
@@ -419,14 +433,121 @@ impl PhongPass {
             .get(&(samples, cull))
             .ok_or_else(|| anyhow!("no Phong pipeline for {samples} samples"))
     }
+
+    /// The stages that use set `set` binding `binding`, if the variant's shaders do.
+    fn used(&self, set: u32, binding: u32) -> Option<vk::ShaderStageFlags> {
+        self.layout
+            .set(set)
+            .and_then(|s| s.binding(binding))
+            .map(|b| b.stages)
+    }
+
+    /// Declares on `pass` what this variant's shaders read of `inputs`, as its reflection
+    /// says: the frame block in every stage that uses it, and each effect's resource only
+    /// where the variant has its binding (the environment-only variant reads no effects
+    /// block, so none is declared). A resource the variant reads but `inputs` lacks, or
+    /// one it does not read but `inputs` gives, is an error naming the pass, the variant
+    /// and the binding.
+    pub fn declare<'a>(
+        &self,
+        pass: &mut Pass<'_, '_>,
+        inputs: &PhongInputs<'a>,
+    ) -> Result<PhongReads<'a>> {
+        let variant = self.effects.shader().map_or("?".into(), |s| s.label());
+        let pass_name = pass.name();
+        let frame_stages = self
+            .used(0, 0)
+            .ok_or_else(|| anyhow!("{}: no frame block", self.layout.shader_names()))?;
+        let frame = pass.uniform_in(inputs.frame, frame_stages)?;
+        let fx = match (self.effects != Effects::NONE, inputs.fx) {
+            (false, None) => None,
+            (false, Some(_)) => {
+                return Err(anyhow!(
+                    "pass `{pass_name}`: the Phong variant {variant} has no effects, but effects were given"
+                ))
+            }
+            (true, None) => {
+                return Err(anyhow!(
+                    "pass `{pass_name}`: the Phong variant {variant} needs its effects' resources"
+                ))
+            }
+            (true, Some(fx)) => {
+                let mismatch = |binding: u32, what: &str, used: bool| {
+                    let name = self.layout.set(2).and_then(|s| s.binding(binding));
+                    let name = name.map_or(String::new(), |b| format!(" (`{}`)", b.name));
+                    if used {
+                        anyhow!("pass `{pass_name}`: the Phong variant {variant} reads set 2 binding {binding}{name}, {what}, which the frame does not give")
+                    } else {
+                        anyhow!("pass `{pass_name}`: the frame gives {what} for set 2 binding {binding}, which the Phong variant {variant} does not read")
+                    }
+                };
+                let mut sampled = |binding: u32, what: &str, given: Option<(ImageHandle, &'a Sampler)>| -> Result<Option<(SampledImage, &'a Sampler)>> {
+                    match (self.used(2, binding), given) {
+                        (None, None) => Ok(None),
+                        (None, Some(_)) => Err(mismatch(binding, what, false)),
+                        (Some(_), None) => Err(mismatch(binding, what, true)),
+                        (Some(stages), Some((image, sampler))) => {
+                            let stage = fragment_only(stages, &pass_name, &variant, binding)?;
+                            Ok(Some((pass.sampled(image, stage)?, sampler)))
+                        }
+                    }
+                };
+                let shadow_map = sampled(1, "a 2D shadow map", fx.shadow_map)?;
+                let shadow_cube = sampled(2, "a cube shadow map", fx.shadow_cube)?;
+                let env = sampled(3, "an environment map", fx.env)?;
+                let light_map = match (self.used(2, 4).is_some(), fx.light_map) {
+                    (true, None) => return Err(mismatch(4, "a light map", true)),
+                    (false, Some(_)) => return Err(mismatch(4, "a light map", false)),
+                    (_, given) => given,
+                };
+                let block = self
+                    .used(2, 0)
+                    .map(|stages| pass.uniform_in(fx.block, stages))
+                    .transpose()?;
+                Some(FxReads {
+                    block,
+                    shadow_map,
+                    shadow_cube,
+                    env,
+                    light_map,
+                })
+            }
+        };
+        let live = match inputs.live {
+            None => None,
+            Some(l) => {
+                let stages = self.used(1, 1).unwrap_or(vk::ShaderStageFlags::FRAGMENT);
+                let stage = fragment_only(stages, &pass_name, &variant, 1)?;
+                Some((l.material, pass.sampled(l.image, stage)?, l.sampler))
+            }
+        };
+        Ok(PhongReads { frame, fx, live })
+    }
 }
 
-/// A scene on the device: geometry, textures and one descriptor set per material (plus
-/// one for the default material).
+/// The graph tracks a sampled read per stage; the Phong shaders sample in the fragment
+/// stage only, and a change that samples elsewhere must say so here.
+fn fragment_only(
+    stages: vk::ShaderStageFlags,
+    pass: &str,
+    variant: &str,
+    binding: u32,
+) -> Result<ShaderStage> {
+    if stages == vk::ShaderStageFlags::FRAGMENT {
+        Ok(ShaderStage::Fragment)
+    } else {
+        Err(anyhow!(
+            "pass `{pass}`: the Phong variant {variant} samples binding {binding} in {stages:?}; the pass declares fragment reads only"
+        ))
+    }
+}
+
+/// A scene on the device: geometry, textures and one static descriptor set per material
+/// (plus one for the default material), made for [`material_shaders`]' set 1.
 pub struct VkScene {
     /// Buffers and textures.
     pub gpu: GpuScene,
-    materials: Vec<(Buffer, DescriptorSet)>,
+    materials: Vec<(Buffer, StaticSet)>,
 }
 
 impl VkScene {
@@ -446,6 +567,7 @@ impl VkScene {
     ) -> Result<VkScene> {
         let gpu =
             GpuScene::upload(ctx, scene).with_context(|| format!("uploading {}", scene.source))?;
+        let shaders = material_shaders()?;
         let mut materials = Vec::new();
         let all: Vec<Option<&Material>> = scene
             .materials
@@ -474,14 +596,15 @@ impl VkScene {
                     .map(|t| t.texture),
                 TextureUse::Data,
             );
-            let set = DescriptorSet::new(
+            let set = StaticSet::new(
                 ctx,
                 &format!("material {i}"),
-                STAGES,
+                &shaders,
+                1,
                 &[
-                    Binding::Uniform(&ubo),
-                    Binding::sampled(base.0, base.1),
-                    Binding::sampled(normal.0, normal.1),
+                    ShaderBind::Uniform(0, &ubo),
+                    ShaderBind::Texture(1, base.0, base.1),
+                    ShaderBind::Texture(2, normal.0, normal.1),
                 ],
             )?;
             materials.push((ubo, set));
@@ -514,16 +637,6 @@ pub fn add_block_pass<T: bytemuck::Pod>(
     Ok(block)
 }
 
-/// Declares that the current pass reads `block` as the Phong pass's frame block.
-pub fn read_frame_block(
-    pass: &mut engine::renderer::Pass<'_, '_>,
-    block: BufferHandle,
-) -> Result<()> {
-    pass.read_buffer(block, AccessType::Uniform(ShaderStage::Vertex))?;
-    pass.read_buffer(block, AccessType::Uniform(ShaderStage::Fragment))?;
-    Ok(())
-}
-
 /// A material whose base-colour texture is an image rendered earlier in the same frame
 /// (render to texture): the pass that draws with it declares `image` sampled, and the
 /// material's set is built per frame with the graph's view and layout.
@@ -532,94 +645,78 @@ pub struct LiveTexture<'a> {
     /// The material (index into `Scene::materials`).
     pub material: usize,
     /// The graph image, as the reading pass declared it.
-    pub image: engine::graph::ImageHandle,
+    pub image: ImageHandle,
     /// How to sample it.
     pub sampler: &'a engine::descriptors::Sampler,
 }
 
-/// Records every draw of `items` with the Phong pipelines for `samples`; `live` replaces
-/// one material's base-colour texture with a graph image.
+/// Records every draw of `items` with the Phong pipelines for `samples`, binding what
+/// [`PhongPass::declare`] declared (`reads`): the frame block (set 0), each material's
+/// static set or the live texture's per-frame set (set 1), the effects (set 2).
 #[allow(clippy::too_many_arguments)]
 pub fn record_scene(
     cmd: &mut RenderCommands<'_>,
     pass: &PhongPass,
     vk_scene: &VkScene,
     scene: &Scene,
-    frame: BufferHandle,
+    reads: &PhongReads<'_>,
     items: &[DrawItem],
     samples: u32,
-    live: Option<LiveTexture<'_>>,
 ) -> engine::Result<()> {
-    record_scene_fx(
-        cmd, pass, vk_scene, scene, frame, items, samples, live, None,
-    )
-}
-
-/// [`record_scene`] with the effects set (set 2) of a pass made with
-/// [`PhongPass::with_effects`].
-#[allow(clippy::too_many_arguments)]
-pub fn record_scene_fx(
-    cmd: &mut RenderCommands<'_>,
-    pass: &PhongPass,
-    vk_scene: &VkScene,
-    scene: &Scene,
-    frame: BufferHandle,
-    items: &[DrawItem],
-    samples: u32,
-    live: Option<LiveTexture<'_>>,
-    fx: Option<&VkFx<'_>>,
-) -> engine::Result<()> {
-    let fx_binds = match (&pass.fx_layout, fx) {
-        (None, _) => None,
-        (Some(layout), Some(fx)) => Some((layout, fx.binds(pass.effects)?)),
-        (Some(_), None) => {
-            return Err(engine::EngineError::InvalidArgument(format!(
-                "pass `{}`: the Phong variant {} needs its effects bound",
-                cmd.pass_name(),
-                pass.effects.shader().map_or("?".into(), |s| s.label())
-            )))
-        }
-    };
-    let mut bound: Option<(bool, Option<usize>)> = None;
+    let invalid = |e: anyhow::Error| engine::EngineError::InvalidArgument(e.to_string());
     let default_material = vk_scene.materials.len() - 1;
-    for item in items {
+    let bind_pipeline = |cmd: &mut RenderCommands<'_>, cull: bool| -> engine::Result<&Pipeline> {
+        let pipeline = pass.pipeline(samples, cull).map_err(invalid)?;
+        cmd.bind_graphics_pipeline(pipeline);
+        cmd.bind_set(pipeline, 0, &[ShaderBind::UniformBuffer(0, reads.frame)])?;
+        cmd.bind_vertex_buffers(0, &[((&vk_scene.gpu.vertices).into(), 0)])?;
+        cmd.bind_index_buffer((&vk_scene.gpu.indices).into(), 0, vk::IndexType::UINT32)?;
+        if let Some(fx) = &reads.fx {
+            cmd.bind_set(pipeline, 2, &fx.binds())?;
+        }
+        Ok(pipeline)
+    };
+    let bind_live = |cmd: &mut RenderCommands<'_>, pipeline: &Pipeline| -> engine::Result<()> {
+        let Some((material, image, sampler)) = reads.live else {
+            return Ok(());
+        };
+        let g = &vk_scene.gpu;
+        let binds = [
+            ShaderBind::Uniform(0, &vk_scene.materials[material].0),
+            ShaderBind::Sampled(1, image, sampler),
+            ShaderBind::Texture(2, &g.flat_normal, &g.default_sampler),
+        ];
+        cmd.bind_set(pipeline, 1, &binds)
+    };
+    let material_of = |item: &DrawItem| {
         let prim = &scene.meshes[item.mesh].primitives[item.primitive];
+        prim.material
+            .filter(|&m| m < default_material)
+            .unwrap_or(default_material)
+    };
+    let live_drawn = reads
+        .live
+        .is_some_and(|(m, ..)| items.iter().any(|i| material_of(i) == m));
+    if items.is_empty() || (reads.live.is_some() && !live_drawn) {
+        // Nothing draws with some declared read; bind the sets anyway, so what the pass
+        // declared is what it bound (the end-of-pass check) and the frame goes on.
+        let pipeline = bind_pipeline(cmd, false)?;
+        bind_live(cmd, pipeline)?;
+    }
+    let mut bound: Option<(bool, Option<usize>)> = None;
+    for item in items {
         let gp = vk_scene.gpu.primitives[item.mesh][item.primitive];
         let cull = culls(scene, item);
-        let pipeline = pass
-            .pipeline(samples, cull)
-            .map_err(|e| engine::EngineError::InvalidArgument(e.to_string()))?;
+        let pipeline = pass.pipeline(samples, cull).map_err(invalid)?;
         if bound.map(|b| b.0) != Some(cull) {
-            cmd.bind_graphics_pipeline(pipeline);
-            cmd.bind_resources(
-                pipeline,
-                0,
-                &pass.frame_layout,
-                &[Bind::UniformBuffer(0, frame)],
-            )?;
-            cmd.bind_vertex_buffers(0, &[((&vk_scene.gpu.vertices).into(), 0)])?;
-            cmd.bind_index_buffer((&vk_scene.gpu.indices).into(), 0, vk::IndexType::UINT32)?;
-            if let Some((layout, binds)) = &fx_binds {
-                cmd.bind_resources(pipeline, 2, layout, binds)?;
-            }
+            bind_pipeline(cmd, cull)?;
             bound = Some((cull, None));
         }
-        let material = prim
-            .material
-            .filter(|&m| m < default_material)
-            .unwrap_or(default_material);
+        let material = material_of(item);
         if bound.and_then(|b| b.1) != Some(material) {
-            match live.filter(|l| l.material == material) {
-                Some(l) => {
-                    let g = &vk_scene.gpu;
-                    let binds = [
-                        Bind::Uniform(0, &vk_scene.materials[material].0),
-                        Bind::Sampled(1, l.image, l.sampler),
-                        Bind::Texture(2, &g.flat_normal, &g.default_sampler),
-                    ];
-                    cmd.bind_resources(pipeline, 1, &pass.material_layout, &binds)?;
-                }
-                None => cmd.bind_descriptor_set(pipeline, 1, &vk_scene.materials[material].1),
+            match reads.live.filter(|l| l.0 == material) {
+                Some(_) => bind_live(cmd, pipeline)?,
+                None => cmd.bind_static_set(pipeline, 1, &vk_scene.materials[material].1)?,
             }
             bound = Some((cull, Some(material)));
         }
@@ -908,51 +1005,44 @@ pub fn draw_scene_soft_fx(
 /// Declares a scene pass `name` drawing into the single-sample `target` (`format`,
 /// `extent`) with `samples` per pixel: at 1x it renders into `target` with a transient
 /// depth buffer; at 4x into transient 4x colour and depth, resolved into `target` at the
-/// end of the pass by the graph. `draw` records the draws (it reads the frame `block`
-/// and samples the images in `sampled`).
+/// end of the pass by the graph. `declare` declares what the draws read (usually
+/// [`PhongPass::declare`]) and its tokens go to `draw`, which records the draws.
 /// Returns `target`'s new version.
 #[allow(clippy::too_many_arguments)]
-pub fn add_scene_pass<'a>(
+pub fn add_scene_pass<'a, R: 'a>(
     graph: &mut Graph<'a>,
     name: &str,
-    target: engine::graph::ImageHandle,
+    target: ImageHandle,
     format: vk::Format,
     extent: vk::Extent2D,
     samples: u32,
     clear: [f32; 4],
-    block: BufferHandle,
-    sampled: &[engine::graph::ImageHandle],
-    draw: impl FnOnce(&mut RenderCommands<'_>) -> engine::Result<()> + 'a,
-) -> Result<engine::graph::ImageHandle> {
+    declare: impl FnOnce(&mut Pass<'_, 'a>) -> Result<R>,
+    draw: impl FnOnce(&mut RenderCommands<'_>, R) -> engine::Result<()> + 'a,
+) -> Result<ImageHandle> {
     let at = ScenePassTarget::new(target, format, extent, samples);
-    add_scene_pass_at(graph, name, at, clear, &[block], sampled, draw)
+    add_scene_pass_at(graph, name, at, clear, declare, draw)
 }
 
 /// Where a scene pass draws (the MSAA module's target).
 pub use crate::msaa::Target as ScenePassTarget;
 
-/// [`add_scene_pass`] into one layer of an image (`at`), reading several uniform
-/// `blocks` (the frame block, the effects block) in both stages. Returns the image's new
-/// version.
-pub fn add_scene_pass_at<'a>(
+/// [`add_scene_pass`] into one layer of an image, or with another depth format (`at`).
+/// Returns the image's new version.
+pub fn add_scene_pass_at<'a, R: 'a>(
     graph: &mut Graph<'a>,
     name: &str,
     at: ScenePassTarget,
     clear: [f32; 4],
-    blocks: &[BufferHandle],
-    sampled: &[engine::graph::ImageHandle],
-    draw: impl FnOnce(&mut RenderCommands<'_>) -> engine::Result<()> + 'a,
-) -> Result<engine::graph::ImageHandle> {
+    declare: impl FnOnce(&mut Pass<'_, 'a>) -> Result<R>,
+    draw: impl FnOnce(&mut RenderCommands<'_>, R) -> engine::Result<()> + 'a,
+) -> Result<ImageHandle> {
     let (mut pass, out) = crate::msaa::add_pass(graph, name, &at, clear)?;
-    for &block in blocks {
-        read_frame_block(&mut pass, block)?;
-    }
-    for &image in sampled {
-        pass.read(image, AccessType::Sampled(ShaderStage::Fragment))?;
-    }
-    pass.render(draw);
+    let reads = declare(&mut pass)?;
+    pass.render(move |cmd| draw(cmd, reads));
     Ok(out)
 }
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -965,6 +1055,12 @@ mod tests {
             env,
             light_map,
         }
+    }
+
+    /// `phong.vert` and the variant `fs`, reflected and merged.
+    fn phong_vert_and(fs: Shader) -> ReflectedLayout {
+        let vs = shaders::PHONG_VERT;
+        ReflectedLayout::from_spirv(&[(vs.name, &vs.words()), (&fs.label(), &fs.words())]).unwrap()
     }
 
     /// Set 2's bindings of a variant, as its SPIR-V declares them.
@@ -1040,15 +1136,30 @@ mod tests {
             (key(true, true, false, false), &[0, 1, 2]),
             (key(true, true, true, false), &[0, 1, 2, 3]),
         ];
+        let materials = material_shaders().unwrap();
+        let material_set = materials.set(1).unwrap();
+        // Set 1 as the static material sets are made: uniform, base colour, normal map.
+        let b: Vec<_> = material_set
+            .bindings
+            .iter()
+            .map(|b| (b.binding, b.ty))
+            .collect();
+        let sampler = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        assert_eq!(
+            b,
+            [
+                (0, vk::DescriptorType::UNIFORM_BUFFER),
+                (1, sampler),
+                (2, sampler)
+            ]
+        );
         for (e, bindings) in expected {
             let s = e.shader().unwrap();
             assert_eq!(fx_bindings(s), bindings, "{}", s.label());
-            // The set layout the pass builds for the key has every binding the shader uses.
-            let layout: Vec<u32> = e.bindings().iter().map(|b| b.0).collect();
-            assert!(
-                bindings.iter().all(|b| layout.contains(b)),
-                "{e:?}: {layout:?}"
-            );
+            // Every variant declares set 1 as the material sets are made, so one VkScene
+            // binds with each.
+            let v = phong_vert_and(s);
+            assert!(v.set(1).unwrap().same_layout(material_set), "{}", s.label());
         }
     }
 }

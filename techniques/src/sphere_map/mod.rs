@@ -10,12 +10,14 @@
 pub mod twin;
 
 use crate::phong::{FrameData, DEPTH_FORMAT};
-use anyhow::Result;
-use engine::commands::{Bind, RenderCommands};
-use engine::descriptors::{DescriptorSetLayout, Sampler};
+use anyhow::{anyhow, Result};
+use engine::binding::{ShaderBind, UniformBuffer};
+use engine::commands::RenderCommands;
+use engine::descriptors::Sampler;
 use engine::glam::{Mat3, Vec3};
 use engine::graph::BufferHandle;
 use engine::pipeline::{DepthState, GraphicsPipelineDesc, Pipeline};
+use engine::renderer::Pass;
 use engine::resources::Image;
 use engine::scene::gpu::{GpuPrimitive, GpuScene};
 use engine::scene::Primitive;
@@ -68,24 +70,18 @@ pub fn sampler(ctx: &Context, name: &str, filter: vk::Filter) -> Result<Sampler>
     Ok(Sampler::with_info(ctx, name, &info)?)
 }
 
-const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
-    vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
-);
-
 /// The mirror pipeline on Vulkan: unit spheres moved and scaled by [`EnvPush`], back
-/// faces culled, depth tested against [`DEPTH_FORMAT`]. Set 0: the frame block (0), the
-/// cube map (1), the sphere map (2).
+/// faces culled, depth tested against [`DEPTH_FORMAT`]. Its layout is reflected from
+/// `envmap.vert` and `envmap.frag`; set 0: the frame block (0), the cube map (1), the
+/// sphere map (2).
 pub struct MirrorPass {
     pipeline: Pipeline,
-    layout: DescriptorSetLayout,
     samples: u32,
 }
 
-/// What one [`MirrorPass::record`] draws with.
+/// What one [`MirrorPass::record`] draws with, besides the frame block it declared.
 #[derive(Clone, Copy)]
 pub struct MirrorBindings<'a> {
-    /// The frame block (`view_proj` and `camera_pos` are read).
-    pub frame: BufferHandle,
     /// The environment cube map and its sampler.
     pub cube: (&'a Image, &'a Sampler),
     /// The sphere map and its sampler.
@@ -96,23 +92,20 @@ pub struct MirrorBindings<'a> {
     pub ball: GpuPrimitive,
 }
 
+/// The frame block as [`MirrorPass::declare`] declared it: the token
+/// [`MirrorPass::record`] binds.
+#[derive(Clone, Copy)]
+pub struct MirrorReads {
+    frame: UniformBuffer,
+}
+
 impl MirrorPass {
     /// The pipeline for `format` targets with `samples` per pixel.
     pub fn new(ctx: &Context, format: vk::Format, samples: u32) -> Result<MirrorPass> {
-        let layout = DescriptorSetLayout::new(
-            ctx,
-            "mirror",
-            STAGES,
-            &[
-                (0, vk::DescriptorType::UNIFORM_BUFFER),
-                (1, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
-                (2, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
-            ],
-        )?;
         let vs = crate::shaders::ENVMAP_VERT.words();
         let fs = crate::shaders::ENVMAP_FRAG.words();
         let name = format!("mirror {samples}x");
-        let mut d = GraphicsPipelineDesc::new(&name, &vs, Some(&fs), format);
+        let mut d = GraphicsPipelineDesc::reflected(&name, &vs, Some(&fs), format);
         engine::scene::gpu::set_vertex_layout(&mut d);
         // Position and normal only: the shader reads nothing else.
         d.vertex_attributes.retain(|a| a.location < 2);
@@ -121,16 +114,8 @@ impl MirrorPass {
         d.depth_format = Some(DEPTH_FORMAT);
         d.depth = Some(DepthState::default());
         d.samples = vk::SampleCountFlags::from_raw(samples);
-        d.set_layouts = vec![layout.raw];
-        d.push_constants = vec![vk::PushConstantRange::default()
-            .stage_flags(STAGES)
-            .size(std::mem::size_of::<EnvPush>() as u32)];
         let pipeline = Pipeline::graphics(ctx, &d)?;
-        Ok(MirrorPass {
-            pipeline,
-            layout,
-            samples,
-        })
+        Ok(MirrorPass { pipeline, samples })
     }
 
     /// Sample count the pipeline was built for.
@@ -138,30 +123,55 @@ impl MirrorPass {
         self.samples
     }
 
+    /// Declares on `pass` that the mirrors read the frame block `frame`, in every stage
+    /// the shaders read it.
+    pub fn declare(&self, pass: &mut Pass<'_, '_>, frame: BufferHandle) -> Result<MirrorReads> {
+        let stages = self
+            .pipeline
+            .reflection()
+            .and_then(|r| r.set(0))
+            .and_then(|s| s.binding(0))
+            .map(|b| b.stages)
+            .ok_or_else(|| {
+                anyhow!(
+                    "{}: no frame block at set 0 binding 0",
+                    self.pipeline.name()
+                )
+            })?;
+        Ok(MirrorReads {
+            frame: pass.uniform_in(frame, stages)?,
+        })
+    }
+
     /// Records one mirror sphere per push constant block of `balls`.
     pub fn record(
         &self,
         cmd: &mut RenderCommands<'_>,
+        reads: MirrorReads,
         bind: &MirrorBindings<'_>,
         balls: &[EnvPush],
     ) -> engine::Result<()> {
         let m = &self.pipeline;
         cmd.bind_graphics_pipeline(m);
-        cmd.bind_resources(
+        cmd.bind_set(
             m,
             0,
-            &self.layout,
             &[
-                Bind::UniformBuffer(0, bind.frame),
-                Bind::Texture(1, bind.cube.0, bind.cube.1),
-                Bind::Texture(2, bind.sphere.0, bind.sphere.1),
+                ShaderBind::UniformBuffer(0, reads.frame),
+                ShaderBind::Texture(1, bind.cube.0, bind.cube.1),
+                ShaderBind::Texture(2, bind.sphere.0, bind.sphere.1),
             ],
         )?;
         cmd.bind_vertex_buffers(0, &[((&bind.gpu.vertices).into(), 0)])?;
         cmd.bind_index_buffer((&bind.gpu.indices).into(), 0, vk::IndexType::UINT32)?;
+        // The push block's stages, as reflection merged them.
+        let stages = m
+            .push_ranges()
+            .first()
+            .map_or(vk::ShaderStageFlags::VERTEX, |r| r.stage_flags);
         let ball = bind.ball;
         for push in balls {
-            cmd.push_constants(m, STAGES, 0, push)?;
+            cmd.push_constants(m, stages, 0, push)?;
             cmd.draw_indexed(ball.count, 1, ball.first_index, ball.first_vertex as i32, 0);
         }
         Ok(())
