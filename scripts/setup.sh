@@ -54,4 +54,8 @@ if [ ! -s "$lib" ]; then
   mv "$lib.tmp" "$lib"
   echo "setup: merged static shaderc at $lib" >&2
 fi
+
+# CPU Vulkan drivers (lavapipe 22 and 25, SwiftShader) and chromium's newer validation
+# layer under .cache/drivers (drivers.tsv, layers.tsv). Its failure never fails setup.
+bash "$root/scripts/drivers.sh" >&2 || echo "setup: scripts/drivers.sh failed (ignored)" >&2
 echo "$out"
