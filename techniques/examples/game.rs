@@ -20,8 +20,10 @@ use engine::scene::procedural::{self as proc, SceneBuilder};
 use engine::scene::{LightKind, SamplerDesc, Scene};
 use engine::{executor::Graph, graph::ImageHandle, vk, Context};
 use std::process::ExitCode;
+use techniques::lit::{self, LitParams, Shadows};
 use techniques::phong::{Effects, PhongPass};
-use techniques::{lit, msaa, shadow, sky, LitScene, SceneLight, View, VkLitScene};
+use techniques::shadow::{self, ShadowParams};
+use techniques::{msaa, sky, LitScene, SceneLight, View, VkLitScene};
 
 #[derive(Parser, Debug)]
 #[command(about = "A glTF scene with a spot shadow, a sky box and 4x MSAA, in a window")]
@@ -78,27 +80,19 @@ impl WindowScene for Game {
     ) -> Result<()> {
         let o = camera.copied().unwrap_or_default();
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
-        let zoom = 0.6 * o.distance / 2.5;
-        let view = View::framing(
-            &self.scene.lit.scene,
-            aspect,
-            o.yaw + 0.5,
-            0.25 - o.pitch,
-            zoom,
-        );
+        let (yaw, pitch, zoom) = (o.yaw + 0.5, 0.25 - o.pitch, 0.24 * o.distance);
+        let view = View::framing(&self.scene.lit.scene, aspect, yaw, pitch, zoom);
 
-        let map = shadow::add_spot_shadow(graph, &self.scene, &shadow::ShadowParams::default())?;
-        let (format, samples) = (self.format, MSAA);
-        let target = msaa::Target::new(image, format, extent, samples);
-        let params = lit::LitParams {
-            sky: Some(&self.sky),
-            ..lit::LitParams::new(target, view)
-        };
-        let shadows = lit::Shadows {
-            map_2d: Some(&map),
-            cube: None,
-        };
-        lit::add_lit_pass(graph, &self.scene, &self.phong, &params, shadows)?;
+        let map = shadow::add_spot_shadow(graph, &self.scene, &ShadowParams::default())?;
+        let target = msaa::Target::new(image, self.format, extent, MSAA);
+        let params = LitParams::new(target, view).with_sky(&self.sky);
+        lit::add_lit_pass(
+            graph,
+            &self.scene,
+            &self.phong,
+            &params,
+            Shadows::with_map(&map),
+        )?;
         Ok(())
     }
 }
@@ -113,13 +107,9 @@ fn main() -> ExitCode {
     let level = level(model);
     let (common, win, frames) = (&cli.common, &cli.window, &cli.frames);
     window::run_window("game", common, win, frames, |ctx: &Context, format| {
-        let effects = Effects {
-            shadow_2d: true,
-            ..Effects::NONE
-        };
         let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
         Ok(Game {
-            phong: PhongPass::with_effects(ctx, format, &[MSAA], effects, ccw)?,
+            phong: PhongPass::with_effects(ctx, format, &[MSAA], Effects::SHADOW_2D, ccw)?,
             sky: sky::SkyPass::new(ctx, format, &[MSAA], 256, &sky::sky_faces(256))?,
             scene: VkLitScene::new(ctx, level)?,
             format,

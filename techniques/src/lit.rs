@@ -160,6 +160,16 @@ pub struct Shadows<'m> {
     pub cube: Option<&'m CubeShadowMap>,
 }
 
+impl<'m> Shadows<'m> {
+    /// A spot or directional light's 2D map, and no cube.
+    pub fn with_map(map: &'m ShadowMap) -> Self {
+        Shadows {
+            map_2d: Some(map),
+            cube: None,
+        }
+    }
+}
+
 /// The shadow maps a lit pass reads on the reference.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SoftShadows<'m> {
@@ -209,7 +219,15 @@ pub struct LitParams<'s> {
     pub lights: Option<Vec<SceneLight>>,
 }
 
-impl LitParams<'_> {
+impl<'a> LitParams<'a> {
+    /// The sky box drawn first, behind everything.
+    pub fn with_sky(self, sky: &'a SkyPass) -> Self {
+        LitParams {
+            sky: Some(sky),
+            ..self
+        }
+    }
+
     /// `target` seen by `view`, cleared to black, named "lit", no sky.
     pub fn new(target: msaa::Target, view: View) -> Self {
         LitParams {

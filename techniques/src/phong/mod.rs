@@ -227,6 +227,12 @@ impl Effects {
         light_map: false,
     };
 
+    /// One 2D shadow map (`FX_SHADOW_2D`): a spot or directional light's.
+    pub const SHADOW_2D: Effects = Effects {
+        shadow_2d: true,
+        ..Effects::NONE
+    };
+
     /// The defines of these effects, in the order the variant table writes them.
     pub fn defines(self) -> Vec<&'static str> {
         [
