@@ -44,11 +44,18 @@ echo "== host"
 for p in mesa-vulkan-drivers vulkan-validationlayers; do
   echo "  package $p $(dpkg-query -W -f='${Version}' "$p" 2>/dev/null || echo 'not installed')"
 done
+# The drivers and layers scripts/drivers.sh made available (name, status, version).
+for f in .cache/drivers/drivers.tsv .cache/drivers/layers.tsv; do
+  if [ -f "$f" ]; then awk -F'\t' '{ printf "  %s %s %s\n", $1, $2, ($1 ~ /^validation/ ? $4 : $5) }' "$f"; fi
+done
 # The window test (tests/tests/window.rs) needs an X display: without one, give it a
 # virtual one (setup.sh installs xvfb). Without xvfb-run it records its cases as skipped.
 display_run=()
 if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null; then display_run=(xvfb-run -a); fi
 "${display_run[@]}" cargo test --release --workspace --no-fail-fast
+# The driver matrix's table (samples/tests/driver_matrix.rs), with the count of drivers.
+matrix="$CARGO_TARGET_DIR/tmp/driver_matrix/table.txt"
+if [ -s "$matrix" ]; then echo "== driver matrix"; sed 's/^/  /' "$matrix"; fi
 
 # Bit-exactness: the digest of every case family through every pipeline variant must
 # equal the committed baseline, on the FMA path and on the portable path alike.

@@ -48,7 +48,9 @@ pub struct CommonArgs {
     /// Image height in pixels.
     #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=MAX_DIMENSION as i64))]
     pub height: u32,
-    /// Pick the Vulkan device whose name contains NAME (case-insensitive), e.g. llvmpipe.
+    /// Pick the Vulkan device whose name contains NAME (case-insensitive), e.g. llvmpipe;
+    /// or a driver by its stable name: lavapipe-22, lavapipe-25 or swiftshader (what
+    /// scripts/setup.sh made available).
     #[arg(long, value_name = "NAME")]
     pub device: Option<String>,
     /// Enable the Khronos validation layer with synchronization validation; prints
@@ -83,15 +85,23 @@ impl CommonArgs {
             } else {
                 Validation::Off
             },
-            device_name: self.device.clone(),
+            // A driver's stable name selected the driver itself (`parse`): the only one
+            // loaded, so any device it offers.
+            device_name: self
+                .device
+                .clone()
+                .filter(|d| !engine::drivers::is_driver_name(d)),
             ..ContextDesc::default()
         }
     }
 }
 
 /// Parses the command line. Usage errors print one line and exit with status 2;
-/// `--help` and `--version` print and exit 0.
+/// `--help` and `--version` print and exit 0. `--device` naming a driver
+/// (`lavapipe-22`, `lavapipe-25`, `swiftshader`: see [`engine::drivers`]) runs the
+/// program again with that driver selected, and exits with its status.
 pub fn parse<T: clap::Parser>() -> T {
+    select_driver();
     match T::try_parse() {
         Ok(t) => t,
         Err(e) => match e.kind() {
@@ -117,6 +127,88 @@ pub fn parse<T: clap::Parser>() -> T {
             }
         },
     }
+}
+
+/// The driver a Vulkan run without `--device` prefers, when setup made it available.
+pub const PREFERRED_DRIVER: &str = "lavapipe-25";
+
+/// The value of `--device` (`--device NAME` or `--device=NAME`) in `args`.
+fn device_arg(args: &[std::ffi::OsString]) -> Option<String> {
+    let args: Vec<String> = args
+        .iter()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect();
+    args.iter()
+        .enumerate()
+        .find_map(|(i, a)| match a.strip_prefix("--device") {
+            Some("") => args.get(i + 1).cloned(),
+            Some(rest) => rest.strip_prefix('=').map(str::to_owned),
+            None => None,
+        })
+}
+
+/// `--device` with a driver's stable name: unless this run already has that driver
+/// ([`engine::drivers::SELECTED_ENV`]), runs this executable again with the driver's
+/// environment and exits with its status. The loader and the dynamic linker read that
+/// environment when the process starts, so it cannot be set from inside. A driver the
+/// machine lacks is a usage error (status 2) saying why.
+///
+/// Without `--device`, a Vulkan run prefers [`PREFERRED_DRIVER`] where setup made it
+/// available: it agrees with the reference exactly on every sample, as lavapipe 22 does,
+/// and is faster (`samples/tests/driver_matrix.rs`, `scripts/driver-bench.sh`). Where
+/// it is missing, the system's driver draws, as before.
+fn select_driver() {
+    use engine::drivers::{self, DriverError, Drivers};
+    let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    if std::env::var_os(drivers::SELECTED_ENV).is_some() {
+        // This run was started with a driver (by us, or by a test naming one).
+        return;
+    }
+    let device = device_arg(&args);
+    let soft = args.iter().zip(args.iter().skip(1)).any(|(a, b)| {
+        (a == "--backend" && b == "soft") || a == "--backend=soft" || b == "--backend=soft"
+    });
+    let name = match device {
+        Some(name) if drivers::is_driver_name(&name) => name,
+        // A part of a device's name: the system's drivers, as always.
+        Some(_) => return,
+        None if soft => return,
+        // A test that names the device through the environment keeps the system's.
+        None if std::env::var_os(engine::context::DEVICE_ENV).is_some() => return,
+        None => match Drivers::locate() {
+            Ok(Some(list)) if list.available(PREFERRED_DRIVER).is_ok() => {
+                PREFERRED_DRIVER.to_string()
+            }
+            _ => return,
+        },
+    };
+    let driver = match Drivers::locate() {
+        Ok(Some(list)) => list.available(&name).cloned(),
+        Ok(None) => Err(DriverError::NoList { name: name.clone() }),
+        Err(e) => Err(e),
+    };
+    let driver = driver.unwrap_or_else(|e| {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    });
+    let current = std::env::var("LD_LIBRARY_PATH").ok();
+    let status = std::env::current_exe()
+        .and_then(|exe| {
+            std::process::Command::new(exe)
+                .args(&args[1..])
+                .envs(driver.env(current.as_deref()))
+                .status()
+        })
+        .unwrap_or_else(|e| {
+            eprintln!("error: running this program again with driver `{name}`: {e}");
+            std::process::exit(1);
+        });
+    use std::os::unix::process::ExitStatusExt;
+    // A driver that kills the process shows as the shell would show it (128 + signal).
+    let code = status
+        .code()
+        .unwrap_or_else(|| 128 + status.signal().unwrap_or(0));
+    std::process::exit(code);
 }
 
 /// Sets up logging: warnings and errors (including validation messages) to stderr;
@@ -181,8 +273,12 @@ fn say_device(line: &str) {
 
 pub(crate) fn print_device(ctx: &Context) {
     let info = ctx.info();
+    let selected = std::env::var(engine::drivers::SELECTED_ENV)
+        .ok()
+        .filter(|d| engine::drivers::is_driver_name(d))
+        .map_or(String::new(), |d| format!(", {d}"));
     say_device(&format!(
-        "{} ({:?}, driver {})",
+        "{} ({:?}, driver {}{selected})",
         info.name, info.device_type, info.driver
     ));
 }
@@ -326,4 +422,36 @@ pub fn read_back_after_frames(
     add_readback_pass(&mut graph, "readback", color, host)?;
     engine::executor::execute(ctx, graph, engine::graph::CompileOptions::default())?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(a: &[&str]) -> Vec<std::ffi::OsString> {
+        a.iter().map(|s| (*s).into()).collect()
+    }
+
+    #[test]
+    fn the_device_argument_is_found_in_both_spellings() {
+        assert_eq!(
+            device_arg(&args(&[
+                "showcase",
+                "--device",
+                "swiftshader",
+                "--frames",
+                "1"
+            ])),
+            Some("swiftshader".into())
+        );
+        assert_eq!(
+            device_arg(&args(&["showcase", "--device=lavapipe-25"])),
+            Some("lavapipe-25".into())
+        );
+        assert_eq!(device_arg(&args(&["showcase", "--frames", "1"])), None);
+        // `--device` last, with no value: clap reports it; nothing is selected here.
+        assert_eq!(device_arg(&args(&["showcase", "--device"])), None);
+        // Another flag that starts alike is not it.
+        assert_eq!(device_arg(&args(&["showcase", "--devices", "x"])), None);
+    }
 }

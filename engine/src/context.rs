@@ -131,10 +131,39 @@ pub struct DeviceInfo {
     pub limits: vk::PhysicalDeviceLimits,
     /// Whether `VK_EXT_line_rasterization` is enabled (bresenham / smooth lines).
     pub line_rasterization: bool,
+    /// Which of its modes the device supports (and the engine enabled); all false
+    /// without the extension.
+    pub line_modes: LineModes,
     /// Whether the queue supports timestamps.
     pub timestamps: bool,
     /// The core features the device supports (`vkGetPhysicalDeviceFeatures`).
     pub features: vk::PhysicalDeviceFeatures,
+}
+
+/// The `VK_EXT_line_rasterization` modes a device supports: SwiftShader, for one, has no
+/// smooth lines.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LineModes {
+    /// `rectangularLines`.
+    pub rectangular: bool,
+    /// `bresenhamLines`.
+    pub bresenham: bool,
+    /// `smoothLines`.
+    pub smooth: bool,
+}
+
+impl LineModes {
+    /// Whether `mode` is supported, and the feature's name for messages.
+    pub fn supports(&self, mode: vk::LineRasterizationModeEXT) -> (bool, &'static str) {
+        use vk::LineRasterizationModeEXT as M;
+        match mode {
+            M::RECTANGULAR => (self.rectangular, "rectangularLines"),
+            M::BRESENHAM => (self.bresenham, "bresenhamLines"),
+            M::RECTANGULAR_SMOOTH => (self.smooth, "smoothLines"),
+            // DEFAULT needs no feature.
+            _ => (true, "none"),
+        }
+    }
 }
 
 impl DeviceInfo {
@@ -696,7 +725,7 @@ impl Context {
         let (physical, queue_family, line_raster) = picked;
 
         match Self::create_device(&instance, physical, queue_family, line_raster, present) {
-            Ok(device) => {
+            Ok((device, line_modes)) => {
                 let debug = has_debug_utils.then(|| debug_utils::Device::new(&instance, &device));
                 let presentation = present.then(|| Presentation {
                     instance_extensions: surface_extensions,
@@ -738,10 +767,12 @@ impl Context {
                     queue_lock: Mutex::new(()),
                     presentation,
                 });
-                Self::finish(shared, queue_family, line_raster, use_layer).map(|mut ctx| {
-                    ctx.validation_layer_version = layer_version.filter(|_| use_layer);
-                    ctx
-                })
+                Self::finish(shared, queue_family, (line_raster, line_modes), use_layer).map(
+                    |mut ctx| {
+                        ctx.validation_layer_version = layer_version.filter(|_| use_layer);
+                        ctx
+                    },
+                )
             }
             Err(e) => {
                 destroy_instance(&instance, messenger);
@@ -753,7 +784,7 @@ impl Context {
     fn finish(
         shared: Arc<Shared>,
         queue_family: u32,
-        line_raster: bool,
+        (line_raster, line_modes): (bool, LineModes),
         validation_enabled: bool,
     ) -> Result<Self> {
         let device = &shared.device;
@@ -800,6 +831,7 @@ impl Context {
             api_version: props.api_version,
             limits: props.limits,
             line_rasterization: line_raster,
+            line_modes,
             timestamps,
         };
         shared.set_name(queue, "main queue");
@@ -943,7 +975,7 @@ impl Context {
         family: u32,
         line_raster: bool,
         present: bool,
-    ) -> Result<ash::Device> {
+    ) -> Result<(ash::Device, LineModes)> {
         let priorities = [1.0f32];
         let queues = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(family)
@@ -999,8 +1031,14 @@ impl Context {
             .queue_create_infos(&queues)
             .enabled_extension_names(&exts)
             .push_next(&mut f2);
+        let modes = LineModes {
+            rectangular: line_raster && line_supported.rectangular_lines == vk::TRUE,
+            bresenham: line_raster && line_supported.bresenham_lines == vk::TRUE,
+            smooth: line_raster && line_supported.smooth_lines == vk::TRUE,
+        };
         // SAFETY: all chained structs are locals alive for this call.
         unsafe { instance.create_device(pd, &create, None) }
+            .map(|d| (d, modes))
             .map_err(EngineError::vk("vkCreateDevice"))
     }
 

@@ -81,6 +81,7 @@ pub mod binding;
 pub mod commands;
 pub mod context;
 pub mod descriptors;
+pub mod drivers;
 pub mod error;
 pub mod executor;
 pub mod graph;

@@ -400,6 +400,14 @@ impl Pipeline {
                     ctx.info().name
                 )));
             }
+            let (supported, feature) = ctx.info().line_modes.supports(mode);
+            if !supported {
+                return Err(EngineError::InvalidArgument(format!(
+                    "pipeline '{}' asks for line mode {mode:?}, but {} does not support {feature}",
+                    desc.name,
+                    ctx.info().name
+                )));
+            }
             line_state = line_state.line_rasterization_mode(mode);
             raster = raster.push_next(&mut line_state);
         }

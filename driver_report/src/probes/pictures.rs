@@ -405,6 +405,12 @@ impl Probes<'_> {
                     ))
                     .into());
                 }
+                let (supported, feature) = ctx.info().line_modes.supports(vk_mode);
+                if !supported {
+                    return Err(
+                        Skip(format!("{} does not support {feature}", ctx.info().name)).into(),
+                    );
+                }
                 let smooth = vk_mode == vk::LineRasterizationModeEXT::RECTANGULAR_SMOOTH;
                 let mut verts = Vec::new();
                 for (a, b) in SEGMENTS {

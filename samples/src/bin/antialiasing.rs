@@ -178,7 +178,8 @@ fn lavapipe(ctx: &Context, scene: &Scene, exact: &CoverageImage) -> Result<Lavap
     desc.blend = Blend::Alpha;
     let smooth = ctx
         .info()
-        .line_rasterization
+        .line_modes
+        .smooth
         .then(|| Pipeline::graphics(ctx, &desc))
         .transpose()?;
 
@@ -495,7 +496,7 @@ fn run(cli: &Cli, ctx: Option<&Context>, w: u32, h: u32) -> Result<()> {
                 ));
             } else {
                 notes.push(format!(
-                    "lavapipe smooth lines: skipped, VK_EXT_line_rasterization is not enabled on {}",
+                    "lavapipe smooth lines: skipped, {} does not support smoothLines (VK_EXT_line_rasterization)",
                     ctx.info().name
                 ));
             }

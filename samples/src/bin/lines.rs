@@ -143,6 +143,15 @@ fn driver_lines(
     let fs = samples::shaders::LEARN_COLOR_FRAG.words();
     let mut pipelines = Vec::new();
     for (name, mode) in MODES {
+        let (supported, feature) = ctx.info().line_modes.supports(mode);
+        if !supported {
+            // SwiftShader has no smooth lines: say so, draw the others.
+            println!(
+                "driver {name}: skipped, {} does not support {feature}",
+                ctx.info().name
+            );
+            continue;
+        }
         let mut desc = GraphicsPipelineDesc::new(name, &vs, Some(&fs), UNORM);
         desc.topology = vk::PrimitiveTopology::LINE_LIST;
         desc.line_mode = Some(mode);
