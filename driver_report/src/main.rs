@@ -43,7 +43,7 @@ struct Cli {
     /// Known differences, one `probe,device,verdict,reason` per line.
     #[arg(long)]
     expectations: Option<PathBuf>,
-    /// This machine's name in the report (default: the host name).
+    /// This machine's name in the report (default: its CPU model and rsqrtps signature).
     #[arg(long)]
     machine: Option<String>,
     /// Internal: probe the one device `--device` in this process, as report id `--id`.
@@ -100,12 +100,22 @@ fn main() -> ExitCode {
     }
 }
 
+/// This machine in the report: its CPU model and its `rsqrtps` signature, what lavapipe's
+/// output depends on (`reference::cpu`), rather than a host name that says nothing
+/// about it (`vm`).
 fn host_name() -> String {
-    std::fs::read_to_string("/etc/hostname")
-        .map(|s| s.trim().to_owned())
-        .ok()
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "this machine".into())
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let model = cpuinfo
+        .lines()
+        .find(|l| l.split(':').next().map(str::trim) == Some("model name"))
+        .and_then(|l| l.split_once(':'))
+        .map(|(_, v)| v.trim().to_owned())
+        .filter(|m| !m.is_empty())
+        .unwrap_or_else(|| "unknown CPU".into());
+    match reference::cpu::RsqrtSignature::host() {
+        Some(sig) => format!("{model}, {sig}"),
+        None => format!("{model}, no rsqrtps"),
+    }
 }
 
 /// A file name part from a device id.
@@ -137,19 +147,11 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
     let machine = cli.machine.clone().unwrap_or_else(host_name);
     // Which devices: from a context of our own (validation on: its messages count too).
     let (names, lister_counts) = {
-        let ctx = Context::new(&validation_desc("driver_report", cli.device.as_deref()))
+        let ctx = Context::new(&validation_desc("driver_report", None))
             .context("creating a Vulkan context to list the devices")?;
         let names = ctx.physical_device_names();
         (names, ctx.validation().counts())
     };
-    let wanted: Vec<String> = names
-        .into_iter()
-        .filter(|n| {
-            cli.device
-                .as_ref()
-                .is_none_or(|w| n.to_lowercase().contains(&w.to_lowercase()))
-        })
-        .collect();
     let settings: Vec<String> = if cli.no_settings {
         Vec::new()
     } else if cli.settings.is_empty() {
@@ -163,31 +165,18 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
         machines: vec![machine.clone()],
         ..Report::default()
     };
-    let mut runs: Vec<(String, String, Vec<String>)> = Vec::new();
-    for name in &wanted {
-        runs.push((name.clone(), name.clone(), Vec::new()));
-        if name.contains("llvmpipe") {
-            for s in &settings {
-                runs.push((name.clone(), format!("{name} [{s}]"), vec![s.clone()]));
-            }
-        }
-    }
-    for (name, id, env) in &runs {
+    let runs = device_runs(&names, &settings, cli.device.as_deref())?;
+    for run in &runs {
+        let (id, env) = (&run.id, &run.settings);
+        let name = run.filter.clone().unwrap_or_else(|| id.clone());
         eprintln!("probing {id} ...");
-        // lavapipe's name carries its vector width ("256 bits"), which the settings
-        // change: find it by its driver instead.
-        let filter = if env.is_empty() || !name.contains("llvmpipe") {
-            name.as_str()
-        } else {
-            "llvmpipe"
-        };
         // A worker that crashes is run again, four times at most: lavapipe at 128-bit vectors
         // corrupts its heap now and then (docs/lavapipe-findings.md). Every crash is kept
         // and shown in the device's table.
         let mut crashes = Vec::new();
         let mut outcome = None;
         for _ in 0..5 {
-            match run_worker(&cli.out, filter, id, env, &machine) {
+            match run_worker(&cli.out, run, &machine) {
                 Ok(done) => {
                     outcome = Some(done);
                     break;
@@ -247,6 +236,7 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
         cli.baseline.as_deref(),
         cli.expectations.as_deref(),
     )?;
+    group_probes(&mut report);
     html::write(&cli.out, &report, &flags)?;
     print_summary(&report, &flags);
     println!("wrote {}", cli.out.join("index.html").display());
@@ -258,28 +248,121 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
     })
 }
 
+/// One device the report probes, in a worker of its own.
+#[derive(Debug, Clone)]
+struct Run {
+    /// Its id in the report: a driver's stable name (`lavapipe-25`), with the settings
+    /// (`lavapipe-22 [LP_NATIVE_VECTOR_WIDTH=128]`); or the name of a device the system's
+    /// loader offers.
+    id: String,
+    /// The part of the device's name the worker picks it by (`None`: the only device
+    /// its driver environment leaves).
+    filter: Option<String>,
+    /// `NAME=VALUE[;...]` settings for the driver (`LP_NATIVE_VECTOR_WIDTH=128`).
+    settings: Vec<String>,
+    /// The environment that selects its driver alone ([`engine::drivers::Driver::env`]).
+    driver_env: Vec<(String, String)>,
+}
+
+/// The devices to probe: each driver setup made available (`engine::drivers`), lavapipe
+/// 22 again under each of `settings`, and every other device the system's loader offers
+/// (`names`: a GPU, say). Without a driver list, the system's devices, lavapipe again
+/// under each setting. `only` keeps those whose id or device name contains it.
+fn device_runs(names: &[String], settings: &[String], only: Option<&str>) -> Result<Vec<Run>> {
+    let list = engine::drivers::Drivers::locate()?;
+    let current = std::env::var("LD_LIBRARY_PATH").ok();
+    let mut runs = Vec::new();
+    let with_settings = |runs: &mut Vec<Run>, base: Run, lavapipe: bool| {
+        runs.push(base.clone());
+        if lavapipe {
+            for s in settings {
+                runs.push(Run {
+                    id: format!("{} [{s}]", base.id),
+                    settings: vec![s.clone()],
+                    ..base.clone()
+                });
+            }
+        }
+    };
+    match &list {
+        Some(list) => {
+            for d in list.usable() {
+                // Its driver is the only one loaded; the filter names the device it
+                // offers, so `--device llvmpipe` still finds both lavapipes.
+                let filter = if d.name.starts_with("lavapipe") {
+                    "llvmpipe"
+                } else {
+                    "SwiftShader"
+                };
+                let base = Run {
+                    id: d.name.clone(),
+                    filter: Some(filter.into()),
+                    settings: Vec::new(),
+                    driver_env: d.env(current.as_deref()),
+                };
+                with_settings(&mut runs, base, d.name == "lavapipe-22");
+            }
+            // Devices of other drivers the system has (the list's are CPU drivers).
+            for n in names
+                .iter()
+                .filter(|n| !n.contains("llvmpipe") && !n.to_lowercase().contains("swiftshader"))
+            {
+                runs.push(Run {
+                    id: n.clone(),
+                    filter: Some(n.clone()),
+                    settings: Vec::new(),
+                    driver_env: Vec::new(),
+                });
+            }
+        }
+        None => {
+            for n in names {
+                let base = Run {
+                    id: n.clone(),
+                    filter: Some(n.clone()),
+                    settings: Vec::new(),
+                    driver_env: Vec::new(),
+                };
+                with_settings(&mut runs, base, n.contains("llvmpipe"));
+            }
+        }
+    }
+    // lavapipe's name carries its vector width ("256 bits"), which the settings change:
+    // find it by its driver instead.
+    for r in &mut runs {
+        if !r.settings.is_empty() {
+            if let Some(f) = &mut r.filter {
+                *f = "llvmpipe".into();
+            }
+        }
+    }
+    let only = only.map(str::to_lowercase);
+    Ok(runs
+        .into_iter()
+        .filter(|r| {
+            only.as_ref().is_none_or(|w| {
+                r.id.to_lowercase().contains(w)
+                    || r.filter
+                        .as_ref()
+                        .is_some_and(|f| f.to_lowercase().contains(w))
+            })
+        })
+        .collect())
+}
+
 /// Runs one device in a subprocess; returns its device, findings and validation counts.
-fn run_worker(
-    out: &Path,
-    name: &str,
-    id: &str,
-    env: &[String],
-    machine: &str,
-) -> Result<((Device, Vec<Finding>), u64, u64)> {
+fn run_worker(out: &Path, run: &Run, machine: &str) -> Result<((Device, Vec<Finding>), u64, u64)> {
     let exe = std::env::current_exe().context("finding this executable")?;
     let mut cmd = Command::new(exe);
-    cmd.args([
-        "--worker",
-        "--device",
-        name,
-        "--id",
-        id,
-        "--machine",
-        machine,
-        "--out",
-    ])
-    .arg(out);
-    for s in env {
+    cmd.args(["--worker", "--id", &run.id, "--machine", machine, "--out"])
+        .arg(out);
+    if let Some(f) = &run.filter {
+        cmd.args(["--device", f]);
+    }
+    // The driver alone, and no device filter from the environment.
+    cmd.envs(run.driver_env.iter().cloned())
+        .env_remove(engine::context::DEVICE_ENV);
+    for s in &run.settings {
         for kv in s.split(';').filter(|kv| !kv.trim().is_empty()) {
             let (k, v) = kv
                 .split_once('=')
@@ -302,7 +385,7 @@ fn run_worker(
         .rev()
         .find_map(parse_validation)
         .ok_or_else(|| anyhow!("worker printed no validation line"))?;
-    let path = worker_file(out, id);
+    let path = worker_file(out, &run.id);
     let text =
         std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
     let part: Report =
@@ -347,26 +430,49 @@ fn worker_file(out: &Path, id: &str) -> PathBuf {
 
 /// The worker: one device, every probe, a partial report for the parent.
 fn worker(cli: &Cli) -> Result<ExitCode> {
-    let name = cli
-        .device
-        .as_deref()
-        .ok_or_else(|| anyhow!("--worker needs --device"))?;
-    let id = cli.id.clone().unwrap_or_else(|| name.to_owned());
+    let name = cli.device.as_deref();
+    let id = cli
+        .id
+        .clone()
+        .or_else(|| name.map(str::to_owned))
+        .ok_or_else(|| anyhow!("--worker needs --id or --device"))?;
     std::fs::create_dir_all(&cli.out)?;
-    let ctx = Context::new(&validation_desc("driver_report worker", Some(name)))
-        .with_context(|| format!("creating a context on {name}"))?;
+    let ctx = Context::new(&validation_desc("driver_report worker", name))
+        .with_context(|| format!("creating a context on {}", name.unwrap_or(&id)))?;
     let findings = run_probes(Target::Vulkan { ctx: &ctx, id: &id }, &cli.out);
     let settings: Vec<String> = std::env::vars()
         .filter(|(k, _)| k.starts_with("LP_") || k.starts_with("GALLIUM_"))
         .map(|(k, v)| format!("{k}={v}"))
         .collect();
+    let mut properties = properties(&ctx, &findings);
+    // Validation messages go in the device's table, each by its VUID, so the report
+    // shows what a run's `validation:` count is made of.
+    let messages = ctx.validation().messages();
+    if !messages.is_empty() {
+        let vuids: Vec<String> = messages
+            .iter()
+            .map(|m| {
+                m.split_whitespace()
+                    .find(|w| w.starts_with("VUID-") || w.starts_with("SYNC-"))
+                    .unwrap_or("(no VUID)")
+                    .to_owned()
+            })
+            .collect();
+        let c = ctx.validation().counts();
+        properties.push(Property {
+            name: "(validation messages)".into(),
+            reported: format!("{} errors, {} warnings", c.errors, c.warnings),
+            note: vuids.join("; "),
+            ..Property::default()
+        });
+    }
     let device = Device {
         id: id.clone(),
         name: ctx.info().name.clone(),
         driver: ctx.info().driver.clone(),
         machine: cli.machine.clone().unwrap_or_else(host_name),
         settings,
-        properties: properties(&ctx, &findings),
+        properties,
     };
     let mut part = Report {
         version: FORMAT_VERSION,
@@ -416,6 +522,20 @@ fn run_probes(target: Target<'_>, dir: &Path) -> Vec<Finding> {
     f.extend(probes::depth::run(target, dir));
     f.extend(probes::seams::run(target, dir));
     f
+}
+
+/// Puts each group's probes together, groups in the order they first appear and probes
+/// in their order within a group, so the summary shows each group once.
+fn group_probes(report: &mut Report) {
+    let mut order: Vec<String> = Vec::new();
+    for p in &report.probes {
+        if !order.contains(&p.group) {
+            order.push(p.group.clone());
+        }
+    }
+    report
+        .probes
+        .sort_by_key(|p| order.iter().position(|g| g == &p.group));
 }
 
 /// Adds a device and its findings to `report`.
@@ -750,8 +870,9 @@ fn merge_command(
         }
         loaded.push(r);
     }
-    let merged = baseline::merge(&loaded)?;
+    let mut merged = baseline::merge(&loaded)?;
     let flags = flags(&merged, baseline, expectations)?;
+    group_probes(&mut merged);
     html::write(out, &merged, &flags)?;
     println!(
         "merged {} reports: {} devices, {} probes; wrote {}",

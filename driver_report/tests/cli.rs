@@ -1,5 +1,6 @@
-//! `driver_report` end to end on this machine (lavapipe, plus lavapipe at 128-bit
-//! vectors, plus the reference): the files it writes, what report.json holds, baselines
+//! `driver_report` end to end on this machine (lavapipe 22, also at 128-bit vectors,
+//! lavapipe 25 and SwiftShader where setup made them available, and the reference): the
+//! files it writes, what report.json holds, baselines
 //! (against itself: no change; one altered result: exactly one change), merging, and
 //! bad input.
 
@@ -41,7 +42,7 @@ fn full() -> &'static (PathBuf, String) {
     static FULL: OnceLock<(PathBuf, String)> = OnceLock::new();
     FULL.get_or_init(|| {
         let dir = scratch("full");
-        let (code, stdout, stderr) = run(&["--device", "llvmpipe", "--out", dir.to_str().unwrap()]);
+        let (code, stdout, stderr) = run(&["--out", dir.to_str().unwrap()]);
         assert_eq!(code, 0, "{stdout}{stderr}");
         (dir, stdout)
     })
@@ -51,8 +52,16 @@ fn load(path: &Path) -> Report {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// The drivers setup made available, in the report's order (`engine::drivers`).
+fn drivers() -> Vec<String> {
+    let list = engine::drivers::Drivers::locate()
+        .unwrap()
+        .expect("scripts/setup.sh writes .cache/drivers/drivers.tsv");
+    list.usable().map(|d| d.name.clone()).collect()
+}
+
 #[test]
-fn the_report_covers_lavapipe_at_two_vector_widths_and_the_reference() {
+fn the_report_covers_three_drivers_lavapipe_at_two_vector_widths_and_the_reference() {
     let (dir, stdout) = full();
     assert_eq!(
         stdout.trim_end().lines().last(),
@@ -62,19 +71,36 @@ fn the_report_covers_lavapipe_at_two_vector_widths_and_the_reference() {
     assert!(dir.join("index.html").exists());
     let report = load(&dir.join("report.json"));
     let ids: Vec<&str> = report.devices.iter().map(|d| d.id.as_str()).collect();
-    assert_eq!(ids.len(), 3, "{ids:?}");
+    let mut expected = Vec::new();
+    for d in drivers() {
+        expected.push(d.clone());
+        if d == "lavapipe-22" {
+            expected.push("lavapipe-22 [LP_NATIVE_VECTOR_WIDTH=128]".into());
+        }
+    }
+    expected.push("reference".into());
+    assert_eq!(ids, expected);
+    for name in engine::drivers::NAMES {
+        if !expected.iter().any(|e| e == name) {
+            probekit::skip::skip(&format!("driver report on {name}"), "not available").unwrap();
+        }
+    }
+    let device = |id: &str| {
+        report
+            .devices
+            .iter()
+            .position(|d| d.id == id)
+            .unwrap_or_else(|| panic!("no device {id}"))
+    };
+    // Each machine is named by its CPU and rsqrtps signature, not its host name.
     assert!(
-        ids[0].contains("llvmpipe") && !ids[0].contains('['),
-        "{ids:?}"
+        report.machines[0].contains("rsqrtps(1.0)=0x"),
+        "{:?}",
+        report.machines
     );
-    assert!(ids[1].ends_with("[LP_NATIVE_VECTOR_WIDTH=128]"), "{ids:?}");
-    assert_eq!(ids[2], "reference");
     // The 128-bit run really ran at 128 bits: the driver names its width.
-    assert!(
-        report.devices[1].name.contains("128 bits"),
-        "{}",
-        report.devices[1].name
-    );
+    let lvp128 = &report.devices[device("lavapipe-22 [LP_NATIVE_VECTOR_WIDTH=128]")];
+    assert!(lvp128.name.contains("128 bits"), "{}", lvp128.name);
     // The settings probe says whether the two agree, naming the probes that differ.
     let settings = report
         .probes
@@ -103,7 +129,11 @@ fn the_report_covers_lavapipe_at_two_vector_widths_and_the_reference() {
             .and_then(|p| p.measured.clone())
             .unwrap_or_else(|| panic!("{name} not measured on {}", report.devices[device].id))
     };
-    for device in [0, 2] {
+    let lavapipes = ["lavapipe-22", "lavapipe-25"]
+        .into_iter()
+        .filter(|d| ids.contains(d))
+        .map(device);
+    for device in lavapipes.chain([device("reference")]) {
         assert_eq!(measured(device, "subPixelPrecisionBits"), "8");
         assert_eq!(measured(device, "standardSampleLocations"), "true");
         assert_eq!(
@@ -119,13 +149,57 @@ fn the_report_covers_lavapipe_at_two_vector_widths_and_the_reference() {
         assert_eq!(measured(device, "subTexelPrecisionBits"), "8");
         assert_eq!(measured(device, "mipmapPrecisionBits"), "8");
     }
-    // lavapipe reports 4 mipmap bits and measures 8: flagged.
-    let mip = report.devices[0]
-        .properties
-        .iter()
-        .find(|p| p.name == "mipmapPrecisionBits")
-        .unwrap();
-    assert_eq!((mip.reported.as_str(), mip.agrees), ("4", Some(false)));
+    // lavapipe 22 reports 4 mipmap bits and measures 8: flagged.
+    let reported = |device: usize, name: &str| {
+        let p = report.devices[device]
+            .properties
+            .iter()
+            .find(|p| p.name == name)
+            .unwrap_or_else(|| panic!("{name} on {}", report.devices[device].id));
+        (p.reported.clone(), p.agrees)
+    };
+    let lvp22 = device("lavapipe-22");
+    assert_eq!(
+        reported(lvp22, "mipmapPrecisionBits"),
+        ("4".into(), Some(false))
+    );
+    // lavapipe 25 reports 6 and still measures 8.
+    if ids.contains(&"lavapipe-25") {
+        let lvp25 = device("lavapipe-25");
+        assert_eq!(
+            reported(lvp25, "mipmapPrecisionBits"),
+            ("6".into(), Some(false))
+        );
+    }
+    // SwiftShader's measured rules, each beside what it reports.
+    if ids.contains(&"swiftshader") {
+        let sw = device("swiftshader");
+        assert_eq!(measured(sw, "subPixelPrecisionBits"), "4");
+        assert_eq!(
+            reported(sw, "subPixelPrecisionBits"),
+            ("4".into(), Some(true))
+        );
+        assert_eq!(
+            reported(sw, "standardSampleLocations"),
+            ("true".into(), Some(false))
+        );
+        assert_eq!(
+            measured(sw, "samplePositions4x (1/16 px)"),
+            "(6.5,2.5) (14.5,6.5) (2.5,10.5) (10.5,14.5)"
+        );
+        assert_eq!(measured(sw, "depthBiasR(D16_UNORM)"), "1/(2^16-1)");
+        assert_eq!(measured(sw, "depthBiasR(D32_SFLOAT, z=0.5)"), "2^-24");
+        assert_eq!(
+            reported(sw, "subTexelPrecisionBits"),
+            ("8".into(), Some(false))
+        );
+        assert_eq!(measured(sw, "subTexelPrecisionBits"), ">= 12");
+        assert_eq!(
+            reported(sw, "mipmapPrecisionBits"),
+            ("6".into(), Some(false))
+        );
+        assert_eq!(measured(sw, "mipmapPrecisionBits"), ">= 12");
+    }
     // The line modes against the textbook.
     for mode in ["bresenham", "rectangular", "smooth"] {
         let p = report
@@ -142,7 +216,7 @@ fn the_report_covers_lavapipe_at_two_vector_widths_and_the_reference() {
         );
     }
     // Reported properties are there for the Vulkan devices.
-    let names: Vec<&str> = report.devices[0]
+    let names: Vec<&str> = report.devices[lvp22]
         .properties
         .iter()
         .map(|p| p.name.as_str())
@@ -237,12 +311,10 @@ fn merging_two_machines_reports_puts_their_devices_side_by_side() {
     ]);
     assert_eq!(code, 0, "{stdout}{stderr}");
     let merged = load(&out.join("report.json"));
-    assert_eq!(merged.devices.len(), 6);
-    assert!(
-        merged.devices[5].id.ends_with("@ ci-gpu"),
-        "{}",
-        merged.devices[5].id
-    );
+    let n = load(&json).devices.len();
+    assert_eq!(merged.devices.len(), 2 * n);
+    let last = &merged.devices[2 * n - 1].id;
+    assert!(last.ends_with("@ ci-gpu"), "{last}");
     // The second machine's images are its own files, all present.
     let files: Vec<&str> = merged
         .probes
@@ -307,7 +379,7 @@ fn technique_probes_need_no_sample_binaries() {
     std::fs::copy(bin(), &alone).unwrap();
     let log = dir.join("skips.txt");
     let out = Command::new(&alone)
-        .args(["--device", "llvmpipe", "--no-settings", "--out"])
+        .args(["--device", "lavapipe-22", "--no-settings", "--out"])
         .arg(dir.join("report"))
         .env("XDG_RUNTIME_DIR", "/tmp")
         .env("ENGINE_SKIP_LOG", &log)

@@ -392,6 +392,14 @@ impl Pipeline {
                     .depth_bias_slope_factor(slope);
             }
         }
+        if desc.line_width != 1.0 && ctx.info().features.wide_lines != vk::TRUE {
+            return Err(EngineError::InvalidArgument(format!(
+                "pipeline '{}' asks for line width {}, but {} does not support wideLines",
+                desc.name,
+                desc.line_width,
+                ctx.info().name
+            )));
+        }
         if let Some(mode) = desc.line_mode {
             if !ctx.info().line_rasterization {
                 return Err(EngineError::InvalidArgument(format!(

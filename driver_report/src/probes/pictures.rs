@@ -405,6 +405,13 @@ impl Probes<'_> {
                     ))
                     .into());
                 }
+                if width > 1 && ctx.info().features.wide_lines != vk::TRUE {
+                    return Err(Skip(format!(
+                        "{} does not support wideLines (lines wider than 1)",
+                        ctx.info().name
+                    ))
+                    .into());
+                }
                 let (supported, feature) = ctx.info().line_modes.supports(vk_mode);
                 if !supported {
                     return Err(
