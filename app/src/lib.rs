@@ -173,8 +173,18 @@ fn select_driver() {
         // A part of a device's name: the system's drivers, as always.
         Some(_) => return,
         None if soft => return,
-        // A test that names the device through the environment keeps the system's.
-        None if std::env::var_os(engine::context::DEVICE_ENV).is_some() => return,
+        // A device named through the environment, or drivers named for the loader
+        // (VK_DRIVER_FILES, VK_ICD_FILENAMES), are the user's choice: keep it.
+        None if [
+            "VK_DRIVER_FILES",
+            "VK_ICD_FILENAMES",
+            engine::context::DEVICE_ENV,
+        ]
+        .iter()
+        .any(|k| std::env::var_os(k).is_some()) =>
+        {
+            return
+        }
         None => match Drivers::locate() {
             Ok(Some(list)) if list.available(PREFERRED_DRIVER).is_ok() => {
                 PREFERRED_DRIVER.to_string()

@@ -57,8 +57,13 @@ fn results(report: &Report) -> BTreeMap<Key, &ProbeResult> {
         .collect()
 }
 
+/// A crash or a flake: the driver died on it, at some rate.
+fn unstable(r: &ProbeResult) -> bool {
+    matches!(r.verdict, Verdict::Crash(_) | Verdict::Flake(_))
+}
+
 fn bad(r: &ProbeResult) -> bool {
-    r.verdict == Verdict::Different
+    r.verdict == Verdict::Different || unstable(r)
 }
 
 /// What matters in a result for "changed": everything but image file names (which are
@@ -74,6 +79,9 @@ pub fn compare(old: &Report, new: &Report) -> BTreeMap<Key, Change> {
     for (k, r) in &n {
         let c = match o.get(k) {
             None => Change::New,
+            // A crash and a flake are one standing: the driver dies on it now and then,
+            // and the rate (in the result) varies from run to run.
+            Some(before) if unstable(before) && unstable(r) => Change::Unchanged,
             Some(before) if bad(before) && !bad(r) => Change::Fixed,
             Some(before) if !bad(before) && bad(r) => Change::Regressed,
             Some(before) if same(before, r) => Change::Unchanged,
@@ -191,6 +199,8 @@ fn verdict_word(v: &Verdict) -> &'static str {
         Verdict::WithinTolerance(_) => "within-tolerance",
         Verdict::Different => "different",
         Verdict::Skipped(_) => "skipped",
+        Verdict::Crash(_) => "crash",
+        Verdict::Flake(_) => "flake",
     }
 }
 
@@ -303,6 +313,25 @@ mod tests {
         let t = tally(&compare(&report(), &report()));
         assert_eq!(t.len(), 1);
         assert_eq!(t[&Change::Unchanged], 3);
+    }
+
+    #[test]
+    fn a_crash_and_a_flake_at_any_rate_are_one_standing() {
+        let key = ("b".to_string(), "llvmpipe".to_string());
+        let with = |v: Verdict| {
+            let mut r = report();
+            r.probes[1].results[0].verdict = v;
+            r
+        };
+        let crash = with(Verdict::Crash("died on all 5 tries".into()));
+        let flake = with(Verdict::Flake("died on 4 of 5 tries".into()));
+        let other_rate = with(Verdict::Flake("died on 2 of 5 tries".into()));
+        assert_eq!(compare(&crash, &flake)[&key], Change::Unchanged);
+        assert_eq!(compare(&flake, &other_rate)[&key], Change::Unchanged);
+        // Crashing where it passed is a regression; passing where it crashed, a fix.
+        let pass = with(Verdict::Identical);
+        assert_eq!(compare(&pass, &crash)[&key], Change::Regressed);
+        assert_eq!(compare(&flake, &pass)[&key], Change::Fixed);
     }
 
     #[test]

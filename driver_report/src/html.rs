@@ -112,6 +112,8 @@ fn verdict_class(verdict: &Verdict) -> (&'static str, Option<&str>) {
         Verdict::WithinTolerance(t) => ("v-tolerance", Some(t)),
         Verdict::Different => ("v-different", None),
         Verdict::Skipped(why) => ("v-skipped", Some(why)),
+        Verdict::Crash(why) => ("v-crash", Some(why)),
+        Verdict::Flake(why) => ("v-flake", Some(why)),
     }
 }
 
@@ -130,6 +132,8 @@ td.num { text-align: right; font-variant-numeric: tabular-nums; }
 .v-identical { background: #c8f0c8; }
 .v-tolerance { background: #fbf0a8; }
 .v-different { background: #f6b8b8; }
+.v-crash { background: #d9534f; color: #fff; }
+.v-flake { background: #f0ad4e; }
 .v-skipped, .v-expected, .v-none { background: #e2e2e2; color: #555; }
 td a { color: inherit; }
 .status { font-size: 0.8em; padding: 0 0.3em; border-radius: 0.3em; background: #fff; border: 1px solid #999; }
@@ -392,7 +396,9 @@ fn result(h: &mut String, p: &Probe, r: &ProbeResult, flags: &Flags) {
     let (class, _) = cell_class(p, r, flags);
     let detail = match &r.verdict {
         Verdict::WithinTolerance(t) => format!(" (tolerance: {})", escape(t)),
-        Verdict::Skipped(why) => format!(": {}", escape(why)),
+        Verdict::Skipped(why) | Verdict::Crash(why) | Verdict::Flake(why) => {
+            format!(": {}", escape(why))
+        }
         _ => String::new(),
     };
     let expected = match flags.expected_of(&p.id, &r.device) {

@@ -37,7 +37,8 @@ struct Cli {
     /// No extra lavapipe settings.
     #[arg(long, conflicts_with = "settings")]
     no_settings: bool,
-    /// An earlier report.json: mark each result new, fixed, regressed or changed.
+    /// An earlier report.json: mark each result new, fixed, regressed or changed. Or an
+    /// earlier failures.csv: mark each failure known, new, changed or fixed.
     #[arg(long)]
     baseline: Option<PathBuf>,
     /// Known differences, one `probe,device,verdict,reason` per line.
@@ -238,6 +239,7 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
     )?;
     group_probes(&mut report);
     html::write(&cli.out, &report, &flags)?;
+    write_csv(&cli.out, &report, &flags)?;
     print_summary(&report, &flags);
     println!("wrote {}", cli.out.join("index.html").display());
     println!("validation: {errors} errors, {warnings} warnings");
@@ -524,6 +526,84 @@ fn run_probes(target: Target<'_>, dir: &Path) -> Vec<Finding> {
     f
 }
 
+/// deqp-runner's status of a result: `Pass` (identical, or within the stated tolerance),
+/// `Fail`, `Crash`, `Flake`, `Skip`; a listed expectation turns `Fail` into
+/// `ExpectedFail`.
+fn status(r: &driver_report::model::ProbeResult, expected: bool) -> &'static str {
+    match (&r.verdict, expected) {
+        (Verdict::Identical | Verdict::WithinTolerance(_), _) => "Pass",
+        (Verdict::Different, true) => "ExpectedFail",
+        (Verdict::Different, false) => "Fail",
+        (Verdict::Crash(_), _) => "Crash",
+        (Verdict::Flake(_), _) => "Flake",
+        (Verdict::Skipped(_), _) => "Skip",
+    }
+}
+
+/// Writes `results.csv` (every result: `probe,device,status,detail`) and `failures.csv`
+/// (those neither `Pass`, `Skip` nor `ExpectedFail`) beside report.json, as deqp-runner
+/// does. The detail is the tolerance, the reason, or the crash rate.
+fn write_csv(dir: &Path, report: &Report, flags: &html::Flags) -> Result<()> {
+    let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
+    let (mut all, mut failures) = (
+        String::from("probe,device,status,detail\n"),
+        String::from("probe,device,status,detail\n"),
+    );
+    for p in &report.probes {
+        for r in &p.results {
+            let expected = flags
+                .expected
+                .contains_key(&(p.id.clone(), r.device.clone()));
+            let st = status(r, expected);
+            let detail = match &r.verdict {
+                Verdict::WithinTolerance(t) => t.clone(),
+                Verdict::Skipped(w) | Verdict::Crash(w) | Verdict::Flake(w) => w.clone(),
+                _ => String::new(),
+            };
+            let line = format!(
+                "{},{},{st},{}\n",
+                quote(&p.id),
+                quote(&r.device),
+                quote(&detail)
+            );
+            all.push_str(&line);
+            if !["Pass", "Skip", "ExpectedFail"].contains(&st) {
+                failures.push_str(&line);
+            }
+        }
+    }
+    for (name, text) in [("results.csv", all), ("failures.csv", failures)] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// Reads a failures.csv written by [`write_csv`]: `(probe, device)` to status. `name`
+/// names the file in errors, with the line.
+fn parse_failures(
+    name: &str,
+    text: &str,
+) -> Result<std::collections::HashMap<(String, String), String>> {
+    let mut out = std::collections::HashMap::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        // "probe","device",Status,"detail": the first two fields are quoted, no commas.
+        let fields: Vec<&str> = line.splitn(4, ',').collect();
+        let unquote = |f: &str| f.trim().trim_matches('"').to_string();
+        let [probe, device, status, _] = fields[..] else {
+            return Err(anyhow!(
+                "{name}:{}: expected `probe,device,status,detail`, got `{line}`",
+                i + 1
+            ));
+        };
+        out.insert((unquote(probe), unquote(device)), status.trim().to_string());
+    }
+    Ok(out)
+}
+
 /// Puts each group's probes together, groups in the order they first appear and probes
 /// in their order within a group, so the summary shows each group once.
 fn group_probes(report: &mut Report) {
@@ -748,7 +828,40 @@ fn flags(
     expectations: Option<&Path>,
 ) -> Result<html::Flags> {
     let mut flags = html::Flags::default();
-    if let Some(path) = baseline {
+    if let Some(path) = baseline.filter(|p| p.extension().is_some_and(|e| e == "csv")) {
+        // An earlier failures.csv, as deqp-runner takes one: each result is a known
+        // failure (listed with the same status), a new one, or fixed (listed, now not
+        // failing).
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let listed = parse_failures(&path.display().to_string(), &text)?;
+        let mut tally: std::collections::BTreeMap<&str, usize> = Default::default();
+        for p in &report.probes {
+            for r in &p.results {
+                let key = (p.id.clone(), r.device.clone());
+                let now = status(r, false);
+                let failing = !["Pass", "Skip"].contains(&now);
+                let change = match (listed.get(&key), failing) {
+                    // A crash and a flake are one standing (the rate varies).
+                    (Some(was), true)
+                        if was == now
+                            || (["Crash", "Flake"].contains(&was.as_str())
+                                && ["Crash", "Flake"].contains(&now)) =>
+                    {
+                        "known"
+                    }
+                    (Some(_), true) => "changed",
+                    (Some(_), false) => "fixed",
+                    (None, true) => "new failure",
+                    (None, false) => continue,
+                };
+                *tally.entry(change).or_insert(0) += 1;
+                flags.status.insert(key, change.to_string());
+            }
+        }
+        let parts: Vec<String> = tally.iter().map(|(c, n)| format!("{n} {c}")).collect();
+        println!("baseline {}: {}", path.display(), parts.join(", "));
+    } else if let Some(path) = baseline {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         let old: Report =
@@ -796,7 +909,7 @@ fn flags(
 
 fn print_summary(report: &Report, _flags: &html::Flags) {
     for d in &report.devices {
-        let mut counts = [0usize; 4];
+        let mut counts = [0usize; 6];
         for p in &report.probes {
             for r in p.results.iter().filter(|r| r.device == d.id) {
                 counts[match r.verdict {
@@ -804,12 +917,14 @@ fn print_summary(report: &Report, _flags: &html::Flags) {
                     Verdict::WithinTolerance(_) => 1,
                     Verdict::Different => 2,
                     Verdict::Skipped(_) => 3,
+                    Verdict::Crash(_) => 4,
+                    Verdict::Flake(_) => 5,
                 }] += 1;
             }
         }
         println!(
-            "{}: {} identical, {} within tolerance, {} different, {} skipped",
-            d.id, counts[0], counts[1], counts[2], counts[3]
+            "{}: {} identical, {} within tolerance, {} different, {} skipped, {} crash, {} flake",
+            d.id, counts[0], counts[1], counts[2], counts[3], counts[4], counts[5]
         );
         for p in d.properties.iter().filter(|p| p.measured.is_some()) {
             let flag = if p.agrees == Some(false) {
@@ -874,6 +989,7 @@ fn merge_command(
     let flags = flags(&merged, baseline, expectations)?;
     group_probes(&mut merged);
     html::write(out, &merged, &flags)?;
+    write_csv(out, &merged, &flags)?;
     println!(
         "merged {} reports: {} devices, {} probes; wrote {}",
         loaded.len(),

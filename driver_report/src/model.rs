@@ -98,6 +98,12 @@ pub enum Verdict {
     Different,
     /// Could not run on this device, and why.
     Skipped(String),
+    /// The process running it died on every try (deqp-runner's `Crash`): the tries and
+    /// how it died.
+    Crash(String),
+    /// It died on some tries and finished on others (deqp-runner's `Flake`): the rate,
+    /// and how the finished tries compared.
+    Flake(String),
 }
 
 impl Verdict {
@@ -108,6 +114,8 @@ impl Verdict {
             Verdict::WithinTolerance(_) => "within tolerance",
             Verdict::Different => "different",
             Verdict::Skipped(_) => "skipped",
+            Verdict::Crash(_) => "crash",
+            Verdict::Flake(_) => "flake",
         }
     }
 }

@@ -417,3 +417,73 @@ fn technique_probes_need_no_sample_binaries() {
         );
     }
 }
+
+/// deqp-runner's statuses: lavapipe 22 at 128-bit vectors dies in some technique
+/// pictures (docs/lavapipe-findings.md); each such result is a `Crash` or a `Flake` with
+/// the count of tries that died, not an absence. results.csv has every result and
+/// failures.csv those neither passing nor skipped. A second run of the report, with the
+/// first's report.json and then its failures.csv as the baseline, reports no change.
+#[test]
+fn crashes_are_statuses_with_rates_and_a_second_run_changes_nothing() {
+    let (dir, _) = full();
+    let report = load(&dir.join("report.json"));
+    let lvp128 = "lavapipe-22 [LP_NATIVE_VECTOR_WIDTH=128]";
+    let mut unstable = 0;
+    for p in report
+        .probes
+        .iter()
+        .filter(|p| p.id.starts_with("techniques/"))
+    {
+        let r = p.results.iter().find(|r| r.device == lvp128).unwrap();
+        match &r.verdict {
+            Verdict::Crash(why) | Verdict::Flake(why) => {
+                unstable += 1;
+                let died = r
+                    .values
+                    .iter()
+                    .find(|(k, _)| k == "tries that died")
+                    .map(|(_, v)| v.as_str())
+                    .unwrap_or_else(|| panic!("{}: no rate: {why}", p.id));
+                let (k, n) = died.split_once(" of ").unwrap();
+                let (k, n): (usize, usize) = (k.parse().unwrap(), n.parse().unwrap());
+                assert_eq!(n, 5, "{}: {died}", p.id);
+                assert!(k >= 1 && (k == n) == matches!(r.verdict, Verdict::Crash(_)));
+            }
+            Verdict::Identical | Verdict::WithinTolerance(_) => {}
+            other => panic!("{} on {lvp128}: {other:?}", p.id),
+        }
+    }
+    // Measured: four of the five technique pictures die there most of the time.
+    if unstable == 0 {
+        probekit::skip::skip(
+            "crash statuses",
+            "lavapipe at 128-bit vectors did not crash in this run",
+        )
+        .unwrap();
+    }
+    let results = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+    let failures = std::fs::read_to_string(dir.join("failures.csv")).unwrap();
+    let count: usize = report.probes.iter().map(|p| p.results.len()).sum();
+    assert_eq!(results.lines().count(), count + 1);
+    for line in failures.lines().skip(1) {
+        assert!(results.contains(line), "{line}");
+        let status = line.split(',').nth(2).unwrap();
+        assert!(["Fail", "Crash", "Flake"].contains(&status), "{line}");
+    }
+    let second = scratch("second");
+    for (baseline, expect) in [("report.json", " unchanged"), ("failures.csv", " known")] {
+        let (code, stdout, stderr) = run(&[
+            "--out",
+            second.to_str().unwrap(),
+            "--baseline",
+            dir.join(baseline).to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{stdout}{stderr}");
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with("baseline "))
+            .unwrap_or_else(|| panic!("{stdout}"));
+        let after = line.split(": ").nth(1).unwrap();
+        assert!(after.ends_with(expect) && !after.contains(','), "{line}");
+    }
+}

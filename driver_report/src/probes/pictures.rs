@@ -927,13 +927,35 @@ impl Probes<'_> {
     fn technique(&self, info: &ProbeInfo, t: technique::Technique) -> Result<ProbeResult> {
         let (w, h) = TECHNIQUE_SIZE;
         let soft = Picture::new(w, h, technique::render_reference(t, w, h)?)?;
-        let device = match self.ctx() {
-            Some(ctx) => Some(technique_on_device(&ctx.info().name, t)?),
-            None => None,
-        };
+        // On a device: TRIES times, each in a process of its own, so a driver that dies
+        // now and then is a crash or a flake with its rate (deqp-runner's statuses), the
+        // same standing run after run, rather than a pass one run and a flake the next.
+        let mut died = Vec::new();
+        let mut picture = None;
+        if let Some(ctx) = self.ctx() {
+            for _ in 0..TRIES {
+                match technique_on_device(&ctx.info().name, t)? {
+                    Ok(p) => picture = picture.or(Some(p)),
+                    Err(how) => died.push(how),
+                }
+            }
+        }
+        let tries = TRIES;
+        let rate = format!("{} of {tries}", died.len());
+        if self.ctx().is_some() && picture.is_none() {
+            return Ok(ProbeResult {
+                device: self.id().to_owned(),
+                verdict: Verdict::Crash(format!(
+                    "its process died on all {tries} tries: {}",
+                    died[0]
+                )),
+                values: vec![("tries that died".into(), rate)],
+                ..ProbeResult::default()
+            });
+        }
         let mut r = self.against_reference(
             info,
-            device,
+            picture,
             &soft,
             1,
             "the technique's software half (the reference rasteriser)",
@@ -941,15 +963,31 @@ impl Probes<'_> {
         if matches!(r.verdict, Verdict::WithinTolerance(_)) {
             r.explanation = Some(SRGB_EXPLANATION.into());
         }
+        if !died.is_empty() {
+            let finished = r.verdict.word();
+            r.verdict = Verdict::Flake(format!(
+                "its process died on {rate} tries ({}); the first that finished was {finished}",
+                died[0]
+            ));
+            r.values.push(("tries that died".into(), rate));
+        }
         Ok(r)
     }
 }
+
+/// How many times a technique picture is tried on a device.
+const TRIES: usize = 5;
 
 /// Renders technique `t` on the device `name` in a child process of this executable
 /// (`--technique`), which inherits this worker's settings (`LP_*`): lavapipe 22.3.6 at
 /// `LP_NATIVE_VECTOR_WIDTH=128` corrupts its heap in the 2D-shadow Phong shader's JIT
 /// code, and that crash must fail the probe, not the device's whole run.
-fn technique_on_device(name: &str, t: technique::Technique) -> Result<Picture> {
+/// The outer error: the child could not be started or its picture read. The inner one:
+/// the child died (a signal, or a status other than 0 and 3), with how.
+fn technique_on_device(
+    name: &str,
+    t: technique::Technique,
+) -> Result<std::result::Result<Picture, String>> {
     let exe = std::env::current_exe()?;
     let png = std::env::temp_dir().join(format!(
         "driver-report-{}-{}.png",
@@ -970,17 +1008,22 @@ fn technique_on_device(name: &str, t: technique::Technique) -> Result<Picture> {
                 let img = img.to_rgba8();
                 Picture::new(img.width(), img.height(), img.into_raw())
             })
+            .map(Ok)
     } else if o.status.code() == Some(3) {
         Err(anyhow!(
             "the validation layer reported on it: {}",
             stdout.lines().last().unwrap_or("")
         ))
     } else {
-        Err(anyhow!(
-            "the device's process rendering it failed ({}): {}",
+        Ok(Err(format!(
+            "{}{}",
             o.status,
-            stderr.trim().lines().last().unwrap_or("")
-        ))
+            stderr
+                .trim()
+                .lines()
+                .last()
+                .map_or(String::new(), |l| format!(": {l}"))
+        )))
     };
     let _ = std::fs::remove_file(&png);
     result
