@@ -48,6 +48,15 @@ fn full() -> &'static (PathBuf, String) {
     })
 }
 
+/// The `baseline PATH: N kind, ...` line of a run's output, and the part after `: `.
+fn baseline_summary(stdout: &str) -> (&str, &str) {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("baseline "))
+        .unwrap_or_else(|| panic!("no baseline line: {stdout}"));
+    (line, line.split(": ").nth(1).unwrap_or(""))
+}
+
 fn load(path: &Path) -> Report {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -247,11 +256,7 @@ fn a_report_against_itself_as_baseline_has_no_changes() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{stdout}{stderr}");
-    let line = stdout
-        .lines()
-        .find(|l| l.starts_with("baseline "))
-        .unwrap_or_else(|| panic!("{stdout}"));
-    let after = line.split(": ").nth(1).unwrap();
+    let (line, after) = baseline_summary(&stdout);
     assert!(
         after.ends_with(" unchanged") && !after.contains(','),
         "{line}"
@@ -479,11 +484,7 @@ fn crashes_are_statuses_with_rates_and_a_second_run_changes_nothing() {
             dir.join(baseline).to_str().unwrap(),
         ]);
         assert_eq!(code, 0, "{stdout}{stderr}");
-        let line = stdout
-            .lines()
-            .find(|l| l.starts_with("baseline "))
-            .unwrap_or_else(|| panic!("{stdout}"));
-        let after = line.split(": ").nth(1).unwrap();
+        let (line, after) = baseline_summary(&stdout);
         assert!(after.ends_with(expect) && !after.contains(','), "{line}");
     }
 }

@@ -287,18 +287,8 @@ impl Commands {
     /// `vkCmdBindDescriptorSets` with one set built earlier ([`DescriptorSet`], e.g. a
     /// static material), at `index` of `pipeline`'s layout.
     pub fn bind_descriptor_set(&mut self, pipeline: &Pipeline, index: u32, set: &DescriptorSet) {
-        let point = pipeline.bind_point();
-        // SAFETY: the set and layout are alive (borrowed).
-        unsafe {
-            self.device().cmd_bind_descriptor_sets(
-                self.cmd,
-                point,
-                pipeline.layout,
-                index,
-                &[set.set],
-                &[],
-            )
-        };
+        // The set and layout are alive (borrowed).
+        self.bind_raw_set(pipeline, index, set.set);
     }
 
     /// Allocates a descriptor set of `layout` from this frame's pool, writes `binds` into
@@ -415,17 +405,8 @@ impl Commands {
         // SAFETY: the set is fresh from this frame's pool (not in use); every view, sampler
         // and buffer written is alive for the frame.
         unsafe { self.device().update_descriptor_sets(&vk_writes, &[]) };
-        // SAFETY: the set and layout are alive.
-        unsafe {
-            self.device().cmd_bind_descriptor_sets(
-                self.cmd,
-                pipeline.bind_point(),
-                pipeline.layout,
-                index,
-                &[set],
-                &[],
-            )
-        };
+        // The set was just allocated with `layout`, which the pipeline's set `index` uses.
+        self.bind_raw_set(pipeline, index, set);
         Ok(())
     }
 
@@ -619,19 +600,26 @@ impl Commands {
             }
             .into());
         }
-        // SAFETY: the set is alive (borrowed) and its layout is identically defined to the
+        // The set is alive (borrowed) and its layout is identically defined to the
         // pipeline's set `index` (checked above), so the bind is valid.
+        self.bind_raw_set(pipeline, index, set.raw());
+        Ok(())
+    }
+
+    /// `vkCmdBindDescriptorSets` of one live set at `index` of `pipeline`'s layout.
+    fn bind_raw_set(&mut self, pipeline: &Pipeline, index: u32, set: vk::DescriptorSet) {
+        // SAFETY: callers pass a live set whose layout is compatible with set `index` of
+        // the (borrowed, live) pipeline's layout.
         unsafe {
             self.device().cmd_bind_descriptor_sets(
                 self.cmd,
                 pipeline.bind_point(),
                 pipeline.layout,
                 index,
-                &[set.raw()],
+                &[set],
                 &[],
             )
         };
-        Ok(())
     }
 
     /// The index (in `tokens`) of the token `origin` names; an error unless this pass

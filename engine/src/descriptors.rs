@@ -13,6 +13,20 @@ use crate::resources::{Buffer, Image};
 use ash::vk;
 use std::sync::Arc;
 
+/// The layout bindings of a reflected set: each with its type, count and stages.
+fn layout_bindings(set: &ReflectedSet) -> Vec<vk::DescriptorSetLayoutBinding<'static>> {
+    set.bindings
+        .iter()
+        .map(|b| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(b.binding)
+                .descriptor_type(b.ty)
+                .descriptor_count(b.count)
+                .stage_flags(b.stages)
+        })
+        .collect()
+}
+
 /// One binding's resource.
 #[derive(Clone, Copy)]
 pub enum Binding<'a> {
@@ -110,17 +124,7 @@ impl DescriptorSetLayout {
     /// its reflected type, count and stages. An empty set gives an empty layout (what a
     /// pipeline layout needs for a set index no shader uses).
     pub fn from_reflection(ctx: &Context, name: &str, set: &ReflectedSet) -> Result<Self> {
-        let vk_bindings: Vec<_> = set
-            .bindings
-            .iter()
-            .map(|b| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(b.binding)
-                    .descriptor_type(b.ty)
-                    .descriptor_count(b.count)
-                    .stage_flags(b.stages)
-            })
-            .collect();
+        let vk_bindings = layout_bindings(set);
         // SAFETY: valid create info (bindings are unique: reflection merges by number);
         // destroyed in Drop.
         let raw = unsafe {
@@ -389,18 +393,7 @@ impl StaticSet {
             bindings: Vec::new(),
         });
         check_static_set(name, &shaders.shader_names(), &reflected, binds)?;
-        let layout_bindings: Vec<_> = reflected
-            .bindings
-            .iter()
-            .map(|b| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(b.binding)
-                    .descriptor_type(b.ty)
-                    .descriptor_count(b.count)
-                    .stage_flags(b.stages)
-            })
-            .collect();
-        let set = DescriptorSet::with_layout_bindings(ctx, name, &layout_bindings)?;
+        let set = DescriptorSet::with_layout_bindings(ctx, name, &layout_bindings(&reflected))?;
         for b in binds {
             let binding = match *b {
                 ShaderBind::Texture(_, image, sampler) => Binding::sampled(image, sampler),

@@ -146,38 +146,23 @@ impl Drivers {
 
     /// Parses the text of a list (`path` names it in errors).
     pub fn parse(path: &Path, text: &str) -> Result<Drivers, DriverError> {
+        let fields = ["name", "status", "ICD", "library folder", "version", "note"];
         let mut drivers = Vec::new();
-        for (i, line) in text.lines().enumerate() {
-            if line.trim().is_empty() || line.starts_with('#') {
-                continue;
-            }
-            let err = |reason: String| DriverError::Parse {
-                path: path.to_path_buf(),
-                line: i + 1,
-                reason,
-            };
-            let fields: Vec<&str> = line.split('\t').collect();
-            if fields.len() != 6 {
-                return Err(err(format!(
-                    "{} tab-separated fields, expected 6 (name, status, ICD, library folder, version, note)",
-                    fields.len()
-                )));
-            }
-            let available = match fields[1] {
-                "ok" => true,
-                "missing" => false,
-                other => return Err(err(format!("status `{other}`, expected ok or missing"))),
-            };
-            if available && fields[2].is_empty() {
-                return Err(err(format!("driver `{}` is ok but has no ICD", fields[0])));
+        for (line, f, available) in rows(path, text, &fields)? {
+            if available && f[2].is_empty() {
+                return Err(DriverError::Parse {
+                    path: path.to_path_buf(),
+                    line,
+                    reason: format!("driver `{}` is ok but has no ICD", f[0]),
+                });
             }
             drivers.push(Driver {
-                name: fields[0].to_string(),
+                name: f[0].to_string(),
                 available,
-                icd: PathBuf::from(fields[2]),
-                library_path: (!fields[3].is_empty()).then(|| PathBuf::from(fields[3])),
-                version: fields[4].to_string(),
-                note: fields[5].to_string(),
+                icd: PathBuf::from(f[2]),
+                library_path: (!f[3].is_empty()).then(|| PathBuf::from(f[3])),
+                version: f[4].to_string(),
+                note: f[5].to_string(),
             });
         }
         Ok(Drivers {
@@ -249,37 +234,54 @@ pub fn layers(drivers: &Drivers) -> Result<Vec<Layer>, DriverError> {
         path: path.clone(),
         message: e.to_string(),
     })?;
+    let fields = ["name", "status", "folder", "version", "note"];
     let mut layers = Vec::new();
+    for (_, f, available) in rows(&path, &text, &fields)? {
+        layers.push(Layer {
+            name: f[0].into(),
+            available,
+            dir: PathBuf::from(f[2]),
+            version: f[3].into(),
+            note: f[4].into(),
+        });
+    }
+    Ok(layers)
+}
+
+/// One row of a list: its 1-based line, its fields, and whether its status is `ok`.
+type Row<'t> = (usize, Vec<&'t str>, bool);
+
+/// The rows of a tab-separated list whose columns are `fields` (the second a status,
+/// `ok` or `missing`): `(1-based line, fields, available)`, skipping blank lines and `#`
+/// comments.
+fn rows<'t>(path: &Path, text: &'t str, fields: &[&str]) -> Result<Vec<Row<'t>>, DriverError> {
+    let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         if line.trim().is_empty() || line.starts_with('#') {
             continue;
         }
-        let fields: Vec<&str> = line.split('\t').collect();
         let err = |reason: String| DriverError::Parse {
-            path: path.clone(),
+            path: path.to_path_buf(),
             line: i + 1,
             reason,
         };
-        if fields.len() != 5 {
+        let f: Vec<&str> = line.split('\t').collect();
+        if f.len() != fields.len() {
             return Err(err(format!(
-                "{} tab-separated fields, expected 5 (name, status, folder, version, note)",
-                fields.len()
+                "{} tab-separated fields, expected {} ({})",
+                f.len(),
+                fields.len(),
+                fields.join(", ")
             )));
         }
-        let available = match fields[1] {
+        let available = match f[1] {
             "ok" => true,
             "missing" => false,
             other => return Err(err(format!("status `{other}`, expected ok or missing"))),
         };
-        layers.push(Layer {
-            name: fields[0].into(),
-            available,
-            dir: PathBuf::from(fields[2]),
-            version: fields[3].into(),
-            note: fields[4].into(),
-        });
+        out.push((i + 1, f, available));
     }
-    Ok(layers)
+    Ok(out)
 }
 
 /// Whether `name` is one of the stable driver names ([`NAMES`]), rather than a part of a

@@ -97,14 +97,6 @@ fn bin(sample: &str) -> PathBuf {
     Path::new(env!("CARGO_BIN_EXE_showcase")).with_file_name(sample)
 }
 
-/// Loads an RGBA8 PNG.
-fn load(path: &Path) -> (u32, u32, Vec<u8>) {
-    let img = image::open(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .to_rgba8();
-    (img.width(), img.height(), img.into_raw())
-}
-
 /// What one frame measured against the reference's.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Measure {
@@ -118,8 +110,8 @@ struct Measure {
 /// cannot draw (SwiftShader has no smooth lines): then their common top-left region is
 /// compared, and the sizes returned.
 fn measure(device: &Path, reference: &Path) -> (Measure, Option<String>) {
-    let (wa, ha, a) = load(device);
-    let (wb, hb, b) = load(reference);
+    let (wa, ha, a) = common::load_rgba(device);
+    let (wb, hb, b) = common::load_rgba(reference);
     let (w, h) = (wa.min(wb), ha.min(hb));
     let crop = |p: &[u8], pw: u32| -> Vec<u8> {
         (0..h as usize)
@@ -144,14 +136,7 @@ fn measure(device: &Path, reference: &Path) -> (Measure, Option<String>) {
             exact += (d == 0) as usize;
         }
     }
-    let rgb = |p: &[u8]| {
-        p.chunks_exact(4)
-            .flat_map(|q| [q[0], q[1], q[2]])
-            .collect::<Vec<u8>>()
-    };
-    let r = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(&b));
-    let t = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(&a));
-    let error = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    let error = common::flip_error(w, h, &b, &a);
     let m = Measure {
         coverage_mismatches: mismatches,
         max_diff,

@@ -24,13 +24,7 @@ mod common;
 
 use std::path::Path;
 
-/// Loads an RGBA8 PNG.
-fn load(path: &Path) -> (u32, u32, Vec<u8>) {
-    let img = image::open(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .to_rgba8();
-    (img.width(), img.height(), img.into_raw())
-}
+use common::load_rgba as load;
 
 /// What one comparison measured.
 #[derive(Debug)]
@@ -70,14 +64,7 @@ fn compare(vk: &Path, soft: &Path, flip_out: &Path) -> Agreement {
             background_exact += (d == 0) as usize;
         }
     }
-    let rgb = |p: &[u8]| {
-        p.chunks_exact(4)
-            .flat_map(|q| [q[0], q[1], q[2]])
-            .collect::<Vec<u8>>()
-    };
-    let reference = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(&b));
-    let test = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(&a));
-    let error = nv_flip::flip(reference, test, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    let error = common::flip_error(w, h, &b, &a);
     let flip_mean = nv_flip::FlipPool::from_image(&error).mean();
     let map = error.apply_color_lut(&nv_flip::magma_lut());
     image::RgbImage::from_raw(w, h, map.to_vec())

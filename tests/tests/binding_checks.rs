@@ -89,6 +89,24 @@ fn fixture(ctx: &Context) -> Fixture {
     }
 }
 
+/// A graph drawing into the fixture's `out` (left in TRANSFER_SRC for the readback).
+fn graph_into(f: &Fixture) -> (Graph<'_>, engine::graph::ImageHandle) {
+    let mut g = Graph::new();
+    let out = g.import_image_to(
+        "out",
+        &f.out,
+        ResourceState::UNDEFINED,
+        ResourceState::TRANSFER_SRC,
+    );
+    (g, out)
+}
+
+/// Runs `g` and returns `out`'s bytes.
+fn run_and_read(ctx: &Context, f: &Fixture, g: Graph<'_>) -> Result<Vec<u8>> {
+    execute(ctx, g, CompileOptions::default())?;
+    readback::read_image(ctx, &f.out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0)
+}
+
 /// What the "lit" pass binds.
 #[derive(Clone, Copy)]
 enum Case {
@@ -108,13 +126,7 @@ enum Case {
 /// reflected pipeline into `out` (left in TRANSFER_SRC), binding as `case` says. Returns
 /// `out`'s bytes.
 fn run(ctx: &Context, f: &Fixture, case: Case) -> Result<Vec<u8>> {
-    let mut g = Graph::new();
-    let out = g.import_image_to(
-        "out",
-        &f.out,
-        ResourceState::UNDEFINED,
-        ResourceState::TRANSFER_SRC,
-    );
+    let (mut g, out) = graph_into(f);
     let fill = |g: &mut Graph<'_>, name: &str| -> Result<_> {
         let t = g.create_image(name, GDesc::new(UNORM, N, N));
         let mut p = g.add_pass(&format!("fill {name}"));
@@ -157,8 +169,7 @@ fn run(ctx: &Context, f: &Fixture, case: Case) -> Result<Vec<u8>> {
         cmd.draw(3, 1, 0, 0);
         Ok(())
     });
-    execute(ctx, g, CompileOptions::default())?;
-    readback::read_image(ctx, &f.out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0)
+    run_and_read(ctx, f, g)
 }
 
 /// Runs `case`, which must fail with a [`BindError`]; returns it and the whole message.
@@ -364,13 +375,7 @@ fn a_hand_written_layout_binds_with_bind_resources_and_refuses_bind_set() {
             "invalid argument: pipeline 'both': reflect_layout derives the layout from the shaders, so set_layouts and push_constants must be empty"
         );
         for use_bind_set in [false, true] {
-            let mut g = Graph::new();
-            let out = g.import_image_to(
-                "out",
-                &f.out,
-                ResourceState::UNDEFINED,
-                ResourceState::TRANSFER_SRC,
-            );
+            let (mut g, out) = graph_into(&f);
             let t = g.create_image("texture", GDesc::new(UNORM, N, N));
             let mut p = g.add_pass("fill texture");
             let t = p
@@ -443,13 +448,7 @@ fn run_tinted(
     pipe: &Pipeline,
     stages: Option<vk::ShaderStageFlags>,
 ) -> Result<Vec<u8>> {
-    let mut g = Graph::new();
-    let out = g.import_image_to(
-        "out",
-        &f.out,
-        ResourceState::UNDEFINED,
-        ResourceState::TRANSFER_SRC,
-    );
+    let (mut g, out) = graph_into(f);
     let block = g.create_buffer("tint block", 16);
     let mut p = g.add_pass("tint upload");
     let block = p.write_buffer(block, AccessType::TransferDst)?;
@@ -466,8 +465,7 @@ fn run_tinted(
         cmd.draw(3, 1, 0, 0);
         Ok(())
     });
-    execute(ctx, g, CompileOptions::default())?;
-    readback::read_image(ctx, &f.out, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, 0)
+    run_and_read(ctx, f, g)
 }
 
 /// A block both stages read, declared for the fragment stage only, would get no barrier
@@ -575,13 +573,7 @@ fn a_static_set_is_checked_when_made_and_when_bound() {
         )
         .unwrap();
         for (pipe, ok) in [(&tinted, false), (&f.pipeline, true)] {
-            let mut g = Graph::new();
-            let out = g.import_image_to(
-                "out",
-                &f.out,
-                ResourceState::UNDEFINED,
-                ResourceState::TRANSFER_SRC,
-            );
+            let (mut g, out) = graph_into(&f);
             let mut p = g.add_pass("material");
             p.color_attachment(out, Some(ClearValue::Color([0.0; 4])))
                 .unwrap();

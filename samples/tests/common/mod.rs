@@ -31,6 +31,27 @@ pub fn run(bin: &str, args: &[&str]) -> (i32, String, String) {
     run_env(bin, args, &[])
 }
 
+/// Loads an RGBA8 PNG: (width, height, bytes).
+pub fn load_rgba(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgba8();
+    (img.width(), img.height(), img.into_raw())
+}
+
+/// The FLIP error image (`nv-flip`) of `test` against `reference`, both `w` x `h` RGBA8
+/// (alpha ignored).
+pub fn flip_error(w: u32, h: u32, reference: &[u8], test: &[u8]) -> nv_flip::FlipImageFloat {
+    let rgb = |p: &[u8]| {
+        p.chunks_exact(4)
+            .flat_map(|q| [q[0], q[1], q[2]])
+            .collect::<Vec<u8>>()
+    };
+    let r = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference));
+    let t = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test));
+    nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE)
+}
+
 /// Records a skipped check with [`probekit::skip::skip`] (a line on stderr and one in
 /// the file `ENGINE_SKIP_LOG` names, which `scripts/test.sh` counts); a skip that cannot
 /// be logged fails the test.
