@@ -49,7 +49,30 @@ pub struct LitSample<'s> {
     pub environment: Option<(CubeCapture, &'s [DrawItem])>,
 }
 
-impl LitSample<'_> {
+impl<'s> LitSample<'s> {
+    /// `scene` seen by `view`, lit in the pass `pass` cleared to `clear`: counter-clockwise
+    /// front faces, the scene's lights, and no shadow, sky or environment (set those
+    /// fields to add them).
+    pub fn new(
+        scene: LitScene,
+        pass: &'static str,
+        clear: [f32; 4],
+        view: &'s dyn Fn(vk::Extent2D, FrameTime) -> View,
+    ) -> Self {
+        LitSample {
+            scene,
+            shadow_2d: None,
+            shadow_cube: None,
+            pass,
+            clear,
+            front: vk::FrontFace::COUNTER_CLOCKWISE,
+            view,
+            sky: None,
+            lights: None,
+            environment: None,
+        }
+    }
+
     fn effects(&self) -> Effects {
         Effects {
             shadow_2d: self.shadow_2d.is_some(),

@@ -123,24 +123,12 @@ fn measure(device: &Path, reference: &Path) -> (Measure, Option<String>) {
     };
     let sizes = ((wa, ha) != (wb, hb)).then(|| format!("{wa}x{ha} against {wb}x{hb}"));
     let (a, b) = (crop(&a, wa), crop(&b, wb));
-    let (mut mismatches, mut covered, mut exact, mut max_diff) = (0, 0, 0, 0u8);
-    for (pa, pb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
-        if pa[3] != pb[3] {
-            mismatches += 1;
-            continue;
-        }
-        let d = (0..3).map(|c| pa[c].abs_diff(pb[c])).max().unwrap_or(0);
-        max_diff = max_diff.max(d);
-        if pa[3] != 0 {
-            covered += 1;
-            exact += (d == 0) as usize;
-        }
-    }
+    let c = common::PixelCounts::of(&a, &b);
     let error = common::flip_error(w, h, &b, &a);
     let m = Measure {
-        coverage_mismatches: mismatches,
-        max_diff,
-        exact_fraction: exact as f64 / covered.max(1) as f64,
+        coverage_mismatches: c.coverage_mismatches,
+        max_diff: c.max_diff,
+        exact_fraction: c.exact_fraction(),
         flip_mean: nv_flip::FlipPool::from_image(&error).mean(),
     };
     (m, sizes)

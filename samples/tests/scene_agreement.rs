@@ -44,26 +44,8 @@ fn compare(vk: &Path, soft: &Path, flip_out: &Path) -> Agreement {
     let (w, h, a) = load(vk);
     let (w2, h2, b) = load(soft);
     assert_eq!((w, h), (w2, h2), "image sizes differ");
-    let mut mismatches = 0;
-    let (mut covered, mut exact) = (0, 0);
-    let (mut background, mut background_exact) = (0, 0);
-    let mut max_diff = 0u8;
-    for (pa, pb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
-        if pa[3] != pb[3] {
-            mismatches += 1;
-            continue;
-        }
-        // Background pixels (alpha 0: the clear colour) count for colour too, apart.
-        let d = (0..3).map(|c| pa[c].abs_diff(pb[c])).max().unwrap_or(0);
-        max_diff = max_diff.max(d);
-        if pa[3] != 0 {
-            covered += 1;
-            exact += (d == 0) as usize;
-        } else {
-            background += 1;
-            background_exact += (d == 0) as usize;
-        }
-    }
+    // Background pixels (alpha 0: the clear colour) count for colour too, apart.
+    let c = common::PixelCounts::of(&a, &b);
     let error = common::flip_error(w, h, &b, &a);
     let flip_mean = nv_flip::FlipPool::from_image(&error).mean();
     let map = error.apply_color_lut(&nv_flip::magma_lut());
@@ -72,12 +54,12 @@ fn compare(vk: &Path, soft: &Path, flip_out: &Path) -> Agreement {
         .save(flip_out)
         .expect("write flip map");
     Agreement {
-        coverage_mismatches: mismatches,
-        covered,
-        max_diff,
-        exact_fraction: exact as f64 / covered.max(1) as f64,
-        background,
-        background_exact,
+        coverage_mismatches: c.coverage_mismatches,
+        covered: c.covered,
+        max_diff: c.max_diff,
+        exact_fraction: c.exact_fraction(),
+        background: c.background,
+        background_exact: c.background_exact,
         flip_mean,
     }
 }

@@ -276,16 +276,8 @@ fn main() -> ExitCode {
     };
     let view = |extent, time| frame.view(extent, time);
     let sample = LitSample {
-        scene: frame.lit.clone(),
-        shadow_2d: None,
-        shadow_cube: None,
-        pass: "phong + reflections",
-        clear: CLEAR,
-        front: vk::FrontFace::COUNTER_CLOCKWISE,
-        view: &view,
-        sky: None,
-        lights: None,
         environment: Some((frame.capture(COLOR_FORMAT), &frame.around)),
+        ..LitSample::new(frame.lit.clone(), "phong + reflections", CLEAR, &view)
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run(

@@ -106,18 +106,7 @@ fn main() -> ExitCode {
         Err(e) => return app::finish(Err(e), None),
     };
     let view = |extent, time| model.view(extent, time);
-    let sample = LitSample {
-        scene: model.lit.clone(),
-        shadow_2d: None,
-        shadow_cube: None,
-        pass: "model",
-        clear: CLEAR,
-        front: vk::FrontFace::COUNTER_CLOCKWISE,
-        view: &view,
-        sky: None,
-        lights: None,
-        environment: None,
-    };
+    let sample = LitSample::new(model.lit.clone(), "model", CLEAR, &view);
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run("gltf_viewer", common, frames, window, &cli.scene, &sample)
 }

@@ -152,19 +152,16 @@ fn main() -> ExitCode {
     let cli: Cli = app::parse();
     let lights_at = |time: FrameTime| lights(time.index);
     let sample = LitSample {
-        scene: LitScene {
-            normal_maps: !cli.no_normal_map,
-            ..LitScene::new(build_scene(), lights(0), AMBIENT)
-        },
-        shadow_2d: None,
-        shadow_cube: None,
-        pass: "phong",
-        clear: CLEAR,
-        front: vk::FrontFace::COUNTER_CLOCKWISE,
-        view: &view,
-        sky: None,
         lights: Some(&lights_at),
-        environment: None,
+        ..LitSample::new(
+            LitScene {
+                normal_maps: !cli.no_normal_map,
+                ..LitScene::new(build_scene(), lights(0), AMBIENT)
+            },
+            "phong",
+            CLEAR,
+            &view,
+        )
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run(

@@ -252,16 +252,8 @@ fn main() -> ExitCode {
     };
     let view = |extent, time| frame.view(extent, time);
     let sample = LitSample {
-        scene: frame.lit.clone(),
         shadow_2d: Some(frame.shadow),
-        shadow_cube: None,
-        pass: "phong + shadows",
-        clear: CLEAR,
-        front: vk::FrontFace::COUNTER_CLOCKWISE,
-        view: &view,
-        sky: None,
-        lights: None,
-        environment: None,
+        ..LitSample::new(frame.lit.clone(), "phong + shadows", CLEAR, &view)
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run(

@@ -207,16 +207,9 @@ fn main() -> ExitCode {
     };
     let view = |extent, time| frame.view(extent, time);
     let sample = LitSample {
-        scene: frame.lit.clone(),
-        shadow_2d: None,
         shadow_cube: Some(frame.cube),
-        pass: "phong + cube shadow",
-        clear: CLEAR,
         front: frame.front(),
-        view: &view,
-        sky: None,
-        lights: None,
-        environment: None,
+        ..LitSample::new(frame.lit.clone(), "phong + cube shadow", CLEAR, &view)
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run("shadow_omni", common, frames, window, &cli.scene, &sample)

@@ -193,16 +193,13 @@ fn main() -> ExitCode {
     // One render pass: the sky first (every pixel, depth untouched), then the objects
     // over it with the depth test.
     let sample = LitSample {
-        scene: LitScene::new(scene, lights(), AMBIENT),
-        shadow_2d: None,
-        shadow_cube: None,
-        pass: "sky + phong",
-        clear: CLEAR,
-        front: vk::FrontFace::COUNTER_CLOCKWISE,
-        view: &view,
         sky: Some((cli.face_size, &faces)),
-        lights: None,
-        environment: None,
+        ..LitSample::new(
+            LitScene::new(scene, lights(), AMBIENT),
+            "sky + phong",
+            CLEAR,
+            &view,
+        )
     };
     let (common, frames, window) = (&cli.common, &cli.frames, &cli.window);
     lit_sample::run("skybox", common, frames, window, &cli.scene, &sample)

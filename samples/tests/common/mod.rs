@@ -39,6 +39,53 @@ pub fn load_rgba(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
     (img.width(), img.height(), img.into_raw())
 }
 
+/// Per-pixel counts of a frame (`test`) against another (`reference`), both RGBA8 of
+/// the same size, whose alpha holds each pixel's covered share (`--coverage-alpha`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PixelCounts {
+    /// Pixels whose alpha differs.
+    pub coverage_mismatches: usize,
+    /// The largest colour-channel difference where the alpha agrees.
+    pub max_diff: u8,
+    /// Covered pixels (alpha above 0, agreeing), and how many are exactly equal.
+    pub covered: usize,
+    /// Of `covered`, exactly equal.
+    pub covered_exact: usize,
+    /// Background pixels (alpha 0, agreeing), and how many are exactly equal.
+    pub background: usize,
+    /// Of `background`, exactly equal.
+    pub background_exact: usize,
+}
+
+impl PixelCounts {
+    /// Counts `test` against `reference`.
+    pub fn of(test: &[u8], reference: &[u8]) -> Self {
+        let mut c = Self::default();
+        for (pa, pb) in test.chunks_exact(4).zip(reference.chunks_exact(4)) {
+            if pa[3] != pb[3] {
+                c.coverage_mismatches += 1;
+                continue;
+            }
+            let d = (0..3).map(|i| pa[i].abs_diff(pb[i])).max().unwrap_or(0);
+            c.max_diff = c.max_diff.max(d);
+            let exact = (d == 0) as usize;
+            if pa[3] != 0 {
+                c.covered += 1;
+                c.covered_exact += exact;
+            } else {
+                c.background += 1;
+                c.background_exact += exact;
+            }
+        }
+        c
+    }
+
+    /// Exactly equal covered pixels over covered pixels (1 when none is covered).
+    pub fn exact_fraction(&self) -> f64 {
+        self.covered_exact as f64 / self.covered.max(1) as f64
+    }
+}
+
 /// The FLIP error image (`nv-flip`) of `test` against `reference`, both `w` x `h` RGBA8
 /// (alpha ignored).
 pub fn flip_error(w: u32, h: u32, reference: &[u8], test: &[u8]) -> nv_flip::FlipImageFloat {
