@@ -158,35 +158,50 @@ pub fn merge(reports: &[Report]) -> Result<Report> {
     Ok(out)
 }
 
-/// One known difference: probe `probe` on devices whose id contains `device` is
-/// expected to be `verdict`, because `reason`.
+/// One known result, as Mesa's CI keeps `lvp-fails.txt` and `lvp-flakes.txt`, with what
+/// their complaint (dri-devel, 2023) says those lack: the driver and its version, the
+/// measured failure rate, and a reason.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Expectation {
-    /// Probe id (exact).
+    /// Probe id, exact, or a prefix ending in `*` (`techniques/*`; `*` alone is every
+    /// probe), as deqp-runner's flake lists take patterns.
     pub probe: String,
-    /// A substring of the device id.
+    /// A substring of the device id (the driver's stable name, `lavapipe-22`).
     pub device: String,
-    /// The expected verdict word: `different`, `within-tolerance` or `skipped`.
+    /// A substring of the device's driver and version as the report names it
+    /// (`Mesa 22.3.6`, `SwiftShader driver (version 5.0.0)`), or `*` for any version.
+    pub driver: String,
+    /// The expected verdict word: `different`, `within-tolerance`, `skipped`, `crash` or
+    /// `flake`. A crash entry also knows a flake (the rate varies). A flake entry knows
+    /// every outcome: the result may pass on one run and die on the next, as Mesa's
+    /// `lvp-flakes.txt` entries do.
     pub verdict: String,
-    /// Why.
+    /// The failure rate measured when the entry was written, `k/n` (tries that died, or
+    /// runs that reproduced the difference), or `-`.
+    pub rate: String,
+    /// Why, in one line.
     pub reason: String,
     /// Line in the file, for messages.
     pub line: usize,
 }
 
-/// An expectations file: `probe,device,verdict,reason` per line; `#` starts a comment;
-/// blank lines are ignored.
+/// An expectations file: `probe,device,driver,verdict,rate,reason` per line (the reason
+/// may contain commas); `#` starts a comment; blank lines are ignored.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct Expectations(pub Vec<Expectation>);
+
+/// The verdicts an expectation may name.
+const VERDICTS: [&str; 5] = ["different", "within-tolerance", "skipped", "crash", "flake"];
 
 /// How a result stands against the expectations.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Expected {
-    /// Identical, and nothing was expected.
+    /// Passing (identical or within tolerance) or skipped, and nothing was expected.
     Fine,
-    /// Not identical, as expected (the reason).
+    /// Not identical, as expected (the reason, and the rates then and now).
     Known(String),
-    /// Not identical, and not expected: flagged.
+    /// Failing (different, a crash or a flake), and not expected: flagged, and run
+    /// again.
     Unexpected,
     /// Expected to differ but now identical (or another verdict): flagged, so stale
     /// entries get removed, as Mesa's CI does for unexpected passes.
@@ -204,6 +219,24 @@ fn verdict_word(v: &Verdict) -> &'static str {
     }
 }
 
+/// The failure rate a result carries: the tries that died (`4 of 5` -> `4/5`), or the
+/// reruns that reproduced a difference; `-` when none was measured.
+pub fn rate_of(r: &ProbeResult) -> String {
+    r.values
+        .iter()
+        .find(|(k, _)| k == "tries that died" || k == "runs that reproduced it")
+        .and_then(|(_, v)| {
+            let (k, n) = v.split_once(" of ")?;
+            Some(format!("{}/{}", k.trim(), n.trim()))
+        })
+        .unwrap_or_else(|| "-".into())
+}
+
+/// A crash and a flake are one standing.
+fn same_standing(a: &str, b: &str) -> bool {
+    a == b || (["crash", "flake"].contains(&a) && ["crash", "flake"].contains(&b))
+}
+
 impl Expectations {
     /// Parses `text` (the file `name`, for errors naming the line).
     pub fn parse(name: &str, text: &str) -> Result<Expectations> {
@@ -213,26 +246,42 @@ impl Expectations {
             if line.is_empty() {
                 continue;
             }
-            let f: Vec<&str> = line.splitn(4, ',').map(str::trim).collect();
-            let [probe, device, verdict, reason] = f[..] else {
+            let f: Vec<&str> = line.splitn(6, ',').map(str::trim).collect();
+            let [probe, device, driver, verdict, rate, reason] = f[..] else {
                 return Err(anyhow!(
-                    "{name}:{}: expected `probe,device,verdict,reason`, got `{raw}`",
+                    "{name}:{}: expected `probe,device,driver,verdict,rate,reason`, got `{raw}`",
                     i + 1
                 ));
             };
-            if !["different", "within-tolerance", "skipped"].contains(&verdict) {
+            if !VERDICTS.contains(&verdict) {
                 return Err(anyhow!(
-                    "{name}:{}: verdict `{verdict}` is not one of different, within-tolerance, skipped",
+                    "{name}:{}: verdict `{verdict}` is not one of {}",
+                    i + 1,
+                    VERDICTS.join(", ")
+                ));
+            }
+            let rate_ok = rate == "-"
+                || rate.split_once('/').is_some_and(|(k, n)| {
+                    matches!((k.parse::<u32>(), n.parse::<u32>()), (Ok(k), Ok(n)) if k <= n && n > 0)
+                });
+            if !rate_ok {
+                return Err(anyhow!(
+                    "{name}:{}: rate `{rate}` is not `k/n` (k <= n, n > 0) or `-`",
                     i + 1
                 ));
             }
-            if probe.is_empty() || device.is_empty() {
-                return Err(anyhow!("{name}:{}: empty probe or device", i + 1));
+            if probe.is_empty() || device.is_empty() || driver.is_empty() || reason.is_empty() {
+                return Err(anyhow!(
+                    "{name}:{}: empty probe, device, driver or reason",
+                    i + 1
+                ));
             }
             out.push(Expectation {
                 probe: probe.into(),
                 device: device.into(),
+                driver: driver.into(),
                 verdict: verdict.into(),
+                rate: rate.into(),
                 reason: reason.into(),
                 line: i + 1,
             });
@@ -240,22 +289,119 @@ impl Expectations {
         Ok(Expectations(out))
     }
 
-    /// How `result` of `probe` stands.
-    pub fn judge(&self, probe: &str, result: &ProbeResult) -> Expected {
+    /// The entry for `probe` on `device` (whose driver is `driver`): the first that
+    /// matches.
+    pub fn entry(&self, probe: &str, device: &str, driver: &str) -> Option<&Expectation> {
+        self.0.iter().find(|e| {
+            let probe_matches = match e.probe.strip_suffix('*') {
+                Some(prefix) => probe.starts_with(prefix),
+                None => e.probe == probe,
+            };
+            probe_matches
+                && device.contains(&e.device)
+                && (e.driver == "*" || driver.contains(&e.driver))
+        })
+    }
+
+    /// Whether `probe` on `device` is listed as a flake: any outcome of it is known, and
+    /// a baseline comparison does not count its changes.
+    pub fn is_flaky(&self, probe: &str, device: &str, driver: &str) -> bool {
+        self.entry(probe, device, driver)
+            .is_some_and(|e| e.verdict == "flake")
+    }
+
+    /// How `result` of `probe`, on a device whose driver is `driver`, stands.
+    pub fn judge(&self, probe: &str, result: &ProbeResult, driver: &str) -> Expected {
         let word = verdict_word(&result.verdict);
-        let entry = self
-            .0
-            .iter()
-            .find(|e| e.probe == probe && result.device.contains(&e.device));
+        let entry = self.entry(probe, &result.device, driver);
+        if let Some(e) = entry.filter(|e| e.verdict == "flake") {
+            return Expected::Known(format!(
+                "a known flake: {} (rate {} when written; {word} this run)",
+                e.reason, e.rate
+            ));
+        }
         match (entry, word) {
-            (None, "identical") => Expected::Fine,
-            (None, _) => Expected::Unexpected,
-            (Some(e), w) if w == e.verdict => Expected::Known(e.reason.clone()),
+            // deqp-runner's rule: only a failing status is unexpected when unlisted.
+            (None, "different" | "crash" | "flake") => Expected::Unexpected,
+            (None, _) => Expected::Fine,
+            (Some(e), w) if same_standing(w, &e.verdict) => {
+                let now = rate_of(result);
+                Expected::Known(if e.rate == "-" && now == "-" {
+                    e.reason.clone()
+                } else {
+                    format!("{} (rate {} when written, {now} now)", e.reason, e.rate)
+                })
+            }
             (Some(e), _) => Expected::UnexpectedPass(format!(
                 "expected {} ({}), got {word}",
                 e.verdict, e.reason
             )),
         }
+    }
+
+    /// An expectations file listing every result of `report` that is neither identical
+    /// nor skipped, each with its device's driver, its rate and its reason (the first
+    /// sentence of the report's explanation, or the re-run's verdict).
+    pub fn write(report: &Report) -> String {
+        let mut out = String::from(
+            "# probe,device,driver,verdict,rate,reason\n\
+             # Written by driver_report --write-expectations; edit the reasons.\n",
+        );
+        for p in &report.probes {
+            for r in &p.results {
+                let word = verdict_word(&r.verdict);
+                if ["identical", "skipped"].contains(&word) || r.device == "reference" {
+                    continue;
+                }
+                let driver = report
+                    .devices
+                    .iter()
+                    .find(|d| d.id == r.device)
+                    .map_or("*".to_owned(), |d| d.driver.clone());
+                let value = |key: &str| {
+                    r.values
+                        .iter()
+                        .find(|(k, _)| k == key)
+                        .map(|(_, v)| v.clone())
+                };
+                let reason = r
+                    .model
+                    .as_ref()
+                    .map(|m| m.verdict())
+                    .or_else(|| {
+                        value("first diverging pass")
+                            .filter(|v| !v.starts_with("none"))
+                            .map(|v| format!("first diverging pass: {v}"))
+                    })
+                    .or_else(|| {
+                        r.explanation.as_ref().map(|e| {
+                            e.split(". ")
+                                .next()
+                                .unwrap_or(e)
+                                .trim_end_matches('.')
+                                .to_owned()
+                        })
+                    })
+                    .or_else(|| match &r.verdict {
+                        Verdict::Crash(w) | Verdict::Flake(w) | Verdict::WithinTolerance(w) => {
+                            Some(w.clone())
+                        }
+                        _ => None,
+                    })
+                    .or_else(|| value("which").map(|v| format!("differs on {v}")))
+                    .unwrap_or_else(|| "no known cause yet".into());
+                let clean = |s: &str| s.replace(['#', '\n'], " ");
+                out.push_str(&format!(
+                    "{},{},{},{word},{},{}\n",
+                    p.id,
+                    clean(&r.device).replace(',', " "),
+                    clean(&driver).replace(',', " "),
+                    rate_of(r),
+                    clean(&reason)
+                ));
+            }
+        }
+        out
     }
 }
 
@@ -390,28 +536,157 @@ mod tests {
     fn expectations_mark_known_and_unexpected_results() {
         let e = Expectations::parse(
             "lvp.txt",
-            "# known\nb,llvmpipe,different,lavapipe's smooth lines\n",
+            "# known\nb,llvmpipe,Mesa 22.3.6,different,-,lavapipe's smooth lines, measured\n",
         )
         .unwrap();
+        assert_eq!(e.0[0].reason, "lavapipe's smooth lines, measured");
         let r = report();
+        let mesa = "llvmpipe (Mesa 22.3.6 (LLVM 15.0.6))";
         assert_eq!(
-            e.judge("b", &r.probes[1].results[0]),
-            Expected::Known("lavapipe's smooth lines".into())
+            e.judge("b", &r.probes[1].results[0], mesa),
+            Expected::Known("lavapipe's smooth lines, measured".into())
         );
-        assert_eq!(e.judge("a", &r.probes[0].results[0]), Expected::Fine);
+        // Another driver version is not covered by the entry.
+        assert_eq!(
+            e.judge("b", &r.probes[1].results[0], "llvmpipe (Mesa 25.0.7)"),
+            Expected::Unexpected
+        );
+        assert_eq!(e.judge("a", &r.probes[0].results[0], mesa), Expected::Fine);
         let mut fixed = r.probes[1].results[0].clone();
         fixed.verdict = Verdict::Identical;
-        assert!(matches!(e.judge("b", &fixed), Expected::UnexpectedPass(_)));
+        assert!(matches!(
+            e.judge("b", &fixed, mesa),
+            Expected::UnexpectedPass(_)
+        ));
         let mut broke = r.probes[0].results[0].clone();
         broke.verdict = Verdict::Different;
-        assert_eq!(e.judge("a", &broke), Expected::Unexpected);
-        let err = Expectations::parse("x.txt", "a,b\n")
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains("x.txt:1"), "{err}");
-        let err = Expectations::parse("x.txt", "\n\na,b,broken,why\n")
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains("x.txt:3") && err.contains("broken"), "{err}");
+        assert_eq!(e.judge("a", &broke, mesa), Expected::Unexpected);
+        for (text, at, what) in [
+            (
+                "a,b\n",
+                "x.txt:1",
+                "probe,device,driver,verdict,rate,reason",
+            ),
+            ("\n\na,b,*,broken,-,why\n", "x.txt:3", "broken"),
+            ("a,b,*,crash,6/5,why\n", "x.txt:1", "6/5"),
+            ("a,b,*,crash,often,why\n", "x.txt:1", "often"),
+            ("a,b,,crash,-,why\n", "x.txt:1", "empty"),
+        ] {
+            let err = Expectations::parse("x.txt", text).unwrap_err().to_string();
+            assert!(err.contains(at) && err.contains(what), "{err}");
+        }
+    }
+
+    #[test]
+    fn a_crash_entry_knows_a_flake_and_carries_both_rates() {
+        let e = Expectations::parse(
+            "x.txt",
+            "t,lavapipe-22 [LP,Mesa 22.3.6,crash,5/5,heap corruption in the JIT code\n",
+        )
+        .unwrap();
+        let r = ProbeResult {
+            device: "lavapipe-22 [LP_NATIVE_VECTOR_WIDTH=128]".into(),
+            verdict: Verdict::Flake("died on 4 of 5 tries".into()),
+            values: vec![("tries that died".into(), "4 of 5".into())],
+            ..ProbeResult::default()
+        };
+        assert_eq!(
+            e.judge("t", &r, "llvmpipe (Mesa 22.3.6 (LLVM 15.0.6))"),
+            Expected::Known(
+                "heap corruption in the JIT code (rate 5/5 when written, 4/5 now)".into()
+            )
+        );
+        assert_eq!(rate_of(&r), "4/5");
+    }
+
+    /// A flake pattern knows every outcome of every probe it matches, on its device only.
+    #[test]
+    fn a_flake_pattern_knows_every_outcome_of_its_probes() {
+        let e = Expectations::parse(
+            "x.txt",
+            "*,lavapipe-22 [LP,Mesa 22.3.6,flake,16/25,heap corruption at 128-bit vectors\n\
+             techniques/*,swift,*,different,-,another rasteriser\n",
+        )
+        .unwrap();
+        let mesa = "llvmpipe (Mesa 22.3.6 (LLVM 15.0.6))";
+        for verdict in [
+            Verdict::Identical,
+            Verdict::Different,
+            Verdict::Crash("died".into()),
+            Verdict::Flake("died once".into()),
+        ] {
+            let r = ProbeResult {
+                device: "lavapipe-22 [LP_NATIVE_VECTOR_WIDTH=128]".into(),
+                verdict,
+                ..ProbeResult::default()
+            };
+            assert!(matches!(
+                e.judge("coverage/soup", &r, mesa),
+                Expected::Known(_)
+            ));
+            assert!(e.is_flaky("coverage/soup", &r.device, mesa));
+        }
+        let r = ProbeResult {
+            device: "lavapipe-22".into(),
+            verdict: Verdict::Different,
+            ..ProbeResult::default()
+        };
+        assert_eq!(e.judge("coverage/soup", &r, mesa), Expected::Unexpected);
+        assert!(!e.is_flaky("coverage/soup", "lavapipe-22", mesa));
+        let sw = ProbeResult {
+            device: "swiftshader".into(),
+            verdict: Verdict::Different,
+            ..ProbeResult::default()
+        };
+        assert!(matches!(
+            e.judge("techniques/msaa_4x", &sw, "SwiftShader"),
+            Expected::Known(_)
+        ));
+        assert_eq!(
+            e.judge("coverage/soup", &sw, "SwiftShader"),
+            Expected::Unexpected
+        );
+    }
+
+    /// What `write` lists parses back and knows every result it lists.
+    #[test]
+    fn written_expectations_know_every_result_they_list() {
+        let mut r = report();
+        r.devices[0].driver = "llvmpipe (Mesa 22.3.6 (LLVM 15.0.6))".into();
+        r.probes[1].results[0].explanation = Some("Smooth lines differ. More here.".into());
+        let text = Expectations::write(&r);
+        let e = Expectations::parse("w.txt", &text).unwrap();
+        assert_eq!(e.0.len(), 1, "{text}");
+        assert_eq!(
+            e.0[0],
+            Expectation {
+                probe: "b".into(),
+                device: "llvmpipe".into(),
+                driver: "llvmpipe (Mesa 22.3.6 (LLVM 15.0.6))".into(),
+                verdict: "different".into(),
+                rate: "-".into(),
+                reason: "Smooth lines differ".into(),
+                line: 3,
+            }
+        );
+        for p in &r.probes {
+            for res in &p.results {
+                let d = &r
+                    .devices
+                    .iter()
+                    .find(|d| d.id == res.device)
+                    .unwrap()
+                    .driver;
+                assert!(
+                    !matches!(
+                        e.judge(&p.id, res, d),
+                        Expected::Unexpected | Expected::UnexpectedPass(_)
+                    ),
+                    "{} on {}",
+                    p.id,
+                    res.device
+                );
+            }
+        }
     }
 }

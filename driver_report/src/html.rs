@@ -18,7 +18,7 @@ use std::path::Path;
 
 use anyhow::Context as _;
 
-use crate::model::{Device, Probe, ProbeResult, Report, Stats, Verdict};
+use crate::model::{Device, ModelCheck, Probe, ProbeResult, Report, Stats, Verdict};
 
 /// Annotations of results from outside the report itself, keyed by
 /// `(probe id, device id)`.
@@ -234,9 +234,25 @@ fn summary(h: &mut String, report: &Report, flags: &Flags) {
                     let title = title
                         .map(|t| format!(" title=\"{}\"", escape(t)))
                         .unwrap_or_default();
+                    let model = r.model.as_ref().map_or(String::new(), |m| {
+                        if m.residual == 0 {
+                            " <span class=\"model\">explained</span>".to_owned()
+                        } else {
+                            format!(" <span class=\"model\">{} unexplained</span>", m.residual)
+                        }
+                    });
+                    let model = if r.validation.is_empty() {
+                        model
+                    } else {
+                        format!(
+                            "{model} <span class=\"validation\" title=\"{}\">{} validation</span>",
+                            escape(&r.validation.join(" ")),
+                            r.validation.len()
+                        )
+                    };
                     let _ = write!(
                         h,
-                        "<td class=\"{class}\"{title}><a href=\"#{a}\">{}</a>{}</td>",
+                        "<td class=\"{class}\"{title}><a href=\"#{a}\">{}</a>{model}{}</td>",
                         r.verdict.word(),
                         status_badge(flags.status_of(&p.id, &r.device))
                     );
@@ -416,6 +432,41 @@ fn result(h: &mut String, p: &Probe, r: &ProbeResult, flags: &Flags) {
     if let Some(e) = &r.explanation {
         let _ = writeln!(h, "<p class=\"explanation\">{}</p>", escape(e));
     }
+    if !r.validation.is_empty() {
+        let _ = writeln!(
+            h,
+            "<p class=\"validation\">Validation messages while this probe ran \
+             (they fail it): {}</p>",
+            escape(&r.validation.join(", "))
+        );
+    }
+    if let Some(m) = &r.model {
+        model_check(h, m);
+    }
+    h.push_str("</div>\n");
+}
+
+/// The difference re-run on the reference with the device's measured parameters.
+fn model_check(h: &mut String, m: &ModelCheck) {
+    let _ = writeln!(
+        h,
+        "<div class=\"model-check\">\n<p><strong>Re-run with the measured parameters.</strong> \
+         {}</p>",
+        escape(&m.verdict())
+    );
+    if !m.images.is_empty() {
+        h.push_str("<div class=\"images\">\n");
+        for img in &m.images {
+            let _ = writeln!(
+                h,
+                "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>",
+                escape(&url_path(&img.file)),
+                escape(&img.label),
+                escape(&img.label)
+            );
+        }
+        h.push_str("</div>\n");
+    }
     h.push_str("</div>\n");
 }
 
@@ -471,6 +522,8 @@ mod tests {
                 file: "dir/a b[1].png".to_owned(),
             }],
             explanation: Some("because".to_owned()),
+            model: None,
+            validation: Vec::new(),
         };
         Report {
             version: FORMAT_VERSION,
@@ -541,6 +594,35 @@ mod tests {
         let plain = render(&small(), &Flags::default());
         assert!(plain.contains("<td class=\"v-different\">"));
         assert!(plain.contains("class=\"v-tolerance\" title=\"1 ulp\""));
+    }
+
+    #[test]
+    fn validation_messages_and_model_checks_show_beside_their_probe() {
+        let mut report = small();
+        let r = &mut report.probes[0].results[0];
+        r.validation = vec!["VUID-vkCmdDraw-None-08606".into()];
+        r.model = Some(ModelCheck {
+            parameters: vec![("subPixelPrecisionBits".into(), "4".into())],
+            unit: "pixels".into(),
+            before: 5,
+            residual: 2,
+            images: Vec::new(),
+        });
+        let html = render(&report, &Flags::default());
+        assert!(html.contains(
+            "<span class=\"validation\" title=\"VUID-vkCmdDraw-None-08606\">1 validation</span>"
+        ));
+        assert!(html.contains(
+            "Validation messages while this probe ran (they fail it): VUID-vkCmdDraw-None-08606"
+        ));
+        assert!(html.contains("<span class=\"model\">2 unexplained</span>"));
+        assert!(html.contains(
+            "partly explained: 3 of the 5 differing pixels (60.0%) vanish with \
+             subPixelPrecisionBits = 4; unexplained: 2 pixels remain"
+        ));
+        let plain = render(&small(), &Flags::default());
+        assert!(!plain.contains("class=\"validation\""));
+        assert!(!plain.contains("model-check"));
     }
 
     #[test]

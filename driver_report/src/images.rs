@@ -2,7 +2,7 @@
 //! absolute-difference image and a FLIP heat map (`nv-flip`), and the statistics and
 //! verdict the report shows.
 
-use crate::model::{ImageRef, ProbeResult, Stats, Verdict};
+use crate::model::{ImageRef, ModelCheck, ProbeResult, Stats, Verdict};
 use anyhow::{anyhow, Context as _, Result};
 use std::path::Path;
 
@@ -152,6 +152,70 @@ pub fn compare(
         values: Vec::new(),
         images,
         explanation: None,
+        model: None,
+        validation: Vec::new(),
+    })
+}
+
+/// Tests a hypothesis on an image probe: `model` is the reference re-run with
+/// `parameters` (what the device was measured to have). Counts the pixels where `got`
+/// still differs from it, against `before` (those that differed from the plain
+/// reference), and writes the re-run's picture and the residual difference.
+pub fn model_check(
+    dir: &Path,
+    probe: &str,
+    device: &str,
+    got: &Picture,
+    before: u64,
+    model: &Picture,
+    parameters: Vec<(String, String)>,
+) -> Result<ModelCheck> {
+    if (got.width, got.height) != (model.width, model.height) {
+        return Err(anyhow!(
+            "{probe}: {device}'s picture is {}x{}, the re-run reference's {}x{}",
+            got.width,
+            got.height,
+            model.width,
+            model.height
+        ));
+    }
+    let mut diff = vec![0u8; got.rgba8.len()];
+    let mut residual = 0u64;
+    for (i, (a, b)) in got.rgba8.chunks(4).zip(model.rgba8.chunks(4)).enumerate() {
+        let m = (0..4).map(|c| a[c].abs_diff(b[c])).max().unwrap_or(0);
+        residual += u64::from(m > 0);
+        diff[4 * i..4 * i + 3].fill(m.saturating_mul(32));
+        diff[4 * i + 3] = 255;
+    }
+    let label = parameters
+        .iter()
+        .map(|(k, v)| format!("{k} = {v}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let files = [
+        (
+            format!("reference re-run ({label})"),
+            "model",
+            model.clone(),
+        ),
+        (
+            "|device - re-run| x 32".to_owned(),
+            "model-diff",
+            Picture::new(got.width, got.height, diff)?,
+        ),
+    ];
+    let mut images = Vec::new();
+    for (label, suffix, pic) in files {
+        let file = file_name(probe, device, suffix);
+        pic.save(&dir.join(&file))?;
+        images.push(ImageRef { label, file });
+    }
+    Ok(ModelCheck {
+        parameters,
+        unit: "pixels".into(),
+        before,
+        residual,
+        images,
     })
 }
 

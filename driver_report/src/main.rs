@@ -8,7 +8,7 @@
 
 #![forbid(unsafe_code)]
 
-use anyhow::{anyhow, Context as _, Result};
+use anyhow::{anyhow, bail, Context as _, Result};
 use clap::{Parser, Subcommand};
 use driver_report::baseline::{self, Expectations, Expected};
 use driver_report::html;
@@ -41,9 +41,14 @@ struct Cli {
     /// earlier failures.csv: mark each failure known, new, changed or fixed.
     #[arg(long)]
     baseline: Option<PathBuf>,
-    /// Known differences, one `probe,device,verdict,reason` per line.
+    /// Known results, one `probe,device,driver,verdict,rate,reason` per line. An
+    /// unexpected result is run again 3 times, and its rate recorded.
     #[arg(long)]
     expectations: Option<PathBuf>,
+    /// Write every result that is neither identical nor skipped to FILE as expectations,
+    /// with its driver, rate and reason (the file for `--expectations`).
+    #[arg(long, value_name = "FILE")]
+    write_expectations: Option<PathBuf>,
     /// This machine's name in the report (default: its CPU model and rsqrtps signature).
     #[arg(long)]
     machine: Option<String>,
@@ -57,6 +62,15 @@ struct Cli {
     /// a process of its own (a driver crash then fails that probe alone).
     #[arg(long, hide = true, value_name = "ID")]
     technique: Option<String>,
+    /// Internal: the worker leaves out probe ID (it crashed an earlier run).
+    #[arg(long = "skip-probe", hide = true, value_name = "ID")]
+    skip_probes: Vec<String>,
+    /// Internal: the worker runs only probe ID (a crashed probe run again alone).
+    #[arg(long = "only-probe", hide = true, value_name = "ID")]
+    only_probes: Vec<String>,
+    /// Internal: run the workaround probe ID on `--device` in a process of its own.
+    #[arg(long, hide = true, value_name = "ID")]
+    workaround: Option<String>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -89,6 +103,7 @@ fn main() -> ExitCode {
             out,
         }) => merge_command(reports, baseline.as_deref(), expectations.as_deref(), out),
         None if cli.technique.is_some() => technique_worker(&cli),
+        None if cli.workaround.is_some() => workaround_worker(&cli),
         None if cli.worker => worker(&cli),
         None => report_command(&cli),
     };
@@ -167,6 +182,8 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
         ..Report::default()
     };
     let runs = device_runs(&names, &settings, cli.device.as_deref())?;
+    // Devices whose worker died on every run, and how the first run died.
+    let mut dead: Vec<(String, String)> = Vec::new();
     for run in &runs {
         let (id, env) = (&run.id, &run.settings);
         let name = run.filter.clone().unwrap_or_else(|| id.clone());
@@ -174,13 +191,28 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
         // A worker that crashes is run again, four times at most: lavapipe at 128-bit vectors
         // corrupts its heap now and then (docs/lavapipe-findings.md). Every crash is kept
         // and shown in the device's table.
+        // A worker that dies in a probe is run again without it, as deqp-runner
+        // resumes a test list after a crash; the probe is then run alone RERUNS times
+        // for its rate.
         let mut crashes = Vec::new();
+        let mut crashed_in: Vec<(String, String)> = Vec::new();
         let mut outcome = None;
-        for _ in 0..5 {
-            match run_worker(&cli.out, run, &machine) {
-                Ok(done) => {
+        for _ in 0..WORKER_TRIES {
+            let skip: Vec<String> = crashed_in.iter().map(|(p, _)| p.clone()).collect();
+            match run_worker(&cli.out, run, &machine, &skip, &[]) {
+                Ok(Worker::Done(done)) => {
                     outcome = Some(done);
                     break;
+                }
+                Ok(Worker::Died { how, in_probe }) => {
+                    let at = in_probe
+                        .as_deref()
+                        .map_or(String::new(), |p| format!(" in {p}"));
+                    eprintln!("warning: {id}: the worker died{at}: {how}");
+                    crashes.push(format!("died{at}: {how}"));
+                    if let Some(p) = in_probe {
+                        crashed_in.push((p, how));
+                    }
                 }
                 Err(e) => {
                     eprintln!("warning: {id}: {e:#}");
@@ -189,9 +221,15 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
             }
         }
         match outcome {
-            Some(((mut device, findings), e, w)) => {
+            Some(((mut device, mut findings), e, w)) => {
                 errors += e;
                 warnings += w;
+                for (probe, how) in &crashed_in {
+                    let (f, e, w) = crashed_probe(&cli.out, run, &machine, probe, how);
+                    errors += e;
+                    warnings += w;
+                    findings.push(f);
+                }
                 if !crashes.is_empty() {
                     device.properties.push(Property {
                         name: "(worker crashes before this run)".into(),
@@ -216,6 +254,7 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
                     }],
                     ..Device::default()
                 });
+                dead.push((id.clone(), crashes[0].clone()));
             }
         }
     }
@@ -231,7 +270,34 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
         properties: measured_only(&findings),
     };
     absorb(&mut report, (reference, findings));
+    // A device whose worker never finished is a Crash on every probe, with its rate,
+    // not an absence.
+    for (id, how) in &dead {
+        for p in &mut report.probes {
+            p.results.push(ProbeResult {
+                device: id.clone(),
+                verdict: Verdict::Crash(format!(
+                    "the device's worker died on all {WORKER_TRIES} runs: {how}"
+                )),
+                values: vec![(
+                    "tries that died".into(),
+                    format!("{WORKER_TRIES} of {WORKER_TRIES}"),
+                )],
+                ..ProbeResult::default()
+            });
+        }
+    }
+    if let Some(path) = cli.expectations.as_deref() {
+        let (e, w) = rerun_unexpected(&mut report, &runs, path, &cli.out, &machine)?;
+        errors += e;
+        warnings += w;
+    }
     add_settings_probe(&mut report);
+    if let Some(path) = &cli.write_expectations {
+        std::fs::write(path, Expectations::write(&report))
+            .with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
     let flags = flags(
         &report,
         cli.baseline.as_deref(),
@@ -248,6 +314,101 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// How many times a device's worker is started (each without the probes earlier runs
+/// died in) before the device counts as crashed.
+const WORKER_TRIES: usize = 8;
+
+/// How many times an unexpected result is run again (deqp-runner's reruns).
+const RERUNS: usize = 3;
+
+/// Runs again, [`RERUNS`] times, each device with results the expectations at `path` did
+/// not expect (a Crash or Flake already has its rate, and a skip is not rerun). Each
+/// such result gets `runs that reproduced it` (`k of RERUNS`); one that some rerun did
+/// not reproduce becomes a Flake. Returns the reruns' validation counts.
+fn rerun_unexpected(
+    report: &mut Report,
+    runs: &[Run],
+    path: &Path,
+    out: &Path,
+    machine: &str,
+) -> Result<(u64, u64)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let e = Expectations::parse(&path.display().to_string(), &text)?;
+    let (mut errors, mut warnings) = (0, 0);
+    for run in runs {
+        let driver = report
+            .devices
+            .iter()
+            .find(|d| d.id == run.id)
+            .map_or(String::new(), |d| d.driver.clone());
+        let unexpected: Vec<(String, &'static str)> = report
+            .probes
+            .iter()
+            .flat_map(|p| p.results.iter().map(move |r| (p, r)))
+            .filter(|(_, r)| r.device == run.id)
+            .filter(|(_, r)| {
+                matches!(
+                    r.verdict,
+                    Verdict::Identical | Verdict::WithinTolerance(_) | Verdict::Different
+                )
+            })
+            .filter(|(p, r)| {
+                matches!(
+                    e.judge(&p.id, r, &driver),
+                    Expected::Unexpected | Expected::UnexpectedPass(_)
+                )
+            })
+            .map(|(p, r)| (p.id.clone(), r.verdict.word()))
+            .collect();
+        if unexpected.is_empty() {
+            continue;
+        }
+        eprintln!(
+            "rerunning {} {RERUNS} times: {} unexpected result(s)",
+            run.id,
+            unexpected.len()
+        );
+        let mut reproduced = vec![0usize; unexpected.len()];
+        for _ in 0..RERUNS {
+            // A rerun that crashes reproduces nothing.
+            let Ok(Worker::Done(((_, findings), e, w))) = run_worker(out, run, machine, &[], &[])
+            else {
+                continue;
+            };
+            errors += e;
+            warnings += w;
+            for (k, (probe, word)) in unexpected.iter().enumerate() {
+                if findings
+                    .iter()
+                    .any(|f| &f.probe.id == probe && f.result.verdict.word() == *word)
+                {
+                    reproduced[k] += 1;
+                }
+            }
+        }
+        for ((probe, word), k) in unexpected.iter().zip(reproduced) {
+            let Some(r) = report
+                .probes
+                .iter_mut()
+                .filter(|p| &p.id == probe)
+                .flat_map(|p| p.results.iter_mut())
+                .find(|r| r.device == run.id)
+            else {
+                continue;
+            };
+            r.values
+                .push(("runs that reproduced it".into(), format!("{k} of {RERUNS}")));
+            if k < RERUNS {
+                r.verdict = Verdict::Flake(format!(
+                    "{word} on the first run, reproduced by {k} of {RERUNS} reruns"
+                ));
+            }
+        }
+    }
+    Ok((errors, warnings))
 }
 
 /// One device the report probes, in a worker of its own.
@@ -353,11 +514,90 @@ fn device_runs(names: &[String], settings: &[String], only: Option<&str>) -> Res
 }
 
 /// Runs one device in a subprocess; returns its device, findings and validation counts.
-fn run_worker(out: &Path, run: &Run, machine: &str) -> Result<((Device, Vec<Finding>), u64, u64)> {
+/// How a worker's run ended.
+enum Worker {
+    /// It finished: its device, findings and validation counts.
+    Done(((Device, Vec<Finding>), u64, u64)),
+    /// It died (a signal, or a status other than 0 and 3): how, and the probe it had
+    /// announced last, if any.
+    Died {
+        how: String,
+        in_probe: Option<String>,
+    },
+}
+
+/// A probe the worker died in, run again alone [`RERUNS`] times: a Crash when every run
+/// died, else a Flake carrying the first finished run's verdict. Returns the finding and
+/// the reruns' validation counts.
+fn crashed_probe(
+    out: &Path,
+    run: &Run,
+    machine: &str,
+    probe: &str,
+    how: &str,
+) -> (Finding, u64, u64) {
+    let (mut died, mut finished, mut errors, mut warnings) = (1, None, 0, 0);
+    for _ in 0..RERUNS {
+        match run_worker(out, run, machine, &[], &[probe.to_owned()]) {
+            Ok(Worker::Done(((_, findings), e, w))) => {
+                errors += e;
+                warnings += w;
+                finished = finished.or(findings.into_iter().find(|f| f.probe.id == probe));
+            }
+            _ => died += 1,
+        }
+    }
+    let runs = RERUNS + 1;
+    let rate = format!("{died} of {runs}");
+    let info = probes::ProbeInfo {
+        id: probe.to_owned(),
+        group: String::new(),
+        description: String::new(),
+    };
+    let mut f = match finished {
+        Some(mut f) => {
+            let word = f.result.verdict.word();
+            f.result.verdict = Verdict::Flake(format!(
+                "the device's worker died in it on {rate} runs ({how}); the first run that \
+                 finished was {word}"
+            ));
+            f
+        }
+        None => Finding {
+            probe: info,
+            result: ProbeResult {
+                device: run.id.clone(),
+                verdict: Verdict::Crash(format!(
+                    "the device's worker died in it on all {runs} runs: {how}"
+                )),
+                ..ProbeResult::default()
+            },
+            measured: Vec::new(),
+        },
+    };
+    f.result.values.push(("tries that died".into(), rate));
+    (f, errors, warnings)
+}
+
+/// Runs one device in a subprocess, leaving out the probes `skip` (or running `only`
+/// them, when not empty).
+fn run_worker(
+    out: &Path,
+    run: &Run,
+    machine: &str,
+    skip: &[String],
+    only: &[String],
+) -> Result<Worker> {
     let exe = std::env::current_exe().context("finding this executable")?;
     let mut cmd = Command::new(exe);
     cmd.args(["--worker", "--id", &run.id, "--machine", machine, "--out"])
         .arg(out);
+    for p in skip {
+        cmd.args(["--skip-probe", p]);
+    }
+    for p in only {
+        cmd.args(["--only-probe", p]);
+    }
     if let Some(f) = &run.filter {
         cmd.args(["--device", f]);
     }
@@ -376,11 +616,28 @@ fn run_worker(out: &Path, run: &Run, machine: &str) -> Result<((Device, Vec<Find
     let stdout = String::from_utf8_lossy(&output.stdout);
     let stderr = String::from_utf8_lossy(&output.stderr);
     if !output.status.success() && output.status.code() != Some(3) {
-        return Err(anyhow!(
-            "worker exited with {}: {}",
-            output.status,
-            stderr.lines().last().unwrap_or("")
-        ));
+        let in_probe = stderr
+            .lines()
+            .rev()
+            .find_map(|l| l.strip_prefix("probe start: "))
+            .map(str::to_owned);
+        let last = stderr
+            .lines()
+            .rev()
+            .find(|l| !l.starts_with("probe start: "))
+            .unwrap_or("");
+        return Ok(Worker::Died {
+            how: format!(
+                "{}{}",
+                output.status,
+                if last.is_empty() {
+                    String::new()
+                } else {
+                    format!(": {last}")
+                }
+            ),
+            in_probe,
+        });
     }
     let counts = stdout
         .lines()
@@ -414,7 +671,7 @@ fn run_worker(out: &Path, run: &Run, machine: &str) -> Result<((Device, Vec<Find
             })
         })
         .collect();
-    Ok(((device, findings), counts.0, counts.1))
+    Ok(Worker::Done(((device, findings), counts.0, counts.1)))
 }
 
 fn parse_validation(line: &str) -> Option<(u64, u64)> {
@@ -439,9 +696,15 @@ fn worker(cli: &Cli) -> Result<ExitCode> {
         .or_else(|| name.map(str::to_owned))
         .ok_or_else(|| anyhow!("--worker needs --id or --device"))?;
     std::fs::create_dir_all(&cli.out)?;
+    probes::set_worker_plan(probes::WorkerPlan {
+        announce: true,
+        skip: cli.skip_probes.clone(),
+        only: (!cli.only_probes.is_empty()).then(|| cli.only_probes.clone()),
+    });
     let ctx = Context::new(&validation_desc("driver_report worker", name))
         .with_context(|| format!("creating a context on {}", name.unwrap_or(&id)))?;
-    let findings = run_probes(Target::Vulkan { ctx: &ctx, id: &id }, &cli.out);
+    let mut findings = run_probes(Target::Vulkan { ctx: &ctx, id: &id }, &cli.out);
+    findings.retain(|f| f.result.verdict != Verdict::Skipped(probes::NOT_IN_PLAN.into()));
     let settings: Vec<String> = std::env::vars()
         .filter(|(k, _)| k.starts_with("LP_") || k.starts_with("GALLIUM_"))
         .map(|(k, v)| format!("{k}={v}"))
@@ -451,15 +714,7 @@ fn worker(cli: &Cli) -> Result<ExitCode> {
     // shows what a run's `validation:` count is made of.
     let messages = ctx.validation().messages();
     if !messages.is_empty() {
-        let vuids: Vec<String> = messages
-            .iter()
-            .map(|m| {
-                m.split_whitespace()
-                    .find(|w| w.starts_with("VUID-") || w.starts_with("SYNC-"))
-                    .unwrap_or("(no VUID)")
-                    .to_owned()
-            })
-            .collect();
+        let vuids: Vec<String> = messages.iter().map(|m| probes::vuid(m)).collect();
         let c = ctx.validation().counts();
         properties.push(Property {
             name: "(validation messages)".into(),
@@ -505,11 +760,49 @@ fn technique_worker(cli: &Cli) -> Result<ExitCode> {
     let ctx = Context::new(&validation_desc("driver_report technique", Some(name)))
         .with_context(|| format!("creating a context on {name}"))?;
     let (w, h) = probes::technique::SIZE;
-    let rgba = probes::technique::render_device(&ctx, t, w, h)?;
+    let mut passes = probes::technique::render_device_passes(&ctx, t, w, h)?;
+    let Some(probes::technique::Texels::Rgba8(rgba)) = passes.pop().map(|p| p.texels) else {
+        bail!("{id}: the last pass is not the picture");
+    };
     image::save_buffer(&cli.out, &rgba, w, h, image::ColorType::Rgba8)
         .with_context(|| format!("writing {}", cli.out.display()))?;
-    let c = ctx.validation().counts();
+    probes::technique::write_passes(&cli.out, &passes)?;
+    let counter = ctx.validation();
     drop(ctx);
+    // By VUID, for the report to show beside this technique's probe.
+    for m in counter.messages() {
+        println!("validation message: {}", probes::vuid(&m));
+    }
+    let c = counter.counts();
+    println!("validation: {} errors, {} warnings", c.errors, c.warnings);
+    Ok(if c.errors + c.warnings > 0 {
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// The workaround worker: one workaround probe on one device; prints `pixels right: K
+/// of N`, the validation messages by VUID, and the validation line last.
+fn workaround_worker(cli: &Cli) -> Result<ExitCode> {
+    let id = cli.workaround.as_deref().unwrap_or_default();
+    if !probes::workaround::ALL.contains(&id) {
+        bail!("no workaround probe `{id}`");
+    }
+    let name = cli
+        .device
+        .as_deref()
+        .ok_or_else(|| anyhow!("--workaround needs --device"))?;
+    let ctx = Context::new(&validation_desc("driver_report workaround", Some(name)))
+        .with_context(|| format!("creating a context on {name}"))?;
+    let (right, all) = probes::workaround::unwritten_binding(&ctx)?;
+    println!("pixels right: {right} of {all}");
+    let counter = ctx.validation();
+    drop(ctx);
+    for m in counter.messages() {
+        println!("validation message: {}", probes::vuid(&m));
+    }
+    let c = counter.counts();
     println!("validation: {} errors, {} warnings", c.errors, c.warnings);
     Ok(if c.errors + c.warnings > 0 {
         ExitCode::from(3)
@@ -520,16 +813,24 @@ fn technique_worker(cli: &Cli) -> Result<ExitCode> {
 
 fn run_probes(target: Target<'_>, dir: &Path) -> Vec<Finding> {
     let mut f = probes::measure::run(target, dir);
-    f.extend(probes::pictures::run(target, dir));
+    let model = probes::measure::model_rules(&f);
+    f.extend(probes::pictures::run(target, dir, model));
     f.extend(probes::depth::run(target, dir));
     f.extend(probes::seams::run(target, dir));
+    f.extend(probes::workaround::run(target));
     f
 }
 
-/// deqp-runner's status of a result: `Pass` (identical, or within the stated tolerance),
-/// `Fail`, `Crash`, `Flake`, `Skip`; a listed expectation turns `Fail` into
-/// `ExpectedFail`.
+/// deqp-runner's status of a result: `Pass` (identical, or within the stated tolerance,
+/// with no validation message), `Fail`, `Crash`, `Flake`, `Skip`; a listed expectation
+/// turns a different result's `Fail` into `ExpectedFail`.
 fn status(r: &driver_report::model::ProbeResult, expected: bool) -> &'static str {
+    // Validation messages fail a probe whatever it rendered.
+    if !r.validation.is_empty()
+        && matches!(r.verdict, Verdict::Identical | Verdict::WithinTolerance(_))
+    {
+        return "Fail";
+    }
     match (&r.verdict, expected) {
         (Verdict::Identical | Verdict::WithinTolerance(_), _) => "Pass",
         (Verdict::Different, true) => "ExpectedFail",
@@ -542,7 +843,8 @@ fn status(r: &driver_report::model::ProbeResult, expected: bool) -> &'static str
 
 /// Writes `results.csv` (every result: `probe,device,status,detail`) and `failures.csv`
 /// (those neither `Pass`, `Skip` nor `ExpectedFail`) beside report.json, as deqp-runner
-/// does. The detail is the tolerance, the reason, or the crash rate.
+/// does. The detail is the tolerance, the reason, the crash rate, or a difference's
+/// re-run with the device's measured parameters.
 fn write_csv(dir: &Path, report: &Report, flags: &html::Flags) -> Result<()> {
     let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
     let (mut all, mut failures) = (
@@ -558,7 +860,24 @@ fn write_csv(dir: &Path, report: &Report, flags: &html::Flags) -> Result<()> {
             let detail = match &r.verdict {
                 Verdict::WithinTolerance(t) => t.clone(),
                 Verdict::Skipped(w) | Verdict::Crash(w) | Verdict::Flake(w) => w.clone(),
-                _ => String::new(),
+                _ => r.model.as_ref().map_or(String::new(), |m| m.verdict()),
+            };
+            let rate = baseline::rate_of(r);
+            let detail = match (&r.verdict, rate.as_str()) {
+                (Verdict::Different, k) if k != "-" => {
+                    let runs = format!("reproduced by {k} reruns");
+                    [detail, runs]
+                        .join("; ")
+                        .trim_start_matches("; ")
+                        .to_owned()
+                }
+                _ => detail,
+            };
+            let detail = if r.validation.is_empty() {
+                detail
+            } else {
+                let v = format!("validation: {}", r.validation.join(" "));
+                [v, detail].join("; ").trim_end_matches("; ").to_owned()
             };
             let line = format!(
                 "{},{},{st},{}\n",
@@ -623,7 +942,14 @@ fn absorb(report: &mut Report, (device, findings): (Device, Vec<Finding>)) {
     report.devices.push(device);
     for f in findings {
         match report.probes.iter_mut().find(|p| p.id == f.probe.id) {
-            Some(p) => p.results.push(f.result),
+            Some(p) => {
+                // A crashed probe's finding carries only its id.
+                if p.group.is_empty() {
+                    p.group = f.probe.group;
+                    p.description = f.probe.description;
+                }
+                p.results.push(f.result)
+            }
             None => report.probes.push(Probe {
                 id: f.probe.id,
                 group: f.probe.group,
@@ -828,60 +1154,39 @@ fn flags(
     expectations: Option<&Path>,
 ) -> Result<html::Flags> {
     let mut flags = html::Flags::default();
-    if let Some(path) = baseline.filter(|p| p.extension().is_some_and(|e| e == "csv")) {
-        // An earlier failures.csv, as deqp-runner takes one: each result is a known
-        // failure (listed with the same status), a new one, or fixed (listed, now not
-        // failing).
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let listed = parse_failures(&path.display().to_string(), &text)?;
-        let mut tally: std::collections::BTreeMap<&str, usize> = Default::default();
-        for p in &report.probes {
-            for r in &p.results {
-                let key = (p.id.clone(), r.device.clone());
-                let now = status(r, false);
-                let failing = !["Pass", "Skip"].contains(&now);
-                let change = match (listed.get(&key), failing) {
-                    // A crash and a flake are one standing (the rate varies).
-                    (Some(was), true)
-                        if was == now
-                            || (["Crash", "Flake"].contains(&was.as_str())
-                                && ["Crash", "Flake"].contains(&now)) =>
-                    {
-                        "known"
-                    }
-                    (Some(_), true) => "changed",
-                    (Some(_), false) => "fixed",
-                    (None, true) => "new failure",
-                    (None, false) => continue,
-                };
-                *tally.entry(change).or_insert(0) += 1;
-                flags.status.insert(key, change.to_string());
-            }
+    let expected = match expectations {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            Some(Expectations::parse(&path.display().to_string(), &text)?)
         }
-        let parts: Vec<String> = tally.iter().map(|(c, n)| format!("{n} {c}")).collect();
-        println!("baseline {}: {}", path.display(), parts.join(", "));
-    } else if let Some(path) = baseline {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let old: Report =
-            serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
-        let changes = baseline::compare(&old, report);
-        let tally = baseline::tally(&changes);
-        let parts: Vec<String> = tally.iter().map(|(c, n)| format!("{n} {c}")).collect();
-        println!("baseline {}: {}", path.display(), parts.join(", "));
-        for (k, c) in changes {
-            flags.status.insert(k, c.to_string());
-        }
-    }
-    if let Some(path) = expectations {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let e = Expectations::parse(&path.display().to_string(), &text)?;
+        None => None,
+    };
+    let driver_of = |device: &str| -> String {
+        report
+            .devices
+            .iter()
+            .find(|d| d.id == device)
+            .map_or(String::new(), |d| d.driver.clone())
+    };
+    // A listed flake's outcome varies from run to run: it is not a change.
+    let flaky = |probe: &str, device: &str| {
+        expected
+            .as_ref()
+            .is_some_and(|e| e.is_flaky(probe, device, &driver_of(device)))
+    };
+    // Expectations first: a baseline of failures.csv compares statuses as written,
+    // where a known difference is ExpectedFail.
+    if let (Some(path), Some(e)) = (expectations, &expected) {
         let mut unexpected = Vec::new();
         for p in &report.probes {
             for r in &p.results {
-                match e.judge(&p.id, r) {
+                let driver = report
+                    .devices
+                    .iter()
+                    .find(|d| d.id == r.device)
+                    .map_or("", |d| d.driver.as_str());
+                match e.judge(&p.id, r, driver) {
                     Expected::Fine => {}
                     Expected::Known(why) => {
                         flags.expected.insert((p.id.clone(), r.device.clone()), why);
@@ -903,6 +1208,61 @@ fn flags(
         for u in unexpected {
             println!("  unexpected: {u}");
         }
+    }
+    if let Some(path) = baseline.filter(|p| p.extension().is_some_and(|e| e == "csv")) {
+        // An earlier failures.csv, as deqp-runner takes one: each result is a known
+        // failure (listed with the same status), a new one, or fixed (listed, now not
+        // failing).
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let listed = parse_failures(&path.display().to_string(), &text)?;
+        let mut tally: std::collections::BTreeMap<&str, usize> = Default::default();
+        for p in &report.probes {
+            for r in &p.results {
+                let key = (p.id.clone(), r.device.clone());
+                let now = status(r, flags.expected.contains_key(&key));
+                let failing = !["Pass", "Skip", "ExpectedFail"].contains(&now);
+                let change = match (listed.get(&key), failing) {
+                    (Some(was), true) if was == now => "known",
+                    (None, false) => continue,
+                    _ if flaky(&p.id, &r.device) => "known flake",
+                    // A crash and a flake are one standing (the rate varies).
+                    (Some(was), true)
+                        if was == now
+                            || (["Crash", "Flake"].contains(&was.as_str())
+                                && ["Crash", "Flake"].contains(&now)) =>
+                    {
+                        "known"
+                    }
+                    (Some(_), true) => "changed",
+                    (Some(_), false) => "fixed",
+                    (None, true) => "new failure",
+                };
+                *tally.entry(change).or_insert(0) += 1;
+                flags.status.insert(key, change.to_string());
+            }
+        }
+        let parts: Vec<String> = tally.iter().map(|(c, n)| format!("{n} {c}")).collect();
+        println!("baseline {}: {}", path.display(), parts.join(", "));
+    } else if let Some(path) = baseline {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let old: Report =
+            serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+        let changes = baseline::compare(&old, report);
+        let mut tally: std::collections::BTreeMap<String, usize> = Default::default();
+        for (k, c) in changes {
+            let c = c.to_string();
+            let c = if c != "unchanged" && flaky(&k.0, &k.1) {
+                "known flake".to_owned()
+            } else {
+                c
+            };
+            *tally.entry(c.clone()).or_insert(0) += 1;
+            flags.status.insert(k, c);
+        }
+        let parts: Vec<String> = tally.iter().map(|(c, n)| format!("{n} {c}")).collect();
+        println!("baseline {}: {}", path.display(), parts.join(", "));
     }
     Ok(flags)
 }

@@ -84,6 +84,62 @@ pub struct ProbeResult {
     /// Where the cause of a difference is known: one paragraph citing the specification
     /// or the driver's source.
     pub explanation: Option<String>,
+    /// The difference re-run on the reference with the device's measured parameters,
+    /// and what remains of it.
+    #[serde(default)]
+    pub model: Option<ModelCheck>,
+    /// The validation messages that arrived while this probe ran on the device, each by
+    /// its VUID: the probe is failed by them, whatever its verdict.
+    #[serde(default)]
+    pub validation: Vec<String>,
+}
+
+/// A hypothesis tested by measurement: the reference re-run with parameters this device
+/// was measured to have (its sub-pixel bits, say), compared with the device again. What
+/// still differs is the residual: zero means the parameters explain the whole
+/// difference.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct ModelCheck {
+    /// The parameters of the re-run, `(name, value and where it was measured)`.
+    pub parameters: Vec<(String, String)>,
+    /// What is counted: "pixels", "sample positions".
+    pub unit: String,
+    /// How many differed from the plain reference.
+    pub before: u64,
+    /// How many differ from the re-run reference.
+    pub residual: u64,
+    /// The re-run's picture and its difference with the device's, for image probes.
+    pub images: Vec<ImageRef>,
+}
+
+impl ModelCheck {
+    /// The verdict in one line: "explained: 100% of the 312 differing pixels vanish with
+    /// subPixelPrecisionBits = 4", or how many remain unexplained.
+    pub fn verdict(&self) -> String {
+        let with = self
+            .parameters
+            .iter()
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let (n, unit) = (self.before, &self.unit);
+        if self.residual == 0 {
+            format!("explained: 100% of the {n} differing {unit} vanish with {with}")
+        } else if self.residual < self.before {
+            let gone = self.before - self.residual;
+            let pct = 100.0 * gone as f64 / self.before as f64;
+            format!(
+                "partly explained: {gone} of the {n} differing {unit} ({pct:.1}%) vanish with \
+                 {with}; unexplained: {} {unit} remain",
+                self.residual
+            )
+        } else {
+            format!(
+                "unexplained: {} {unit} remain with {with} ({n} differed before)",
+                self.residual
+            )
+        }
+    }
 }
 
 /// How a result compares with the known answer.

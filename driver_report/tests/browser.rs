@@ -15,7 +15,8 @@ use std::time::{Duration, Instant};
 
 use driver_report::html::{self, Flags};
 use driver_report::model::{
-    Device, ImageRef, Probe, ProbeResult, Property, Report, Stats, Verdict, FORMAT_VERSION,
+    Device, ImageRef, ModelCheck, Probe, ProbeResult, Property, Report, Stats, Verdict,
+    FORMAT_VERSION,
 };
 use probekit::skip::skip;
 
@@ -112,6 +113,24 @@ fn report(dir: &Path, missing: Option<&str>) -> Report {
                     },
                 ],
                 explanation: None,
+                // The re-run on the model, on the first device: its own picture.
+                model: (di == 0).then(|| {
+                    let file = format!("{stem}_model.png");
+                    if missing != Some(file.as_str()) {
+                        png(dir, &file, [shade, 120, 120]);
+                    }
+                    ModelCheck {
+                        parameters: vec![("subPixelPrecisionBits".into(), "4".into())],
+                        unit: "pixels".into(),
+                        before: 3,
+                        residual: 0,
+                        images: vec![ImageRef {
+                            label: "re-run".into(),
+                            file,
+                        }],
+                    }
+                }),
+                validation: Vec::new(),
             });
         }
         out.probes.push(Probe {
@@ -241,7 +260,7 @@ fn every_image_loads_in_a_headless_browser() {
         .probes
         .iter()
         .flat_map(|p| &p.results)
-        .map(|r| r.images.len())
+        .map(|r| r.images.len() + r.model.as_ref().map_or(0, |m| m.images.len()))
         .sum();
     assert_eq!(c.imgs, expected_imgs, "<img> elements in the DOM");
     assert_eq!(c.loaded, c.imgs, "images loaded");
@@ -263,7 +282,8 @@ fn a_missing_image_is_counted_as_failed() {
     let dir = scratch("missing");
     let report = report(&dir, Some("depth_precision_reference [device].png"));
     let c = open(&browser, &dir, &report);
-    assert_eq!(c.imgs, 8, "<img> elements in the DOM");
+    // Four probe results of two images each, and two re-runs of one.
+    assert_eq!(c.imgs, 10, "<img> elements in the DOM");
     assert_eq!(c.failed, 1, "images failed");
     assert_eq!(c.loaded, c.imgs - 1, "images loaded");
     assert_eq!(c.probe_rows, report.probes.len(), "summary rows");

@@ -42,10 +42,31 @@ fn full() -> &'static (PathBuf, String) {
     static FULL: OnceLock<(PathBuf, String)> = OnceLock::new();
     FULL.get_or_init(|| {
         let dir = scratch("full");
-        let (code, stdout, stderr) = run(&["--out", dir.to_str().unwrap()]);
+        let written = dir.join("written-expectations.txt");
+        let (code, stdout, stderr) = run(&[
+            "--out",
+            dir.to_str().unwrap(),
+            "--expectations",
+            expectations().to_str().unwrap(),
+            "--write-expectations",
+            written.to_str().unwrap(),
+        ]);
         assert_eq!(code, 0, "{stdout}{stderr}");
         (dir, stdout)
     })
+}
+
+/// The committed expectations (`driver_report/expectations.txt`).
+fn expectations() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("expectations.txt")
+}
+
+/// The kinds a `baseline` line counts (`12 unchanged, 3 known flake` -> both words).
+fn baseline_kinds(after: &str) -> Vec<String> {
+    after
+        .split(", ")
+        .map(|part| part.split_once(' ').map_or("", |(_, k)| k).to_owned())
+        .collect()
 }
 
 /// The `baseline PATH: N kind, ...` line of a run's output, and the part after `: `.
@@ -142,6 +163,71 @@ fn the_report_covers_three_drivers_lavapipe_at_two_vector_widths_and_the_referen
         .into_iter()
         .filter(|d| ids.contains(d))
         .map(device);
+    // The engine writes every binding because lavapipe 22.3.6 crashes on an unwritten
+    // one; lavapipe 25.0.7 and SwiftShader draw the valid set right.
+    let workaround = |d: &str| {
+        report
+            .probes
+            .iter()
+            .find(|p| p.id == "workarounds/unwritten-binding")
+            .and_then(|p| p.results.iter().find(|r| r.device == d))
+            .unwrap_or_else(|| panic!("no workaround probe on {d}"))
+            .clone()
+    };
+    if ids.contains(&"lavapipe-22") {
+        let r = workaround("lavapipe-22");
+        assert!(matches!(r.verdict, Verdict::Crash(_)), "{r:?}");
+        assert!(
+            r.values
+                .contains(&("tries that died".into(), "3 of 3".into())),
+            "{r:?}"
+        );
+    }
+    for d in ["lavapipe-25", "swiftshader"]
+        .into_iter()
+        .filter(|d| ids.contains(d))
+    {
+        let r = workaround(d);
+        assert_eq!(r.verdict, Verdict::Identical, "{d}: {r:?}");
+        assert!(
+            r.values
+                .contains(&("pixels right".into(), "8192 of 8192".into())),
+            "{r:?}"
+        );
+    }
+    // Both lavapipes render every pass of every technique frame exactly: each shadow
+    // map and cube face, and the picture.
+    for d in ["lavapipe-22", "lavapipe-25"]
+        .into_iter()
+        .filter(|d| ids.contains(d))
+    {
+        for p in report
+            .probes
+            .iter()
+            .filter(|p| p.id.starts_with("techniques/"))
+        {
+            let r = p.results.iter().find(|r| r.device == d).unwrap();
+            let v = |k: &str| {
+                r.values
+                    .iter()
+                    .find(|(key, _)| key == k)
+                    .map(|(_, v)| v.as_str())
+            };
+            assert_eq!(
+                v("first diverging pass"),
+                Some("none: every pass within its bound"),
+                "{} on {d}: {:?}",
+                p.id,
+                r.values
+            );
+            let passes = r
+                .values
+                .iter()
+                .filter(|(k, _)| k.starts_with("pass: "))
+                .count();
+            assert_eq!(passes, if p.id.ends_with("point_shadow") { 7 } else { 2 });
+        }
+    }
     for device in lavapipes.chain([device("reference")]) {
         assert_eq!(measured(device, "subPixelPrecisionBits"), "8");
         assert_eq!(measured(device, "standardSampleLocations"), "true");
@@ -188,13 +274,73 @@ fn the_report_covers_three_drivers_lavapipe_at_two_vector_widths_and_the_referen
             reported(sw, "subPixelPrecisionBits"),
             ("4".into(), Some(true))
         );
-        assert_eq!(
-            reported(sw, "standardSampleLocations"),
-            ("true".into(), Some(false))
-        );
+        // The sweep measures 0.5/16 px past the standard positions, which is what the
+        // standard positions measure as under 4-bit snapping (the model check): so the
+        // measured standardSampleLocations agrees with the reported one.
         assert_eq!(
             measured(sw, "samplePositions4x (1/16 px)"),
             "(6.5,2.5) (14.5,6.5) (2.5,10.5) (10.5,14.5)"
+        );
+        assert_eq!(
+            reported(sw, "standardSampleLocations"),
+            ("true".into(), Some(true))
+        );
+        let result = |probe: &str, device: &str| {
+            report
+                .probes
+                .iter()
+                .find(|p| p.id == probe)
+                .and_then(|p| p.results.iter().find(|r| r.device == device))
+                .unwrap_or_else(|| panic!("no {probe} on {device}"))
+                .clone()
+        };
+        let positions = result("measure/sample-positions-4x", "swiftshader");
+        let m = positions
+            .model
+            .expect("a model check of the sample positions");
+        assert_eq!((m.before, m.residual), (4, 0), "{m:?}");
+        // Every coverage difference on SwiftShader vanishes with its measured 4 bits.
+        let mut explained = 0;
+        for p in report
+            .probes
+            .iter()
+            .filter(|p| p.id.starts_with("coverage/"))
+        {
+            let r = result(&p.id, "swiftshader");
+            let differing = r.stats.as_ref().map_or(0, |s| s.differing);
+            match &r.model {
+                Some(m) => {
+                    assert_eq!((m.before, m.residual), (differing, 0), "{}: {m:?}", p.id);
+                    assert_eq!(
+                        m.verdict(),
+                        format!(
+                            "explained: 100% of the {differing} differing pixels vanish \
+                             with subPixelPrecisionBits = 4 (measured: \
+                             measure/subpixel-bits), sample positions = the standard ones"
+                        )
+                    );
+                    explained += 1;
+                }
+                None => assert_eq!(differing, 0, "{}: differs with no model check", p.id),
+            }
+        }
+        assert!(explained >= 1, "no coverage difference on SwiftShader");
+        // The first pass that differs in a technique frame: the shadow map.
+        let first = |probe: &str, device: &str| {
+            let r = result(probe, device);
+            r.values
+                .iter()
+                .find(|(k, _)| k == "first diverging pass")
+                .map(|(_, v)| v.clone())
+                .unwrap_or_else(|| panic!("{probe} on {device}: {:?}", r.values))
+        };
+        assert_eq!(
+            first("techniques/spot_shadow", "swiftshader"),
+            "spot shadow map (2048x2048 D16)"
+        );
+        assert_eq!(
+            first("techniques/point_shadow", "swiftshader"),
+            "cube shadow face +x (512x512 D16)"
         );
         assert_eq!(measured(sw, "depthBiasR(D16_UNORM)"), "1/(2^16-1)");
         assert_eq!(measured(sw, "depthBiasR(D32_SFLOAT, z=0.5)"), "2^-24");
@@ -339,7 +485,7 @@ fn merging_two_machines_reports_puts_their_devices_side_by_side() {
 fn bad_expectations_name_the_file_and_line() {
     let out = scratch("bad-expectations");
     let e = out.join("lvp-fails.txt");
-    std::fs::write(&e, "# known\ncoverage/x,llvmpipe,broken,why\n").unwrap();
+    std::fs::write(&e, "# known\ncoverage/x,llvmpipe,*,broken,-,why\n").unwrap();
     let json = out.join("r.json");
     std::fs::write(
         &json,
@@ -451,7 +597,9 @@ fn crashes_are_statuses_with_rates_and_a_second_run_changes_nothing() {
                     .unwrap_or_else(|| panic!("{}: no rate: {why}", p.id));
                 let (k, n) = died.split_once(" of ").unwrap();
                 let (k, n): (usize, usize) = (k.parse().unwrap(), n.parse().unwrap());
-                assert_eq!(n, 5, "{}: {died}", p.id);
+                // 5 tries of a technique's process, or 1 + 3 runs of a probe the
+                // device's worker died in.
+                assert!(n == 5 || n == 4, "{}: {died}", p.id);
                 assert!(k >= 1 && (k == n) == matches!(r.verdict, Verdict::Crash(_)));
             }
             Verdict::Identical | Verdict::WithinTolerance(_) => {}
@@ -475,16 +623,138 @@ fn crashes_are_statuses_with_rates_and_a_second_run_changes_nothing() {
         let status = line.split(',').nth(2).unwrap();
         assert!(["Fail", "Crash", "Flake"].contains(&status), "{line}");
     }
+    // Every crash or flake, on any device, carries its rate.
+    for p in &report.probes {
+        for r in &p.results {
+            if matches!(r.verdict, Verdict::Crash(_) | Verdict::Flake(_)) {
+                assert!(
+                    r.values.iter().any(|(k, _)| k == "tries that died"),
+                    "{} on {}: {:?}",
+                    p.id,
+                    r.device,
+                    r.values
+                );
+            }
+        }
+    }
+    // The second run: no change, the listed flakes aside (lavapipe at 128-bit vectors
+    // dies in a random probe, so its results vary from run to run; the expectations
+    // list it as a flake, as Mesa CI's lvp-flakes.txt does).
     let second = scratch("second");
-    for (baseline, expect) in [("report.json", " unchanged"), ("failures.csv", " known")] {
+    for (baseline, same) in [("report.json", "unchanged"), ("failures.csv", "known")] {
         let (code, stdout, stderr) = run(&[
             "--out",
             second.to_str().unwrap(),
             "--baseline",
             dir.join(baseline).to_str().unwrap(),
+            "--expectations",
+            expectations().to_str().unwrap(),
         ]);
         assert_eq!(code, 0, "{stdout}{stderr}");
         let (line, after) = baseline_summary(&stdout);
-        assert!(after.ends_with(expect) && !after.contains(','), "{line}");
+        let kinds = baseline_kinds(after);
+        assert!(kinds.contains(&same.to_owned()), "{line}");
+        for k in &kinds {
+            assert!(k == same || k == "known flake", "{line}");
+        }
     }
+}
+
+/// The committed expectations know every result of the full report on the machine they
+/// were written on (elsewhere that is a counted skip); what the report writes with
+/// --write-expectations knows every result of that report.
+#[test]
+fn the_expectations_know_every_result_and_a_written_file_round_trips() {
+    let (dir, stdout) = full();
+    let report = load(&dir.join("report.json"));
+    let text = std::fs::read_to_string(expectations()).unwrap();
+    let recorded = text
+        .lines()
+        .find_map(|l| l.strip_prefix("# machine: "))
+        .expect("the expectations name their machine");
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("expectations "))
+        .unwrap_or_else(|| panic!("no expectations line: {stdout}"));
+    if report.machines[0] == recorded {
+        assert!(line.ends_with(": 0 unexpected"), "{line}\n{stdout}");
+    } else {
+        probekit::skip::skip(
+            "the committed expectations",
+            &format!("written on {recorded}, this is {}", report.machines[0]),
+        )
+        .unwrap();
+    }
+    let written = dir.join("written-expectations.txt");
+    let out = scratch("written-expectations");
+    let (code, stdout, stderr) = run(&[
+        "merge",
+        dir.join("report.json").to_str().unwrap(),
+        "--expectations",
+        written.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert!(
+        stdout.lines().any(|l| l.ends_with(": 0 unexpected")),
+        "{stdout}"
+    );
+    // Each entry names the driver's version and a reason.
+    let text = std::fs::read_to_string(&written).unwrap();
+    let entries: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
+    assert!(!entries.is_empty());
+    for e in entries {
+        let f: Vec<&str> = e.splitn(6, ',').collect();
+        assert_eq!(f.len(), 6, "{e}");
+        assert!(!f[2].is_empty() && !f[5].is_empty(), "{e}");
+    }
+}
+
+/// With nothing expected, each failing result is run again 3 times and carries how many
+/// reruns reproduced it; lavapipe 25's differences are deterministic: 3 of 3.
+#[test]
+fn unexpected_results_are_rerun_and_carry_their_rate() {
+    if !drivers().iter().any(|d| d == "lavapipe-25") {
+        probekit::skip::skip("reruns of unexpected results", "lavapipe-25 not available").unwrap();
+        return;
+    }
+    let out = scratch("reruns");
+    let nothing = out.join("nothing.txt");
+    std::fs::write(&nothing, "# nothing expected\n").unwrap();
+    let (code, stdout, stderr) = run(&[
+        "--device",
+        "lavapipe-25",
+        "--no-settings",
+        "--expectations",
+        nothing.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert!(stderr.contains("rerunning lavapipe-25 3 times"), "{stderr}");
+    let report = load(&out.join("report.json"));
+    let mut rerun = 0;
+    for p in &report.probes {
+        for r in p.results.iter().filter(|r| r.device == "lavapipe-25") {
+            let reproduced = r
+                .values
+                .iter()
+                .find(|(k, _)| k == "runs that reproduced it")
+                .map(|(_, v)| v.as_str());
+            if r.verdict == Verdict::Different {
+                assert_eq!(reproduced, Some("3 of 3"), "{}", p.id);
+                rerun += 1;
+            } else {
+                assert_eq!(reproduced, None, "{}: {:?}", p.id, r.verdict);
+            }
+        }
+    }
+    assert!(rerun >= 1);
+    let results = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert!(
+        results
+            .contains("\"shading/derivatives\",\"lavapipe-25\",Fail,\"reproduced by 3/3 reruns\""),
+        "{results}"
+    );
 }

@@ -779,6 +779,18 @@ impl Commands {
         dst: BufferRef<'_>,
         offset: u64,
     ) -> Result<()> {
+        self.copy_image_layer_to_buffer(src, 0, dst, offset)
+    }
+
+    /// [`Commands::copy_image_to_buffer`] for array layer `layer` (a cube map's face).
+    /// A layer past the image's is an error naming both.
+    pub fn copy_image_layer_to_buffer(
+        &mut self,
+        src: ImageHandle,
+        layer: u32,
+        dst: BufferRef<'_>,
+        offset: u64,
+    ) -> Result<()> {
         self.not_in_rendering("vkCmdCopyImageToBuffer")?;
         self.declared_as(src.id.0, "a transfer source", |a| {
             a == AccessType::TransferSrc
@@ -789,6 +801,12 @@ impl Commands {
             (f.image(src.id.0), f.image_desc(src.id.0))
         };
         let desc = desc.ok_or_else(|| EngineError::InvalidArgument("not an image".into()))?;
+        if layer >= desc.array_layers {
+            return Err(EngineError::InvalidArgument(format!(
+                "vkCmdCopyImageToBuffer: layer {layer} of an image with {} layer(s)",
+                desc.array_layers
+            )));
+        }
         let mut aspect = format_aspect(desc.format);
         if aspect.contains(vk::ImageAspectFlags::DEPTH) {
             aspect = vk::ImageAspectFlags::DEPTH; // one aspect per copy region
@@ -798,7 +816,7 @@ impl Commands {
             .image_subresource(vk::ImageSubresourceLayers {
                 aspect_mask: aspect,
                 mip_level: 0,
-                base_array_layer: 0,
+                base_array_layer: layer,
                 layer_count: 1,
             })
             .image_extent(vk::Extent3D {

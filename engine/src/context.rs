@@ -813,10 +813,20 @@ impl Context {
                 .driver_name_as_c_str()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            let dinfo = driver
+            let mut dinfo = driver
                 .driver_info_as_c_str()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default();
+            // SwiftShader leaves driverInfo empty; its driverVersion is Vulkan-encoded.
+            if dinfo.is_empty() {
+                let v = props.driver_version;
+                dinfo = format!(
+                    "version {}.{}.{}",
+                    vk::api_version_major(v),
+                    vk::api_version_minor(v),
+                    vk::api_version_patch(v)
+                );
+            }
             (props, (format!("{name} ({dinfo})"), driver.driver_id), ts)
         };
         let (driver, driver_id) = driver;

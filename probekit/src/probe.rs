@@ -38,20 +38,39 @@ pub fn render(
     bindings: &[Binding<'_>],
     push: &[u8],
 ) -> Result<Vec<Vec<u8>>> {
+    let set = DescriptorSet::new(ctx, "probe set", STAGES, bindings)?;
+    render_with_set(ctx, vs, fs, topology, vertices, formats, &set, push)
+}
+
+/// [`render`] with a set the caller made (and wrote as far as it chose: the driver
+/// report's unwritten-binding probe leaves a binding its shader does not use unwritten).
+/// An empty `push` declares no push constants.
+#[allow(clippy::too_many_arguments)]
+pub fn render_with_set(
+    ctx: &Context,
+    vs: Shader,
+    fs: Shader,
+    topology: vk::PrimitiveTopology,
+    vertices: u32,
+    formats: &[vk::Format],
+    set: &DescriptorSet,
+    push: &[u8],
+) -> Result<Vec<Vec<u8>>> {
     let first = *formats
         .first()
         .ok_or_else(|| EngineError::InvalidArgument("a probe needs an attachment".into()))?;
-    let set = DescriptorSet::new(ctx, "probe set", STAGES, bindings)?;
     let (vs_code, fs_code) = (vs.words(), fs.words());
     let mut d = GraphicsPipelineDesc::new("probe", &vs_code, Some(&fs_code), first);
     d.color_formats = formats.to_vec();
     d.topology = topology;
     d.set_layouts = vec![set.layout];
-    d.push_constants = vec![vk::PushConstantRange {
-        stage_flags: STAGES,
-        offset: 0,
-        size: push.len() as u32,
-    }];
+    if !push.is_empty() {
+        d.push_constants = vec![vk::PushConstantRange {
+            stage_flags: STAGES,
+            offset: 0,
+            size: push.len() as u32,
+        }];
+    }
     let pipe = Pipeline::graphics(ctx, &d)?;
     let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
     let images: Vec<Image> = formats
@@ -119,8 +138,10 @@ pub fn render(
         cmd.render(&rendering, |r| {
             r.bind_pipeline(&pipe);
             r.set_full_viewport(extent);
-            r.bind_descriptor_set(&pipe, 0, &set);
-            r.push_constant_bytes(&pipe, STAGES, 0, push)?;
+            r.bind_descriptor_set(&pipe, 0, set);
+            if !push.is_empty() {
+                r.push_constant_bytes(&pipe, STAGES, 0, push)?;
+            }
             r.draw(vertices, 1, 0, 0);
             Ok(())
         })?;

@@ -85,6 +85,17 @@ impl RefDrawer {
         })
     }
 
+    /// The same under other rasterisation rules (a model of another driver, see
+    /// [`reference::fixed::RasterRules`]).
+    pub fn with_rules(
+        config: DrawConfig,
+        rules: reference::fixed::RasterRules,
+    ) -> Result<Self, reference::Error> {
+        let mut d = RefDrawer::new(config)?;
+        d.pipeline.rules = rules;
+        Ok(d)
+    }
+
     /// Sets the triangles of the next [`RefDrawer::render`].
     pub fn set_triangles(&mut self, triangles: &[Triangle]) {
         self.vertices.clear();

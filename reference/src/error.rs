@@ -37,6 +37,13 @@ pub enum Error {
     },
     /// The viewport is not finite or exceeds lavapipe's limits (|coord| <= 32768).
     BadViewport,
+    /// The pipeline's [`crate::fixed::RasterRules`] are out of range.
+    BadRules {
+        /// The sub-pixel bits given (1..=8 allowed).
+        subpixel_bits: u32,
+        /// The sample offset given, in 1/256 pixel (each in 0..32 allowed).
+        sample_offset: (i32, i32),
+    },
     /// A texture was constructed with inconsistent dimensions or data.
     BadTexture(&'static str),
     /// A recording of a CPU's behaviour (a fixture file) is malformed or incomplete.
@@ -70,6 +77,14 @@ impl fmt::Display for Error {
                 "pipeline uses {pipeline} samples but the target stores {target}"
             ),
             Error::BadViewport => write!(f, "viewport is not finite or out of range"),
+            Error::BadRules {
+                subpixel_bits,
+                sample_offset: (x, y),
+            } => write!(
+                f,
+                "raster rules out of range: {subpixel_bits} sub-pixel bits (1..=8) and \
+                 sample offset ({x}, {y})/256 px (each 0..32)"
+            ),
             Error::BadTexture(why) => write!(f, "bad texture: {why}"),
             Error::BadRecording { line, why } => write!(f, "bad recording, line {line}: {why}"),
         }

@@ -15,6 +15,64 @@ pub const FIXED_ONE: i32 = 1 << FIXED_ORDER;
 /// (0.625,0.875), scaled by 256.
 pub const SAMPLE_POSITIONS_4X: [(i32, i32); 4] = [(96, 32), (224, 96), (32, 160), (160, 224)];
 
+/// The rasterisation rules the reference follows, as parameters.
+///
+/// [`RasterRules::LAVAPIPE`] (the default) is lavapipe's, bit for bit. Other values model
+/// another driver's rules well enough to test a hypothesis: the driver report re-runs the
+/// reference with a device's *measured* sub-pixel bits and sample offset, and counts the
+/// differing pixels that remain. They are a model, not an emulation: with anything but
+/// the default the reference no longer promises to match any driver exactly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RasterRules {
+    /// Sub-pixel bits vertex positions are snapped to, 1..=8 (`subPixelPrecisionBits`).
+    /// Fewer than 8 rounds to the coarser grid in one step, half to even, and keeps
+    /// 1/256 pixel units for everything after the snap.
+    pub subpixel_bits: u32,
+    /// Added to every sample position (the pixel centre at 1x), in 1/256 pixel, each
+    /// component in `0..32`: the offset a driver with coarser snapping may use to keep
+    /// samples off its grid.
+    pub sample_offset: (i32, i32),
+}
+
+impl RasterRules {
+    /// lavapipe's rules: 8 sub-pixel bits, the standard sample positions.
+    pub const LAVAPIPE: RasterRules = RasterRules {
+        subpixel_bits: FIXED_ORDER,
+        sample_offset: (0, 0),
+    };
+
+    /// Whether the values are in range (see the fields).
+    pub fn is_valid(&self) -> bool {
+        let off = |v: i32| (0..32).contains(&v);
+        (1..=FIXED_ORDER).contains(&self.subpixel_bits)
+            && off(self.sample_offset.0)
+            && off(self.sample_offset.1)
+    }
+}
+
+impl Default for RasterRules {
+    fn default() -> Self {
+        RasterRules::LAVAPIPE
+    }
+}
+
+/// [`snap`] under `rules`: the same with 8 sub-pixel bits, else rounded once, half to
+/// even, to a multiple of `2^(8 - bits)`.
+#[inline]
+pub fn snap_with(v: f32, multisample: bool, rules: &RasterRules) -> Option<i32> {
+    if rules.subpixel_bits >= FIXED_ORDER {
+        return snap(v, multisample);
+    }
+    let shifted = if multisample { v } else { v - 0.5 };
+    let coarse = (shifted * (1u32 << rules.subpixel_bits) as f32).round_ties_even();
+    let step = 1i64 << (FIXED_ORDER - rules.subpixel_bits);
+    if coarse.is_finite() && coarse.abs() * (step as f32) < (1u32 << 30) as f32 {
+        Some((coarse as i64 * step) as i32)
+    } else {
+        None
+    }
+}
+
 /// Snaps one window coordinate to fixed point.
 ///
 /// Single-sample: `round_half_even((v - 0.5) * 256)`; under MSAA the -0.5 is omitted.

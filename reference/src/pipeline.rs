@@ -198,6 +198,8 @@ pub struct Pipeline {
     pub blend: BlendMode,
     /// Whether colour is written (colour write mask all or nothing).
     pub color_write: bool,
+    /// The rasterisation rules: lavapipe's unless a model of another driver is wanted.
+    pub rules: crate::fixed::RasterRules,
 }
 
 impl Pipeline {
@@ -215,6 +217,7 @@ impl Pipeline {
             depth_bias: None,
             blend: BlendMode::Off,
             color_write: true,
+            rules: crate::fixed::RasterRules::LAVAPIPE,
         }
     }
 }

@@ -26,7 +26,7 @@ use rayon::prelude::*;
 use crate::clip::{clip_triangle, to_window, viewport_scale_translate, WindowVertex, MAX_POLY};
 use crate::clip::{ClipVertex, CLIP_XY_MASK, CLIP_Z_MASK};
 use crate::color::{color_to_unorm8, BlendMode};
-use crate::fixed::{setup_fixed, snap, Edge, SAMPLE_POSITIONS_4X};
+use crate::fixed::{setup_fixed, snap_with, Edge, SAMPLE_POSITIONS_4X};
 use crate::interp::{Plane, PlaneSetup};
 use crate::pipeline::{CullMode, FrontFace, Pipeline};
 use crate::target::{DepthFormat, Samples, Target, Tile, TILE};
@@ -237,6 +237,12 @@ pub fn draw<const N: usize, S: FragmentShader<N>>(
     }
     if !pipeline.viewport.is_valid() {
         return Err(Error::BadViewport);
+    }
+    if !pipeline.rules.is_valid() {
+        return Err(Error::BadRules {
+            subpixel_bits: pipeline.rules.subpixel_bits,
+            sample_offset: pipeline.rules.sample_offset,
+        });
     }
     let count = indices.map_or(vertices.len(), |i| i.len());
     if count % 3 != 0 {
@@ -471,8 +477,11 @@ fn emit<const N: usize, S: FragmentShader<N>>(
     }
     let mut fx = [(0i32, 0i32); 3];
     for k in 0..3 {
-        let (Some(x), Some(y)) = (snap(v[k].window[0], ctx.ms), snap(v[k].window[1], ctx.ms))
-        else {
+        let rules = &p.rules;
+        let (Some(x), Some(y)) = (
+            snap_with(v[k].window[0], ctx.ms, rules),
+            snap_with(v[k].window[1], ctx.ms, rules),
+        ) else {
             return;
         };
         fx[k] = (x, y);
@@ -733,8 +742,10 @@ fn raster_bin_impl<const N: usize, S: FragmentShader<N>>(
         } else {
             (0.0, 0.0)
         };
-        *x = (ox + (m / spp) as i32) as f32 + sx;
-        *y = sy;
+        // The rules' offset is k/256 with k < 32: exact in f32, zero for lavapipe.
+        let (rx, ry) = ctx.p.rules.sample_offset;
+        *x = (ox + (m / spp) as i32) as f32 + sx + rx as f32 / 256.0;
+        *y = sy + ry as f32 / 256.0;
     }
     for &i in bin {
         if let Some(t) = tris.get(i as usize) {
@@ -876,12 +887,14 @@ fn raster_rows<const N: usize, S: FragmentShader<N>, const SAMPLES: usize>(
     let r = &ctx.region;
     let p = ctx.p;
     // Sample offsets in 1/256 (for edges; depth uses the tile's table in `scratch`).
+    let (rx, ry) = p.rules.sample_offset;
     let sfix: [(i32, i32); SAMPLES] = std::array::from_fn(|s| {
-        if SAMPLES == 1 {
+        let (sx, sy) = if SAMPLES == 1 {
             (0, 0)
         } else {
             SAMPLE_POSITIONS_4X[s]
-        }
+        };
+        (sx + rx, sy + ry)
     });
     let write_depth = p.depth.is_some_and(|d| d.write);
     let write_color = S::WRITES_COLOR && p.color_write;

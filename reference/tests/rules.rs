@@ -1017,3 +1017,102 @@ fn nan_depth_clamps_to_the_far_end_and_fails_less() {
     draw(&mut t, &p, &v, None, &DepthOnly).unwrap();
     assert_eq!(t.sample_depth(93, 58, 0), Some(1.0));
 }
+
+#[test]
+fn coarser_rules_snap_once_to_their_grid() {
+    use reference::fixed::{snap_with, RasterRules};
+    let four = RasterRules {
+        subpixel_bits: 4,
+        ..RasterRules::LAVAPIPE
+    };
+    // (x - 0.5) * 16, rounded half to even, in 1/256 units: steps of 16.
+    assert_eq!(snap_with(0.5 + 1.0 / 32.0, false, &four), Some(0)); // 0.5 -> 0 (even)
+    assert_eq!(snap_with(0.5 + 3.0 / 32.0, false, &four), Some(32)); // 1.5 -> 2
+    assert_eq!(snap_with(0.5 + 0.07, false, &four), Some(16)); // 1.12 -> 1
+    assert_eq!(snap_with(10.0, true, &four), Some(2560));
+    assert_eq!(snap_with(10.03, true, &four), Some(2560)); // 160.48 -> 160
+    assert_eq!(snap_with(f32::NAN, false, &four), None);
+    // Eight bits is lavapipe's snap exactly.
+    for v in [0.0f32, 0.3, 10.77, -5.1, 1000.001] {
+        for ms in [false, true] {
+            assert_eq!(
+                snap_with(v, ms, &RasterRules::LAVAPIPE),
+                snap(v, ms),
+                "{v} {ms}"
+            );
+        }
+    }
+}
+
+#[test]
+fn coarser_snapping_moves_a_vertex_to_its_grid_and_the_coverage_with_it() {
+    use reference::fixed::RasterRules;
+    // A triangle (0,0), (0,8), (X,0). Pixel centres (x + 0.5, y + 0.5) inside
+    // 8(x + 0.5) + X(y + 0.5) < 8X, counted by hand: 18 for X = 4.79 (rows 4, 4, 3, 3, 2,
+    // 1, 1, 0) and 20 for X = 4.8125 (rows 5, 4, 3, 3, 2, 2, 1, 0); no centre lies on an
+    // edge. At 4 sub-pixel bits 4.79 snaps to 4.8125 ((4.79 - 0.5) * 16 = 68.64 -> 69).
+    let w = 8;
+    let covered = |x: f32, rules: RasterRules| {
+        let mut t = Target::new(w, w, Samples::X1).unwrap();
+        t.enable_hit_counting();
+        let mut p = pipeline(w, w, Samples::X1);
+        p.rules = rules;
+        let v = [win(0.0, 0.0, w, w), win(0.0, 8.0, w, w), win(x, 0.0, w, w)];
+        draw(&mut t, &p, &v, None, &ONE).unwrap();
+        (0..w * w)
+            .filter(|i| t.covered_samples(i % w, i / w) > 0)
+            .count()
+    };
+    let four = RasterRules {
+        subpixel_bits: 4,
+        ..RasterRules::LAVAPIPE
+    };
+    assert_eq!(covered(4.79, RasterRules::LAVAPIPE), 18);
+    assert_eq!(covered(4.8125, RasterRules::LAVAPIPE), 20);
+    assert_eq!(covered(4.79, four), 20);
+    assert_eq!(covered(4.8125, four), 20);
+}
+
+#[test]
+fn rules_out_of_range_are_an_error_naming_them() {
+    use reference::fixed::RasterRules;
+    let w = 4;
+    let mut t = Target::new(w, w, Samples::X1).unwrap();
+    let v = [
+        win(0.0, 0.0, w, w),
+        win(0.0, 4.0, w, w),
+        win(4.0, 0.0, w, w),
+    ];
+    for rules in [
+        RasterRules {
+            subpixel_bits: 0,
+            ..RasterRules::LAVAPIPE
+        },
+        RasterRules {
+            subpixel_bits: 9,
+            ..RasterRules::LAVAPIPE
+        },
+        RasterRules {
+            sample_offset: (32, 0),
+            ..RasterRules::LAVAPIPE
+        },
+    ] {
+        let mut p = pipeline(w, w, Samples::X1);
+        p.rules = rules;
+        let e = draw(&mut t, &p, &v, None, &ONE).unwrap_err();
+        assert_eq!(
+            e,
+            Error::BadRules {
+                subpixel_bits: rules.subpixel_bits,
+                sample_offset: rules.sample_offset
+            }
+        );
+    }
+    let mut p = pipeline(w, w, Samples::X1);
+    p.rules.subpixel_bits = 0;
+    assert_eq!(
+        draw(&mut t, &p, &v, None, &ONE).unwrap_err().to_string(),
+        "raster rules out of range: 0 sub-pixel bits (1..=8) and sample offset (0, 0)/256 px \
+         (each 0..32)"
+    );
+}

@@ -104,6 +104,16 @@ fn guarded(
     target: Target<'_>,
     f: impl FnOnce(&ProbeInfo) -> Result<ProbeResult>,
 ) -> Finding {
+    super::attributed(target, &probe.id.clone(), || {
+        guarded_inner(probe, target, f)
+    })
+}
+
+fn guarded_inner(
+    probe: ProbeInfo,
+    target: Target<'_>,
+    f: impl FnOnce(&ProbeInfo) -> Result<ProbeResult>,
+) -> Finding {
     match f(&probe) {
         Ok(mut result) => {
             result.device = target.id().to_owned();

@@ -17,7 +17,7 @@
 //! specification) says. Every Vulkan error becomes a skipped finding.
 
 use super::{Finding, ProbeInfo, Target};
-use crate::model::{ProbeResult, Verdict};
+use crate::model::{ModelCheck, ProbeResult, Verdict};
 use anyhow::{anyhow, bail, Result};
 use engine::descriptors::{Binding, DescriptorSet, Sampler};
 use engine::one_shot::{Attachment, ImageBarrier, Rendering};
@@ -28,6 +28,7 @@ use engine::{vk, Context};
 use probekit::lavapipe::Drawer;
 use probekit::refdraw::RefDrawer;
 use probekit::scene::{DrawConfig, Frame, Msaa, Triangle};
+use reference::fixed::{RasterRules, FIXED_ORDER};
 use std::path::Path;
 
 const GROUP_RASTER: &str = "Triangles and MSAA";
@@ -36,12 +37,18 @@ const GROUP_TEXTURE: &str = "Texturing";
 
 /// Runs the measurement probes on `target`. They write no images, so `_dir` is unused.
 pub fn run(target: Target<'_>, _dir: &Path) -> Vec<Finding> {
+    let one =
+        |id: &str, f: &dyn Fn(Target<'_>) -> Finding| super::attributed(target, id, || f(target));
+    let subpixel = one("measure/subpixel-bits", &subpixel_bits);
+    let rules = model_rules(std::slice::from_ref(&subpixel));
     vec![
-        subpixel_bits(target),
-        sample_positions(target),
-        depth_bias(target),
-        subtexel_bits(target),
-        mipmap_bits(target),
+        subpixel,
+        one("measure/sample-positions-4x", &|t| {
+            sample_positions(t, rules)
+        }),
+        one("measure/depth-bias-r", &depth_bias),
+        one("measure/subtexel-bits", &subtexel_bits),
+        one("measure/mipmap-bits", &mipmap_bits),
     ]
 }
 
@@ -75,6 +82,8 @@ fn finding(
             values,
             images: Vec::new(),
             explanation,
+            model: None,
+            validation: Vec::new(),
         },
         measured,
     }
@@ -118,6 +127,41 @@ fn bits_text(n: u32, sweep_bits: u32) -> String {
     } else {
         n.to_string()
     }
+}
+
+/// The reference's rules with what these findings measured of a device, when that
+/// differs from lavapipe's: today its sub-pixel bits, when fewer than 8. The driver
+/// report re-runs a differing probe under these rules to test whether they explain the
+/// difference ([`ModelCheck`]).
+pub fn model_rules(findings: &[Finding]) -> Option<RasterRules> {
+    let bits = findings
+        .iter()
+        .filter(|f| f.probe.id == "measure/subpixel-bits")
+        .flat_map(|f| &f.measured)
+        .find(|(k, _)| k == "subPixelPrecisionBits")
+        .and_then(|(_, v)| v.parse::<u32>().ok())?;
+    (1..FIXED_ORDER).contains(&bits).then_some(RasterRules {
+        subpixel_bits: bits,
+        ..RasterRules::LAVAPIPE
+    })
+}
+
+/// The parameters of a model run under `rules`, named as the report shows them.
+pub fn model_parameters(rules: &RasterRules) -> Vec<(String, String)> {
+    let mut p = vec![kv(
+        "subPixelPrecisionBits",
+        format!("{} (measured: measure/subpixel-bits)", rules.subpixel_bits),
+    )];
+    let (x, y) = rules.sample_offset;
+    p.push(kv(
+        "sample positions",
+        if (x, y) == (0, 0) {
+            "the standard ones".to_owned()
+        } else {
+            format!("the standard ones + ({x}, {y})/256 px")
+        },
+    ));
+    p
 }
 
 fn draw_frame(target: Target<'_>, config: DrawConfig, tris: &[Triangle]) -> Result<Frame> {
@@ -314,13 +358,11 @@ fn sample_triangles() -> Vec<Triangle> {
     out
 }
 
-/// Each sample's position in 1/64 pixel.
-fn sample_positions_64(target: Target<'_>) -> Result<[(u32, u32); 4]> {
-    let frame = draw_frame(
-        target,
-        DrawConfig::new(SL_W, SL_H, Msaa::X4),
-        &sample_triangles(),
-    )?;
+/// Each sample's position in 1/64 pixel, as `draw` renders the sweep.
+fn sample_positions_64(
+    draw: impl FnOnce(DrawConfig, &[Triangle]) -> Result<Frame>,
+) -> Result<[(u32, u32); 4]> {
+    let frame = draw(DrawConfig::new(SL_W, SL_H, Msaa::X4), &sample_triangles())?;
     if frame.samples != 4 {
         bail!("read back {} samples per pixel, not 4", frame.samples);
     }
@@ -356,7 +398,7 @@ fn sixteenths(v: u32) -> String {
     }
 }
 
-fn sample_positions(target: Target<'_>) -> Finding {
+fn sample_positions(target: Target<'_>, rules: Option<RasterRules>) -> Finding {
     let probe = info("measure/sample-positions-4x", GROUP_RASTER, SAMPLES_DESC);
     if let Target::Vulkan { ctx, .. } = target {
         let counts = ctx.info().limits.framebuffer_color_sample_counts;
@@ -364,7 +406,7 @@ fn sample_positions(target: Target<'_>) -> Finding {
             return Finding::skipped(probe, &target, "4x colour attachments are not supported");
         }
     }
-    let pos = match sample_positions_64(target) {
+    let pos = match sample_positions_64(|c, t| draw_frame(target, c, t)) {
         Ok(p) => p,
         Err(e) => return Finding::skipped(probe, &target, format!("{e:#}")),
     };
@@ -394,14 +436,77 @@ fn sample_positions(target: Target<'_>) -> Finding {
     ];
     let problem = (!is_standard).then(|| {
         format!(
-            "The 4x samples sit at {} (1/16 pixel), not at the standard locations {}. \
-             That is allowed only when standardSampleLocations is false (Vulkan \
-             specification, Multisampling: standard sample locations).",
+            "The 4x samples measure as {} (1/16 pixel), not as the standard locations {}. \
+             Were they really there, that would be allowed only when \
+             standardSampleLocations is false (Vulkan specification, Multisampling: \
+             standard sample locations).",
             text(&pos),
             text(&standard)
         )
     });
-    finding(probe, &target, values, measured, problem)
+    // Coarser snapping moves the swept edges too: re-measure the standard positions on
+    // the reference snapping as this device was measured to.
+    let model = match (is_standard, rules) {
+        (false, Some(rules)) => Some(sample_positions_model(&pos, &standard, rules)),
+        _ => None,
+    };
+    let mut f = finding(probe, &target, values, measured, problem);
+    if let Some(model) = model {
+        match model {
+            Ok((check, model_pos)) => {
+                if check.residual == 0 {
+                    // Every position is what the standard ones measure as under this
+                    // device's snapping: the sweep's finding is the snapping, not the
+                    // positions (it resolves only 1/2^bits pixel here).
+                    for (k, v) in f.measured.iter_mut() {
+                        if k == "standardSampleLocations" {
+                            *v = "true".into();
+                        }
+                    }
+                    f.result.values.push(kv(
+                        "standard positions, under this device's snapping",
+                        "true (the standard locations measure exactly so)",
+                    ));
+                }
+                if let Some(e) = f.result.explanation.as_mut() {
+                    e.push_str(&format!(
+                        " The reference with the standard locations, snapping vertices to \
+                         {} sub-pixel bits as this device does, measures {}.",
+                        rules.map_or(0, |r| r.subpixel_bits),
+                        text(&model_pos)
+                    ));
+                }
+                f.result.model = Some(check);
+            }
+            Err(e) => f
+                .result
+                .values
+                .push(kv("re-run on the reference", format!("failed: {e:#}"))),
+        }
+    }
+    f
+}
+
+/// The sample-position sweep on the reference under `rules` with the standard
+/// locations: how many of the device's `pos` differ from the standard ones (before) and
+/// from the re-run's (the residual).
+fn sample_positions_model(
+    pos: &[(u32, u32); 4],
+    standard: &[(u32, u32)],
+    rules: RasterRules,
+) -> Result<(ModelCheck, [(u32, u32); 4])> {
+    let model = sample_positions_64(|c, t| Ok(RefDrawer::with_rules(c, rules)?.draw(t)?))?;
+    let count = |other: &[(u32, u32)]| pos.iter().zip(other).filter(|(a, b)| a != b).count();
+    Ok((
+        ModelCheck {
+            parameters: model_parameters(&rules),
+            unit: "sample positions".into(),
+            before: count(standard) as u64,
+            residual: count(&model) as u64,
+            images: Vec::new(),
+        },
+        model,
+    ))
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1400,6 +1505,39 @@ mod tests {
             measured(&f, "measure/mipmap-bits", "mipmapPrecisionBits"),
             "8"
         );
+    }
+
+    /// Analytic: at 4 sub-pixel bits an edge at (k + 0.5)/64 px snaps to round((k +
+    /// 0.5)/4)/16, and covers a sample at p/16 (a tie is outside: it is a right or bottom
+    /// edge) once that exceeds p, first for k = 4p + 2: the standard positions measure
+    /// 0.5/16 px later. At 5 bits the first is k = 4p + 1.
+    #[test]
+    fn standard_positions_snapped_coarser_measure_later() {
+        let at = |bits| {
+            let rules = RasterRules {
+                subpixel_bits: bits,
+                ..RasterRules::LAVAPIPE
+            };
+            sample_positions_64(|c, t| Ok(RefDrawer::with_rules(c, rules)?.draw(t)?)).unwrap()
+        };
+        let later = |d: u32| STANDARD_4X.map(|(x, y)| (4 * x + d, 4 * y + d));
+        assert_eq!(at(4), later(2));
+        assert_eq!(at(5), later(1));
+        assert_eq!(at(8), later(0));
+        // SwiftShader's measured positions are explained by 4 bits, not by 5.
+        let standard = later(0);
+        let check = |bits| {
+            let rules = RasterRules {
+                subpixel_bits: bits,
+                ..RasterRules::LAVAPIPE
+            };
+            sample_positions_model(&later(2), &standard, rules)
+                .unwrap()
+                .0
+        };
+        assert_eq!((check(4).before, check(4).residual), (4, 0));
+        assert_eq!((check(5).before, check(5).residual), (4, 4));
+        assert_eq!(check(4).unit, "sample positions");
     }
 
     #[test]

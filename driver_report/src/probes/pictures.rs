@@ -11,11 +11,12 @@
 //! Every probe is small (at most 256x256) and fast; any error (the `probekit` helpers
 //! return them rather than panic) becomes a skipped finding with the reason.
 
+use super::technique::{PassImage, Texels};
 use super::{technique, Finding, ProbeInfo, Target};
 use crate::images::{self, Picture};
 use crate::model::{ImageRef, ProbeResult, Verdict};
 use algorithms::Pixel;
-use anyhow::{anyhow, Context as _, Result};
+use anyhow::{anyhow, bail, Context as _, Result};
 use engine::binding::ShaderBind;
 use engine::descriptors::{Binding, Sampler};
 use engine::executor::{self, Graph};
@@ -30,6 +31,7 @@ use probekit::lavapipe::Drawer;
 use probekit::probe::{self as shader_probe, F32X4, H as PROBE_H, W as PROBE_W};
 use probekit::refdraw::RefDrawer;
 use probekit::scene::{ColorMode, DrawConfig, Frame, Msaa, Triangle, COUNT_STEP};
+use reference::fixed::RasterRules;
 use std::path::Path;
 use std::process::Command;
 
@@ -87,9 +89,13 @@ const SRGB_EXPLANATION: &str = "lavapipe encodes linear values to sRGB with an \
     one-step difference at an sRGB store is this approximation.";
 
 /// Runs the image probes on `target`, writing their pictures into `dir`.
-pub fn run(target: Target<'_>, dir: &Path) -> Vec<Finding> {
+///
+/// `model` holds the rules measured of the device where they differ from lavapipe's
+/// ([`super::measure::model_rules`]): a triangle probe that differs is then re-run on the
+/// reference under them, and the residual is kept in the result.
+pub fn run(target: Target<'_>, dir: &Path, model: Option<RasterRules>) -> Vec<Finding> {
     let mut out = Vec::new();
-    let p = Probes { target, dir };
+    let p = Probes { target, dir, model };
     for family in cases::list() {
         let info = info(
             &format!("coverage/{family}"),
@@ -247,6 +253,7 @@ impl std::error::Error for Skip {}
 struct Probes<'a> {
     target: Target<'a>,
     dir: &'a Path,
+    model: Option<RasterRules>,
 }
 
 impl Probes<'_> {
@@ -256,6 +263,16 @@ impl Probes<'_> {
 
     /// Runs one probe; an error becomes a skipped finding.
     fn finding(
+        &self,
+        info: ProbeInfo,
+        f: impl FnOnce(&ProbeInfo) -> Result<ProbeResult>,
+    ) -> Finding {
+        super::attributed(self.target, &info.id.clone(), || {
+            self.finding_inner(info, f)
+        })
+    }
+
+    fn finding_inner(
         &self,
         info: ProbeInfo,
         f: impl FnOnce(&ProbeInfo) -> Result<ProbeResult>,
@@ -346,14 +363,52 @@ impl Probes<'_> {
             Some(ctx) => Some(coverage_picture(&Drawer::new(ctx, config)?.draw(&tris)?)?),
             None => None,
         };
-        self.against_reference(
+        let mut r = self.against_reference(
             info,
-            device,
+            device.clone(),
             &coverage_picture(&reference)?,
             0,
             "the reference's own coverage (it follows lavapipe's rules; the textbook has \
              no single answer for ties)",
-        )
+        )?;
+        self.check_model(info, &mut r, device.as_ref(), |rules| {
+            coverage_picture(&RefDrawer::with_rules(config, rules)?.draw(&tris)?)
+        });
+        Ok(r)
+    }
+
+    /// Where `r` differs and the device was measured to rasterise by other rules, re-runs
+    /// the reference under them (`rerun`) and records what still differs.
+    fn check_model(
+        &self,
+        info: &ProbeInfo,
+        r: &mut ProbeResult,
+        device: Option<&Picture>,
+        rerun: impl FnOnce(RasterRules) -> Result<Picture>,
+    ) {
+        let (Some(rules), Some(got), Some(stats)) = (self.model, device, r.stats.as_ref()) else {
+            return;
+        };
+        if r.verdict != Verdict::Different {
+            return;
+        }
+        let checked = rerun(rules).and_then(|model| {
+            images::model_check(
+                self.dir,
+                &info.id,
+                self.id(),
+                got,
+                stats.differing,
+                &model,
+                super::measure::model_parameters(&rules),
+            )
+        });
+        match checked {
+            Ok(m) => r.model = Some(m),
+            Err(e) => r
+                .values
+                .push(("re-run on the reference".into(), format!("failed: {e:#}"))),
+        }
     }
 
     fn msaa(&self, info: &ProbeInfo) -> Result<ProbeResult> {
@@ -375,14 +430,18 @@ impl Probes<'_> {
             )?),
             None => None,
         };
-        self.against_reference(
+        let mut r = self.against_reference(
             info,
-            device,
+            device.clone(),
             &resolved_picture(&reference)?,
             0,
             "the reference's own resolve (four samples decoded as k * (1/255), summed, \
              times 0.25, rounded)",
-        )
+        )?;
+        self.check_model(info, &mut r, device.as_ref(), |rules| {
+            resolved_picture(&RefDrawer::with_rules(config, rules)?.draw(&case.triangles)?)
+        });
+        Ok(r)
     }
 
     // ---- Lines and points ---------------------------------------------------------
@@ -448,7 +507,10 @@ impl Probes<'_> {
                     "specification rule",
                     tolerance,
                 )?;
-                if r.verdict != Verdict::Identical {
+                // The explanations are lavapipe's code paths: another driver's lines
+                // are not explained by them.
+                let lavapipe = self.ctx().is_some_and(|c| c.info().is_lavapipe());
+                if r.verdict != Verdict::Identical && lavapipe {
                     r.explanation = line_explanation(mode, width);
                 }
                 (r, lit)
@@ -926,16 +988,32 @@ impl Probes<'_> {
 
     fn technique(&self, info: &ProbeInfo, t: technique::Technique) -> Result<ProbeResult> {
         let (w, h) = TECHNIQUE_SIZE;
-        let soft = Picture::new(w, h, technique::render_reference(t, w, h)?)?;
+        let mut soft_passes = technique::render_reference_passes(t, w, h)?;
+        let Some(Texels::Rgba8(rgba)) = soft_passes.pop().map(|p| p.texels) else {
+            bail!("{}: the reference's last pass is not the picture", t.id());
+        };
+        let soft = Picture::new(w, h, rgba)?;
         // On a device: TRIES times, each in a process of its own, so a driver that dies
         // now and then is a crash or a flake with its rate (deqp-runner's statuses), the
         // same standing run after run, rather than a pass one run and a flake the next.
         let mut died = Vec::new();
         let mut picture = None;
+        let mut passes = Vec::new();
+        let mut validation = Vec::new();
         if let Some(ctx) = self.ctx() {
             for _ in 0..TRIES {
                 match technique_on_device(&ctx.info().name, t)? {
-                    Ok(p) => picture = picture.or(Some(p)),
+                    Ok(frame) => {
+                        for v in frame.validation {
+                            if !validation.contains(&v) {
+                                validation.push(v);
+                            }
+                        }
+                        if picture.is_none() {
+                            picture = Some(frame.picture);
+                            passes = frame.passes;
+                        }
+                    }
                     Err(how) => died.push(how),
                 }
             }
@@ -953,6 +1031,7 @@ impl Probes<'_> {
                 ..ProbeResult::default()
             });
         }
+        let device_picture = picture.clone();
         let mut r = self.against_reference(
             info,
             picture,
@@ -963,6 +1042,10 @@ impl Probes<'_> {
         if matches!(r.verdict, Verdict::WithinTolerance(_)) {
             r.explanation = Some(SRGB_EXPLANATION.into());
         }
+        if device_picture.is_some() {
+            self.first_diverging_pass(info, &mut r, &passes, &soft_passes)?;
+        }
+        r.validation = validation;
         if !died.is_empty() {
             let finished = r.verdict.word();
             r.verdict = Verdict::Flake(format!(
@@ -973,6 +1056,167 @@ impl Probes<'_> {
         }
         Ok(r)
     }
+}
+
+impl Probes<'_> {
+    /// Compares each depth pass of a technique frame (the shadow map, or each cube face)
+    /// with the reference's, in the order the frame runs them, then the picture `r`
+    /// already judged: the first that differs beyond its bound (0 codes for depth, the
+    /// picture's tolerance for the lit pass) is named, with its images.
+    fn first_diverging_pass(
+        &self,
+        info: &ProbeInfo,
+        r: &mut ProbeResult,
+        device: &[PassImage],
+        reference: &[PassImage],
+    ) -> Result<()> {
+        if device.len() != reference.len() {
+            bail!(
+                "{}: the device read back {} depth passes, the reference has {}",
+                info.id,
+                device.len(),
+                reference.len()
+            );
+        }
+        let mut first = None;
+        for (d, s) in device.iter().zip(reference) {
+            let (Texels::D16(a), Texels::D16(b)) = (&d.texels, &s.texels) else {
+                bail!("{}: pass {} is not a depth pass", info.id, d.name);
+            };
+            if d.name != s.name || a.len() != b.len() {
+                bail!(
+                    "{}: pass {} against {} ({} against {} texels)",
+                    info.id,
+                    d.name,
+                    s.name,
+                    a.len(),
+                    b.len()
+                );
+            }
+            let (mut differing, mut max) = (0usize, 0u16);
+            for (x, y) in a.iter().zip(b) {
+                let e = x.abs_diff(*y);
+                differing += usize::from(e > 0);
+                max = max.max(e);
+            }
+            let text = if differing == 0 {
+                "identical".to_owned()
+            } else {
+                format!(
+                    "{differing} of {} texels differ, by at most {max} D16 codes",
+                    a.len()
+                )
+            };
+            r.values.push((format!("pass: {}", d.name), text));
+            if differing > 0 && first.is_none() {
+                first = Some(d.name.clone());
+                r.images
+                    .extend(depth_pass_images(self.dir, &info.id, self.id(), d, a, b)?);
+            }
+        }
+        let lit = match &r.stats {
+            Some(s) if s.differing == 0 => "identical".to_owned(),
+            Some(s) => format!(
+                "{} of {} pixels differ, by at most {} steps",
+                s.differing, s.pixels, s.max_diff
+            ),
+            None => "not compared".to_owned(),
+        };
+        let lit_name = "the picture (lit pass)";
+        r.values.push((format!("pass: {lit_name}"), lit));
+        if first.is_none() && r.verdict == Verdict::Different {
+            first = Some(lit_name.to_owned());
+        }
+        r.values.push((
+            "first diverging pass".into(),
+            first.unwrap_or_else(|| "none: every pass within its bound".into()),
+        ));
+        Ok(())
+    }
+}
+
+/// The device's and the reference's depth pass, and where they differ, as 8-bit
+/// pictures at most 512 texels on a side (every k-th texel; a differing texel in a
+/// k x k block marks the block): depth rescaled over the reference's range.
+fn depth_pass_images(
+    dir: &Path,
+    probe: &str,
+    device: &str,
+    pass: &PassImage,
+    got: &[u16],
+    want: &[u16],
+) -> Result<Vec<ImageRef>> {
+    let (w, h) = (pass.width, pass.height);
+    let k = w.div_ceil(512).max(1);
+    let (sw, sh) = (w / k, h / k);
+    let lo = want
+        .iter()
+        .copied()
+        .filter(|&c| c < u16::MAX)
+        .min()
+        .unwrap_or(0);
+    let hi = want
+        .iter()
+        .copied()
+        .filter(|&c| c < u16::MAX)
+        .max()
+        .unwrap_or(u16::MAX);
+    let span = f32::from(hi.saturating_sub(lo).max(1));
+    let grey = |c: u16| -> u8 {
+        if c == u16::MAX {
+            255
+        } else {
+            (f32::from(c.saturating_sub(lo)) / span * 254.0).round() as u8
+        }
+    };
+    let (mut a, mut b, mut d) = (Vec::new(), Vec::new(), Vec::new());
+    for y in 0..sh {
+        for x in 0..sw {
+            let i = ((y * k) * w + x * k) as usize;
+            a.extend([grey(got[i]); 3].into_iter().chain([255]));
+            b.extend([grey(want[i]); 3].into_iter().chain([255]));
+            let differs = (0..k).any(|dy| {
+                (0..k).any(|dx| {
+                    let j = ((y * k + dy) * w + x * k + dx) as usize;
+                    got[j] != want[j]
+                })
+            });
+            d.extend(if differs {
+                [255, 64, 32, 255]
+            } else {
+                [0, 0, 0, 255]
+            });
+        }
+    }
+    let scale = if k > 1 {
+        format!(", every {k}th texel")
+    } else {
+        String::new()
+    };
+    let mut out = Vec::new();
+    for (label, suffix, rgba) in [
+        (format!("{}: {device}{scale}", pass.name), "pass-device", a),
+        (
+            format!("{}: reference{scale}", pass.name),
+            "pass-reference",
+            b,
+        ),
+        (format!("{}: texels that differ", pass.name), "pass-diff", d),
+    ] {
+        let file = images::file_name(probe, device, suffix);
+        save(&Picture::new(sw, sh, rgba)?, &dir.join(&file))?;
+        out.push(ImageRef { label, file });
+    }
+    Ok(out)
+}
+
+/// What a technique's process on a device gave back.
+struct DeviceFrame {
+    picture: Picture,
+    /// Its depth passes, in frame order.
+    passes: Vec<PassImage>,
+    /// The validation messages it had, by VUID.
+    validation: Vec<String>,
 }
 
 /// How many times a technique picture is tried on a device.
@@ -987,7 +1231,7 @@ const TRIES: usize = 5;
 fn technique_on_device(
     name: &str,
     t: technique::Technique,
-) -> Result<std::result::Result<Picture, String>> {
+) -> Result<std::result::Result<DeviceFrame, String>> {
     let exe = std::env::current_exe()?;
     let png = std::env::temp_dir().join(format!(
         "driver-report-{}-{}.png",
@@ -1001,19 +1245,33 @@ fn technique_on_device(
         .with_context(|| format!("running {}", exe.display()))?;
     let stdout = String::from_utf8_lossy(&o.stdout);
     let stderr = String::from_utf8_lossy(&o.stderr);
-    let result = if o.status.success() {
+    // Status 3: finished, with validation messages, which it listed by VUID.
+    let result = if o.status.success() || o.status.code() == Some(3) {
+        let vuids: Vec<String> = stdout
+            .lines()
+            .filter_map(|l| l.strip_prefix("validation message: "))
+            .map(str::to_owned)
+            .collect();
+        if o.status.code() == Some(3) && vuids.is_empty() {
+            bail!(
+                "the validation layer reported on it but no message was listed: {}",
+                stdout.lines().last().unwrap_or("")
+            );
+        }
         image::open(&png)
             .with_context(|| format!("reading {}", png.display()))
             .and_then(|img| {
                 let img = img.to_rgba8();
                 Picture::new(img.width(), img.height(), img.into_raw())
             })
+            .and_then(|p| {
+                Ok(DeviceFrame {
+                    picture: p,
+                    passes: technique::read_passes(&png)?,
+                    validation: vuids,
+                })
+            })
             .map(Ok)
-    } else if o.status.code() == Some(3) {
-        Err(anyhow!(
-            "the validation layer reported on it: {}",
-            stdout.lines().last().unwrap_or("")
-        ))
     } else {
         Ok(Err(format!(
             "{}{}",
@@ -1563,7 +1821,7 @@ mod tests {
     #[test]
     fn reference_findings_all_have_images() {
         let dir = tmp("reference");
-        let findings = run(Target::Reference, &dir);
+        let findings = run(Target::Reference, &dir, None);
         assert!(findings.len() >= 20, "{} findings", findings.len());
         let mut ids = std::collections::BTreeSet::new();
         for f in &findings {
@@ -1599,7 +1857,11 @@ mod tests {
             ctx: &ctx,
             id: "llvmpipe",
         };
-        let p = Probes { target, dir: &dir };
+        let p = Probes {
+            target,
+            dir: &dir,
+            model: None,
+        };
         for family in ["soup", "mesh", "clip"] {
             let f = p.finding(info(&format!("coverage/{family}"), TRIANGLES, ""), |i| {
                 p.coverage(i, family)
@@ -1626,6 +1888,168 @@ mod tests {
         let counts = ctx.validation().counts();
         assert_eq!(counts.total(), 0, "{counts}");
     }
+
+    fn coverage_of(family: &str, rules: RasterRules) -> Picture {
+        let (w, h) = COVERAGE_SIZE;
+        let case = cases::generate(family, COVERAGE_SEED, COVERAGE_TRIANGLES, w, h).unwrap();
+        let config = DrawConfig {
+            viewport: case.viewport,
+            scissor: case.scissor,
+            ..DrawConfig::coverage(w, h, Msaa::X1)
+        };
+        let tris: Vec<Triangle> = case
+            .triangles
+            .iter()
+            .map(|t| t.with_color(COUNT_STEP))
+            .collect();
+        coverage_picture(
+            &RefDrawer::with_rules(config, rules)
+                .unwrap()
+                .draw(&tris)
+                .unwrap(),
+        )
+        .unwrap()
+    }
+
+    /// A "device" that snaps to 4 sub-pixel bits (the reference under those rules)
+    /// differs from the plain reference; re-run with 4 bits, every difference vanishes,
+    /// and re-run with 5 bits, some remain: the check can tell a right model from a wrong
+    /// one.
+    #[test]
+    fn a_difference_is_explained_by_the_measured_rules_and_not_by_others() {
+        let dir = tmp("model");
+        let bits = |n| RasterRules {
+            subpixel_bits: n,
+            ..RasterRules::LAVAPIPE
+        };
+        let device = coverage_of("soup", bits(4));
+        let plain = coverage_of("soup", RasterRules::LAVAPIPE);
+        let probe = info("coverage/soup", TRIANGLES, "");
+        let base =
+            images::compare(&dir, &probe.id, "coarse", &device, &plain, "reference", 0).unwrap();
+        assert_eq!(base.verdict, Verdict::Different);
+        let before = base.stats.as_ref().unwrap().differing;
+        assert!(before > 0);
+        let check = |model: RasterRules| {
+            let p = Probes {
+                target: Target::Reference,
+                dir: &dir,
+                model: Some(model),
+            };
+            let mut r = base.clone();
+            p.check_model(&probe, &mut r, Some(&device), |rules| {
+                Ok(coverage_of("soup", rules))
+            });
+            r.model.expect("a model check")
+        };
+        let right = check(bits(4));
+        assert_eq!((right.before, right.residual), (before, 0));
+        assert_eq!(
+            right.verdict(),
+            format!(
+                "explained: 100% of the {before} differing pixels vanish with \
+                 subPixelPrecisionBits = 4 (measured: measure/subpixel-bits), sample \
+                 positions = the standard ones"
+            )
+        );
+        assert_eq!(right.images.len(), 2);
+        for i in &right.images {
+            assert!(dir.join(&i.file).is_file(), "{}", i.file);
+        }
+        let wrong = check(bits(5));
+        assert_eq!(wrong.before, before);
+        assert!(wrong.residual > 0, "{wrong:?}");
+        assert!(wrong.verdict().contains("remain"), "{}", wrong.verdict());
+        // No check where nothing differs, or no other rules were measured.
+        let p = Probes {
+            target: Target::Reference,
+            dir: &dir,
+            model: None,
+        };
+        let mut r = base.clone();
+        p.check_model(&probe, &mut r, Some(&device), |_| unreachable!());
+        assert_eq!(r.model, None);
+    }
+
+    fn d16(name: &str, codes: Vec<u16>) -> PassImage {
+        PassImage {
+            name: name.into(),
+            width: 4,
+            height: 2,
+            texels: Texels::D16(codes),
+        }
+    }
+
+    /// Two depth passes, the second with two texels off by 3 and 9 codes: it is the
+    /// first diverging pass, with its images; with every pass equal, none is named.
+    #[test]
+    fn the_first_pass_beyond_its_bound_is_named() {
+        let dir = tmp("passes");
+        let p = Probes {
+            target: Target::Reference,
+            dir: &dir,
+            model: None,
+        };
+        let probe = info("techniques/t", TECHNIQUES, "");
+        let a = d16("face a", vec![100; 8]);
+        let b = d16("face b", vec![200; 8]);
+        let mut b2 = b.clone();
+        if let Texels::D16(c) = &mut b2.texels {
+            c[1] += 3;
+            c[6] -= 9;
+        }
+        let picture = ProbeResult {
+            verdict: Verdict::Different,
+            ..ProbeResult::default()
+        };
+        let mut r = picture.clone();
+        p.first_diverging_pass(&probe, &mut r, &[a.clone(), b2], &[a.clone(), b.clone()])
+            .unwrap();
+        let value = |r: &ProbeResult, k: &str| {
+            r.values
+                .iter()
+                .find(|(key, _)| key == k)
+                .map(|(_, v)| v.clone())
+                .unwrap_or_else(|| panic!("no {k} in {:?}", r.values))
+        };
+        assert_eq!(value(&r, "pass: face a"), "identical");
+        assert_eq!(
+            value(&r, "pass: face b"),
+            "2 of 8 texels differ, by at most 9 D16 codes"
+        );
+        assert_eq!(value(&r, "first diverging pass"), "face b");
+        assert_eq!(r.images.len(), 3);
+        // Equal depth passes: the picture, different, is the first.
+        let mut r = picture.clone();
+        p.first_diverging_pass(
+            &probe,
+            &mut r,
+            &[a.clone(), b.clone()],
+            &[a.clone(), b.clone()],
+        )
+        .unwrap();
+        assert_eq!(value(&r, "first diverging pass"), "the picture (lit pass)");
+        let mut r = ProbeResult::default();
+        p.first_diverging_pass(
+            &probe,
+            &mut r,
+            std::slice::from_ref(&a),
+            std::slice::from_ref(&a),
+        )
+        .unwrap();
+        assert_eq!(
+            value(&r, "first diverging pass"),
+            "none: every pass within its bound"
+        );
+        // Passes that do not pair up are an error naming them.
+        let e = p
+            .first_diverging_pass(&probe, &mut r, std::slice::from_ref(&a), &[a.clone(), b])
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "techniques/t: the device read back 1 depth passes, the reference has 2"
+        );
+    }
 }
 
 #[cfg(test)]
@@ -1648,6 +2072,7 @@ mod lavapipe_all {
                 id: "llvmpipe",
             },
             &dir,
+            None,
         );
         for f in &findings {
             let s = f.result.stats.as_ref();

@@ -567,17 +567,19 @@ pub fn run(target: Target<'_>, dir: &Path) -> Vec<Finding> {
         Target::Vulkan { ctx, .. } => ctx,
         Target::Reference => return vec![Finding::skipped(info, &target, REFERENCE_SKIP)],
     };
-    let finding = match probe(ctx, target.id(), dir, &info) {
-        Ok(mut result) => {
-            result.device = target.id().to_owned();
-            Finding {
-                probe: info,
-                result,
-                measured: Vec::new(),
+    let finding = super::attributed(target, &info.id.clone(), || {
+        match probe(ctx, target.id(), dir, &info) {
+            Ok(mut result) => {
+                result.device = target.id().to_owned();
+                Finding {
+                    probe: info,
+                    result,
+                    measured: Vec::new(),
+                }
             }
+            Err(e) => Finding::skipped(info, &target, format!("error: {e:#}")),
         }
-        Err(e) => Finding::skipped(info, &target, format!("error: {e:#}")),
-    };
+    });
     vec![finding]
 }
 

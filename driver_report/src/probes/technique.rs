@@ -6,9 +6,10 @@
 
 use anyhow::Result;
 use engine::glam::{Mat4, Vec3};
+use engine::graph::{AccessType, ResourceState};
 use engine::scene::procedural::{self as proc, SceneBuilder};
 use engine::scene::{LightKind, Material};
-use engine::{vk, Context};
+use engine::{readback, vk, Context};
 use techniques::lit::{self, LitParams, Shadows, SoftLitParams, SoftShadows};
 use techniques::phong::{Effects, PhongPass, COLOR_FORMAT};
 use techniques::shadow::{self, CubeShadowParams, ShadowParams};
@@ -162,8 +163,85 @@ fn point_room() -> LitScene {
     LitScene::new(b.scene, vec![bulb], [0.05, 0.05, 0.06])
 }
 
+/// One pass's output, read back after the frame: what the first-diverging-pass
+/// comparison looks at.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassImage {
+    /// Which pass and what it wrote, e.g. "spot shadow map (2048x2048 D16)".
+    pub name: String,
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// The texels, rows top to bottom.
+    pub texels: Texels,
+}
+
+/// A pass output's texels.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Texels {
+    /// `D16_UNORM` codes (a shadow map or one cube face).
+    D16(Vec<u16>),
+    /// RGBA8 (the lit picture).
+    Rgba8(Vec<u8>),
+}
+
+impl PassImage {
+    fn d16(name: String, size: u32, codes: Vec<u16>) -> PassImage {
+        PassImage {
+            name,
+            width: size,
+            height: size,
+            texels: Texels::D16(codes),
+        }
+    }
+}
+
+fn pass_name(t: Technique, face: Option<usize>, size: u32) -> String {
+    match face {
+        Some(f) => format!(
+            "cube shadow face {} ({size}x{size} D16)",
+            shadow::FACE_NAMES[f]
+        ),
+        None if t == Technique::DirectionalShadow => {
+            format!("directional shadow map ({size}x{size} D16)")
+        }
+        None => format!("spot shadow map ({size}x{size} D16)"),
+    }
+}
+
+fn lit_name(t: Technique) -> &'static str {
+    if t == Technique::Msaa4 {
+        "lit pass (4x, resolved)"
+    } else {
+        "lit pass"
+    }
+}
+
+fn u16s(bytes: &[u8]) -> Vec<u16> {
+    bytes
+        .chunks_exact(2)
+        .map(|b| u16::from_le_bytes([b[0], b[1]]))
+        .collect()
+}
+
 /// The picture on `ctx`'s device: RGBA8, rows top to bottom.
 pub fn render_device(ctx: &Context, t: Technique, width: u32, height: u32) -> Result<Vec<u8>> {
+    let mut passes = render_device_passes(ctx, t, width, height)?;
+    match passes.pop().map(|p| p.texels) {
+        Some(Texels::Rgba8(rgba)) => Ok(rgba),
+        _ => anyhow::bail!("{}: the last pass is not the picture", t.id()),
+    }
+}
+
+/// Every pass's output on `ctx`'s device, in the order the frame runs them: the shadow
+/// map (or the six cube faces), then the lit picture.
+pub fn render_device_passes(
+    ctx: &Context,
+    t: Technique,
+    width: u32,
+    height: u32,
+) -> Result<Vec<PassImage>> {
     let scene = VkLitScene::new(ctx, t.scene())?;
     let samples = t.samples();
     let ccw = vk::FrontFace::COUNTER_CLOCKWISE;
@@ -182,47 +260,124 @@ pub fn render_device(ctx: &Context, t: Technique, width: u32, height: u32) -> Re
         _ => None,
     };
     let out = Offscreen::new(ctx, t.id(), width, height, COLOR_FORMAT)?;
+    // The shadow map's texels are read back too, one buffer per layer.
+    let (layers, size) = if t == Technique::PointShadow {
+        (6, CUBE.size)
+    } else {
+        (1, ShadowParams::default().size)
+    };
+    let bytes = 2 * u64::from(size) * u64::from(size);
+    let usage = vk::BufferUsageFlags::TRANSFER_DST;
+    let hosts = (0..layers)
+        .map(|l| readback::host_buffer(ctx, &format!("shadow readback {l}"), bytes, usage))
+        .collect::<engine::Result<Vec<_>>>()?;
     let mut graph = engine::executor::Graph::new();
     let target = out.target(&mut graph, samples);
     let (map, cube);
-    let shadows = if t == Technique::PointShadow {
+    let (shadows, depth) = if t == Technique::PointShadow {
         cube = shadow::add_point_shadow(&mut graph, &scene, &CUBE)?;
-        Shadows {
+        let m = cube.map;
+        let s = Shadows {
             map_2d: None,
             cube: Some(&cube),
-        }
+        };
+        (s, m)
     } else {
         map = shadow::add_light_shadow(&mut graph, &scene, &ShadowParams::default())?;
-        Shadows {
+        if map.size != size {
+            anyhow::bail!("{}: the shadow map is {}², not {size}²", t.id(), map.size);
+        }
+        let m = map.map;
+        let s = Shadows {
             map_2d: Some(&map),
             cube: None,
-        }
+        };
+        (s, m)
     };
+    for (layer, host) in hosts.iter().enumerate() {
+        let name = format!("shadow readback {layer}");
+        let buffer = graph.import_buffer(&name, host, ResourceState::UNDEFINED);
+        let mut pass = graph.add_pass(&name);
+        pass.read(depth, AccessType::TransferSrc)?;
+        pass.write_buffer(buffer, AccessType::TransferDst)?;
+        // The host reads the buffer after the graph, which the graph cannot see.
+        pass.side_effect();
+        let layer = layer as u32;
+        pass.record(move |cmd| cmd.copy_image_layer_to_buffer(depth, layer, buffer.into(), 0));
+    }
     let params = LitParams {
         sky: sky.as_ref(),
         name: "technique",
         ..LitParams::new(target, t.view(width, height))
     };
     let image = lit::add_lit_pass(&mut graph, &scene, &phong, &params, shadows)?;
-    out.finish(ctx, graph, image)
+    let picture = out.finish(ctx, graph, image)?;
+    let mut passes = Vec::new();
+    for (layer, host) in hosts.iter().enumerate() {
+        let bytes = host
+            .mapped()
+            .ok_or_else(|| anyhow::anyhow!("the shadow readback buffer is not mapped"))?;
+        let face = (layers == 6).then_some(layer);
+        passes.push(PassImage::d16(pass_name(t, face, size), size, u16s(bytes)));
+    }
+    passes.push(PassImage {
+        name: lit_name(t).into(),
+        width,
+        height,
+        texels: Texels::Rgba8(picture),
+    });
+    Ok(passes)
 }
 
 /// The picture on the reference rasteriser, through the techniques' software halves.
 pub fn render_reference(t: Technique, width: u32, height: u32) -> Result<Vec<u8>> {
+    let mut passes = render_reference_passes(t, width, height)?;
+    match passes.pop().map(|p| p.texels) {
+        Some(Texels::Rgba8(rgba)) => Ok(rgba),
+        _ => anyhow::bail!("{}: the last pass is not the picture", t.id()),
+    }
+}
+
+/// A depth the reference's sampler reads back as the `D16_UNORM` code it was decoded
+/// from (`d16_to_float_lavapipe` is one rounded multiply, so rounding inverts it).
+fn d16_code(depth: f32) -> u16 {
+    (f64::from(depth) * 65535.0).round().clamp(0.0, 65535.0) as u16
+}
+
+/// [`render_device_passes`] on the reference.
+pub fn render_reference_passes(t: Technique, width: u32, height: u32) -> Result<Vec<PassImage>> {
     let scene = SoftLitScene::new(t.scene())?;
     let sky = (t == Technique::SkyAndShadow).then(|| SkyCube {
         size: SKY_SIZE,
         faces: sky::sky_faces(SKY_SIZE),
     });
     let (map, cube);
+    let mut passes = Vec::new();
     let shadows = if t == Technique::PointShadow {
         cube = shadow::point_shadow_soft(&scene, &CUBE)?;
+        for (f, face) in cube.map.faces.iter().enumerate() {
+            let codes = face.iter().map(|&d| d16_code(d)).collect();
+            passes.push(PassImage::d16(
+                pass_name(t, Some(f), cube.size),
+                cube.size,
+                codes,
+            ));
+        }
         SoftShadows {
             map_2d: None,
             cube: Some(&cube),
         }
     } else {
         map = shadow::light_shadow_soft(&scene, &ShadowParams::default())?;
+        if !map.map.is_unorm() {
+            anyhow::bail!("{}: the reference's shadow map is not D16", t.id());
+        }
+        let codes = map.map.texels().iter().map(|&d| d16_code(d)).collect();
+        passes.push(PassImage::d16(
+            pass_name(t, None, map.size),
+            map.size,
+            codes,
+        ));
         SoftShadows {
             map_2d: Some(&map),
             cube: None,
@@ -233,5 +388,75 @@ pub fn render_reference(t: Technique, width: u32, height: u32) -> Result<Vec<u8>
         ..SoftLitParams::new(width, height, t.samples(), t.view(width, height))
     };
     let target = lit::draw_lit_soft(&scene, &params, shadows)?;
-    Ok(msaa::resolve_srgb(&target))
+    passes.push(PassImage {
+        name: lit_name(t).into(),
+        width,
+        height,
+        texels: Texels::Rgba8(msaa::resolve_srgb(&target)),
+    });
+    Ok(passes)
+}
+
+/// The files [`write_passes`] writes beside the picture `png`: a list of the passes and
+/// one 16-bit PNG per depth pass.
+fn pass_files(png: &std::path::Path, i: usize) -> (std::path::PathBuf, std::path::PathBuf) {
+    let list = png.with_extension("passes.json");
+    (list, png.with_extension(format!("pass{i}.png")))
+}
+
+/// Writes the depth passes of `passes` beside the picture `png` (lossless: `D16` codes
+/// as 16-bit grey PNGs), for the report's process to compare pass by pass.
+pub fn write_passes(png: &std::path::Path, passes: &[PassImage]) -> Result<()> {
+    let mut names = Vec::new();
+    for p in passes {
+        if let Texels::D16(codes) = &p.texels {
+            let (_, file) = pass_files(png, names.len());
+            let img = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(
+                p.width,
+                p.height,
+                codes.clone(),
+            )
+            .ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{}: {} codes for {}x{}",
+                    p.name,
+                    codes.len(),
+                    p.width,
+                    p.height
+                )
+            })?;
+            img.save(&file)
+                .map_err(|e| anyhow::anyhow!("writing {}: {e}", file.display()))?;
+            names.push(p.name.clone());
+        }
+    }
+    let (list, _) = pass_files(png, 0);
+    std::fs::write(&list, serde_json::to_string(&names)?)
+        .map_err(|e| anyhow::anyhow!("writing {}: {e}", list.display()))?;
+    Ok(())
+}
+
+/// Reads what [`write_passes`] wrote beside `png` (the depth passes, in order), and
+/// removes the files.
+pub fn read_passes(png: &std::path::Path) -> Result<Vec<PassImage>> {
+    let (list, _) = pass_files(png, 0);
+    let text = std::fs::read_to_string(&list)
+        .map_err(|e| anyhow::anyhow!("reading {}: {e}", list.display()))?;
+    let names: Vec<String> = serde_json::from_str(&text)?;
+    let _ = std::fs::remove_file(&list);
+    let mut out = Vec::new();
+    for (i, name) in names.into_iter().enumerate() {
+        let (_, file) = pass_files(png, i);
+        let img = image::open(&file)
+            .map_err(|e| anyhow::anyhow!("reading {}: {e}", file.display()))?
+            .to_luma16();
+        let _ = std::fs::remove_file(&file);
+        out.push(PassImage {
+            name,
+            width: img.width(),
+            height: img.height(),
+            texels: Texels::D16(img.into_raw()),
+        });
+    }
+    Ok(out)
 }
