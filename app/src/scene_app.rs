@@ -103,6 +103,23 @@ pub fn run<V: VkFrame, S: SoftFrame>(
     make_vk: impl Fn(&Context, vk::Format) -> Result<V>,
     make_soft: impl FnOnce() -> Result<S>,
 ) -> ExitCode {
+    run_labelled(name, common, frames, window, scene, &[], make_vk, make_soft)
+}
+
+/// [`run`] for a figure of side-by-side panels: the PNG gets `labels[i]` at the top left
+/// of the i-th of `labels.len()` equal-width panels ([`draw_labels`]), on both backends
+/// alike, so the two still agree pixel for pixel. The window shows no labels.
+#[allow(clippy::too_many_arguments)]
+pub fn run_labelled<V: VkFrame, S: SoftFrame>(
+    name: &str,
+    common: &CommonArgs,
+    frames: &FrameArgs,
+    window: &WindowArgs,
+    scene: &SceneArgs,
+    labels: &[String],
+    make_vk: impl Fn(&Context, vk::Format) -> Result<V>,
+    make_soft: impl FnOnce() -> Result<S>,
+) -> ExitCode {
     if window.window {
         return crate::window::run_window(name, common, window, frames, |ctx, format| {
             Ok(Windowed {
@@ -123,11 +140,11 @@ pub fn run<V: VkFrame, S: SoftFrame>(
                 name,
                 common,
                 frames,
-                scene,
+                (scene, labels),
                 &make_vk(ctx, COLOR_FORMAT)?,
             )
         },
-        || render_soft(name, common, frames, scene, &make_soft()?),
+        || render_soft(name, common, frames, (scene, labels), &make_soft()?),
     )
 }
 
@@ -159,6 +176,40 @@ impl<V: VkFrame> WindowScene for Windowed<V> {
     }
 }
 
+/// Scale 2 text from this picture height up, scale 1 below.
+const LABEL_SCALE_2_FROM: u32 = 360;
+
+/// Draws `labels[i]` at the top left of the i-th of `labels.len()` equal-width panels of
+/// the RGBA picture `pixels` (`width` x `height`): white 8x8-font text (scale 2 from a
+/// height of 360, else 1) on an opaque black box with a 2-pixel margin, 4 pixels in from
+/// the panel's corner, cut at the panel's right edge.
+pub fn draw_labels(pixels: &mut [u8], width: u32, height: u32, labels: &[String]) {
+    use algorithms::image::{draw_text, text_width, RgbaImage, FONT_HEIGHT};
+    if labels.is_empty() || pixels.len() != 4 * width as usize * height as usize {
+        return;
+    }
+    let scale = if height >= LABEL_SCALE_2_FROM { 2 } else { 1 };
+    let panel = width / labels.len() as u32;
+    for (i, label) in labels.iter().enumerate() {
+        let x0 = i as u32 * panel;
+        let box_w = (text_width(label, scale) + 4).min(panel.saturating_sub(4));
+        let box_h = FONT_HEIGHT * scale + 4;
+        if box_w == 0 || box_h + 4 > height {
+            continue;
+        }
+        let mut tag = RgbaImage::new(box_w, box_h, [0, 0, 0, 255]);
+        draw_text(&mut tag, 2, 2, label, scale, [255, 255, 255, 255]);
+        for y in 0..box_h {
+            for x in 0..box_w {
+                let (px, py) = (x0 + 4 + x, 4 + y);
+                let d = 4 * (py as usize * width as usize + px as usize);
+                let s = 4 * (y as usize * box_w as usize + x as usize);
+                pixels[d..d + 4].copy_from_slice(&tag.data[s..s + 4]);
+            }
+        }
+    }
+}
+
 /// Opaque unless `--coverage-alpha`.
 fn finish_alpha(pixels: &mut [u8], scene: &SceneArgs) {
     if !scene.coverage_alpha {
@@ -173,7 +224,7 @@ fn render_vk<V: VkFrame>(
     name: &str,
     common: &CommonArgs,
     frames: &FrameArgs,
-    scene: &SceneArgs,
+    (scene, labels): (&SceneArgs, &[String]),
     frame: &V,
 ) -> Result<()> {
     let (w, h) = (common.width, common.height);
@@ -218,6 +269,7 @@ fn render_vk<V: VkFrame>(
         .ok_or_else(|| anyhow::anyhow!("readback buffer not mapped"))?
         .to_vec();
     finish_alpha(&mut pixels, scene);
+    draw_labels(&mut pixels, w, h, labels);
     crate::save_png(&common.out_path(name), w, h, &pixels)
 }
 
@@ -225,7 +277,7 @@ fn render_soft<S: SoftFrame>(
     name: &str,
     common: &CommonArgs,
     frames: &FrameArgs,
-    scene: &SceneArgs,
+    (scene, labels): (&SceneArgs, &[String]),
     frame: &S,
 ) -> Result<()> {
     if common.dot.is_some() {
@@ -293,5 +345,6 @@ fn render_soft<S: SoftFrame>(
         );
     }
     finish_alpha(&mut last, scene);
+    draw_labels(&mut last, w, h, labels);
     crate::save_png(&common.out_path(name), w, h, &last)
 }

@@ -1,6 +1,7 @@
 //! The windowed viewer behind every drawing sample's `--window`: a winit 0.30 window, a
-//! swapchain, an orbit camera (drag to rotate, wheel to zoom), Esc to quit, and the frame
-//! time in the title. Each frame imports the acquired swapchain image into the sample's
+//! swapchain, an orbit camera (drag or A/D to rotate, wheel or W/S to zoom), P to pause,
+//! F12 to write a screenshot PNG, Esc to quit, and the frame time in the title. It opens
+//! on the headless image's view. Each frame imports the acquired swapchain image into the sample's
 //! graph, renders through the same [`Renderer`] as headless runs and presents.
 //!
 //! Resizing recreates the swapchain; so do `VK_ERROR_OUT_OF_DATE_KHR` and
@@ -21,7 +22,7 @@
 use crate::frames::{FrameArgs, FrameLoop};
 use crate::CommonArgs;
 use engine::executor::Graph;
-use engine::graph::ImageHandle;
+use engine::graph::{AccessType, ImageHandle, ResourceState};
 use engine::renderer::{FrameSync, Renderer, ACQUIRE_WAIT_STAGE};
 use engine::swapchain::{self, Acquire, PresentMode, PresentOutcome, Surface, Swapchain};
 use engine::sync::Semaphore;
@@ -52,10 +53,20 @@ pub struct WindowArgs {
     #[arg(long, value_name = "N:WxH", hide = true, value_parser = parse_resize)]
     pub resize_at: Option<(u64, u32, u32)>,
     /// Start with the camera of the headless image (what `--out` renders at the same
-    /// size) instead of the orbit camera's default; the first drag or wheel turn
-    /// switches to the orbit camera.
-    #[arg(long)]
+    /// size): the default. The first drag, wheel turn or WASD key switches to the orbit
+    /// camera. Kept so that scripts naming it still run.
+    #[arg(long, conflicts_with = "orbit_view")]
     pub headless_view: bool,
+    /// Start with the orbit camera's default view instead of the headless image's.
+    #[arg(long)]
+    pub orbit_view: bool,
+    /// Where F12 writes its screenshots (`SAMPLE-frameN.png`, N the frame's index from
+    /// 0).
+    #[arg(long, value_name = "DIR", default_value = ".")]
+    pub screenshot_dir: std::path::PathBuf,
+    /// Test aid: take a screenshot of frame N (from 0) as F12 does.
+    #[arg(long, value_name = "N", hide = true)]
+    pub screenshot_at: Option<u64>,
     /// Test aid: before frame N, stop rendering, print `hold: before frame N, window
     /// 0xID, WxH` and go on after a line on standard input (or its end). Repeatable.
     #[arg(long, value_name = "N", hide = true)]
@@ -258,7 +269,11 @@ pub fn run_window<S: WindowScene>(
             present_mode: window.present_mode,
             frames: frames.clone(),
             size: (common.width, common.height),
-            headless_view: window.headless_view,
+            headless_view: !window.orbit_view,
+            screenshot_dir: window.screenshot_dir.clone(),
+            screenshot_at: window.screenshot_at,
+            shoot: false,
+            paused: false,
             resize_at: window.resize_at,
             simulate_minimise_at: window.simulate_minimise_at,
             suspended_since: None,
@@ -307,6 +322,12 @@ struct App<'c, S, F> {
     /// The window's size at creation (`--width`, `--height`).
     size: (u32, u32),
     headless_view: bool,
+    /// Where screenshots go, the frame a test asks one before, and whether F12 asked.
+    screenshot_dir: std::path::PathBuf,
+    screenshot_at: Option<u64>,
+    shoot: bool,
+    /// P: no frames are rendered until P again.
+    paused: bool,
     resize_at: Option<(u64, u32, u32)>,
     simulate_minimise_at: Option<u64>,
     /// While a simulated minimise lasts: when it began and the CPU time then.
@@ -325,6 +346,8 @@ struct App<'c, S, F> {
 /// (waits for its frames) before the semaphores, the swapchain and the surface.
 struct Viewer<S> {
     renderer: Renderer,
+    /// The host buffer a screenshot is copied into (kept for the next one).
+    shot: Option<engine::resources::Buffer>,
     scene: S,
     acquire: Vec<Semaphore>,
     swapchain: Swapchain,
@@ -352,6 +375,44 @@ impl<S> Viewer<S> {
 }
 
 impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> App<'c, S, F> {
+    /// A key other than Esc: W/S zoom in and out, A/D orbit left and right (as a drag
+    /// does), P pauses and resumes, F12 takes a screenshot of the next frame.
+    fn key(&mut self, key: &Key) {
+        let Some(v) = self.state.as_mut() else {
+            return;
+        };
+        let mut moved = true;
+        match key {
+            Key::Named(NamedKey::F12) => {
+                self.shoot = true;
+                moved = false;
+            }
+            Key::Character(c) => match c.to_lowercase().as_str() {
+                "w" => v.camera.zoom(1.0),
+                "s" => v.camera.zoom(-1.0),
+                "a" => v.camera.drag(-20.0, 0.0),
+                "d" => v.camera.drag(20.0, 0.0),
+                "p" => {
+                    self.paused = !self.paused;
+                    println!(
+                        "window: {} at frame {}",
+                        if self.paused { "paused" } else { "resumed" },
+                        self.presented
+                    );
+                    moved = false;
+                }
+                _ => return,
+            },
+            _ => return,
+        }
+        if moved {
+            v.headless = false;
+        }
+        if !self.paused || self.shoot {
+            v.window.request_redraw();
+        }
+    }
+
     fn open(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
         let attrs = Window::default_attributes()
             .with_title(self.sample.clone())
@@ -379,6 +440,7 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
         let counted = self.limit.is_some();
         self.state = Some(Viewer {
             renderer,
+            shot: None,
             scene,
             acquire,
             swapchain,
@@ -462,6 +524,10 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
         if v.swapchain.is_suspended() {
             return Ok(false); // minimised: wait for a resize event
         }
+        // Paused: nothing is rendered, unless F12 asks for one frame.
+        if self.paused && !self.shoot {
+            return Ok(false);
+        }
         let started = Instant::now();
         let slot = v.renderer.wait_next_slot()?;
         let sem = v.acquire[slot].raw;
@@ -475,10 +541,40 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
         if v.counted {
             v.frame_loop.next_frame(ctx);
         }
+        // A screenshot copies the finished frame into a host buffer before it is
+        // presented; the graph derives the barriers to and from the copy.
+        let shoot = std::mem::take(&mut self.shoot) | (self.screenshot_at == Some(self.presented));
+        let shoot = shoot && {
+            if !v.swapchain.can_copy_from() {
+                println!("screenshot: not taken: this surface's images cannot be copied from");
+            }
+            v.swapchain.can_copy_from()
+        };
+        let bytes = 4 * u64::from(image.extent.width) * u64::from(image.extent.height);
+        if shoot && v.shot.as_ref().is_none_or(|b| b.size != bytes) {
+            v.shot = None; // dropping waits for the frames that used it
+            let usage = vk::BufferUsageFlags::TRANSFER_DST;
+            v.shot = Some(engine::readback::host_buffer(
+                ctx,
+                "screenshot",
+                bytes,
+                usage,
+            )?);
+        }
         let mut graph = Graph::new();
         let target = graph.import_swapchain_image("swapchain", &v.swapchain, &image)?;
         let camera = (!v.headless).then_some(&v.camera);
         v.scene.frame(&mut graph, target, image.extent, camera)?;
+        if let (true, Some(buffer)) = (shoot, v.shot.as_ref()) {
+            let host = graph.import_buffer("screenshot", buffer, ResourceState::UNDEFINED);
+            let last = graph.latest(target);
+            let mut pass = graph.add_pass("screenshot");
+            pass.read(last, AccessType::TransferSrc)?;
+            pass.write_buffer(host, AccessType::TransferDst)?;
+            // The host reads the buffer after the frame, which the graph cannot see.
+            pass.side_effect();
+            pass.record(move |cmd| cmd.copy_image_to_buffer(last, host.into(), 0));
+        }
         let sync = FrameSync {
             wait: vec![(sem, ACQUIRE_WAIT_STAGE)],
             signal: vec![image.render_finished],
@@ -489,6 +585,28 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
             .swapchain
             .present(ctx.queue, image.index, image.render_finished)?;
         self.presented += 1;
+        if shoot {
+            v.renderer.wait_idle()?;
+            // Named by the frame's index, as `--hold-at` counts.
+            let path = self.screenshot_dir.join(format!(
+                "{}-frame{}.png",
+                self.sample,
+                self.presented - 1
+            ));
+            let bgra = v
+                .shot
+                .as_ref()
+                .and_then(|b| b.mapped())
+                .ok_or_else(|| anyhow::anyhow!("the screenshot buffer is not mapped"))?;
+            let e = image.extent;
+            write_screenshot(&path, bgra, e.width, e.height, v.swapchain.format())?;
+            println!(
+                "screenshot: wrote {} ({}x{})",
+                path.display(),
+                e.width,
+                e.height
+            );
+        }
         if image.suboptimal || outcome != PresentOutcome::Presented {
             recreate(v)?;
         }
@@ -502,6 +620,35 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
         let hold_next = self.hold_at.contains(&self.presented);
         Ok(v.counted && v.frame_loop.done() && !hold_next)
     }
+}
+
+/// Writes a screenshot: `bytes` are the swapchain image's texels (BGRA or RGBA, 8 bits),
+/// written as an RGBA PNG. A half-written file is removed, never left as a screenshot.
+fn write_screenshot(
+    path: &std::path::Path,
+    bytes: &[u8],
+    width: u32,
+    height: u32,
+    format: vk::Format,
+) -> anyhow::Result<()> {
+    let bgra = matches!(
+        format,
+        vk::Format::B8G8R8A8_SRGB | vk::Format::B8G8R8A8_UNORM
+    );
+    let rgba: Vec<u8> = bytes
+        .chunks_exact(4)
+        .flat_map(|p| {
+            if bgra {
+                [p[2], p[1], p[0], p[3]]
+            } else {
+                [p[0], p[1], p[2], p[3]]
+            }
+        })
+        .collect();
+    image::save_buffer(path, &rgba, width, height, image::ColorType::Rgba8).map_err(|e| {
+        let _ = std::fs::remove_file(path);
+        anyhow::anyhow!("writing the screenshot {}: {e}", path.display())
+    })
 }
 
 /// Recreates the swapchain at the window's current size (nothing at a zero size).
@@ -579,6 +726,10 @@ impl<S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> Appli
             {
                 Ok(true)
             }
+            WindowEvent::KeyboardInput { event: key, .. } if key.state == ElementState::Pressed => {
+                self.key(&key.logical_key);
+                Ok(false)
+            }
             WindowEvent::Resized(_) => match self.state.as_mut() {
                 Some(v) => recreate(v).map(|()| {
                     v.window.request_redraw();
@@ -631,7 +782,7 @@ impl<S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> Appli
                 Ok(false)
             }
             WindowEvent::RedrawRequested => self.redraw().inspect(|&stop| {
-                let idle = self.holding || self.minimised_since.is_some();
+                let idle = self.holding || self.minimised_since.is_some() || self.paused;
                 if !stop && !idle {
                     if let Some(v) = self.state.as_ref().filter(|v| !v.swapchain.is_suspended()) {
                         v.window.request_redraw();

@@ -225,6 +225,18 @@ impl<'cb> Graph<'cb> {
         self.inner.import_buffer(name, decl)
     }
 
+    /// The newest version of `image`'s resource: what a pass added after code that
+    /// wrote it without handing the handle back (a window scene's frame, say) reads.
+    pub fn latest(&self, image: ImageHandle) -> ImageHandle {
+        let version = self
+            .inner
+            .decl()
+            .resources
+            .get(image.id.0 as usize)
+            .map_or(image.version, |r| r.current_version());
+        ImageHandle { version, ..image }
+    }
+
     /// Starts declaring a pass (see [`Pass`]).
     pub fn add_pass(&mut self, name: &str) -> Pass<'_, 'cb> {
         let inner = self.inner.add_pass(name);

@@ -463,6 +463,9 @@ pub struct Swapchain {
     present_mode: PresentMode,
     note: Option<String>,
     created: u64,
+    /// The images' usage: [`IMAGE_USAGE`], plus TRANSFER_SRC where the surface allows it
+    /// (a screenshot copies from the image).
+    usage: vk::ImageUsageFlags,
     /// Declared last: the surface must outlive the swapchain (fields drop in order, after
     /// `Drop::drop` destroyed the chain).
     surface: Arc<SurfaceInner>,
@@ -479,9 +482,16 @@ impl Swapchain {
         })
     }
 
-    /// Usage flags of the swapchain's images.
+    /// Usage flags of the swapchain's images: colour attachment and transfer
+    /// destination always, transfer source where the surface supports it (see
+    /// [`Swapchain::can_copy_from`]).
     pub fn image_usage(&self) -> vk::ImageUsageFlags {
-        IMAGE_USAGE
+        self.usage
+    }
+
+    /// Whether the images can be copied from (a screenshot of the presented frame).
+    pub fn can_copy_from(&self) -> bool {
+        self.usage.contains(vk::ImageUsageFlags::TRANSFER_SRC)
     }
 
     /// Creates a swapchain of `extent` (use the window's inner size) presenting with
@@ -516,6 +526,7 @@ impl Swapchain {
             present_mode: PresentMode::Fifo,
             note: None,
             created: 0,
+            usage: IMAGE_USAGE,
             surface: surface.inner.clone(),
         };
         swapchain.rebuild(extent)?;
@@ -572,6 +583,7 @@ impl Swapchain {
                 ),
             });
         }
+        let usage = IMAGE_USAGE | (caps.supported_usage_flags & vk::ImageUsageFlags::TRANSFER_SRC);
         let (mode, note) = select_present_mode(self.requested, &modes);
         let old = self
             .chain
@@ -584,7 +596,7 @@ impl Swapchain {
             .image_color_space(format.color_space)
             .image_extent(extent)
             .image_array_layers(1)
-            .image_usage(IMAGE_USAGE)
+            .image_usage(usage)
             .image_sharing_mode(vk::SharingMode::EXCLUSIVE)
             .pre_transform(caps.current_transform)
             .composite_alpha(choose_composite_alpha(caps.supported_composite_alpha))
@@ -598,6 +610,7 @@ impl Swapchain {
         let raw = created.map_err(EngineError::vk("vkCreateSwapchainKHR"))?;
         self.shared.count_created(ObjectKind::Swapchain);
         self.created += 1;
+        self.usage = usage;
         self.shared
             .set_name(raw, &format!("swapchain #{}", self.created));
         let images = self.chain_images(raw, format.format).inspect_err(|_| {

@@ -376,6 +376,15 @@ impl VirtualDisplay {
         Ok(())
     }
 
+    /// Presses and releases `key` (an X keysym name: `F12`, `p`) in window `id`, as
+    /// real input: `xdotool windowfocus --sync` then `xdotool key`, which goes through
+    /// the XTEST extension (a synthetic `XSendEvent` would be flagged as sent).
+    pub fn key(&self, id: u64, key: &str) -> Result<()> {
+        self.run("xdotool", &["windowfocus", "--sync", &id.to_string()])?;
+        self.run("xdotool", &["key", key])?;
+        Ok(())
+    }
+
     /// Asks the window manager to restore and raise window `id` (`xdotool
     /// windowactivate`: EWMH `_NET_ACTIVE_WINDOW`, what a taskbar click sends).
     pub fn activate(&self, id: u64) -> Result<()> {

@@ -180,6 +180,8 @@ fn split_is_the_baked_left_and_the_dynamic_right_half() {
             "--no-cache",
             "--backend",
             backend,
+            // The split's labels are drawn over it; this compares its halves.
+            "--no-labels",
         ];
         if backend == "vulkan" {
             args.extend_from_slice(&["--device", "llvmpipe"]);

@@ -226,3 +226,76 @@ fn every_scene_sample_runs_in_a_window() {
         );
     }
 }
+
+/// The two-panel figures label each half: `msaa` "1x" and "4x MSAA", `lightmap` "baked"
+/// and "dynamic". At 320x180 (scale-1 text, 8 pixels a letter) each label is a black box
+/// 4 + 8n wide and 12 high, 4 pixels in from its half's top left corner, holding white
+/// text. Against `--no-labels`, exactly the boxes' pixels change.
+#[test]
+fn the_two_panel_figures_label_each_half() {
+    let dir = common::out_dir("figure_labels");
+    for (bin, labels, extra) in [
+        (env!("CARGO_BIN_EXE_msaa"), ["1x", "4x MSAA"], &[][..]),
+        (
+            env!("CARGO_BIN_EXE_lightmap"),
+            ["baked", "dynamic"],
+            &["--no-cache"][..],
+        ),
+    ] {
+        let name = std::path::Path::new(bin)
+            .file_name()
+            .unwrap()
+            .to_str()
+            .unwrap();
+        let render = |tag: &str, more: &[&str]| {
+            let path = dir.join(format!("{name}_{tag}.png"));
+            let mut args = vec![
+                "--out",
+                path.to_str().unwrap(),
+                "--width",
+                "320",
+                "--height",
+                "180",
+                "--backend",
+                "soft",
+            ];
+            args.extend_from_slice(extra);
+            args.extend_from_slice(more);
+            let (code, stdout, stderr) = common::run(bin, &args);
+            assert_eq!(code, 0, "{name}: {stdout}{stderr}");
+            rgba(&path)
+        };
+        let labelled = render("labelled", &[]);
+        let plain = render("plain", &["--no-labels"]);
+        let boxes: Vec<(u32, u32, u32, u32)> = labels
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (i as u32 * 160 + 4, 4, 4 + 8 * l.len() as u32, 12))
+            .collect();
+        let inside = |x: u32, y: u32| {
+            boxes
+                .iter()
+                .position(|&(bx, by, bw, bh)| x >= bx && x < bx + bw && y >= by && y < by + bh)
+        };
+        let mut white = [0usize; 2];
+        for (x, y, p) in labelled.enumerate_pixels() {
+            match inside(x, y) {
+                Some(i) => {
+                    assert!(
+                        p.0 == [0, 0, 0, 255] || p.0 == [255, 255, 255, 255],
+                        "{name}: ({x}, {y}) in label {i} is {:?}",
+                        p.0
+                    );
+                    white[i] += usize::from(p.0[0] == 255);
+                }
+                None => assert_eq!(
+                    p,
+                    plain.get_pixel(x, y),
+                    "{name}: ({x}, {y}) outside the labels"
+                ),
+            }
+        }
+        println!("{name}: label text pixels {white:?}");
+        assert!(white.iter().all(|&n| n > 20), "{name}: {white:?}");
+    }
+}

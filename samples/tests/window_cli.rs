@@ -23,6 +23,7 @@ use std::time::Duration;
 
 const TRIANGLE: &str = env!("CARGO_BIN_EXE_triangle");
 const SHADOW_MAPPING: &str = env!("CARGO_BIN_EXE_shadow_mapping");
+const SHOWCASE: &str = env!("CARGO_BIN_EXE_showcase");
 
 /// Runs the triangle with `args` on a display; returns (status, stdout, stderr).
 fn on_display(args: &[&str]) -> (i32, String, String) {
@@ -484,4 +485,78 @@ fn a_real_minimise_pauses_rendering_and_the_restored_window_is_drawn_again() {
     assert_eq!(code, 0, "{stdout}{stderr}");
     assert_eq!(stdout.lines().last(), Some(CLEAN), "{stdout}");
     assert_eq!(window_line(&stdout).0, 20, "{stdout}");
+}
+
+/// `showcase --window --width 960 --height 540` opens at that size on the headless view:
+/// frame 1, copied from the swapchain image by the screenshot hook (the copy F12 makes),
+/// is the headless PNG of that size (`--frames 2`: frames 0 and 1) exactly. Then real
+/// keys (XTEST, `xdotool key`) in a hold before frame 3: P pauses, so no frame is drawn
+/// after the hold; F12 draws and writes one (frame 3); P resumes, and the run ends after
+/// 6 frames, clean.
+#[test]
+fn the_showcase_window_opens_as_asked_and_its_keys_pause_and_screenshot() {
+    if !tools_or_skip("window keys: showcase", &["Xvfb", "xdotool"]) {
+        return;
+    }
+    let (w, h) = (960, 540);
+    let png = headless(SHOWCASE, "showcase", w, h);
+    let dir = common::out_dir("window_screenshots");
+    for f in ["showcase-frame1.png", "showcase-frame3.png"] {
+        let _ = std::fs::remove_file(dir.join(f));
+    }
+    let display = VirtualDisplay::start(1280, 1024).unwrap();
+    let mut run = Running::start(
+        &display,
+        SHOWCASE,
+        &[
+            "--window",
+            "--width",
+            "960",
+            "--height",
+            "540",
+            "--frames",
+            "6",
+            "--hold-at",
+            "3",
+            "--screenshot-at",
+            "1",
+            "--screenshot-dir",
+            dir.to_str().unwrap(),
+            "--validation",
+        ],
+    );
+    let shot = run.wait_for("screenshot: wrote ");
+    assert!(shot.ends_with("showcase-frame1.png (960x540)"), "{shot}");
+    let frame1 = image::open(dir.join("showcase-frame1.png"))
+        .unwrap()
+        .to_rgba8();
+    assert_eq!(frame1.dimensions(), (w, h));
+    let differing = frame1
+        .as_raw()
+        .chunks(4)
+        .zip(png.chunks(4))
+        .filter(|(a, b)| a[..3] != b[..3])
+        .count();
+    assert_eq!(
+        differing, 0,
+        "pixels of the window's frame 1 unlike the headless PNG"
+    );
+    let (frame, id, cw, ch) = parse_hold(&run.wait_for("hold: "));
+    assert_eq!((frame, cw, ch), (3, w, h));
+    display.key(id, "p").unwrap();
+    assert_eq!(run.wait_for("window: paused"), "window: paused at frame 3");
+    run.go_on();
+    display.key(id, "F12").unwrap();
+    let shot = run.wait_for("screenshot: wrote ");
+    assert!(shot.ends_with("showcase-frame3.png (960x540)"), "{shot}");
+    display.key(id, "p").unwrap();
+    assert_eq!(
+        run.wait_for("window: resumed"),
+        "window: resumed at frame 4"
+    );
+    let (code, stdout, stderr) = run.finish();
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let (presented, _, extent) = window_line(&stdout);
+    assert_eq!((presented, extent.as_str()), (6, "960x540"), "{stdout}");
+    assert_eq!(stdout.lines().last(), Some(CLEAN), "{stdout}");
 }

@@ -51,6 +51,9 @@ struct Cli {
     /// the whole view baked or dynamic.
     #[arg(long, value_enum, default_value_t = Mode::Split)]
     mode: Mode,
+    /// Leave out the labels ("baked", "dynamic") at the top of each half of the split.
+    #[arg(long)]
+    no_labels: bool,
     /// Width and height of the square light-map atlas in texels.
     #[arg(long, value_name = "N", default_value_t = 512, value_parser = clap::value_parser!(u32).range(16..=8192))]
     bake_size: u32,
@@ -582,12 +585,17 @@ fn main() -> ExitCode {
         Err(e) => return app::finish(Err(e), None),
     };
     let msaa = cli.scene.msaa;
-    scene_app::run(
+    let labels = match cli.mode {
+        Mode::Split if !cli.no_labels => vec!["baked".to_owned(), "dynamic".to_owned()],
+        _ => Vec::new(),
+    };
+    scene_app::run_labelled(
         "lightmap",
         &cli.common,
         &cli.frames,
         &cli.window,
         &cli.scene,
+        &labels,
         |ctx: &Context, format| {
             let baked_fx = Effects {
                 light_map: true,

@@ -39,6 +39,9 @@ struct Cli {
     /// `--msaa` sets the right-hand image's sample count (the left one is always 1x).
     #[command(flatten)]
     scene: SceneArgs,
+    /// Leave out the labels ("1x", "4x MSAA") at the top of each half.
+    #[arg(long)]
+    no_labels: bool,
 }
 
 const CLEAR: [f32; 4] = [0.02, 0.02, 0.03, 0.0];
@@ -338,12 +341,18 @@ fn main() -> ExitCode {
         scene,
         right_samples: cli.scene.msaa,
     };
-    scene_app::run(
+    let labels = if cli.no_labels {
+        Vec::new()
+    } else {
+        vec!["1x".to_owned(), format!("{}x MSAA", cli.scene.msaa)]
+    };
+    scene_app::run_labelled(
         "msaa",
         &cli.common,
         &cli.frames,
         &cli.window,
         &cli.scene,
+        &labels,
         |ctx: &Context, format| Vulkan::new(ctx, &frame, format),
         || {
             Ok(Soft {
