@@ -18,7 +18,7 @@ use std::path::Path;
 
 use anyhow::Context as _;
 
-use crate::model::{Device, ModelCheck, Probe, ProbeResult, Report, Stats, Verdict};
+use crate::model::{Device, ImageRef, ModelCheck, Probe, ProbeResult, Report, Stats, Verdict};
 
 /// Annotations of results from outside the report itself, keyed by
 /// `(probe id, device id)`.
@@ -381,19 +381,7 @@ fn result(h: &mut String, p: &Probe, r: &ProbeResult, flags: &Flags) {
         escape(&r.device),
         escape(&r.device)
     );
-    if !r.images.is_empty() {
-        h.push_str("<div class=\"images\">\n");
-        for img in &r.images {
-            let _ = writeln!(
-                h,
-                "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>",
-                escape(&url_path(&img.file)),
-                escape(&img.label),
-                escape(&img.label)
-            );
-        }
-        h.push_str("</div>\n");
-    }
+    figures(h, &r.images);
     if let Some(s) = &r.stats {
         stats(h, s);
     }
@@ -446,6 +434,24 @@ fn result(h: &mut String, p: &Probe, r: &ProbeResult, flags: &Flags) {
     h.push_str("</div>\n");
 }
 
+/// `images` as captioned figures in one row (nothing when there are none).
+fn figures(h: &mut String, images: &[ImageRef]) {
+    if images.is_empty() {
+        return;
+    }
+    h.push_str("<div class=\"images\">\n");
+    for img in images {
+        let _ = writeln!(
+            h,
+            "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>",
+            escape(&url_path(&img.file)),
+            escape(&img.label),
+            escape(&img.label)
+        );
+    }
+    h.push_str("</div>\n");
+}
+
 /// The difference re-run on the reference with the device's measured parameters.
 fn model_check(h: &mut String, m: &ModelCheck) {
     let _ = writeln!(
@@ -454,19 +460,7 @@ fn model_check(h: &mut String, m: &ModelCheck) {
          {}</p>",
         escape(&m.verdict())
     );
-    if !m.images.is_empty() {
-        h.push_str("<div class=\"images\">\n");
-        for img in &m.images {
-            let _ = writeln!(
-                h,
-                "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>",
-                escape(&url_path(&img.file)),
-                escape(&img.label),
-                escape(&img.label)
-            );
-        }
-        h.push_str("</div>\n");
-    }
+    figures(h, &m.images);
     h.push_str("</div>\n");
 }
 

@@ -767,19 +767,25 @@ fn technique_worker(cli: &Cli) -> Result<ExitCode> {
     image::save_buffer(&cli.out, &rgba, w, h, image::ColorType::Rgba8)
         .with_context(|| format!("writing {}", cli.out.display()))?;
     probes::technique::write_passes(&cli.out, &passes)?;
+    Ok(end_child(ctx))
+}
+
+/// How a probe's own process ends: the context dropped (its destruction validated too),
+/// each validation message by VUID, the validation line last, status 3 when there was
+/// any message.
+fn end_child(ctx: Context) -> ExitCode {
     let counter = ctx.validation();
     drop(ctx);
-    // By VUID, for the report to show beside this technique's probe.
     for m in counter.messages() {
         println!("validation message: {}", probes::vuid(&m));
     }
     let c = counter.counts();
     println!("validation: {} errors, {} warnings", c.errors, c.warnings);
-    Ok(if c.errors + c.warnings > 0 {
+    if c.errors + c.warnings > 0 {
         ExitCode::from(3)
     } else {
         ExitCode::SUCCESS
-    })
+    }
 }
 
 /// The workaround worker: one workaround probe on one device; prints `pixels right: K
@@ -797,18 +803,7 @@ fn workaround_worker(cli: &Cli) -> Result<ExitCode> {
         .with_context(|| format!("creating a context on {name}"))?;
     let (right, all) = probes::workaround::unwritten_binding(&ctx)?;
     println!("pixels right: {right} of {all}");
-    let counter = ctx.validation();
-    drop(ctx);
-    for m in counter.messages() {
-        println!("validation message: {}", probes::vuid(&m));
-    }
-    let c = counter.counts();
-    println!("validation: {} errors, {} warnings", c.errors, c.warnings);
-    Ok(if c.errors + c.warnings > 0 {
-        ExitCode::from(3)
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(end_child(ctx))
 }
 
 fn run_probes(target: Target<'_>, dir: &Path) -> Vec<Finding> {

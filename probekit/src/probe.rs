@@ -160,6 +160,26 @@ pub fn render_with_set(
         .collect()
 }
 
+/// Records, and never submits, a draw with no pipeline bound (in an empty rendering
+/// scope: the safe API has draws only there): the validation layer reports it
+/// (`VUID-vkCmdDraw-…`) and the driver never sees it. What the tests that check the
+/// validation counter, and the report's attribution of messages to probes, provoke.
+pub fn record_invalid_draw(ctx: &Context) -> Result<()> {
+    ctx.record_only("deliberately invalid", |cmd| {
+        let nothing = Rendering {
+            extent: vk::Extent2D {
+                width: 1,
+                height: 1,
+            },
+            ..Rendering::default()
+        };
+        cmd.render(&nothing, |r| {
+            r.draw(3, 1, 0, 0);
+            Ok(())
+        })
+    })
+}
+
 /// RGBA32F texels from read-back bytes.
 pub fn floats(bytes: &[u8]) -> Vec<[f32; 4]> {
     bytemuck::cast_slice::<u8, [f32; 4]>(bytes).to_vec()

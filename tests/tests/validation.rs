@@ -3,7 +3,6 @@
 #![forbid(unsafe_code)]
 
 use engine::context::{ContextDesc, Validation};
-use engine::one_shot::Rendering;
 use engine::{vk, Context};
 
 #[test]
@@ -19,23 +18,9 @@ fn invalid_call_raises_the_error_count() {
         ctx.validation().messages()
     );
 
-    // Invalid: a draw recorded with no bound pipeline (in an empty rendering scope: the
-    // safe API has draws only there). The command buffer is never submitted
-    // (`record_only`), so the driver never executes it.
-    ctx.record_only("deliberately invalid", |cmd| {
-        let nothing = Rendering {
-            extent: vk::Extent2D {
-                width: 1,
-                height: 1,
-            },
-            ..Rendering::default()
-        };
-        cmd.render(&nothing, |r| {
-            r.draw(3, 1, 0, 0);
-            Ok(())
-        })
-    })
-    .unwrap();
+    // Invalid: a draw recorded with no bound pipeline, never submitted (`record_only`),
+    // so the driver never executes it.
+    probekit::probe::record_invalid_draw(&ctx).unwrap();
 
     let counts = ctx.validation_counts();
     assert!(

@@ -165,8 +165,6 @@ impl Finding {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use engine::one_shot::Rendering;
-    use engine::vk;
 
     fn probe(id: &str) -> ProbeInfo {
         ProbeInfo {
@@ -190,20 +188,7 @@ mod tests {
         let clean = |id: &str| Finding::skipped(probe(id), &target, "nothing to do");
         let first = attributed(target, "first", || clean("first"));
         let second = attributed(target, "second", || {
-            ctx.record_only("deliberately invalid", |cmd| {
-                let nothing = Rendering {
-                    extent: vk::Extent2D {
-                        width: 1,
-                        height: 1,
-                    },
-                    ..Rendering::default()
-                };
-                cmd.render(&nothing, |r| {
-                    r.draw(3, 1, 0, 0);
-                    Ok(())
-                })
-            })
-            .unwrap();
+            probekit::probe::record_invalid_draw(&ctx).unwrap();
             clean("second")
         });
         let third = attributed(target, "third", || clean("third"));

@@ -342,19 +342,7 @@ impl Probes<'_> {
     // ---- Triangles and MSAA -------------------------------------------------------
 
     fn coverage(&self, info: &ProbeInfo, family: &str) -> Result<ProbeResult> {
-        let (w, h) = COVERAGE_SIZE;
-        let case = cases::generate(family, COVERAGE_SEED, COVERAGE_TRIANGLES, w, h)
-            .ok_or_else(|| anyhow!("unknown family {family}"))?;
-        let config = DrawConfig {
-            viewport: case.viewport,
-            scissor: case.scissor,
-            ..DrawConfig::coverage(w, h, Msaa::X1)
-        };
-        let tris: Vec<Triangle> = case
-            .triangles
-            .iter()
-            .map(|t| t.with_color(COUNT_STEP))
-            .collect();
+        let (config, tris) = coverage_case(family)?;
         let reference = RefDrawer::new(config)
             .map_err(|e| anyhow!("reference target: {e}"))?
             .draw(&tris)
@@ -1289,6 +1277,25 @@ fn technique_on_device(
 
 // ---- Pictures ---------------------------------------------------------------------
 
+/// The coverage probe of family `family`: its draw configuration (1x, counting) and its
+/// triangles, each adding one count step.
+fn coverage_case(family: &str) -> Result<(DrawConfig, Vec<Triangle>)> {
+    let (w, h) = COVERAGE_SIZE;
+    let case = cases::generate(family, COVERAGE_SEED, COVERAGE_TRIANGLES, w, h)
+        .ok_or_else(|| anyhow!("unknown family {family}"))?;
+    let config = DrawConfig {
+        viewport: case.viewport,
+        scissor: case.scissor,
+        ..DrawConfig::coverage(w, h, Msaa::X1)
+    };
+    let tris = case
+        .triangles
+        .iter()
+        .map(|t| t.with_color(COUNT_STEP))
+        .collect();
+    Ok((config, tris))
+}
+
 fn save(p: &Picture, path: &Path) -> Result<()> {
     image::save_buffer(path, &p.rgba8, p.width, p.height, image::ColorType::Rgba8)
         .with_context(|| format!("writing {}", path.display()))
@@ -1890,18 +1897,7 @@ mod tests {
     }
 
     fn coverage_of(family: &str, rules: RasterRules) -> Picture {
-        let (w, h) = COVERAGE_SIZE;
-        let case = cases::generate(family, COVERAGE_SEED, COVERAGE_TRIANGLES, w, h).unwrap();
-        let config = DrawConfig {
-            viewport: case.viewport,
-            scissor: case.scissor,
-            ..DrawConfig::coverage(w, h, Msaa::X1)
-        };
-        let tris: Vec<Triangle> = case
-            .triangles
-            .iter()
-            .map(|t| t.with_color(COUNT_STEP))
-            .collect();
+        let (config, tris) = coverage_case(family).unwrap();
         coverage_picture(
             &RefDrawer::with_rules(config, rules)
                 .unwrap()
