@@ -1,8 +1,9 @@
 //! The windowed viewer behind every drawing sample's `--window`: a winit 0.30 window, a
 //! swapchain, an orbit camera (drag or A/D to rotate, wheel or W/S to zoom), P to pause,
 //! F12 to write a screenshot PNG, Esc to quit, and the frame time in the title. It opens
-//! on the headless image's view. Each frame imports the acquired swapchain image into the sample's
-//! graph, renders through the same [`Renderer`] as headless runs and presents.
+//! on the headless image's view. Each frame imports the acquired swapchain image into
+//! the sample's graph, renders through the same [`Renderer`] as headless runs and
+//! presents.
 //!
 //! Resizing recreates the swapchain; so do `VK_ERROR_OUT_OF_DATE_KHR` and
 //! `VK_SUBOPTIMAL_KHR`. A zero-extent window has no swapchain: the loop then sleeps until
@@ -543,13 +544,12 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
         }
         // A screenshot copies the finished frame into a host buffer before it is
         // presented; the graph derives the barriers to and from the copy.
-        let shoot = std::mem::take(&mut self.shoot) | (self.screenshot_at == Some(self.presented));
-        let shoot = shoot && {
-            if !v.swapchain.can_copy_from() {
-                println!("screenshot: not taken: this surface's images cannot be copied from");
-            }
-            v.swapchain.can_copy_from()
-        };
+        let mut shoot =
+            std::mem::take(&mut self.shoot) || self.screenshot_at == Some(self.presented);
+        if shoot && !v.swapchain.can_copy_from() {
+            println!("screenshot: not taken: this surface's images cannot be copied from");
+            shoot = false;
+        }
         let bytes = 4 * u64::from(image.extent.width) * u64::from(image.extent.height);
         if shoot && v.shot.as_ref().is_none_or(|b| b.size != bytes) {
             v.shot = None; // dropping waits for the frames that used it
@@ -623,7 +623,8 @@ impl<'c, S: WindowScene, F: FnOnce(&Context, vk::Format) -> anyhow::Result<S>> A
 }
 
 /// Writes a screenshot: `bytes` are the swapchain image's texels (BGRA or RGBA, 8 bits),
-/// written as an RGBA PNG. A half-written file is removed, never left as a screenshot.
+/// written as an RGBA PNG through [`crate::save_png`] (which never leaves a half-written
+/// file).
 fn write_screenshot(
     path: &std::path::Path,
     bytes: &[u8],
@@ -645,10 +646,7 @@ fn write_screenshot(
             }
         })
         .collect();
-    image::save_buffer(path, &rgba, width, height, image::ColorType::Rgba8).map_err(|e| {
-        let _ = std::fs::remove_file(path);
-        anyhow::anyhow!("writing the screenshot {}: {e}", path.display())
-    })
+    crate::save_png(path, width, height, &rgba)
 }
 
 /// Recreates the swapchain at the window's current size (nothing at a zero size).

@@ -23,6 +23,9 @@ pub enum Change {
     Regressed,
     /// Same standing, other numbers (verdict, statistics or values).
     Changed,
+    /// Moved, but listed as a flake in the expectations: its outcome varies from run to
+    /// run, so this is not a change.
+    KnownFlake,
     /// Exactly as before.
     Unchanged,
     /// In the baseline, not in this report.
@@ -36,6 +39,7 @@ impl fmt::Display for Change {
             Change::Fixed => "fixed",
             Change::Regressed => "regressed",
             Change::Changed => "changed",
+            Change::KnownFlake => "known flake",
             Change::Unchanged => "unchanged",
             Change::Removed => "removed",
         })
@@ -353,11 +357,7 @@ impl Expectations {
                 if ["identical", "skipped"].contains(&word) || r.device == "reference" {
                     continue;
                 }
-                let driver = report
-                    .devices
-                    .iter()
-                    .find(|d| d.id == r.device)
-                    .map_or("*".to_owned(), |d| d.driver.clone());
+                let driver = report.driver_of(&r.device).unwrap_or("*");
                 let value = |key: &str| {
                     r.values
                         .iter()
@@ -395,7 +395,7 @@ impl Expectations {
                     "{},{},{},{word},{},{}\n",
                     p.id,
                     clean(&r.device).replace(',', " "),
-                    clean(&driver).replace(',', " "),
+                    clean(driver).replace(',', " "),
                     rate_of(r),
                     clean(&reason)
                 ));

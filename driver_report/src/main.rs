@@ -188,12 +188,11 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
         let (id, env) = (&run.id, &run.settings);
         let name = run.filter.clone().unwrap_or_else(|| id.clone());
         eprintln!("probing {id} ...");
-        // A worker that crashes is run again, four times at most: lavapipe at 128-bit vectors
-        // corrupts its heap now and then (docs/lavapipe-findings.md). Every crash is kept
-        // and shown in the device's table.
-        // A worker that dies in a probe is run again without it, as deqp-runner
-        // resumes a test list after a crash; the probe is then run alone RERUNS times
-        // for its rate.
+        // A worker that dies is started again, WORKER_TRIES times in all: lavapipe at
+        // 128-bit vectors corrupts its heap now and then (docs/lavapipe-findings.md).
+        // One that died in a probe is run again without it, as deqp-runner resumes a
+        // test list after a crash; the probe is then run alone RERUNS times for its
+        // rate. Every crash is kept and shown in the device's table.
         let mut crashes = Vec::new();
         let mut crashed_in: Vec<(String, String)> = Vec::new();
         let mut outcome = None;
@@ -287,8 +286,13 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
             });
         }
     }
-    if let Some(path) = cli.expectations.as_deref() {
-        let (e, w) = rerun_unexpected(&mut report, &runs, path, &cli.out, &machine)?;
+    let expected = cli
+        .expectations
+        .as_deref()
+        .map(load_expectations)
+        .transpose()?;
+    if let Some(e) = &expected {
+        let (e, w) = rerun_unexpected(&mut report, &runs, e, &cli.out, &machine)?;
         errors += e;
         warnings += w;
     }
@@ -301,7 +305,7 @@ fn report_command(cli: &Cli) -> Result<ExitCode> {
     let flags = flags(
         &report,
         cli.baseline.as_deref(),
-        cli.expectations.as_deref(),
+        cli.expectations.as_deref().zip(expected.as_ref()),
     )?;
     group_probes(&mut report);
     html::write(&cli.out, &report, &flags)?;
@@ -323,27 +327,27 @@ const WORKER_TRIES: usize = 8;
 /// How many times an unexpected result is run again (deqp-runner's reruns).
 const RERUNS: usize = 3;
 
-/// Runs again, [`RERUNS`] times, each device with results the expectations at `path` did
+/// Reads and parses the expectations file at `path`.
+fn load_expectations(path: &Path) -> Result<Expectations> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    Expectations::parse(&path.display().to_string(), &text)
+}
+
+/// Runs again, [`RERUNS`] times, each device with results the expectations `e` did
 /// not expect (a Crash or Flake already has its rate, and a skip is not rerun). Each
 /// such result gets `runs that reproduced it` (`k of RERUNS`); one that some rerun did
 /// not reproduce becomes a Flake. Returns the reruns' validation counts.
 fn rerun_unexpected(
     report: &mut Report,
     runs: &[Run],
-    path: &Path,
+    e: &Expectations,
     out: &Path,
     machine: &str,
 ) -> Result<(u64, u64)> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let e = Expectations::parse(&path.display().to_string(), &text)?;
     let (mut errors, mut warnings) = (0, 0);
     for run in runs {
-        let driver = report
-            .devices
-            .iter()
-            .find(|d| d.id == run.id)
-            .map_or(String::new(), |d| d.driver.clone());
+        let driver = report.driver_of(&run.id).unwrap_or_default().to_owned();
         let unexpected: Vec<(String, &'static str)> = report
             .probes
             .iter()
@@ -513,7 +517,6 @@ fn device_runs(names: &[String], settings: &[String], only: Option<&str>) -> Res
         .collect())
 }
 
-/// Runs one device in a subprocess; returns its device, findings and validation counts.
 /// How a worker's run ended.
 enum Worker {
     /// It finished: its device, findings and validation counts.
@@ -760,10 +763,8 @@ fn technique_worker(cli: &Cli) -> Result<ExitCode> {
     let ctx = Context::new(&validation_desc("driver_report technique", Some(name)))
         .with_context(|| format!("creating a context on {name}"))?;
     let (w, h) = probes::technique::SIZE;
-    let mut passes = probes::technique::render_device_passes(&ctx, t, w, h)?;
-    let Some(probes::technique::Texels::Rgba8(rgba)) = passes.pop().map(|p| p.texels) else {
-        bail!("{id}: the last pass is not the picture");
-    };
+    let passes = probes::technique::render_device_passes(&ctx, t, w, h)?;
+    let (passes, rgba) = probes::technique::split_picture(t, passes)?;
     image::save_buffer(&cli.out, &rgba, w, h, image::ColorType::Rgba8)
         .with_context(|| format!("writing {}", cli.out.display()))?;
     probes::technique::write_passes(&cli.out, &passes)?;
@@ -1146,42 +1147,21 @@ fn add_settings_probe(report: &mut Report) {
 fn flags(
     report: &Report,
     baseline: Option<&Path>,
-    expectations: Option<&Path>,
+    expectations: Option<(&Path, &Expectations)>,
 ) -> Result<html::Flags> {
     let mut flags = html::Flags::default();
-    let expected = match expectations {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            Some(Expectations::parse(&path.display().to_string(), &text)?)
-        }
-        None => None,
-    };
-    let driver_of = |device: &str| -> String {
-        report
-            .devices
-            .iter()
-            .find(|d| d.id == device)
-            .map_or(String::new(), |d| d.driver.clone())
-    };
+    let driver_of = |device: &str| report.driver_of(device).unwrap_or_default();
     // A listed flake's outcome varies from run to run: it is not a change.
     let flaky = |probe: &str, device: &str| {
-        expected
-            .as_ref()
-            .is_some_and(|e| e.is_flaky(probe, device, &driver_of(device)))
+        expectations.is_some_and(|(_, e)| e.is_flaky(probe, device, driver_of(device)))
     };
     // Expectations first: a baseline of failures.csv compares statuses as written,
     // where a known difference is ExpectedFail.
-    if let (Some(path), Some(e)) = (expectations, &expected) {
+    if let Some((path, e)) = expectations {
         let mut unexpected = Vec::new();
         for p in &report.probes {
             for r in &p.results {
-                let driver = report
-                    .devices
-                    .iter()
-                    .find(|d| d.id == r.device)
-                    .map_or("", |d| d.driver.as_str());
-                match e.judge(&p.id, r, driver) {
+                match e.judge(&p.id, r, driver_of(&r.device)) {
                     Expected::Fine => {}
                     Expected::Known(why) => {
                         flags.expected.insert((p.id.clone(), r.device.clone()), why);
@@ -1223,9 +1203,8 @@ fn flags(
                     _ if flaky(&p.id, &r.device) => "known flake",
                     // A crash and a flake are one standing (the rate varies).
                     (Some(was), true)
-                        if was == now
-                            || (["Crash", "Flake"].contains(&was.as_str())
-                                && ["Crash", "Flake"].contains(&now)) =>
+                        if ["Crash", "Flake"].contains(&was.as_str())
+                            && ["Crash", "Flake"].contains(&now) =>
                     {
                         "known"
                     }
@@ -1244,17 +1223,15 @@ fn flags(
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         let old: Report =
             serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
-        let changes = baseline::compare(&old, report);
-        let mut tally: std::collections::BTreeMap<String, usize> = Default::default();
+        let mut changes = baseline::compare(&old, report);
+        for (k, c) in changes.iter_mut() {
+            if *c != baseline::Change::Unchanged && flaky(&k.0, &k.1) {
+                *c = baseline::Change::KnownFlake;
+            }
+        }
+        let tally = baseline::tally(&changes);
         for (k, c) in changes {
-            let c = c.to_string();
-            let c = if c != "unchanged" && flaky(&k.0, &k.1) {
-                "known flake".to_owned()
-            } else {
-                c
-            };
-            *tally.entry(c.clone()).or_insert(0) += 1;
-            flags.status.insert(k, c);
+            flags.status.insert(k, c.to_string());
         }
         let parts: Vec<String> = tally.iter().map(|(c, n)| format!("{n} {c}")).collect();
         println!("baseline {}: {}", path.display(), parts.join(", "));
@@ -1325,7 +1302,9 @@ fn merge_command(
         for p in &mut r.probes {
             for res in &mut p.results {
                 let clash = seen.contains(&res.device);
-                for img in &mut res.images {
+                // The re-run's images too (`model`), which the page shows as well.
+                let model = res.model.iter_mut().flat_map(|m| m.images.iter_mut());
+                for img in res.images.iter_mut().chain(model) {
                     let from = dir.join(&img.file);
                     if clash {
                         img.file = format!("{prefix}{}", img.file);
@@ -1341,7 +1320,8 @@ fn merge_command(
         loaded.push(r);
     }
     let mut merged = baseline::merge(&loaded)?;
-    let flags = flags(&merged, baseline, expectations)?;
+    let expected = expectations.map(load_expectations).transpose()?;
+    let flags = flags(&merged, baseline, expectations.zip(expected.as_ref()))?;
     group_probes(&mut merged);
     html::write(out, &merged, &flags)?;
     write_csv(out, &merged, &flags)?;

@@ -20,6 +20,16 @@ pub struct Report {
     pub probes: Vec<Probe>,
 }
 
+impl Report {
+    /// The driver and version of device `id`, if the report lists it.
+    pub fn driver_of(&self, id: &str) -> Option<&str> {
+        self.devices
+            .iter()
+            .find(|d| d.id == id)
+            .map(|d| d.driver.as_str())
+    }
+}
+
 /// One device: a Vulkan physical device under one setting, or the software reference.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Device {

@@ -446,13 +446,9 @@ fn sample_positions(target: Target<'_>, rules: Option<RasterRules>) -> Finding {
     });
     // Coarser snapping moves the swept edges too: re-measure the standard positions on
     // the reference snapping as this device was measured to.
-    let model = match (is_standard, rules) {
-        (false, Some(rules)) => Some(sample_positions_model(&pos, &standard, rules)),
-        _ => None,
-    };
     let mut f = finding(probe, &target, values, measured, problem);
-    if let Some(model) = model {
-        match model {
+    if let (false, Some(rules)) = (is_standard, rules) {
+        match sample_positions_model(&pos, &standard, rules) {
             Ok((check, model_pos)) => {
                 if check.residual == 0 {
                     // Every position is what the standard ones measure as under this
@@ -472,7 +468,7 @@ fn sample_positions(target: Target<'_>, rules: Option<RasterRules>) -> Finding {
                     e.push_str(&format!(
                         " The reference with the standard locations, snapping vertices to \
                          {} sub-pixel bits as this device does, measures {}.",
-                        rules.map_or(0, |r| r.subpixel_bits),
+                        rules.subpixel_bits,
                         text(&model_pos)
                     ));
                 }

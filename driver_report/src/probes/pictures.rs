@@ -976,10 +976,8 @@ impl Probes<'_> {
 
     fn technique(&self, info: &ProbeInfo, t: technique::Technique) -> Result<ProbeResult> {
         let (w, h) = TECHNIQUE_SIZE;
-        let mut soft_passes = technique::render_reference_passes(t, w, h)?;
-        let Some(Texels::Rgba8(rgba)) = soft_passes.pop().map(|p| p.texels) else {
-            bail!("{}: the reference's last pass is not the picture", t.id());
-        };
+        let (soft_passes, rgba) =
+            technique::split_picture(t, technique::render_reference_passes(t, w, h)?)?;
         let soft = Picture::new(w, h, rgba)?;
         // On a device: TRIES times, each in a process of its own, so a driver that dies
         // now and then is a crash or a flake with its rate (deqp-runner's statuses), the
@@ -1019,7 +1017,7 @@ impl Probes<'_> {
                 ..ProbeResult::default()
             });
         }
-        let device_picture = picture.clone();
+        let on_device = picture.is_some();
         let mut r = self.against_reference(
             info,
             picture,
@@ -1030,7 +1028,7 @@ impl Probes<'_> {
         if matches!(r.verdict, Verdict::WithinTolerance(_)) {
             r.explanation = Some(SRGB_EXPLANATION.into());
         }
-        if device_picture.is_some() {
+        if on_device {
             self.first_diverging_pass(info, &mut r, &passes, &soft_passes)?;
         }
         r.validation = validation;

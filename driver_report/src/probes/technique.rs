@@ -225,11 +225,14 @@ fn u16s(bytes: &[u8]) -> Vec<u16> {
         .collect()
 }
 
-/// The picture on `ctx`'s device: RGBA8, rows top to bottom.
-pub fn render_device(ctx: &Context, t: Technique, width: u32, height: u32) -> Result<Vec<u8>> {
-    let mut passes = render_device_passes(ctx, t, width, height)?;
+/// Splits what [`render_device_passes`] or [`render_reference_passes`] returned into
+/// the depth passes and the picture (RGBA8, rows top to bottom), the last pass.
+pub fn split_picture(
+    t: Technique,
+    mut passes: Vec<PassImage>,
+) -> Result<(Vec<PassImage>, Vec<u8>)> {
     match passes.pop().map(|p| p.texels) {
-        Some(Texels::Rgba8(rgba)) => Ok(rgba),
+        Some(Texels::Rgba8(rgba)) => Ok((passes, rgba)),
         _ => anyhow::bail!("{}: the last pass is not the picture", t.id()),
     }
 }
@@ -329,22 +332,14 @@ pub fn render_device_passes(
     Ok(passes)
 }
 
-/// The picture on the reference rasteriser, through the techniques' software halves.
-pub fn render_reference(t: Technique, width: u32, height: u32) -> Result<Vec<u8>> {
-    let mut passes = render_reference_passes(t, width, height)?;
-    match passes.pop().map(|p| p.texels) {
-        Some(Texels::Rgba8(rgba)) => Ok(rgba),
-        _ => anyhow::bail!("{}: the last pass is not the picture", t.id()),
-    }
-}
-
 /// A depth the reference's sampler reads back as the `D16_UNORM` code it was decoded
 /// from (`d16_to_float_lavapipe` is one rounded multiply, so rounding inverts it).
 fn d16_code(depth: f32) -> u16 {
     (f64::from(depth) * 65535.0).round().clamp(0.0, 65535.0) as u16
 }
 
-/// [`render_device_passes`] on the reference.
+/// [`render_device_passes`] on the reference rasteriser, through the techniques'
+/// software halves.
 pub fn render_reference_passes(t: Technique, width: u32, height: u32) -> Result<Vec<PassImage>> {
     let scene = SoftLitScene::new(t.scene())?;
     let sky = (t == Technique::SkyAndShadow).then(|| SkyCube {
